@@ -1,0 +1,103 @@
+cmake_minimum_required(VERSION 3.18)
+project(omnidist VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+option(OMNIDIST_BUILD_TESTS "Build the Catch2 test suite" ON)
+
+find_package(Torch REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d)
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(Threads REQUIRED)
+
+# Torch's exported flags carry -D_GLIBCXX_USE_CXX11_ABI and friends; keep them
+# only on targets that link torch.
+set(OMNIDIST_WARNINGS -Wall -Wextra -Wno-unused-parameter -Wno-sign-compare)
+
+# One static library per layer (DESIGN.md). A layer may only link the layers
+# below it, so an include of a higher layer fails to link/compile early.
+function(omnidist_layer name)
+  cmake_parse_arguments(L "" "" "DEPS" ${ARGN})
+  file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cpp)
+  if(srcs)
+    add_library(omnidist_${name} STATIC ${srcs})
+    target_include_directories(omnidist_${name} PUBLIC ${PROJECT_SOURCE_DIR}/include)
+    target_link_libraries(omnidist_${name} PUBLIC ${L_DEPS})
+    target_compile_options(omnidist_${name} PRIVATE ${OMNIDIST_WARNINGS})
+  else()
+    add_library(omnidist_${name} INTERFACE)
+    target_include_directories(omnidist_${name} INTERFACE ${PROJECT_SOURCE_DIR}/include)
+    target_link_libraries(omnidist_${name} INTERFACE ${L_DEPS})
+  endif()
+endfunction()
+
+set(YAML_TARGET yaml-cpp)
+if(TARGET yaml-cpp::yaml-cpp)
+  set(YAML_TARGET yaml-cpp::yaml-cpp)
+endif()
+
+omnidist_layer(core     DEPS spdlog::spdlog ${YAML_TARGET} ${TORCH_LIBRARIES} Threads::Threads ${OpenCV_LIBS})
+# configs/default.yaml is compiled into the core library (one defaults file,
+# found wherever the binary runs).
+file(READ ${PROJECT_SOURCE_DIR}/configs/default.yaml OMNIDIST_DEFAULT_YAML)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/configs/default.yaml)
+configure_file(${PROJECT_SOURCE_DIR}/cmake/default_config.cpp.in ${PROJECT_BINARY_DIR}/generated/default_config.cpp @ONLY)
+target_sources(omnidist_core PRIVATE ${PROJECT_BINARY_DIR}/generated/default_config.cpp)
+target_compile_definitions(omnidist_core PUBLIC OMNIDIST_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
+
+omnidist_layer(geometry DEPS omnidist_core Eigen3::Eigen ${OpenCV_LIBS})
+omnidist_layer(data     DEPS omnidist_geometry)
+omnidist_layer(model    DEPS omnidist_core ${TORCH_LIBRARIES})
+omnidist_layer(loss     DEPS omnidist_model)
+omnidist_layer(eval     DEPS omnidist_geometry omnidist_data omnidist_model)
+omnidist_layer(engine   DEPS omnidist_loss omnidist_eval omnidist_data)
+omnidist_layer(report   DEPS omnidist_eval)
+
+add_library(omnidist INTERFACE)
+target_link_libraries(omnidist INTERFACE omnidist_engine omnidist_report)
+
+# The CLI: each tools/cmd_*.cpp registers one subcommand with the dispatcher.
+file(GLOB cli_srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tools/*.cpp)
+add_executable(omnidist_cli ${cli_srcs})
+set_target_properties(omnidist_cli PROPERTIES OUTPUT_NAME omnidist)
+target_link_libraries(omnidist_cli PRIVATE omnidist)
+target_compile_options(omnidist_cli PRIVATE ${OMNIDIST_WARNINGS})
+
+if(OMNIDIST_BUILD_TESTS)
+  enable_testing()
+  find_package(Catch2 REQUIRED)
+  include(Catch)
+  # One test binary per layer: tests/<layer>/*.cpp -> test_<layer>.
+  foreach(layer core geometry data model loss eval engine report cli)
+    file(GLOB tsrcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/${layer}/*.cpp)
+    if(tsrcs)
+      add_executable(test_${layer} ${tsrcs})
+      if(layer STREQUAL "cli")
+        target_link_libraries(test_${layer} PRIVATE omnidist Catch2::Catch2WithMain)
+        add_dependencies(test_${layer} omnidist_cli)
+      else()
+        target_link_libraries(test_${layer} PRIVATE omnidist_${layer} Catch2::Catch2WithMain)
+      endif()
+      target_include_directories(test_${layer} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+      target_compile_definitions(test_${layer} PRIVATE
+        OMNIDIST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+        OMNIDIST_BINARY_DIR="${PROJECT_BINARY_DIR}")
+      target_compile_options(test_${layer} PRIVATE ${OMNIDIST_WARNINGS})
+      catch_discover_tests(test_${layer} WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
+        PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2")
+    endif()
+  endforeach()
+endif()

@@ -1,0 +1,115 @@
+# OmniDist defaults. Every option exists here once, with its default and what
+# it does; experiment files override only what they change (`base:` chains
+# them) and the command line overrides last (`train.epochs=50`). A key that is
+# not listed here is an error. A section whose default is `{}` is free-form.
+
+name: run                 # run folder name: <project>/<name>/
+project: runs             # parent folder of run folders
+seed: 0                   # seeds torch, the loader and augmentation
+threads: 0                # intra-op threads; 0 = all cores
+device: auto              # auto | cpu | cuda | cuda:N
+log_level: info           # trace | debug | info | warn | error
+
+data:
+  dataset: ""             # path to a dataset.yaml (see docs/datasets.md)
+  imgsz: 512              # letterbox size (multiple of the largest stride)
+  workers: 2              # loader threads
+  prefetch: 4             # batches decoded ahead
+  cache: false            # keep decoded images in RAM
+  train_split: train
+  val_split: val
+  test_split: test
+  max_images: 0           # use only the first N images of each split (0 = all)
+
+model:
+  cfg: configs/models/yolov7-tiny.yaml   # official YOLOv7 model YAML schema
+  nc: 0                   # number of classes; 0 = len(dataset names)
+  distance: true          # distance output per anchor
+  camera_height: false    # per-image camera-height head
+  d_max: 0                # distance normalisation range (m); 0 = dataset's d_max
+  dist_norm: linear       # linear: d/d_max | log: log(d+eps)/log(d_max+eps)
+  h_max: 10               # camera-height range (m) of the height head
+  weights: ""             # initialise from our checkpoint or an official dict (.pt)
+
+hyp:                      # YOLOv7 hyp.scratch.p5 defaults plus the distance terms
+  lr0: 0.01               # initial learning rate
+  lrf: 0.1                # final lr = lr0 * lrf
+  momentum: 0.937         # SGD momentum / Adam beta1
+  weight_decay: 0.0005    # on conv/linear weights only, scaled by batch*accumulate/nbs
+  warmup_epochs: 3.0      # warmup = max(warmup_epochs * batches, warmup_min_iters)
+  warmup_min_iters: 1000
+  warmup_momentum: 0.8
+  warmup_bias_lr: 0.1
+  box: 0.05               # absolute loss gains (YOLOv7 style)
+  cls: 0.3
+  obj: 0.7
+  dist: 0.05              # L1 distance gain
+  height: 0.05            # L1 camera-height gain
+  dist_fraction: -1       # >= 0: the distance term takes this fraction of the total weight (paper: 1/3)
+  height_fraction: -1     # >= 0: the height term's fraction (paper Y7-D+C: 1/6 and dist 1/6)
+  cls_pw: 1.0             # positive weights of the BCE terms
+  obj_pw: 1.0
+  iou_t: 0.2              # (kept for YOLOv7 compatibility; the assigner uses anchor_t)
+  anchor_t: 4.0           # anchor-target ratio threshold
+  fl_gamma: 0.0           # focal loss gamma (0 = plain BCE)
+  label_smoothing: 0.0
+  loss_ota: 1             # 1 = OTA (SimOTA) assignment, 0 = 3-positive assignment
+  hsv_h: 0.015            # HSV jitter gains
+  hsv_s: 0.7
+  hsv_v: 0.4
+  rotate: 0.0             # fisheye rotation about the principal point, +/- degrees
+  degrees: 0.0            # random-affine rotation (about the image centre)
+  translate: 0.2
+  scale: 0.9
+  shear: 0.0
+  perspective: 0.0
+  flipud: 0.0             # flip about the principal point's horizontal line
+  fliplr: 0.5             # flip about the principal point's vertical line
+  mosaic: 0.0             # probability of a 4-image mosaic
+  roll: 0.0               # equirectangular azimuth roll probability
+
+train:
+  epochs: 300
+  batch: 16
+  nbs: 64                 # nominal batch: gradients accumulate to ~64 images
+  optimizer: sgd          # sgd (Nesterov) | adam | adamw
+  scheduler: cosine       # cosine (one-cycle) | linear
+  ema: true               # exponential moving average of the weights
+  ema_decay: 0.9999
+  ema_tau: 2000
+  amp: true               # mixed precision (CUDA only; ignored on CPU)
+  grad_clip: 10.0         # max gradient norm; 0 = off
+  patience: 100           # early stop after this many epochs without better fitness
+  val_interval: 1         # validate every N epochs
+  fitness_dist_weight: 0.0 # fitness += w * (1 - min(1, abs_err / d_max))
+  max_bad_steps: 20       # NaN/inf losses tolerated before the run stops
+  max_iters: 0            # stop each epoch after N iterations (0 = full epoch; for smoke tests)
+  save_period: 0          # also keep epoch_N.ckpt every N epochs (0 = off)
+  plots: true             # PNG plots of losses and metrics in the run folder
+
+eval:
+  conf: 0.001             # confidence threshold for mAP
+  iou: 0.65               # NMS IoU
+  max_det: 300
+  multi_label: true
+  match_iou: 0.5          # IoU for a detection to count as matched (distance errors)
+  distance: learned       # learned | geometric | depth-model
+  distance_bins: []       # bin edges in metres; [] = 5 equal bins up to d_max
+  batch: 8
+  shift_pp: 0             # shift the image by N px along x before inference
+  group_by: ""            # meta column to group errors by (e.g. condition)
+  depth_model: {}         # options of the depth-model estimator (see docs/metrics.md)
+
+detect:
+  conf: 0.25
+  iou: 0.45
+  max_det: 300
+  fuse: true
+
+distributed:
+  backend: auto           # auto | gloo | nccl
+  nproc: 1
+  timeout_s: 300
+  sync_bn: false
+
+ablation: {}              # used by `omnidist ablate` files

@@ -1,0 +1,19 @@
+#pragma once
+// Process-wide runtime set-up: thread pools (LibTorch starts with one intra-op
+// thread on Debian's build) and seeding of every RNG we use.
+#include <cstdint>
+
+namespace omnidist {
+
+/// Set LibTorch intra-op threads and OpenCV's pool; n <= 0 means all cores.
+/// Returns the thread count in effect.
+int setup_threads(int n);
+/// Seed std, LibTorch's CPU (and CUDA when present) generators.
+void seed_everything(uint64_t seed);
+/// Number of hardware cores (>= 1).
+int hardware_threads();
+/// Mix (seed, a, b) into one well-spread 64-bit seed (SplitMix64); used for
+/// per-sample, per-epoch RNG streams that do not depend on thread count.
+uint64_t mix_seed(uint64_t seed, uint64_t a = 0, uint64_t b = 0);
+
+}  // namespace omnidist

@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Install every Debian package OmniDist needs (only what is missing) and build.
+# Idempotent: a second run installs nothing and rebuilds only what changed.
+#   BUILD_DIR=build  BUILD_TYPE=Release  OMNIDIST_SKIP_APT=1 (skip the install step)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+PACKAGES=(
+  build-essential cmake ninja-build ccache pkg-config
+  libtorch-dev libgloo-dev libopenblas0-pthread
+  libopencv-dev libeigen3-dev libyaml-cpp-dev libspdlog-dev catch2
+  python3-torch   # only for the converter script and a cross-check test
+)
+
+if [[ "${OMNIDIST_SKIP_APT:-0}" != "1" ]]; then
+  missing=()
+  for p in "${PACKAGES[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  if ((${#missing[@]})); then
+    echo "[setup] installing: ${missing[*]}"
+    SUDO=""
+    [[ $(id -u) -ne 0 ]] && SUDO="sudo"
+    $SUDO apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+  else
+    echo "[setup] all packages present"
+  fi
+fi
+
+BUILD_DIR="${BUILD_DIR:-build}"
+BUILD_TYPE="${BUILD_TYPE:-Release}"
+cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE="$BUILD_TYPE" >/dev/null
+# Torch translation units need ~1.1 GB each; cap parallelism by memory too.
+JOBS=$(nproc)
+cmake --build "$BUILD_DIR" -j "$JOBS"
+echo "[setup] built: $BUILD_DIR/omnidist"

@@ -1,0 +1,7 @@
+#!/usr/bin/env bash
+# Set up (packages + build) and run the whole test suite through ctest.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+BUILD_DIR="${BUILD_DIR:-build}"
+ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$(nproc)" "$@"

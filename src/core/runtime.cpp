@@ -1,0 +1,51 @@
+#include "omnidist/core/runtime.hpp"
+
+#include <ATen/Context.h>
+#include <ATen/Parallel.h>
+#include <torch/cuda.h>
+#include <torch/utils.h>
+
+#include <opencv2/core.hpp>
+#include <cstdlib>
+#include <thread>
+
+namespace omnidist {
+
+int hardware_threads() {
+  unsigned n = std::thread::hardware_concurrency();
+  return n == 0 ? 1 : static_cast<int>(n);
+}
+
+int setup_threads(int n) {
+  if (n <= 0) n = hardware_threads();
+  at::set_num_threads(n);
+  // Inter-op pool can only be set once per process, before first use.
+  static bool inter_set = false;
+  if (!inter_set) {
+    try {
+      at::set_num_interop_threads(std::max(1, n / 2));
+    } catch (...) {
+    }
+    inter_set = true;
+  }
+  cv::setNumThreads(n);
+  return at::get_num_threads();
+}
+
+uint64_t mix_seed(uint64_t seed, uint64_t a, uint64_t b) {
+  auto splitmix = [](uint64_t x) {
+    x += 0x9E3779B97F4A7C15ull;
+    x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+    x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+    return x ^ (x >> 31);
+  };
+  return splitmix(splitmix(splitmix(seed) ^ a) ^ (b * 0xD6E8FEB86659FD93ull));
+}
+
+void seed_everything(uint64_t seed) {
+  std::srand(static_cast<unsigned>(seed));
+  torch::manual_seed(seed);
+  cv::theRNG().state = seed == 0 ? 1 : seed;
+}
+
+}  // namespace omnidist

@@ -1,0 +1,54 @@
+#pragma once
+// Sub-command registry and a small flag parser shared by the thin CLI files.
+// Each tools/cmd_<name>.cpp registers itself:
+//   OD_COMMAND(info, "print the layer table of a model", run_info);
+// where `int run_info(omnidist::cli::Args& a)`.
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace omnidist::cli {
+
+/// Parsed command line: `--key value`, `--flag`, `--key=value`, bare
+/// `key=value` overrides (for configs) and positionals, in order.
+class Args {
+ public:
+  Args(int argc, char** argv, int first);
+  /// Value of --name or `fallback`; marks the flag as used.
+  std::string get(const std::string& name, const std::string& fallback = "");
+  std::optional<std::string> opt(const std::string& name);
+  int get_int(const std::string& name, int fallback);
+  double get_double(const std::string& name, double fallback);
+  bool flag(const std::string& name);  ///< true when --name was given (no value)
+  std::string require(const std::string& name);  ///< error naming the flag if absent
+  const std::vector<std::string>& positionals() const { return positional_; }
+  const std::vector<std::string>& overrides() const { return overrides_; }
+  /// Throws naming every flag that no code asked for (typos fail loudly).
+  void finish() const;
+
+ private:
+  std::map<std::string, std::string> values_;
+  std::map<std::string, bool> used_;
+  std::vector<std::string> positional_;
+  std::vector<std::string> overrides_;
+};
+
+using CommandFn = std::function<int(Args&)>;
+struct Command {
+  std::string name, help;
+  CommandFn fn;
+};
+
+std::map<std::string, Command>& registry();
+struct Registrar {
+  Registrar(const std::string& name, const std::string& help, CommandFn fn) {
+    registry()[name] = Command{name, help, std::move(fn)};
+  }
+};
+
+}  // namespace omnidist::cli
+
+#define OD_COMMAND(name, help, fn) \
+  static ::omnidist::cli::Registrar od_registrar_##name(#name, help, fn)
