@@ -1,0 +1,61 @@
+#pragma once
+// The YOLOv7 detection loss with the paper's distance term (and a camera-height
+// term): total = bs · (λ_box·L_box + λ_obj·L_obj + λ_cls·L_cls + λ_dist·L_dist
+// + λ_h·L_h). Formulas in docs/training.md.
+#include <torch/torch.h>
+
+#include <string>
+#include <vector>
+
+#include "omnidist/loss/assigner.hpp"
+#include "omnidist/loss/loss_weights.hpp"
+
+namespace omnidist::loss {
+
+struct YoloLossOptions {
+  LossWeights weights;
+  int nc = 1;
+  bool ota = true;
+  double anchor_t = 4.0;
+  double cls_pw = 1.0, obj_pw = 1.0;
+  double fl_gamma = 0.0;         ///< > 0: focal loss (alpha 0.25)
+  double label_smoothing = 0.0;
+  double gr = 1.0;               ///< objectness target = (1−gr) + gr·IoU
+  std::vector<double> balance;   ///< per level; empty = {4, 1, 0.4} for 3 levels
+  bool distance = true;          ///< the head carries a distance channel at 5+nc
+  double d_max = 100.0;
+  std::string dist_norm = "linear";
+  bool camera_height = false;
+  double h_max = 10.0;
+};
+
+struct LossResult {
+  torch::Tensor total;  ///< scalar, × batch size (as YOLOv7), with gradient
+  torch::Tensor items;  ///< [5] detached: box, obj, cls, dist, height (weighted, per image)
+  int64_t n_matched = 0;
+  static const std::vector<std::string>& names();
+};
+
+class YoloLoss {
+ public:
+  /// anchors_px: [nl, na, 2] in pixels; strides per level.
+  YoloLoss(YoloLossOptions opt, torch::Tensor anchors_px, std::vector<int64_t> strides);
+  /// levels: raw [B, na, ny, nx, 5+nc+E]; targets [N,7] (img, cls, cx, cy, w, h
+  /// normalised, distance m or −1); height_logit [B] (or undefined);
+  /// heights [B] metres (−1 unknown) (or undefined).
+  LossResult operator()(const std::vector<torch::Tensor>& levels, const torch::Tensor& targets,
+                        const torch::Tensor& height_logit = {}, const torch::Tensor& heights = {}) const;
+  const YoloLossOptions& options() const { return opt_; }
+
+ private:
+  torch::Tensor bce(const torch::Tensor& logits, const torch::Tensor& target, double pos_weight) const;
+  YoloLossOptions opt_;
+  torch::Tensor anchors_grid_;
+  std::vector<int64_t> strides_;
+};
+
+/// Distance normalisation shared with the head: linear d/d_max or
+/// log(d+1)/log(d_max+1).
+torch::Tensor normalize_distance(const torch::Tensor& d, double d_max, const std::string& norm);
+
+}  // namespace omnidist::loss
