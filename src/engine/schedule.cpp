@@ -1,0 +1,47 @@
+#include "omnidist/engine/schedule.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "omnidist/core/error.hpp"
+
+namespace omnidist::engine {
+
+double interp(double x, double x0, double x1, double y0, double y1) {
+  if (x <= x0) return y0;
+  if (x >= x1) return y1;
+  return y0 + (y1 - y0) * (x - x0) / (x1 - x0);
+}
+
+Schedule::Schedule(ScheduleOptions o, int nb) : o_(std::move(o)), nb_(std::max(1, nb)) {
+  if (o_.kind != "cosine" && o_.kind != "linear")
+    throw ConfigError("train.scheduler", "unknown scheduler '" + o_.kind + "' (cosine|linear)");
+  nw_ = std::max(static_cast<int>(std::nearbyint(o_.warmup_epochs * nb_)), o_.warmup_min_iters);
+}
+
+double Schedule::lr_factor(int epoch) const {
+  const double e = epoch, n = o_.epochs;
+  if (o_.kind == "cosine") return ((1 - std::cos(e * M_PI / n)) / 2) * (o_.lrf - 1) + 1;
+  return (1 - e / std::max(1.0, n - 1)) * (1.0 - o_.lrf) + o_.lrf;
+}
+
+int Schedule::accumulate() const {
+  return std::max(static_cast<int>(std::nearbyint(double(o_.nbs) / o_.batch)), 1);
+}
+
+StepSettings Schedule::at(int epoch, long ni) const {
+  StepSettings s;
+  const double target = o_.lr0 * lr_factor(epoch);
+  if (ni <= nw_) {
+    s.accumulate = std::max(1, static_cast<int>(std::nearbyint(interp(ni, 0, nw_, 1, double(o_.nbs) / o_.batch))));
+    for (int j = 0; j < 3; ++j) s.lr[j] = interp(ni, 0, nw_, j == kBias ? o_.warmup_bias_lr : 0.0, target);
+    s.momentum = interp(ni, 0, nw_, o_.warmup_momentum, o_.momentum);
+  } else {
+    s.accumulate = accumulate();
+    for (double& l : s.lr) l = target;
+    s.momentum = o_.momentum;
+  }
+  return s;
+}
+
+}  // namespace omnidist::engine

@@ -1,0 +1,139 @@
+#include "omnidist/engine/train_hooks.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "omnidist/core/atomic_file.hpp"
+#include "omnidist/engine/optimizer.hpp"
+#include "omnidist/engine/trainer.hpp"
+
+namespace fs = std::filesystem;
+
+namespace omnidist::engine {
+
+namespace {
+
+class ScheduleHook : public HookBase {
+ public:
+  void before_epoch(Trainer& t) override { apply(t); }
+  void before_step(Trainer& t) override { apply(t); }
+
+ private:
+  static void apply(Trainer& t) {
+    auto s = t.schedule->at(t.epoch, t.global_iter);
+    set_lr_momentum(*t.optimizer, s.lr, s.momentum);
+    t.accumulate = s.accumulate;
+  }
+};
+
+class ValidationHook : public HookBase {
+ public:
+  void after_epoch(Trainer& t) override {
+    const int every = std::max(1, t.cfg.get<int>("train.val_interval"));
+    const bool last = t.epoch + 1 == t.epochs;
+    t.row.clear();
+    t.row.emplace_back("epoch", t.epoch);
+    auto mean = t.epoch_steps ? t.epoch_loss_sum / double(t.epoch_steps) : t.epoch_loss_sum;
+    double total = 0;
+    for (int k = 0; k < 5; ++k) {
+      total += mean[k].item<double>();
+      t.row.emplace_back("train/" + loss::LossResult::names()[k], mean[k].item<double>());
+    }
+    t.row.emplace_back("train/total", total);
+    for (int j = 0; j < 3; ++j) t.row.emplace_back("lr" + std::to_string(j), get_lr(*t.optimizer, j));
+    if ((t.epoch + 1) % every == 0 || last) {
+      t.last_val = t.run_validation();
+      t.last_val.values.emplace_back("fitness", t.last_val.fitness);
+    }
+    for (auto& kv : t.last_val.values) t.row.push_back(kv);
+    t.row.emplace_back("time_s", t.epoch_seconds);
+    t.row.emplace_back("images_per_s", t.epoch_seconds > 0 ? t.epoch_images / t.epoch_seconds : 0.0);
+    const bool better = t.last_val.fitness > t.best_fitness;
+    if (better) {
+      t.best_fitness = t.last_val.fitness;
+      t.best_epoch = t.epoch;
+      t.epochs_without_improvement = 0;
+    } else {
+      ++t.epochs_without_improvement;
+    }
+    improved_ = better;
+    std::ostringstream msg;
+    msg << "epoch " << t.epoch + 1 << "/" << t.epochs;
+    for (auto& kv : t.row)
+      if (kv.first.rfind("val/total", 0) == 0 || kv.first.rfind("metrics/", 0) == 0 || kv.first == "fitness" ||
+          kv.first == "train/total")
+        msg << "  " << kv.first << " " << kv.second;
+    spdlog::info("{}", msg.str());
+  }
+  bool improved_ = false;
+};
+
+class CsvHook : public HookBase {
+ public:
+  void after_epoch(Trainer& t) override {
+    const std::string path = t.run_dir + "/results.csv";
+    std::string text;
+    if (fs::exists(path)) text = read_file(path);
+    std::ostringstream os;
+    if (text.empty()) {
+      for (size_t k = 0; k < t.row.size(); ++k) os << (k ? "," : "") << t.row[k].first;
+      os << "\n";
+    }
+    for (size_t k = 0; k < t.row.size(); ++k) {
+      os << (k ? "," : "");
+      if (t.row[k].first == "epoch")
+        os << static_cast<long>(t.row[k].second);
+      else
+        os << t.row[k].second;
+    }
+    os << "\n";
+    write_file_atomic(path, text + os.str());
+  }
+};
+
+class CheckpointHook : public HookBase {
+ public:
+  explicit CheckpointHook(std::shared_ptr<ValidationHook> v) : val_(std::move(v)) {}
+  void after_epoch(Trainer& t) override {
+    t.start_epoch = t.epoch + 1;  // what a resume continues with
+    t.save_checkpoint(t.run_dir + "/last.ckpt");
+    if (val_->improved_) {  // copy + rename: best.ckpt is never half-written
+      fs::copy_file(t.run_dir + "/last.ckpt", t.run_dir + "/best.ckpt.tmp", fs::copy_options::overwrite_existing);
+      fs::rename(t.run_dir + "/best.ckpt.tmp", t.run_dir + "/best.ckpt");
+    }
+    const int period = t.cfg.get<int>("train.save_period");
+    if (period > 0 && (t.epoch + 1) % period == 0)
+      fs::copy_file(t.run_dir + "/last.ckpt", t.run_dir + "/epoch_" + std::to_string(t.epoch + 1) + ".ckpt",
+                    fs::copy_options::overwrite_existing);
+  }
+
+ private:
+  std::shared_ptr<ValidationHook> val_;
+};
+
+class EarlyStopHook : public HookBase {
+ public:
+  void after_epoch(Trainer& t) override {
+    const int patience = t.cfg.get<int>("train.patience");
+    if (patience > 0 && t.epochs_without_improvement >= patience) {
+      spdlog::info("early stop: no better fitness for {} epochs (best epoch {})", patience, t.best_epoch + 1);
+      t.stop = t.early_stopped = true;
+    }
+  }
+};
+
+}  // namespace
+
+void add_default_hooks(Trainer& t, std::vector<std::shared_ptr<HookBase>>& hooks) {
+  auto val = std::make_shared<ValidationHook>();
+  std::vector<std::shared_ptr<HookBase>> std_hooks{std::make_shared<ScheduleHook>(), val, std::make_shared<CsvHook>(),
+                                                   std::make_shared<CheckpointHook>(val),
+                                                   std::make_shared<EarlyStopHook>()};
+  // Standard hooks first, so that user hooks see this epoch's row and checkpoint.
+  hooks.insert(hooks.begin(), std_hooks.begin(), std_hooks.end());
+}
+
+}  // namespace omnidist::engine

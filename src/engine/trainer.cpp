@@ -1,0 +1,282 @@
+#include "omnidist/engine/trainer.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+
+#include "omnidist/core/atomic_file.hpp"
+#include "omnidist/core/logging.hpp"
+#include "omnidist/core/progress.hpp"
+#include "omnidist/core/runtime.hpp"
+#include "omnidist/data/dataset.hpp"
+#include "omnidist/data/loader.hpp"
+#include "omnidist/engine/optimizer.hpp"
+#include "omnidist/engine/train_hooks.hpp"
+#include "omnidist/loss/loss_weights.hpp"
+#include "omnidist/model/weights_import.hpp"
+
+namespace fs = std::filesystem;
+
+namespace omnidist::engine {
+
+model::YoloOptions model_options_from_config(const Config& cfg, int nc, double d_max) {
+  return model::YoloOptions(cfg.get<std::string>("model.cfg"))
+      .nc(nc)
+      .distance(cfg.get<bool>("model.distance"))
+      .camera_height(cfg.get<bool>("model.camera_height"))
+      .d_max(d_max)
+      .dist_norm(cfg.get<std::string>("model.dist_norm"))
+      .h_max(cfg.get<double>("model.h_max"));
+}
+
+namespace {
+
+torch::Device pick_device(const std::string& want) {
+  if (want == "cpu") return torch::kCPU;
+  if (want == "auto") return torch::cuda::is_available() ? torch::Device(torch::kCUDA) : torch::Device(torch::kCPU);
+  if (want.rfind("cuda", 0) == 0) {
+    if (!torch::cuda::is_available()) throw ConfigError("device", "CUDA requested but this LibTorch/machine has none");
+    return torch::Device(want);
+  }
+  throw ConfigError("device", "unknown device '" + want + "' (auto|cpu|cuda|cuda:N)");
+}
+
+data::LoaderOptions loader_options(const Config& cfg, bool train, int stride) {
+  data::LoaderOptions o;
+  o.imgsz = cfg.get<int>("data.imgsz");
+  o.batch = train ? cfg.get<int>("train.batch") : cfg.get<int>("eval.batch");
+  o.workers = cfg.get<int>("data.workers");
+  o.prefetch = cfg.get<int>("data.prefetch");
+  o.shuffle = train;
+  o.seed = cfg.get<uint64_t>("seed");
+  o.cache = cfg.get<bool>("data.cache");
+  o.augment = train;
+  o.transforms = data::TransformOptions::from_config(cfg);
+  o.stride = stride;
+  o.drop_last = false;
+  return o;
+}
+
+}  // namespace
+
+Trainer::Trainer(Config c, bool resume) : cfg(std::move(c)), resume_(resume) {}
+Trainer::~Trainer() = default;
+
+model::Yolo Trainer::eval_model() {
+  if (ema) return model::Yolo(std::dynamic_pointer_cast<model::YoloImpl>(ema->module()));
+  return model;
+}
+
+void Trainer::setup(bool resume) {
+  run_dir = (fs::path(cfg.get<std::string>("project")) / cfg.get<std::string>("name")).string();
+  const std::string last = run_dir + "/last.ckpt";
+  if (resume) {
+    if (!fs::exists(last)) throw InputError(last, 0, "--resume: no checkpoint to resume from");
+    Config saved = Config::from_string(read_file(run_dir + "/config.yaml"), run_dir + "/config.yaml");
+    // Only the length of the run may change on resume.
+    auto d = Config::diff(saved, cfg, {"train.epochs", "threads", "log_level", "data.workers", "train.patience"});
+    if (!d.empty()) {
+      std::string keys;
+      for (auto& k : d) keys += (keys.empty() ? "" : ", ") + k;
+      throw ConfigError(d.front(), "--resume: config differs from the run's saved config.yaml in: " + keys);
+    }
+  } else if (fs::exists(last)) {
+    throw InputError(run_dir, 0, "run folder already holds a checkpoint; pass --resume or choose another name=...");
+  }
+  make_dirs(run_dir);
+  add_log_file(run_dir + "/train.log");
+  seed_everything(cfg.get<uint64_t>("seed"));
+  device = pick_device(cfg.get<std::string>("device"));
+
+  const std::string ds_path = cfg.get<std::string>("data.dataset");
+  if (ds_path.empty()) throw ConfigError("data.dataset", "no dataset given (data.dataset=path/to/dataset.yaml)");
+  auto train_ds = data::Dataset::open(ds_path, cfg.get<std::string>("data.train_split"));
+  auto val_ds = data::Dataset::open(ds_path, cfg.get<std::string>("data.val_split"));
+  names_ = train_ds.config().names;
+  nc_ = cfg.get<int>("model.nc") > 0 ? cfg.get<int>("model.nc") : static_cast<int>(names_.size());
+  OD_CHECK(nc_ > 0, "dataset ", ds_path, " has no class names");
+  d_max_ = cfg.get<double>("model.d_max") > 0 ? cfg.get<double>("model.d_max") : train_ds.config().d_max;
+  // Record the resolved values so that eval/detect rebuild the same model.
+  cfg.set("model.nc", YAML::Node(nc_));
+  cfg.set("model.d_max", YAML::Node(d_max_));
+  if (!resume) write_file_atomic(run_dir + "/config.yaml", cfg.dump());
+
+  model = model::Yolo(model_options_from_config(cfg, nc_, d_max_));
+  const std::string init = cfg.get<std::string>("model.weights");
+  if (!init.empty() && !resume) {
+    auto rep = model::load_weights_into(*model, init);
+    spdlog::info("initialised from {}: {}", init, rep.summary());
+  }
+  model->to(device);
+
+  const int max_stride = static_cast<int>(model->strides().back());
+  const int imgsz = cfg.get<int>("data.imgsz");
+  if (imgsz % max_stride) throw ConfigError("data.imgsz", "must be a multiple of the largest stride " + std::to_string(max_stride));
+  train_loader = std::make_unique<data::Loader>(train_ds, loader_options(cfg, true, max_stride));
+  val_loader = std::make_unique<data::Loader>(val_ds, loader_options(cfg, false, max_stride));
+  batches_per_epoch = static_cast<int>(train_loader->batches_per_epoch());
+  if (int mi = cfg.get<int>("train.max_iters"); mi > 0) batches_per_epoch = std::min(batches_per_epoch, mi);
+
+  epochs = cfg.get<int>("train.epochs");
+  ScheduleOptions so;
+  so.lr0 = cfg.get<double>("hyp.lr0");
+  so.lrf = cfg.get<double>("hyp.lrf");
+  so.momentum = cfg.get<double>("hyp.momentum");
+  so.warmup_epochs = cfg.get<double>("hyp.warmup_epochs");
+  so.warmup_min_iters = cfg.get<int>("hyp.warmup_min_iters");
+  so.warmup_momentum = cfg.get<double>("hyp.warmup_momentum");
+  so.warmup_bias_lr = cfg.get<double>("hyp.warmup_bias_lr");
+  so.epochs = epochs;
+  so.kind = cfg.get<std::string>("train.scheduler");
+  so.batch = cfg.get<int>("train.batch");
+  so.nbs = cfg.get<int>("train.nbs");
+  schedule = std::make_unique<Schedule>(so, batches_per_epoch);
+  accumulate = schedule->accumulate();
+
+  OptimizerOptions oo;
+  oo.kind = cfg.get<std::string>("train.optimizer");
+  oo.lr0 = so.lr0;
+  oo.momentum = so.momentum;
+  oo.weight_decay = cfg.get<double>("hyp.weight_decay") * so.batch * accumulate / so.nbs;
+  optimizer = make_optimizer(*model, oo);
+
+  if (cfg.get<bool>("train.ema"))
+    ema = std::make_unique<ModelEma>(model->clone(), cfg.get<double>("train.ema_decay"), cfg.get<double>("train.ema_tau"));
+
+  loss::YoloLossOptions lo;
+  lo.weights = loss::resolve_weights(loss::weight_inputs_from_config(cfg, nc_, model->nl(), imgsz));
+  lo.nc = nc_;
+  lo.ota = cfg.get<int>("hyp.loss_ota") != 0;
+  lo.anchor_t = cfg.get<double>("hyp.anchor_t");
+  lo.cls_pw = cfg.get<double>("hyp.cls_pw");
+  lo.obj_pw = cfg.get<double>("hyp.obj_pw");
+  lo.fl_gamma = cfg.get<double>("hyp.fl_gamma");
+  lo.label_smoothing = cfg.get<double>("hyp.label_smoothing");
+  lo.distance = model->num_extras() > 0;
+  lo.d_max = d_max_;
+  lo.dist_norm = cfg.get<std::string>("model.dist_norm");
+  lo.camera_height = cfg.get<bool>("model.camera_height");
+  lo.h_max = cfg.get<double>("model.h_max");
+  criterion = std::make_unique<loss::YoloLoss>(lo, model->anchors(), model->strides());
+  spdlog::info("loss gains: box {:.4f} obj {:.4f} cls {:.4f} dist {:.4f} height {:.4f}", lo.weights.box,
+               lo.weights.obj, lo.weights.cls, lo.weights.dist, lo.weights.height);
+
+  if (resume) {
+    load_checkpoint(last);
+    spdlog::info("resumed {} at epoch {}/{}", last, start_epoch, epochs);
+  }
+  spdlog::info("model {}: {} parameters, {} classes, d_max {} m; {} train / {} val images, {} batches/epoch",
+               cfg.get<std::string>("model.cfg"), model->num_parameters(), nc_, d_max_, train_ds.size(),
+               val_ds.size(), batches_per_epoch);
+}
+
+ValMetrics Trainer::run_validation() { return validator_ ? validator_(*this) : validate_loss(); }
+
+ValMetrics Trainer::validate_loss() {
+  auto m = eval_model();
+  const bool was_training = m->is_training();
+  m->eval();
+  torch::NoGradGuard ng;
+  auto sum = torch::zeros({5});
+  long n = 0;
+  val_loader->start_epoch(0);
+  while (auto b = val_loader->next()) {
+    auto out = m->forward(b->images.to(device));
+    auto r = (*criterion)(out.levels, b->targets.to(device), out.height_logit, b->heights.to(device));
+    sum += r.items.cpu();
+    ++n;
+  }
+  m->train(was_training);
+  ValMetrics v;
+  double total = 0;
+  for (int k = 0; k < 5; ++k) {
+    double x = n ? sum[k].item<double>() / n : 0.0;
+    total += x;
+    v.values.emplace_back("val/" + loss::LossResult::names()[k], x);
+  }
+  v.values.emplace_back("val/total", total);
+  v.fitness = -total;  // without detection metrics: lower validation loss is better
+  return v;
+}
+
+void Trainer::train_one_epoch() {
+  model->train();
+  train_loader->start_epoch(epoch);
+  epoch_loss_sum = torch::zeros({5});
+  epoch_steps = epoch_images = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  ProgressBar bar("epoch " + std::to_string(epoch + 1) + "/" + std::to_string(epochs), batches_per_epoch, "it");
+  optimizer->zero_grad();
+  const int max_bad = cfg.get<int>("train.max_bad_steps");
+  const double clip = cfg.get<double>("train.grad_clip");
+  for (int i = 0; i < batches_per_epoch; ++i) {
+    auto batch = train_loader->next();
+    if (!batch) break;
+    global_iter = i + static_cast<long>(batches_per_epoch) * epoch;
+    for (auto& h : hooks_) h->before_step(*this);
+    auto out = model->forward(batch->images.to(device));
+    auto r = (*criterion)(out.levels, batch->targets.to(device), out.height_logit, batch->heights.to(device));
+    if (!std::isfinite(r.total.item<double>())) {
+      ++bad_steps;
+      spdlog::warn("non-finite loss at epoch {} iteration {} (bad step {}/{}): step skipped", epoch, i, bad_steps,
+                   max_bad);
+      optimizer->zero_grad();
+      if (bad_steps > max_bad) {
+        save_checkpoint(run_dir + "/last.ckpt");
+        throw Error("training stopped: " + std::to_string(bad_steps) +
+                    " non-finite losses (train.max_bad_steps); last.ckpt saved in " + run_dir);
+      }
+      bar.update(1);
+      continue;
+    }
+    r.total.backward();
+    if (global_iter - last_opt_step >= accumulate) {
+      if (clip > 0) torch::nn::utils::clip_grad_norm_(model->parameters(), clip);
+      optimizer->step();
+      optimizer->zero_grad();
+      if (ema) ema->update(*model);
+      last_opt_step = global_iter;
+    }
+    epoch_loss_sum += r.items.cpu();
+    ++epoch_steps;
+    epoch_images += batch->images.size(0);
+    for (auto& h : hooks_) h->after_step(*this);
+    auto mean = epoch_loss_sum / static_cast<double>(epoch_steps);
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "box %.4f obj %.4f cls %.4f dist %.4f h %.4f", mean[0].item<double>(),
+                  mean[1].item<double>(), mean[2].item<double>(), mean[3].item<double>(), mean[4].item<double>());
+    bar.update(1, buf);
+  }
+  bar.finish();
+  epoch_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+TrainSummary Trainer::train() {
+  setup(resume_);
+  add_default_hooks(*this, hooks_);
+  for (auto& h : hooks_) h->before_train(*this);
+  for (epoch = start_epoch; epoch < epochs && !stop; ++epoch) {
+    for (auto& h : hooks_) h->before_epoch(*this);
+    train_one_epoch();
+    for (auto& h : hooks_) h->after_epoch(*this);
+  }
+  for (auto& h : hooks_) h->after_train(*this);
+  remove_log_files();
+  TrainSummary s;
+  s.run_dir = run_dir;
+  s.last_ckpt = run_dir + "/last.ckpt";
+  s.best_ckpt = run_dir + "/best.ckpt";
+  s.epochs_done = epoch;
+  s.best_epoch = best_epoch;
+  s.best_fitness = best_fitness;
+  s.early_stopped = early_stopped;
+  if (epoch_loss_sum.defined() && epoch_steps > 0) {
+    auto m = epoch_loss_sum / double(epoch_steps);
+    for (int k = 0; k < 5; ++k) s.final_train_losses.push_back(m[k].item<double>());
+  }
+  return s;
+}
+
+}  // namespace omnidist::engine

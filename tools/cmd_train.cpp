@@ -1,0 +1,27 @@
+// omnidist train --config EXP.yaml [key=value ...] [--resume]
+#include <spdlog/spdlog.h>
+
+#include "cli.hpp"
+#include "omnidist/core/config.hpp"
+#include "omnidist/core/runtime.hpp"
+#include "omnidist/engine/trainer.hpp"
+
+namespace {
+
+int run_train(omnidist::cli::Args& a) {
+  using namespace omnidist;
+  const std::string cfg_path = a.get("config");
+  const bool resume = a.flag("resume");
+  a.finish();
+  Config cfg = cfg_path.empty() ? Config::defaults(a.overrides()) : Config::load(cfg_path, a.overrides());
+  if (int t = cfg.get<int>("threads"); t > 0) setup_threads(t);
+  engine::Trainer trainer(cfg, resume);
+  auto s = trainer.train();
+  spdlog::info("done: {} epochs, best epoch {} (fitness {:.5f}); checkpoints in {}", s.epochs_done, s.best_epoch + 1,
+               s.best_fitness, s.run_dir);
+  return 0;
+}
+
+}  // namespace
+
+OD_COMMAND(train, "train a model from a YAML experiment config (key=value overrides)", run_train);
