@@ -51,19 +51,23 @@ hyp:                      # YOLOv7 hyp.scratch.p5 defaults plus the distance ter
   obj_pw: 1.0
   iou_t: 0.2              # (kept for YOLOv7 compatibility; the assigner uses anchor_t)
   anchor_t: 4.0           # anchor-target ratio threshold
+  gr: 1.0                 # objectness target of a positive: (1-gr) + gr*IoU (YOLOv7 model.gr)
   fl_gamma: 0.0           # focal loss gamma (0 = plain BCE)
   label_smoothing: 0.0
   loss_ota: 1             # 1 = OTA (SimOTA) assignment, 0 = 3-positive assignment
   hsv_h: 0.015            # HSV jitter gains
   hsv_s: 0.7
   hsv_v: 0.4
-  rotate: 0.0             # fisheye rotation about the principal point, +/- degrees
-  degrees: 0.0            # random-affine rotation (about the image centre)
-  translate: 0.2
-  scale: 0.9
+  # Geometric augmentation defaults are fisheye-safe, as in the paper: rotation
+  # about the principal point and flips on; YOLOv7's scale/translate/shear/
+  # perspective/mosaic exist but are off (configs/hyp/p5.yaml turns them on).
+  rotate: 180.0           # fisheye rotation about the principal point, +/- degrees (180 = any angle)
+  degrees: 0.0            # YOLOv7 random-affine rotation (about the principal point)
+  translate: 0.0
+  scale: 0.0
   shear: 0.0
   perspective: 0.0
-  flipud: 0.0             # flip about the principal point's horizontal line
+  flipud: 0.5             # flip about the principal point's horizontal line
   fliplr: 0.5             # flip about the principal point's vertical line
   mosaic: 0.0             # probability of a 4-image mosaic
   roll: 0.0               # equirectangular azimuth roll probability

@@ -42,6 +42,11 @@ struct Command {
 };
 
 std::map<std::string, Command>& registry();
+/// The process's original argv (for re-launching workers).
+std::vector<std::string>& raw_argv();
+/// Run this very command in `nproc` worker processes (without --nproc) and
+/// return their combined exit code; the workers see RANK/WORLD_SIZE/...
+int relaunch_workers(int nproc);
 struct Registrar {
   Registrar(const std::string& name, const std::string& help, CommandFn fn) {
     registry()[name] = Command{name, help, std::move(fn)};
@@ -52,3 +57,6 @@ struct Registrar {
 
 #define OD_COMMAND(name, help, fn) \
   static ::omnidist::cli::Registrar od_registrar_##name(#name, help, fn)
+/// For command names that are not identifiers (e.g. "ddp-check").
+#define OD_COMMAND_NAMED(ident, name, help, fn) \
+  static ::omnidist::cli::Registrar od_registrar_##ident(name, help, fn)

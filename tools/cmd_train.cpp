@@ -1,4 +1,4 @@
-// omnidist train --config EXP.yaml [key=value ...] [--resume]
+// omnidist train --config EXP.yaml [key=value ...] [--resume] [--nproc N]
 #include <spdlog/spdlog.h>
 
 #include "cli.hpp"
@@ -12,7 +12,9 @@ int run_train(omnidist::cli::Args& a) {
   using namespace omnidist;
   const std::string cfg_path = a.get("config");
   const bool resume = a.flag("resume");
+  const int nproc = a.get_int("nproc", 1);
   a.finish();
+  if (nproc > 1) return cli::relaunch_workers(nproc);
   Config cfg = cfg_path.empty() ? Config::defaults(a.overrides()) : Config::load(cfg_path, a.overrides());
   if (int t = cfg.get<int>("threads"); t > 0) setup_threads(t);
   engine::Trainer trainer(cfg, resume);

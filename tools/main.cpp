@@ -1,4 +1,7 @@
 // omnidist: dispatcher. Sub-commands live in tools/cmd_*.cpp.
+#include <c10/util/Exception.h>
+
+#include <cctype>
 #include <cstdio>
 #include <iostream>
 
@@ -6,12 +9,36 @@
 #include "omnidist/core/error.hpp"
 #include "omnidist/core/logging.hpp"
 #include "omnidist/core/runtime.hpp"
+#include "omnidist/engine/launcher.hpp"
 
 namespace omnidist::cli {
 
 std::map<std::string, Command>& registry() {
   static std::map<std::string, Command> r;
   return r;
+}
+
+std::vector<std::string>& raw_argv() {
+  static std::vector<std::string> v;
+  return v;
+}
+
+int relaunch_workers(int nproc) {
+  engine::LaunchOptions lo;
+  lo.nproc = nproc;
+  lo.argv.push_back(engine::self_exe());
+  const auto& a = raw_argv();
+  for (size_t i = 1; i < a.size(); ++i) {
+    if (a[i] == "--nproc") {
+      ++i;
+      continue;
+    }
+    if (a[i].rfind("--nproc=", 0) == 0) continue;
+    lo.argv.push_back(a[i]);
+  }
+  auto r = engine::launch_local(lo);
+  if (r.exit_code != 0) std::fprintf(stderr, "omnidist: distributed run failed: %s\n", r.reason.c_str());
+  return r.exit_code;
 }
 
 Args::Args(int argc, char** argv, int first) {
@@ -23,6 +50,16 @@ Args::Args(int argc, char** argv, int first) {
     for (auto* b : kBool)
       if (n == b) return true;
     return false;
+  };
+  // key.sub=value: a dotted identifier before the first '='.
+  auto is_override = [](const std::string& a) {
+    auto eq = a.find('=');
+    if (eq == std::string::npos || eq == 0) return false;
+    for (size_t k = 0; k < eq; ++k) {
+      char c = a[k];
+      if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.')) return false;
+    }
+    return std::isalpha(static_cast<unsigned char>(a[0])) != 0;
   };
   for (int i = first; i < argc; ++i) {
     std::string a = argv[i];
@@ -39,7 +76,7 @@ Args::Args(int argc, char** argv, int first) {
       }
       values_[name] = val;
       used_[name] = false;
-    } else if (a.find('=') != std::string::npos && a.find('/') == std::string::npos) {
+    } else if (is_override(a)) {
       overrides_.push_back(a);
     } else {
       positional_.push_back(a);
@@ -102,6 +139,7 @@ int main(int argc, char** argv) {
     usage();
     return argc < 2 ? 1 : 0;
   }
+  for (int i = 0; i < argc; ++i) cli::raw_argv().push_back(argv[i]);
   auto& reg = cli::registry();
   auto it = reg.find(argv[1]);
   if (it == reg.end()) {
@@ -114,6 +152,9 @@ int main(int argc, char** argv) {
     setup_logging(args.get("log-level", "info"));
     setup_threads(args.get_int("threads", 0));
     return it->second.fn(args);
+  } catch (const c10::Error& e) {  // LibTorch errors: the message without the C++ backtrace
+    std::fprintf(stderr, "omnidist %s: error: %s\n", argv[1], e.what_without_backtrace());
+    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "omnidist %s: error: %s\n", argv[1], e.what());
     return 1;

@@ -1,4 +1,5 @@
-# YOLOv7 hyp.scratch.p5 (the defaults of configs/default.yaml, spelled out).
+# YOLOv7 hyp.scratch.p5 as published (for perspective images; the defaults in
+# configs/default.yaml switch off the augmentations that break fisheye geometry).
 hyp:
   lr0: 0.01
   lrf: 0.1
@@ -27,3 +28,4 @@ hyp:
   fliplr: 0.5
   mosaic: 1.0
   loss_ota: 1
+  rotate: 0.0

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "omnidist/core/atomic_file.hpp"
+#include "omnidist/engine/distributed.hpp"
 #include "omnidist/engine/optimizer.hpp"
 #include "omnidist/engine/trainer.hpp"
 
@@ -36,7 +37,11 @@ class ValidationHook : public HookBase {
     const bool last = t.epoch + 1 == t.epochs;
     t.row.clear();
     t.row.emplace_back("epoch", t.epoch);
-    auto mean = t.epoch_steps ? t.epoch_loss_sum / double(t.epoch_steps) : t.epoch_loss_sum;
+    auto mean = t.epoch_steps ? t.epoch_loss_sum / double(t.epoch_steps) : t.epoch_loss_sum.clone();
+    if (t.pg) {
+      t.pg->allreduce_sum(mean);
+      mean /= double(t.dist.world_size);
+    }
     double total = 0;
     for (int k = 0; k < 5; ++k) {
       total += mean[k].item<double>();
@@ -44,7 +49,8 @@ class ValidationHook : public HookBase {
     }
     t.row.emplace_back("train/total", total);
     for (int j = 0; j < 3; ++j) t.row.emplace_back("lr" + std::to_string(j), get_lr(*t.optimizer, j));
-    if ((t.epoch + 1) % every == 0 || last) {
+    if (t.pg && t.cfg.get<bool>("distributed.sync_bn")) average_bn_stats(*t.pg, *t.model);
+    if (((t.epoch + 1) % every == 0 || last) && t.is_main()) {
       t.last_val = t.run_validation();
       t.last_val.values.emplace_back("fitness", t.last_val.fitness);
     }
@@ -74,6 +80,7 @@ class ValidationHook : public HookBase {
 class CsvHook : public HookBase {
  public:
   void after_epoch(Trainer& t) override {
+    if (!t.is_main()) return;
     const std::string path = t.run_dir + "/results.csv";
     std::string text;
     if (fs::exists(path)) text = read_file(path);
@@ -99,6 +106,7 @@ class CheckpointHook : public HookBase {
   explicit CheckpointHook(std::shared_ptr<ValidationHook> v) : val_(std::move(v)) {}
   void after_epoch(Trainer& t) override {
     t.start_epoch = t.epoch + 1;  // what a resume continues with
+    if (!t.is_main()) return;
     t.save_checkpoint(t.run_dir + "/last.ckpt");
     if (val_->improved_) {  // copy + rename: best.ckpt is never half-written
       fs::copy_file(t.run_dir + "/last.ckpt", t.run_dir + "/best.ckpt.tmp", fs::copy_options::overwrite_existing);
@@ -121,6 +129,11 @@ class EarlyStopHook : public HookBase {
     if (patience > 0 && t.epochs_without_improvement >= patience) {
       spdlog::info("early stop: no better fitness for {} epochs (best epoch {})", patience, t.best_epoch + 1);
       t.stop = t.early_stopped = true;
+    }
+    if (t.pg) {  // rank 0 decides (it alone validates); everyone follows
+      auto flag = torch::tensor({t.is_main() && t.stop ? 1.0f : 0.0f});
+      t.pg->allreduce_sum(flag);
+      t.stop = t.early_stopped = flag.item<float>() > 0;
     }
   }
 };

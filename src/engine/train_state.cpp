@@ -6,45 +6,58 @@
 #include <ATen/CPUGeneratorImpl.h>
 #include <spdlog/spdlog.h>
 
-#include "omnidist/core/atomic_file.hpp"
+#include "omnidist/core/error.hpp"
 #include "omnidist/engine/trainer.hpp"
 #include "omnidist/model/checkpoint.hpp"
 
 namespace omnidist::engine {
 
+namespace {
+double scalar(const model::Checkpoint& c, const std::string& key, const std::string& path) {
+  auto it = c.scalars.find(key);
+  if (it == c.scalars.end()) throw InputError(path, 0, "checkpoint lacks trainer state '" + key + "' (not a training checkpoint?)");
+  return it->second;
+}
+}  // namespace
+
 void Trainer::save_checkpoint(const std::string& path) {
-  model::CheckpointData d;
-  d.config_yaml = cfg.dump();
-  d.epoch = start_epoch;
-  d.model = model.ptr();
-  if (ema) d.ema = std::dynamic_pointer_cast<model::YoloImpl>(ema->module());
-  d.optimizer = optimizer.get();
-  d.ints["global_iter"] = global_iter;
-  d.ints["last_opt_step"] = last_opt_step;
-  d.ints["ema_updates"] = ema ? ema->updates() : 0;
-  d.ints["bad_steps"] = bad_steps;
-  d.ints["best_epoch"] = best_epoch;
-  d.ints["epochs_without_improvement"] = epochs_without_improvement;
-  d.doubles["best_fitness"] = best_fitness;
-  d.tensors["rng_cpu"] = at::detail::getDefaultCPUGenerator().get_state();
-  model::save_checkpoint(path, d);
+  model::Checkpoint c;
+  c.model = model::state_dict(*model);
+  if (ema) c.ema = model::state_dict(*ema->module());
+  c.optimizer = model::serialize_optimizer(*optimizer);
+  c.epoch = start_epoch;
+  c.config_yaml = cfg.dump();
+  c.scalars["global_iter"] = static_cast<double>(global_iter);
+  c.scalars["last_opt_step"] = static_cast<double>(last_opt_step);
+  c.scalars["ema_updates"] = ema ? static_cast<double>(ema->updates()) : 0.0;
+  c.scalars["bad_steps"] = bad_steps;
+  c.scalars["best_epoch"] = best_epoch;
+  c.scalars["epochs_without_improvement"] = epochs_without_improvement;
+  c.scalars["best_fitness"] = best_fitness;
+  c.tensors["rng_cpu"] = at::detail::getDefaultCPUGenerator().get_state();
+  model::save_checkpoint(path, c);
 }
 
 void Trainer::load_checkpoint(const std::string& path) {
-  model::CheckpointData d;
-  d.model = model.ptr();
-  if (ema) d.ema = std::dynamic_pointer_cast<model::YoloImpl>(ema->module());
-  d.optimizer = optimizer.get();
-  model::load_checkpoint(path, d);
-  start_epoch = static_cast<int>(d.epoch);
-  global_iter = d.ints.at("global_iter");
-  last_opt_step = d.ints.at("last_opt_step");
-  if (ema) ema->set_updates(d.ints.at("ema_updates"));
-  bad_steps = static_cast<int>(d.ints.at("bad_steps"));
-  best_epoch = static_cast<int>(d.ints.at("best_epoch"));
-  epochs_without_improvement = static_cast<int>(d.ints.at("epochs_without_improvement"));
-  best_fitness = d.doubles.at("best_fitness");
-  if (d.tensors.count("rng_cpu")) at::detail::getDefaultCPUGenerator().set_state(d.tensors.at("rng_cpu"));
+  auto c = model::load_checkpoint(path);
+  model::load_model_state(*model, c, /*use_ema=*/false);  // strict: refuses another architecture
+  if (ema) {
+    if (c.ema.empty()) throw InputError(path, 0, "checkpoint has no EMA state but train.ema is on");
+    model::load_state_dict(*ema->module(), c.ema);
+    ema->set_updates(static_cast<long>(scalar(c, "ema_updates", path)));
+  }
+  if (!c.optimizer.empty()) model::deserialize_optimizer(*optimizer, c.optimizer);
+  start_epoch = static_cast<int>(c.epoch);
+  global_iter = static_cast<long>(scalar(c, "global_iter", path));
+  last_opt_step = static_cast<long>(scalar(c, "last_opt_step", path));
+  bad_steps = static_cast<int>(scalar(c, "bad_steps", path));
+  best_epoch = static_cast<int>(scalar(c, "best_epoch", path));
+  epochs_without_improvement = static_cast<int>(scalar(c, "epochs_without_improvement", path));
+  best_fitness = scalar(c, "best_fitness", path);
+  if (c.tensors.count("rng_cpu")) {
+    auto gen = at::detail::getDefaultCPUGenerator();
+    gen.set_state(c.tensors.at("rng_cpu"));
+  }
 }
 
 }  // namespace omnidist::engine

@@ -43,17 +43,21 @@ torch::Device pick_device(const std::string& want) {
   throw ConfigError("device", "unknown device '" + want + "' (auto|cpu|cuda|cuda:N)");
 }
 
-data::LoaderOptions loader_options(const Config& cfg, bool train, int stride) {
+data::LoaderOptions loader_options(const Config& cfg, bool train, int stride, const DistEnv& dist) {
   data::LoaderOptions o;
   o.imgsz = cfg.get<int>("data.imgsz");
-  o.batch = train ? cfg.get<int>("train.batch") : cfg.get<int>("eval.batch");
+  // train.batch is the global batch; each rank takes its share (as YOLOv7).
+  o.batch = train ? cfg.get<int>("train.batch") / dist.world_size : cfg.get<int>("eval.batch");
+  if (train) {
+    o.rank = dist.rank;
+    o.world_size = dist.world_size;
+  }
   o.workers = cfg.get<int>("data.workers");
   o.prefetch = cfg.get<int>("data.prefetch");
   o.shuffle = train;
   o.seed = cfg.get<uint64_t>("seed");
   o.cache = cfg.get<bool>("data.cache");
-  o.augment = train;
-  o.transforms = data::TransformOptions::from_config(cfg);
+  o.augment = train ? data::TransformOptions::from_config(cfg) : data::TransformOptions::none();
   o.stride = stride;
   o.drop_last = false;
   return o;
@@ -74,21 +78,26 @@ void Trainer::setup(bool resume) {
   const std::string last = run_dir + "/last.ckpt";
   if (resume) {
     if (!fs::exists(last)) throw InputError(last, 0, "--resume: no checkpoint to resume from");
-    Config saved = Config::from_string(read_file(run_dir + "/config.yaml"), run_dir + "/config.yaml");
-    // Only the length of the run may change on resume.
-    auto d = Config::diff(saved, cfg, {"train.epochs", "threads", "log_level", "data.workers", "train.patience"});
-    if (!d.empty()) {
-      std::string keys;
-      for (auto& k : d) keys += (keys.empty() ? "" : ", ") + k;
-      throw ConfigError(d.front(), "--resume: config differs from the run's saved config.yaml in: " + keys);
-    }
   } else if (fs::exists(last)) {
     throw InputError(run_dir, 0, "run folder already holds a checkpoint; pass --resume or choose another name=...");
   }
-  make_dirs(run_dir);
-  add_log_file(run_dir + "/train.log");
+  dist = DistEnv::from_env();
+  if (dist.enabled()) {
+    const int batch = cfg.get<int>("train.batch");
+    if (batch % dist.world_size)
+      throw ConfigError("train.batch", "global batch " + std::to_string(batch) + " is not divisible by the " +
+                                           std::to_string(dist.world_size) + " processes");
+    pg = ProcessGroup::create(dist, cfg.get<std::string>("distributed.backend"),
+                              std::chrono::seconds(cfg.get<int>("distributed.timeout_s")));
+    spdlog::info("rank {}/{} joined ({} backend)", dist.rank, dist.world_size, pg->backend());
+  }
+  if (is_main()) {  // only rank 0 writes the run folder
+    make_dirs(run_dir);
+    add_log_file(run_dir + "/train.log");
+  }
   seed_everything(cfg.get<uint64_t>("seed"));
   device = pick_device(cfg.get<std::string>("device"));
+  if (device.is_cuda() && dist.enabled()) device = torch::Device(torch::kCUDA, dist.local_rank);
 
   const std::string ds_path = cfg.get<std::string>("data.dataset");
   if (ds_path.empty()) throw ConfigError("data.dataset", "no dataset given (data.dataset=path/to/dataset.yaml)");
@@ -101,12 +110,22 @@ void Trainer::setup(bool resume) {
   // Record the resolved values so that eval/detect rebuild the same model.
   cfg.set("model.nc", YAML::Node(nc_));
   cfg.set("model.d_max", YAML::Node(d_max_));
-  if (!resume) write_file_atomic(run_dir + "/config.yaml", cfg.dump());
+  if (resume) {
+    Config saved = Config::from_string(read_file(run_dir + "/config.yaml"), run_dir + "/config.yaml");
+    // Only the length of the run and machine settings may change on resume.
+    auto d = Config::diff(saved, cfg, {"train.epochs", "threads", "log_level", "data.workers", "train.patience"});
+    if (!d.empty()) {
+      std::string keys;
+      for (auto& k : d) keys += (keys.empty() ? "" : ", ") + k;
+      throw ConfigError(d.front(), "--resume: config differs from the run's saved config.yaml in: " + keys);
+    }
+  }
+  if (!resume && is_main()) write_file_atomic(run_dir + "/config.yaml", cfg.dump());
 
   model = model::Yolo(model_options_from_config(cfg, nc_, d_max_));
   const std::string init = cfg.get<std::string>("model.weights");
   if (!init.empty() && !resume) {
-    auto rep = model::load_weights_into(*model, init);
+    auto rep = model::import_weights(*model, init);
     spdlog::info("initialised from {}: {}", init, rep.summary());
   }
   model->to(device);
@@ -114,8 +133,8 @@ void Trainer::setup(bool resume) {
   const int max_stride = static_cast<int>(model->strides().back());
   const int imgsz = cfg.get<int>("data.imgsz");
   if (imgsz % max_stride) throw ConfigError("data.imgsz", "must be a multiple of the largest stride " + std::to_string(max_stride));
-  train_loader = std::make_unique<data::Loader>(train_ds, loader_options(cfg, true, max_stride));
-  val_loader = std::make_unique<data::Loader>(val_ds, loader_options(cfg, false, max_stride));
+  train_loader = std::make_unique<data::Loader>(train_ds, loader_options(cfg, true, max_stride, dist));
+  val_loader = std::make_unique<data::Loader>(val_ds, loader_options(cfg, false, max_stride, dist));
   batches_per_epoch = static_cast<int>(train_loader->batches_per_epoch());
   if (int mi = cfg.get<int>("train.max_iters"); mi > 0) batches_per_epoch = std::min(batches_per_epoch, mi);
 
@@ -154,6 +173,7 @@ void Trainer::setup(bool resume) {
   lo.obj_pw = cfg.get<double>("hyp.obj_pw");
   lo.fl_gamma = cfg.get<double>("hyp.fl_gamma");
   lo.label_smoothing = cfg.get<double>("hyp.label_smoothing");
+  lo.gr = cfg.get<double>("hyp.gr");
   lo.distance = model->num_extras() > 0;
   lo.d_max = d_max_;
   lo.dist_norm = cfg.get<std::string>("model.dist_norm");
@@ -166,6 +186,10 @@ void Trainer::setup(bool resume) {
   if (resume) {
     load_checkpoint(last);
     spdlog::info("resumed {} at epoch {}/{}", last, start_epoch, epochs);
+  }
+  if (pg) {  // every rank starts from rank 0's weights (and EMA)
+    broadcast_module(*pg, *model);
+    if (ema) broadcast_module(*pg, *ema->module());
   }
   spdlog::info("model {}: {} parameters, {} classes, d_max {} m; {} train / {} val images, {} batches/epoch",
                cfg.get<std::string>("model.cfg"), model->num_parameters(), nc_, d_max_, train_ds.size(),
@@ -233,6 +257,7 @@ void Trainer::train_one_epoch() {
     }
     r.total.backward();
     if (global_iter - last_opt_step >= accumulate) {
+      if (pg) average_gradients(*pg, *model);
       if (clip > 0) torch::nn::utils::clip_grad_norm_(model->parameters(), clip);
       optimizer->step();
       optimizer->zero_grad();

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "omnidist/core/config.hpp"
+#include "omnidist/engine/distributed.hpp"
 #include "omnidist/engine/ema.hpp"
 #include "omnidist/engine/hooks.hpp"
 #include "omnidist/engine/schedule.hpp"
@@ -76,6 +77,9 @@ class Trainer {
   double epoch_seconds = 0;
   ValMetrics last_val;
   std::vector<std::pair<std::string, double>> row;  ///< this epoch's results.csv row
+  DistEnv dist;                         ///< rank and world size (1 process: rank 0 of 1)
+  std::shared_ptr<ProcessGroup> pg;     ///< set when world_size > 1
+  bool is_main() const { return dist.rank == 0; }
 
   /// Model used for validation and saving as "best": the EMA when on.
   model::Yolo eval_model();

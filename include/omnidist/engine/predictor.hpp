@@ -1,0 +1,64 @@
+#pragma once
+// Inference on images, folders and videos: letterbox → model → NMS (detect.*
+// settings) → boxes in original pixels → distances from an estimator; writes
+// overlays (box, class, score, metres) and detections.jsonl (the predictions
+// file format, so `omnidist eval --predictions` can score it).
+//
+//   auto lm = load_model_checkpoint("best.ckpt", torch::kCPU, /*fuse=*/true);
+//   Predictor p(lm.model, PredictOptions::from_config(lm.cfg), names);
+//   auto dets = p.predict(cv::imread("x.jpg"));
+//   detect_source(p, "video.mp4", "runs/detect");
+#include <torch/torch.h>
+
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "omnidist/core/config.hpp"
+#include "omnidist/eval/detection.hpp"
+#include "omnidist/eval/distance_estimator.hpp"
+#include "omnidist/model/yolo.hpp"
+
+namespace omnidist::engine {
+
+struct PredictOptions {
+  double conf = 0.25, iou = 0.45;
+  int max_det = 300;
+  int imgsz = 512;
+  bool multi_label = false;
+  /// detect.conf, detect.iou, detect.max_det and data.imgsz.
+  static PredictOptions from_config(const Config& cfg);
+};
+
+class Predictor {
+ public:
+  /// `estimator` (not owned; null = the learned head) fills the distances.
+  Predictor(model::Yolo model, PredictOptions opt, std::vector<std::string> names,
+            torch::Device device = torch::kCPU, eval::DistanceEstimator* estimator = nullptr);
+  /// Detections of one BGR image, in its pixels, by decreasing score.
+  std::vector<eval::Detection> predict(const cv::Mat& bgr);
+  /// The image with boxes and "name score d m" labels drawn.
+  cv::Mat draw(const cv::Mat& bgr, const std::vector<eval::Detection>& dets) const;
+  const std::vector<std::string>& names() const { return names_; }
+
+ private:
+  model::Yolo model_;
+  PredictOptions opt_;
+  std::vector<std::string> names_;
+  torch::Device device_;
+  eval::DistanceEstimator* estimator_;
+};
+
+struct DetectSummary {
+  long frames = 0, detections = 0;
+  double seconds = 0;
+  std::string out_dir, jsonl;
+};
+
+/// `source`: an image file, a folder of images or a video. Writes
+/// `<out>/<stem>.jpg` overlays (videos: `<out>/<stem>.mp4`, frame keys
+/// `<stem>_<frame>` in the JSON lines) and `<out>/detections.jsonl`.
+DetectSummary detect_source(Predictor& p, const std::string& source, const std::string& out_dir,
+                            bool save_overlays = true, bool progress = true);
+
+}  // namespace omnidist::engine

@@ -1,0 +1,58 @@
+#pragma once
+// Latency measurement for `omnidist bench` (and bench/): warm-up runs are
+// excluded, every timed run is kept, the median is the headline figure.
+// Several variants (fused / channels-last) are timed interleaved, round by
+// round, so that load from other processes on a shared machine affects them
+// alike and their ratios stay meaningful.
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <torch/torch.h>
+
+namespace omnidist::model {
+
+struct Timing {
+  std::vector<double> ms;  ///< per timed run
+  double median_ms = 0, mean_ms = 0, min_ms = 0, max_ms = 0;
+  double fps(int batch) const { return median_ms > 0 ? 1000.0 * batch / median_ms : 0.0; }
+};
+
+/// Median/mean/min/max of `ms`.
+Timing summarize(std::vector<double> ms);
+/// Runs `fn` `warmup` times untimed, then `iters` times timed (steady clock).
+Timing time_runs(const std::function<void()>& fn, int warmup, int iters);
+/// "median 12.34 ms (min 12.00, max 13.10, n 10)".
+std::string format_timing(const Timing& t);
+
+struct BenchVariant {
+  bool fuse = false;
+  bool channels_last = false;
+  std::string name() const;
+};
+
+struct BenchOptions {
+  std::string cfg;
+  int nc = 1;
+  bool distance = true;
+  int imgsz = 1024;
+  int batch = 1;
+  int iters = 10;
+  int warmup = 2;
+  std::vector<BenchVariant> variants{BenchVariant{}};
+  /// Post-processing timed with the forward pass (e.g. NMS on out.decoded).
+  std::function<void(const torch::Tensor& decoded)> postprocess;
+};
+
+struct BenchResult {
+  BenchVariant variant;
+  double gflops = 0;  ///< per batch, analytic (Yolo::gflops · batch)
+  Timing forward, forward_post;
+  double gflop_per_s(const Timing& t) const { return t.median_ms > 0 ? gflops / (t.median_ms / 1e3) : 0.0; }
+};
+
+/// Builds one model per variant (same weights), then times them interleaved
+/// under InferenceMode on random input.
+std::vector<BenchResult> run_benchmark(const BenchOptions& o);
+
+}  // namespace omnidist::model

@@ -1,0 +1,89 @@
+#pragma once
+// The one place where LibTorch version differences live (DESIGN.md:
+// Portability). Debian ships 1.13 (CPU); CUDA builds use 2.x. Everything
+// else in the project calls these helpers instead of version-specific APIs.
+#include <torch/torch.h>
+#include <torch/version.h>
+#include <ATen/autocast_mode.h>
+
+#include <array>
+#include <string>
+#include <vector>
+
+#define OD_TORCH_AT_LEAST(major, minor) \
+  (TORCH_VERSION_MAJOR > (major) ||     \
+   (TORCH_VERSION_MAJOR == (major) && TORCH_VERSION_MINOR >= (minor)))
+
+namespace omnidist::model::compat {
+
+/// RAII guard for inference: no autograd, no version counters.
+/// `c10::InferenceMode` exists since 1.9; both 1.13 and 2.x have it.
+using InferenceGuard = c10::InferenceMode;
+
+/// Serialise an IValue (dict of tensors, strings, ints ...) in the zip format
+/// that Python's `torch.load` reads and `torch.save` writes.
+inline std::vector<char> pickle_save(const c10::IValue& v) { return torch::pickle_save(v); }
+inline c10::IValue pickle_load(const std::vector<char>& bytes) { return torch::pickle_load(bytes); }
+
+/// Mixed-precision guard for CUDA (no-op when `enabled` is false). The autocast
+/// entry points were renamed in 2.4 (`set_autocast_enabled(device, bool)`).
+class AutocastGuard {
+ public:
+  explicit AutocastGuard(bool enabled) : enabled_(enabled) {
+    if (!enabled_) return;
+#if OD_TORCH_AT_LEAST(2, 4)
+    prev_ = at::autocast::is_autocast_enabled(at::kCUDA);
+    at::autocast::set_autocast_enabled(at::kCUDA, true);
+#else
+    prev_ = at::autocast::is_enabled();
+    at::autocast::set_enabled(true);
+#endif
+  }
+  ~AutocastGuard() {
+    if (!enabled_) return;
+#if OD_TORCH_AT_LEAST(2, 4)
+    at::autocast::set_autocast_enabled(at::kCUDA, prev_);
+#else
+    at::autocast::set_enabled(prev_);
+#endif
+    at::autocast::clear_cache();
+  }
+  AutocastGuard(const AutocastGuard&) = delete;
+  AutocastGuard& operator=(const AutocastGuard&) = delete;
+
+ private:
+  bool enabled_;
+  bool prev_ = false;
+};
+
+/// Input tensor in channels-last (NHWC) memory format; no-op for non-4-D.
+inline torch::Tensor to_channels_last(const torch::Tensor& t) {
+  return t.dim() == 4 ? t.contiguous(at::MemoryFormat::ChannelsLast) : t;
+}
+
+/// Converts every 4-D parameter and buffer of `m` to channels-last in place
+/// (oneDNN then picks NHWC kernels; 15-25% faster on this CPU).
+inline void module_to_channels_last(torch::nn::Module& m) {
+  torch::NoGradGuard ng;
+  for (auto& p : m.parameters())
+    if (p.dim() == 4) p.set_data(p.data().contiguous(at::MemoryFormat::ChannelsLast));
+  for (auto& b : m.buffers())
+    if (b.dim() == 4) b.set_data(b.data().contiguous(at::MemoryFormat::ChannelsLast));
+}
+
+/// Explicit (h, w) padding of a Conv2d; {0, 0} for the 'valid'/'same' enums.
+/// The padding variant is c10::variant before 2.1 and std::variant after.
+inline std::array<int64_t, 2> conv_padding(const torch::nn::detail::ConvNdOptions<2>& o) {
+#if OD_TORCH_AT_LEAST(2, 1)
+  using std::get_if;
+#else
+  using c10::get_if;
+#endif
+  if (auto* p = get_if<torch::ExpandingArray<2>>(&o.padding())) return {(**p)[0], (**p)[1]};
+  return {0, 0};
+}
+
+/// "1.13.1"-style version string of the LibTorch we were built against.
+inline std::string torch_version() { return TORCH_VERSION; }
+
+}  // namespace omnidist::model::compat

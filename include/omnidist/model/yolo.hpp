@@ -1,0 +1,97 @@
+#pragma once
+// YOLOv7 built from the official YAML schema, with E extra outputs per anchor
+// (distance first) and an optional per-image camera-height head.
+//
+//   Yolo net(YoloOptions("configs/models/yolov7-tiny.yaml").nc(1));
+//   net->eval();
+//   auto out = net->forward(torch::zeros({1, 3, 640, 640}));
+//   // out.decoded: [1, 25200, 5 + 1 + 1]: cx cy w h (px), obj, cls, distance (m)
+#include <torch/torch.h>
+
+#include <string>
+#include <vector>
+
+#include "omnidist/model/detect.hpp"
+#include "omnidist/model/model_spec.hpp"
+
+namespace omnidist::model {
+
+struct YoloOptions {
+  explicit YoloOptions(std::string cfg = "") : cfg_(std::move(cfg)) {}
+  TORCH_ARG(std::string, cfg);          ///< model YAML (path or name under configs/models/)
+  TORCH_ARG(int, nc) = 80;              ///< overrides the YAML's nc
+  TORCH_ARG(bool, distance) = true;     ///< one extra output per anchor
+  TORCH_ARG(bool, camera_height) = false;
+  TORCH_ARG(double, d_max) = 100.0;     ///< metres
+  TORCH_ARG(std::string, dist_norm) = "linear";  ///< "linear" or "log"
+  TORCH_ARG(double, h_max) = 10.0;      ///< metres; height = sigmoid(logit)·h_max
+  TORCH_ARG(int, height_hidden) = 128;  ///< hidden width of the camera-height MLP
+};
+
+struct ModelOutput {
+  std::vector<torch::Tensor> levels;  ///< always: raw logits, level i [B, na, ny, nx, no]
+  torch::Tensor decoded;              ///< eval only: [B, A, no]: cx,cy,w,h px, obj, cls (σ), distance m, other extras (σ)
+  torch::Tensor height_logit;         ///< [B] raw; defined iff camera_height
+  torch::Tensor height_m;             ///< eval only: σ(logit)·h_max
+};
+
+/// y = d/d_max (linear) or log(d+1)/log(d_max+1) (log). `eps` = 1 keeps y(0) = 0.
+double normalize_distance(double d, const YoloOptions& o);
+double denormalize_distance(double y, const YoloOptions& o);
+torch::Tensor normalize_distance(const torch::Tensor& d, const YoloOptions& o);
+torch::Tensor denormalize_distance(const torch::Tensor& y, const YoloOptions& o);
+
+/// One row of the model: what the builder made from a YAML row.
+struct LayerInfo {
+  enum Kind { kConv, kConcat, kMP, kSP, kSPPCSPC, kRepConv, kUpsample, kDetect, kSequential };
+  Kind kind;
+  std::vector<int> from;  ///< absolute indices; -1 = the network input
+  int number = 1;
+  std::string module;     ///< as in the YAML
+  std::string args;       ///< resolved args, for the layer table
+  int64_t c2 = 0;         ///< output channels
+  double stride = 1;      ///< output stride w.r.t. the input image
+};
+
+class YoloImpl : public torch::nn::Cloneable<YoloImpl> {
+ public:
+  explicit YoloImpl(YoloOptions o);
+  void reset() override;
+  ModelOutput forward(torch::Tensor x);
+
+  int nc() const { return options_.nc(); }
+  int num_extras() const { return options_.distance() ? 1 : 0; }
+  int no() const { return 5 + nc() + num_extras(); }
+  std::vector<int64_t> strides() const;
+  torch::Tensor anchors() const;  ///< [nl, na, 2] in pixels
+  int na() const;
+  int nl() const;
+  /// Conv+BN folding, RepConv → rbr_reparam, IDetect implicit → m. Eval use only.
+  void fuse();
+  bool fused() const { return fused_; }
+  const YoloOptions& options() const { return options_; }
+  const ModelSpec& spec() const { return spec_; }
+  const std::vector<LayerInfo>& layers() const { return layers_; }
+  Detect detect() const;
+  std::string summary() const;  ///< layer table (index, from, n, params, module, args)
+  int64_t num_parameters() const;
+  /// Analytic conv FLOPs (2·Cin/g·k²·Cout·Hout·Wout summed) at imgsz×imgsz, in 1e9.
+  double gflops(int imgsz) const;
+  void pretty_print(std::ostream& os) const override;
+
+  torch::nn::ModuleList model{nullptr};          ///< names model.<i>.*, as official
+  torch::nn::Sequential height_head{nullptr};    ///< defined iff camera_height
+
+ private:
+  void build();
+  YoloOptions options_;
+  ModelSpec spec_;
+  std::vector<LayerInfo> layers_;
+  std::vector<bool> save_;
+  int detect_index_ = -1;
+  int height_source_ = -1;  ///< deepest backbone layer
+  bool fused_ = false;
+};
+TORCH_MODULE(Yolo);
+
+}  // namespace omnidist::model

@@ -1,0 +1,230 @@
+#include "omnidist/data/coco.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <filesystem>
+#include <set>
+
+#include "omnidist/core/atomic_file.hpp"
+#include "omnidist/core/error.hpp"
+#include "omnidist/data/dataset.hpp"
+#include "omnidist/data/json.hpp"
+#include "omnidist/data/labels.hpp"
+
+namespace fs = std::filesystem;
+
+namespace omnidist::data {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// Numbers of a JSON array, or empty when it is not an array of numbers.
+std::vector<double> numbers(const Json* j) {
+  std::vector<double> v;
+  if (!j || !j->is_array()) return v;
+  for (const auto& e : j->as_array()) {
+    if (!e.is_number()) return {};
+    v.push_back(e.as_number());
+  }
+  return v;
+}
+
+std::string id_str(const Json& j) {
+  if (j.is_number()) return std::to_string(int64_t(j.as_number()));
+  if (j.is_string()) return j.as_string();
+  return "?";
+}
+
+}  // namespace
+
+cv::Rect2f rotated_box_bounds(float cx, float cy, float w, float h, float angle_deg,
+                              std::vector<cv::Point2f>* corners) {
+  const double a = angle_deg * kPi / 180, c = std::cos(a), s = std::sin(a);
+  std::vector<cv::Point2f> pts;
+  for (auto [dx, dy] : {std::pair{-w / 2., -h / 2.}, {w / 2., -h / 2.}, {w / 2., h / 2.},
+                        {-w / 2., h / 2.}})
+    pts.emplace_back(float(cx + c * dx + s * dy), float(cy - s * dx + c * dy));
+  if (corners) *corners = pts;
+  return polygon_bounds(pts);
+}
+
+CocoSet parse_coco(const std::string& text, const std::string& file, const std::string& image_dir,
+                   const CocoOptions& opt, Diagnostics* diag) {
+  auto report = [&](const std::string& msg) {
+    if (!diag) throw InputError(file, 0, msg);
+    diag->warn(file, 0, msg);
+  };
+  Json root = Json::parse(text, file);
+  if (!root.is_object()) throw InputError(file, 1, "COCO file must hold a JSON object");
+  const Json* images = root.find("images");
+  const Json* anns = root.find("annotations");
+  const Json* cats = root.find("categories");
+  if (!images || !images->is_array()) throw InputError(file, 0, "missing `images` array");
+  if (!anns || !anns->is_array()) throw InputError(file, 0, "missing `annotations` array");
+  if (!cats || !cats->is_array()) throw InputError(file, 0, "missing `categories` array");
+
+  CocoSet set;
+  std::map<int64_t, std::string> cat_names;
+  for (const auto& c : cats->as_array()) {
+    const Json* id = c.find("id");
+    if (!id || !id->is_number()) throw InputError(file, 0, "category without a numeric id");
+    const Json* nm = c.find("name");
+    cat_names[int64_t(id->as_number())] =
+        nm && nm->is_string() ? nm->as_string() : "class" + id_str(*id);
+  }
+  std::map<int64_t, int> cat_index;
+  for (auto& [id, name] : cat_names) {
+    cat_index[id] = int(set.names.size());
+    set.names.push_back(name);
+  }
+
+  std::map<std::string, size_t> by_id;  // image id (as text) -> index
+  for (const auto& im : images->as_array()) {
+    const Json* id = im.find("id");
+    const Json* fn = im.find("file_name");
+    const Json* w = im.find("width");
+    const Json* h = im.find("height");
+    if (!id || !fn || !fn->is_string() || !w || !w->is_number() || !h || !h->is_number()) {
+      report("image entry " + (id ? id_str(*id) : std::string("?")) +
+             " needs id, file_name, width and height");
+      continue;
+    }
+    CocoImage ci;
+    ci.size = cv::Size(int(w->as_number()), int(h->as_number()));
+    ci.sample.path = (fs::path(image_dir) / fn->as_string()).string();
+    ci.sample.stem = fs::path(fn->as_string()).stem().string();
+    if (const Json* ch = im.find("camera_height"); ch && ch->is_number())
+      ci.sample.camera_height = float(ch->as_number());
+    if (const Json* cd = im.find("condition"); cd && cd->is_string())
+      ci.sample.condition = cd->as_string();
+    by_id[id_str(*id)] = set.images.size();
+    set.images.push_back(std::move(ci));
+  }
+
+  std::set<size_t> bad;
+  for (const auto& a : anns->as_array()) {
+    std::string aid = a.find("id") ? id_str(a.at("id")) : "?";
+    auto fail = [&](size_t img, const std::string& msg) {
+      report("annotation " + aid + ": " + msg);
+      if (img != size_t(-1)) bad.insert(img);
+    };
+    const Json* iid = a.find("image_id");
+    auto it = iid ? by_id.find(id_str(*iid)) : by_id.end();
+    if (it == by_id.end()) {
+      fail(size_t(-1), "unknown image_id");
+      continue;
+    }
+    const size_t ii = it->second;
+    if (const Json* crowd = a.find("iscrowd"); crowd && crowd->is_number() && crowd->as_number()) {
+      ++set.skipped_crowd;
+      continue;
+    }
+    const Json* cid = a.find("category_id");
+    if (!cid || !cid->is_number() || !cat_index.count(int64_t(cid->as_number()))) {
+      fail(ii, "unknown category_id");
+      continue;
+    }
+    CocoImage& img = set.images[ii];
+    Object ob;
+    ob.cls = cat_index[int64_t(cid->as_number())];
+    auto rb = numbers(a.find("rotated_box"));
+    auto bb = numbers(a.find("bbox"));
+    if (opt.use_rotated && rb.size() == 5) {
+      std::vector<cv::Point2f> corners;
+      ob.box = rotated_box_bounds(float(rb[0]), float(rb[1]), float(rb[2]), float(rb[3]),
+                                  float(rb[4]), &corners);
+      ob.angle = float(rb[4]);
+      if (opt.keep_polygons) ob.polygon = corners;
+    } else if (bb.size() == 4) {
+      ob.box = cv::Rect2f(float(bb[0]), float(bb[1]), float(bb[2]), float(bb[3]));
+    } else {
+      fail(ii, "needs bbox [x, y, w, h] or rotated_box [cx, cy, w, h, angle]");
+      continue;
+    }
+    if (!(ob.box.width > 0 && ob.box.height > 0)) {
+      fail(ii, "box with zero or negative size");
+      continue;
+    }
+    if (opt.keep_polygons) {
+      if (const Json* seg = a.find("segmentation"); seg && seg->is_array()) {
+        std::vector<cv::Point2f> best;
+        for (const auto& part : seg->as_array()) {
+          auto v = numbers(&part);
+          if (v.size() < 6 || v.size() % 2) continue;
+          std::vector<cv::Point2f> p;
+          for (size_t k = 0; k < v.size(); k += 2) p.emplace_back(float(v[k]), float(v[k + 1]));
+          if (best.empty() || polygon_bounds(p).area() > polygon_bounds(best).area()) best = p;
+        }
+        if (!best.empty()) ob.polygon = best;
+      }
+    }
+    // Clip to the image (rotated corners of edge objects may leave it a bit).
+    const cv::Rect2f frame(0, 0, float(img.size.width), float(img.size.height));
+    const float area = ob.box.area();
+    cv::Rect2f clipped = ob.box & frame;
+    if (clipped.area() < 0.5f * area) {
+      fail(ii, "box mostly outside the image");
+      continue;
+    }
+    ob.box = clipped;
+    for (auto& p : ob.polygon) {
+      p.x = std::clamp(p.x, 0.f, frame.width);
+      p.y = std::clamp(p.y, 0.f, frame.height);
+    }
+    if (const Json* d = a.find(opt.distance_key); d && !d->is_null()) {
+      if (!d->is_number() || (d->as_number() < 0 && d->as_number() != -1)) {
+        fail(ii, "distance '" + opt.distance_key + "' must be a number >= 0 or -1");
+        continue;
+      }
+      ob.distance = float(d->as_number());
+    }
+    img.sample.objects.push_back(std::move(ob));
+  }
+  if (!bad.empty()) {
+    std::vector<CocoImage> kept;
+    for (size_t i = 0; i < set.images.size(); ++i)
+      if (!bad.count(i)) kept.push_back(std::move(set.images[i]));
+    set.images = std::move(kept);
+  }
+  return set;
+}
+
+CocoSet read_coco(const std::string& json_path, const std::string& image_dir,
+                  const CocoOptions& opt, Diagnostics* diag) {
+  return parse_coco(read_file(json_path), json_path, image_dir, opt, diag);
+}
+
+DatasetConfig import_coco(const std::map<std::string, CocoSplit>& splits, const std::string& out,
+                          DatasetConfig base, const CocoOptions& opt, Diagnostics* diag) {
+  OD_CHECK(!splits.empty(), "import_coco: no splits given");
+  base.splits.clear();
+  base.names.clear();
+  DatasetWriter writer(out, base);
+  std::vector<std::string> names;
+  for (const auto& [split, src] : splits) {
+    CocoSet set = read_coco(src.json, src.image_dir, opt, diag);
+    if (names.empty()) names = set.names;
+    OD_CHECK(names == set.names, src.json, ": categories differ from the other splits");
+    auto dir = fs::path(out) / "images" / split;
+    make_dirs(dir.string());
+    size_t n = 0;
+    for (auto& ci : set.images) {
+      if (!fs::exists(ci.sample.path)) {
+        if (!diag) throw InputError(ci.sample.path, 0, "image file missing");
+        diag->warn(ci.sample.path, 0, "image file missing (listed in " + src.json + ")");
+        continue;
+      }
+      auto dst = dir / fs::path(ci.sample.path).filename();
+      fs::copy_file(ci.sample.path, dst, fs::copy_options::overwrite_existing);
+      writer.add_labels(split, ci.sample, ci.size, dst.string());
+      ++n;
+    }
+    spdlog::info("coco import: {} → {} images in split '{}' ({} crowd annotations skipped)",
+                 src.json, n, split, set.skipped_crowd);
+  }
+  writer.set_names(names);
+  return writer.finish();
+}
+
+}  // namespace omnidist::data

@@ -1,0 +1,139 @@
+#include "omnidist/data/dataset_config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <filesystem>
+#include <set>
+
+#include "omnidist/core/atomic_file.hpp"
+#include "omnidist/core/error.hpp"
+
+namespace fs = std::filesystem;
+
+namespace omnidist::data {
+
+std::string DatasetConfig::resolve(const std::string& rel) const {
+  if (rel.empty()) return rel;
+  fs::path p(rel);
+  if (p.is_absolute() || root.empty()) return p.lexically_normal().string();
+  return (fs::path(root) / p).lexically_normal().string();
+}
+
+std::string DatasetConfig::split_path(const std::string& split) const {
+  auto it = splits.find(split);
+  if (it == splits.end() || it->second.empty())
+    throw ConfigError(split, "the dataset has no '" + split + "' split (root " + root + ")");
+  return resolve(it->second);
+}
+
+std::string DatasetConfig::calibration_path() const { return resolve(calibration); }
+
+DatasetConfig parse_dataset_config(const std::string& text, const std::string& root,
+                                   const std::string& file) {
+  YAML::Node y;
+  try {
+    y = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw InputError(file, e.mark.line + 1, std::string("YAML: ") + e.msg);
+  }
+  if (!y.IsMap()) throw InputError(file, 0, "dataset file must be a YAML mapping");
+  auto err = [&](const std::string& key, const std::string& msg) {
+    return ConfigError(key, msg + " (in " + file + ")");
+  };
+  DatasetConfig c;
+  c.root = root;
+  static const std::set<std::string> kKnown = {"path", "names", "nc", "train", "val",
+                                               "test", "d_max", "projection", "calibration",
+                                               "distance", "meta", "info", "download"};
+  try {
+    for (auto kv : y) {
+      auto key = kv.first.as<std::string>();
+      if (!kKnown.count(key)) throw err(key, "unknown key");
+    }
+    if (y["path"] && !y["path"].IsNull()) {
+      fs::path p(y["path"].as<std::string>());
+      c.root = p.is_absolute() ? p.string() : (fs::path(root) / p).lexically_normal().string();
+    }
+    auto names = y["names"];
+    if (!names) throw err("names", "missing (list of class names)");
+    if (names.IsSequence()) {
+      for (auto n : names) c.names.push_back(n.as<std::string>());
+    } else if (names.IsMap()) {  // YOLOv8 style {0: person, 1: car}
+      std::map<int, std::string> m;
+      for (auto kv : names) m[kv.first.as<int>()] = kv.second.as<std::string>();
+      int i = 0;
+      for (auto& [k, v] : m) {
+        if (k != i++) throw err("names", "class ids must be 0..nc-1 without gaps");
+        c.names.push_back(v);
+      }
+    } else {
+      throw err("names", "expected a list of class names");
+    }
+    if (c.names.empty()) throw err("names", "needs at least one class");
+    if (y["nc"] && y["nc"].as<int>() != c.nc())
+      throw err("nc", std::to_string(y["nc"].as<int>()) + " does not match the " +
+                          std::to_string(c.nc()) + " names");
+    for (const char* s : {"train", "val", "test"})
+      if (y[s] && !y[s].IsNull()) c.splits[s] = y[s].as<std::string>();
+    if (c.splits.empty()) throw err("train", "no split given (train/val/test)");
+    if (!y["d_max"]) throw err("d_max", "missing (maximum distance in metres)");
+    c.d_max = y["d_max"].as<float>();
+    if (!(c.d_max > 0)) throw err("d_max", "must be > 0");
+    if (y["projection"]) c.projection = y["projection"].as<std::string>();
+    if (c.projection != "fisheye" && c.projection != "equirect")
+      throw err("projection", "must be fisheye or equirect, got '" + c.projection + "'");
+    if (y["calibration"] && !y["calibration"].IsNull())
+      c.calibration = y["calibration"].as<std::string>();
+    if (y["distance"]) c.distance = y["distance"].as<std::string>();
+    if (c.distance != "ground" && c.distance != "slant")
+      throw err("distance", "must be ground or slant, got '" + c.distance + "'");
+    if (y["meta"] && !y["meta"].IsNull()) c.meta = y["meta"].as<std::string>();
+    if (auto info = y["info"]) {
+      if (!info.IsMap()) throw err("info", "expected a mapping of strings");
+      for (auto kv : info) c.info[kv.first.as<std::string>()] = kv.second.as<std::string>();
+    }
+  } catch (const YAML::Exception& e) {
+    throw InputError(file, e.mark.line + 1, std::string("YAML: ") + e.msg);
+  }
+  return c;
+}
+
+DatasetConfig read_dataset_config(const std::string& path) {
+  fs::path p(path);
+  if (fs::is_directory(p)) p /= "dataset.yaml";
+  if (!fs::exists(p)) throw InputError(p.string(), 0, "dataset file not found");
+  auto root = p.parent_path().string();
+  if (root.empty()) root = ".";
+  return parse_dataset_config(read_file(p.string()), root, p.string());
+}
+
+std::string format_dataset_config(const DatasetConfig& c) {
+  YAML::Emitter e;
+  e << YAML::BeginMap;
+  e << YAML::Key << "names" << YAML::Value << YAML::Flow << c.names;
+  e << YAML::Key << "nc" << YAML::Value << c.nc();
+  for (const char* s : {"train", "val", "test"}) {
+    auto it = c.splits.find(s);
+    if (it != c.splits.end()) e << YAML::Key << s << YAML::Value << it->second;
+  }
+  e << YAML::Key << "d_max" << YAML::Value << c.d_max;
+  e << YAML::Key << "projection" << YAML::Value << c.projection;
+  if (!c.calibration.empty()) e << YAML::Key << "calibration" << YAML::Value << c.calibration;
+  e << YAML::Key << "distance" << YAML::Value << c.distance;
+  e << YAML::Key << "meta" << YAML::Value << c.meta;
+  if (!c.info.empty()) {
+    e << YAML::Key << "info" << YAML::Value << YAML::BeginMap;
+    for (auto& [k, v] : c.info) e << YAML::Key << k << YAML::Value << v;
+    e << YAML::EndMap;
+  }
+  e << YAML::EndMap;
+  return std::string(e.c_str()) + "\n";
+}
+
+void write_dataset_config(const std::string& path, const DatasetConfig& c) {
+  auto parent = fs::path(path).parent_path();
+  if (!parent.empty()) make_dirs(parent.string());
+  write_file_atomic(path, format_dataset_config(c));
+}
+
+}  // namespace omnidist::data

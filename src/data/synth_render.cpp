@@ -1,0 +1,456 @@
+// Ray casting of synthetic fisheye scenes: per supersample a ray through the
+// lens, tested against the objects' primitives and the ground plane.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <Eigen/Geometry>
+#include <opencv2/imgproc.hpp>
+
+#include "omnidist/core/error.hpp"
+#include "omnidist/data/synth.hpp"
+#include "synth_internal.hpp"
+
+namespace omnidist::data {
+namespace {
+using Eigen::Vector3d;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kPi = 3.14159265358979323846;
+
+// ---- procedural textures -------------------------------------------------
+
+inline uint32_t hash2(int32_t x, int32_t y, uint32_t seed) {
+  uint32_t h = seed ^ (uint32_t(x) * 0x8da6b343u) ^ (uint32_t(y) * 0xd8163841u);
+  h ^= h >> 13;
+  h *= 0x5bd1e995u;
+  h ^= h >> 15;
+  return h;
+}
+inline double lattice(int32_t x, int32_t y, uint32_t s) { return (hash2(x, y, s) & 0xffffff) / 16777215.0; }
+
+double value_noise(double x, double y, uint32_t s) {
+  double fx = std::floor(x), fy = std::floor(y);
+  int32_t ix = int32_t(fx), iy = int32_t(fy);
+  double u = x - fx, v = y - fy;
+  u = u * u * (3 - 2 * u);
+  v = v * v * (3 - 2 * v);
+  double a = lattice(ix, iy, s), b = lattice(ix + 1, iy, s), c = lattice(ix, iy + 1, s),
+         d = lattice(ix + 1, iy + 1, s);
+  return a + (b - a) * u + (c - a) * v + (a - b - c + d) * u * v;
+}
+
+// Fractal noise in [-0.5, 0.5] around 0; octaves finer than the ray footprint
+// `fp` (same units as x, y) fade out instead of aliasing.
+double fbm(double x, double y, uint32_t s, int octaves, double fp) {
+  double sum = 0, amp = 0.5, freq = 1;
+  for (int o = 0; o < octaves; ++o) {
+    double q = fp * freq, w = std::clamp(2.0 - 4.0 * q, 0.0, 1.0);
+    if (w <= 0) break;
+    sum += w * amp * (value_noise(x * freq, y * freq, s + 977u * o) - 0.5);
+    amp *= 0.5;
+    freq *= 2;
+  }
+  return sum;
+}
+
+inline cv::Vec3f mix(const cv::Vec3f& a, const cv::Vec3f& b, double t) {
+  float f = float(std::clamp(t, 0.0, 1.0));
+  return a * (1 - f) + b * f;
+}
+inline double smoothstep(double a, double b, double x) {
+  double t = std::clamp((x - a) / (b - a), 0.0, 1.0);
+  return t * t * (3 - 2 * t);
+}
+
+// ---- primitives ------------------------------------------------------------
+
+struct Hit {
+  double t = kInf;
+  Vector3d n{0, 0, -1};
+  int item = -1;  // traceable index
+  int part = -1;
+};
+
+struct Part {
+  SynthShape shape;
+  Vector3d c;  // world centre (cylinder/box: at mid height; sphere: centre)
+  double r2 = 0, r = 0, zt = 0, zb = 0;  // world z of top / bottom (zt < zb)
+  double cy = 1, sy = 0, hl = 0, hw = 0, hh = 0;
+  cv::Vec3f rgb;
+};
+
+struct Item {
+  int label = -1;  // scene object index, -1 for props
+  Vector3d bc;     // bounding sphere centre (world)
+  double br2 = 0, bc2 = 0;
+  std::vector<Part> parts;
+  Eigen::Vector2d ground_c;  // ground centre, for the contact shadow
+  double ground_r = 0, top = 0;
+  int px0 = 0, py0 = 0, px1 = -1, py1 = -1;  // pixels its rays can come from
+};
+
+// Conservative pixel box of an item: its bounding sphere's cone of directions,
+// 48 cone-boundary rays projected through the lens, plus a margin. Returns
+// false when the cone cannot be projected (then every pixel is tested).
+bool cull_box(const geometry::Camera& cam, Item& it) {
+  double dist = it.bc.norm(), rho = std::sqrt(it.br2);
+  if (dist <= rho * 1.0001) return false;
+  Vector3d c = cam.rotation().transpose() * (it.bc / dist);
+  double alpha = std::asin(rho / dist);
+  Vector3d e1 = c.unitOrthogonal(), e2 = c.cross(e1);
+  double x0 = kInf, y0 = kInf, x1 = -kInf, y1 = -kInf;
+  auto add = [&](const Vector3d& d) {
+    auto p = cam.ray_camera_to_pixel(d);
+    if (!p) return false;
+    x0 = std::min(x0, p->x()), y0 = std::min(y0, p->y());
+    x1 = std::max(x1, p->x()), y1 = std::max(y1, p->y());
+    return true;
+  };
+  for (int k = 0; k < 48; ++k) {
+    double b = 2 * kPi * k / 48;
+    if (!add(std::cos(alpha) * c + std::sin(alpha) * (std::cos(b) * e1 + std::sin(b) * e2))) return false;
+  }
+  if (std::acos(std::clamp(c.z(), -1.0, 1.0)) <= alpha) {  // cone holds the optical axis
+    x0 = std::min(x0, cam.cx()), y0 = std::min(y0, cam.cy());
+    x1 = std::max(x1, cam.cx()), y1 = std::max(y1, cam.cy());
+  }
+  double m = 2.0 + 0.02 * std::max(x1 - x0, y1 - y0);  // sagitta between samples
+  it.px0 = int(std::floor(x0 - m)), it.py0 = int(std::floor(y0 - m));
+  it.px1 = int(std::ceil(x1 + m)), it.py1 = int(std::ceil(y1 + m));
+  return true;
+}
+
+Part make_part(const SynthPart& p, double h) {
+  Part q;
+  q.shape = p.shape;
+  q.rgb = p.rgb;
+  q.r = p.radius;
+  q.r2 = p.radius * p.radius;
+  if (p.shape == SynthShape::Sphere) {
+    q.c = Vector3d(p.centre.x(), p.centre.y(), h - p.z0);
+  } else {
+    q.zt = h - p.z1;
+    q.zb = h - p.z0;
+    q.c = Vector3d(p.centre.x(), p.centre.y(), 0.5 * (q.zt + q.zb));
+    q.cy = std::cos(p.yaw);
+    q.sy = std::sin(p.yaw);
+    q.hl = p.half_length;
+    q.hw = p.half_width;
+    q.hh = 0.5 * (q.zb - q.zt);
+  }
+  return q;
+}
+
+Item make_item(const std::vector<SynthPart>& parts, int label, double h) {
+  Item it;
+  it.label = label;
+  Eigen::Vector2d c(0, 0);
+  for (auto& p : parts) c += p.centre;
+  c /= double(parts.size());
+  double rb = 0, top = 0;
+  for (auto& p : parts) {
+    it.parts.push_back(make_part(p, h));
+    double e = p.shape == SynthShape::Box ? std::hypot(p.half_length, p.half_width) : p.radius;
+    rb = std::max(rb, (p.centre - c).norm() + e);
+    top = std::max(top, p.shape == SynthShape::Sphere ? p.z0 + p.radius : p.z1);
+  }
+  it.bc = Vector3d(c.x(), c.y(), h - 0.5 * top);
+  it.br2 = rb * rb + 0.25 * top * top + 1e-6;
+  it.bc2 = it.bc.squaredNorm();
+  it.ground_c = c;
+  it.ground_r = rb;
+  it.top = top;
+  return it;
+}
+
+// Each returns the entry distance along d (from the origin) and the normal.
+bool hit_cylinder(const Part& p, const Vector3d& d, double& t, Vector3d& n) {
+  double a = d.x() * d.x() + d.y() * d.y();
+  double best = kInf;
+  if (a > 1e-14) {
+    double b = d.x() * p.c.x() + d.y() * p.c.y();
+    double c = p.c.x() * p.c.x() + p.c.y() * p.c.y() - p.r2;
+    double disc = b * b - a * c;
+    if (disc < 0) return false;
+    double t0 = (b - std::sqrt(disc)) / a;
+    double z = t0 * d.z();
+    if (t0 > 0 && z >= p.zt && z <= p.zb) {
+      best = t0;
+      n = Vector3d((t0 * d.x() - p.c.x()) / p.r, (t0 * d.y() - p.c.y()) / p.r, 0);
+    }
+  }
+  if (best == kInf && d.z() != 0) {  // top cap
+    double tc = p.zt / d.z();
+    double x = tc * d.x() - p.c.x(), y = tc * d.y() - p.c.y();
+    if (tc > 0 && x * x + y * y <= p.r2) {
+      best = tc;
+      n = Vector3d(0, 0, -1);
+    }
+  }
+  if (best == kInf) return false;
+  t = best;
+  return true;
+}
+
+bool hit_sphere(const Part& p, const Vector3d& d, double& t, Vector3d& n) {
+  double b = d.dot(p.c), c = p.c.squaredNorm() - p.r2, disc = b * b - c;
+  if (disc < 0) return false;
+  double t0 = b - std::sqrt(disc);
+  if (t0 <= 0) return false;
+  t = t0;
+  n = (t0 * d - p.c) / p.r;
+  return true;
+}
+
+bool hit_box(const Part& p, const Vector3d& d, double& t, Vector3d& n) {
+  // Ray origin (the camera) and direction in the box frame.
+  Vector3d o(-p.c.x(), -p.c.y(), -p.c.z());
+  double ox = p.cy * o.x() + p.sy * o.y(), oy = -p.sy * o.x() + p.cy * o.y(), oz = o.z();
+  double dx = p.cy * d.x() + p.sy * d.y(), dy = -p.sy * d.x() + p.cy * d.y(), dz = d.z();
+  double lo = 0, hi = kInf;
+  int axis = -1;
+  double sign = 0;
+  const double e[3] = {p.hl, p.hw, p.hh}, oo[3] = {ox, oy, oz}, dd[3] = {dx, dy, dz};
+  for (int k = 0; k < 3; ++k) {
+    if (std::abs(dd[k]) < 1e-15) {
+      if (std::abs(oo[k]) > e[k]) return false;
+      continue;
+    }
+    double t1 = (-e[k] - oo[k]) / dd[k], t2 = (e[k] - oo[k]) / dd[k];
+    double s = -1;
+    if (t1 > t2) std::swap(t1, t2), s = 1;
+    if (t1 > lo) lo = t1, axis = k, sign = s;
+    hi = std::min(hi, t2);
+    if (lo > hi) return false;
+  }
+  if (axis < 0) return false;  // camera inside the box
+  t = lo;
+  Vector3d ln(0, 0, 0);
+  ln[axis] = sign;
+  n = Vector3d(p.cy * ln.x() - p.sy * ln.y(), p.sy * ln.x() + p.cy * ln.y(), ln.z());
+  return true;
+}
+
+Hit trace(const std::vector<Item>& items, const int* active, int n_active, const Vector3d& d) {
+  Hit h;
+  for (int a = 0; a < n_active; ++a) {
+    const int i = active[a];
+    const Item& it = items[i];
+    double b = d.dot(it.bc), c = it.bc2 - it.br2;
+    if (c > 0 && (b < 0 || b * b < c)) continue;  // misses the bounding sphere
+    for (size_t k = 0; k < it.parts.size(); ++k) {
+      const Part& p = it.parts[k];
+      double t;
+      Vector3d n;
+      bool ok = p.shape == SynthShape::Cylinder ? hit_cylinder(p, d, t, n)
+                : p.shape == SynthShape::Sphere ? hit_sphere(p, d, t, n)
+                                                : hit_box(p, d, t, n);
+      if (ok && t < h.t) {
+        h.t = t;
+        h.n = n;
+        h.item = i;
+        h.part = int(k);
+      }
+    }
+  }
+  return h;
+}
+
+// ---- shading -------------------------------------------------------------------
+
+struct Shader {
+  const SynthScene& s;
+  uint32_t seed;
+  cv::Vec3f horizon, zenith, sun_rgb{1.0f, 0.96f, 0.88f};
+  double ambient = 0.42;
+
+  cv::Vec3f sky(const Vector3d& d) const {
+    double up = std::max(0.0, -d.z());
+    cv::Vec3f c = mix(horizon, zenith, std::sqrt(up));
+    double sd = std::max(0.0, d.dot(s.sun));
+    double s4 = sd * sd * sd * sd, s12 = s4 * s4 * s4;
+    double disc = sd > 0.98 ? std::pow(sd, 400) : 0.0;  // 0.98^400 < 1e-3
+    return c + sun_rgb * float(0.6 * disc + 0.15 * s12);
+  }
+
+  double shadow(const std::vector<Item>& items, double x, double y) const {
+    // Soft blob shadow stretched away from the sun.
+    double light = 1.0;
+    double k = 1.0 / std::max(0.2, -s.sun.z());
+    for (auto& it : items) {
+      double ex = -s.sun.x() * k * 0.5 * it.top, ey = -s.sun.y() * k * 0.5 * it.top;
+      double px = x - it.ground_c.x(), py = y - it.ground_c.y();
+      double len2 = ex * ex + ey * ey;
+      double qx = px - 0.5 * ex, qy = py - 0.5 * ey, reach = 0.5 * std::sqrt(len2) + 1.2 * it.ground_r;
+      if (qx * qx + qy * qy > reach * reach) continue;
+      double u = len2 > 0 ? std::clamp((px * ex + py * ey) / len2, 0.0, 1.0) : 0.0;
+      double dist = std::hypot(px - u * ex, py - u * ey);
+      double r = it.ground_r;
+      if (dist < 1.2 * r) light *= 1 - 0.55 * (1 - smoothstep(0.5 * r, 1.2 * r, dist));
+    }
+    return light;
+  }
+
+  cv::Vec3f ground(const std::vector<Item>& items, const Vector3d& d, double t, double fp) const {
+    double x = t * d.x(), y = t * d.y();
+    double dist = std::hypot(x, y);
+    cv::Vec3f c;
+    auto grass = [&]() {
+      double n1 = fbm(x / 3, y / 3, seed, 3, fp / 3), n2 = fbm(x * 6, y * 6, seed + 11, 3, fp * 6);
+      cv::Vec3f g = mix({0.20f, 0.36f, 0.11f}, {0.36f, 0.50f, 0.17f}, 0.5 + 1.6 * n1);
+      double dirt = smoothstep(0.12, 0.25, fbm(x / 9, y / 9, seed + 5, 2, fp / 9));
+      g = mix(g, {0.42f, 0.35f, 0.22f}, 0.8 * dirt);
+      return g * float(1 + 0.6 * n2);
+    };
+    auto asphalt = [&](float base) {
+      double n1 = fbm(x / 2, y / 2, seed + 21, 3, fp / 2), n2 = fbm(x * 25, y * 25, seed + 23, 2, fp * 25);
+      float v = float(base * (1 + 0.35 * n1 + 0.5 * n2));
+      return cv::Vec3f(v, v, v * 1.03f);
+    };
+    switch (s.ground) {
+      case SynthGround::Grass: c = grass(); break;
+      case SynthGround::Asphalt: c = asphalt(0.36f); break;
+      case SynthGround::Road: {
+        // Two lanes centred at y = 0 and y = 3.5, sidewalks, then grass.
+        if (y > -1.75 && y < 5.25) {
+          c = asphalt(0.30f);
+          double w = 0.07 + 0.5 * fp;  // widen thin markings with the footprint
+          bool edge = std::abs(y + 1.6) < w || std::abs(y - 5.1) < w;
+          bool centre = std::abs(y - 1.75) < w && std::fmod(std::abs(x), 6.0) < 3.0;
+          if (edge || centre) c = mix(c, {0.85f, 0.85f, 0.82f}, 0.14 / (2 * w) + 0.3);
+        } else if (y > -4.0 && y < 7.5) {
+          c = asphalt(0.55f);
+          double gx = std::abs(std::remainder(x, 0.5)), gy = std::abs(std::remainder(y, 0.5));
+          if (fp < 0.05 && (gx < 0.015 || gy < 0.015)) c *= 0.8f;
+        } else {
+          c = grass();
+        }
+        break;
+      }
+      case SynthGround::Water: {
+        double w = fbm(x / 7 + 0.3 * y / 7, y / 3, seed + 31, 4, fp / 3);
+        cv::Vec3f water = mix({0.05f, 0.16f, 0.23f}, {0.10f, 0.26f, 0.33f}, 0.5 + 2 * w);
+        double cosi = std::max(0.0, d.z());
+        double m = 1 - cosi, fres = 0.02 + 0.98 * m * m * m * m * m;
+        Vector3d refl(d.x(), d.y(), -d.z());
+        cv::Vec3f lit_water = water * float(ambient + (1 - ambient) * -s.sun.z());
+        cv::Vec3f cw = mix(lit_water, sky(refl), fres) * float(0.7 + 0.3 * shadow(items, x, y));
+        return mix(cw, horizon, 1 - std::exp(-dist / s.haze_m));
+      }
+    }
+    double lit = ambient + (1 - ambient) * (-s.sun.z()) * shadow(items, x, y);
+    c *= float(lit);
+    return mix(c, horizon, 1 - std::exp(-dist / s.haze_m));
+  }
+
+  cv::Vec3f object(const Part& p, const Vector3d& n) const {
+    double lambert = std::max(0.0, n.dot(s.sun));
+    double l2 = lambert * lambert, l8 = l2 * l2 * l2 * l2;
+    return p.rgb * float(ambient + (1 - ambient) * lambert) + sun_rgb * float(0.08 * l8);
+  }
+};
+
+}  // namespace
+
+SynthRendered render_synth_scene(const SynthScene& s, int ss, bool keep_masks, int min_samples) {
+  OD_CHECK(ss >= 1 && ss <= 8, "synth: supersample must be in 1..8, got ", ss);
+  const geometry::Camera& cam = s.camera;
+  const int W = cam.width(), H = cam.height();
+  const double h = cam.pose().height;
+  const Eigen::Matrix3d R = cam.rotation();
+  const double cx = cam.cx(), cy = cam.cy();
+
+  std::vector<Item> items;
+  for (size_t k = 0; k < s.objects.size(); ++k) items.push_back(make_item(s.objects[k].parts, int(k), h));
+  if (!s.props.empty()) items.push_back(make_item(s.props, -1, h));
+  for (auto& it : items)
+    if (!cull_box(cam, it)) it.px0 = 0, it.py0 = 0, it.px1 = cam.width(), it.py1 = cam.height();
+
+  // θ(r) look-up: sinθ/r and cosθ every 1/8 px (linear interpolation error
+  // ~1e-6 rad, far below a pixel; tested against Camera::world_to_pixel).
+  const geometry::Lens& lens = cam.lens();
+  const double theta_fov = std::min(0.5 * s.fov_deg * kPi / 180, lens.max_theta());
+  const double r_fov = lens.radius(theta_fov);
+  const double step = 0.125;
+  const int nlut = int(r_fov / step) + 3;
+  std::vector<double> lut_s(nlut), lut_c(nlut), lut_fp(nlut);
+  for (int i = 0; i < nlut; ++i) {
+    double r = std::min(i * step, lens.max_radius());
+    double t = lens.theta(r);
+    lut_s[i] = r > 0 ? std::sin(t) / r : 1.0 / lens.dradius(0.0);
+    lut_c[i] = std::cos(t);
+    lut_fp[i] = 1.0 / lens.dradius(t);  // radians per pixel (radial)
+  }
+
+  Shader sh{s, uint32_t(s.texture_seed), {}, {}};
+  sh.horizon = cv::Vec3f(0.78f, 0.83f, 0.88f);
+  sh.zenith = cv::Vec3f(0.30f, 0.50f, 0.82f);
+
+  const int SW = W * ss, SH = H * ss;
+  cv::Mat1s ids(SH, SW, int16_t(-1));
+  cv::Mat3f acc(H, W, cv::Vec3f(0, 0, 0));
+  const double inv = 1.0 / ss;
+  std::vector<int> row_items, active;
+  for (int j = 0; j < H; ++j) {
+    row_items.clear();
+    for (int k = 0; k < int(items.size()); ++k)
+      if (j >= items[k].py0 && j <= items[k].py1) row_items.push_back(k);
+    for (int i = 0; i < W; ++i) {
+      active.clear();
+      for (int k : row_items)
+        if (i >= items[k].px0 && i <= items[k].px1) active.push_back(k);
+      cv::Vec3f sum(0, 0, 0);
+      bool have_ground = false;
+      cv::Vec3f ground_rgb;
+      for (int b = 0; b < ss; ++b)
+        for (int a = 0; a < ss; ++a) {
+          double dx = i + (a + 0.5) * inv - cx, dy = j + (b + 0.5) * inv - cy;
+          double r = std::sqrt(dx * dx + dy * dy);
+          if (r > r_fov) continue;  // outside the image circle: black
+          double fi = r / step;
+          int k = std::min(int(fi), nlut - 2);
+          double w = fi - k;
+          double sc = lut_s[k] + w * (lut_s[k + 1] - lut_s[k]);
+          double cz = lut_c[k] + w * (lut_c[k + 1] - lut_c[k]);
+          Vector3d d = R * Vector3d(dx * sc, dy * sc, cz);
+          Hit hit = trace(items, active.data(), int(active.size()), d);
+          double tg = d.z() > 1e-9 ? h / d.z() : kInf;
+          if (hit.t < tg) {
+            const Item& it = items[hit.item];
+            sum += sh.object(it.parts[hit.part], hit.n);
+            if (it.label >= 0) ids(j * ss + b, i * ss + a) = int16_t(it.label);
+          } else if (tg < 5e4) {
+            if (!have_ground) {  // texture once per pixel; geometry per sample
+              double fp = tg * (lut_fp[k] / ss) / std::max(d.z(), 0.05);
+              ground_rgb = sh.ground(items, d, tg, fp);
+              have_ground = true;
+            }
+            sum += ground_rgb;
+          } else {
+            sum += sh.sky(d);
+          }
+        }
+      acc(j, i) = sum * float(inv * inv);
+    }
+  }
+
+  SynthRendered out;
+  // Gentle vignetting and sensor noise (hash-based, deterministic).
+  out.image.create(H, W, CV_8UC3);
+  for (int j = 0; j < H; ++j)
+    for (int i = 0; i < W; ++i) {
+      double ux = i + 0.5 - cx, uy = j + 0.5 - cy;
+      double r2 = std::min((ux * ux + uy * uy) / (r_fov * r_fov), 1.0);
+      float vig = float(1 - 0.25 * r2 * r2);
+      cv::Vec3f c = acc(j, i) * vig;
+      cv::Vec3b& o = out.image.at<cv::Vec3b>(j, i);
+      for (int ch = 0; ch < 3; ++ch) {
+        double noise = ((hash2(i, j * 3 + ch, uint32_t(s.texture_seed >> 32)) & 0xffff) / 65535.0 - 0.5) * 4.0;
+        o[2 - ch] = cv::saturate_cast<uint8_t>(c[ch] * 255.0 + noise);  // RGB -> BGR
+      }
+    }
+
+  out.objects = synth_detail::extract_silhouettes(s, ids, ss, keep_masks, min_samples);
+  return out;
+}
+
+}  // namespace omnidist::data

@@ -1,0 +1,233 @@
+#include "omnidist/engine/evaluator.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "omnidist/core/error.hpp"
+#include "omnidist/core/progress.hpp"
+#include "omnidist/data/labels.hpp"
+#include "omnidist/data/loader.hpp"
+#include "omnidist/eval/nms.hpp"
+#include "omnidist/model/checkpoint.hpp"
+#include "omnidist/model/torch_compat.hpp"
+
+namespace omnidist::engine {
+
+EvalOptions EvalOptions::from_config(const Config& cfg) {
+  EvalOptions o;
+  o.conf = cfg.get<double>("eval.conf");
+  o.iou = cfg.get<double>("eval.iou");
+  o.max_det = cfg.get<int>("eval.max_det");
+  o.multi_label = cfg.get<bool>("eval.multi_label");
+  o.match_iou = cfg.get<double>("eval.match_iou");
+  o.distance_bins = cfg.get<std::vector<double>>("eval.distance_bins", {});
+  o.shift_pp = cfg.get<double>("eval.shift_pp");
+  o.group_by = cfg.get<std::string>("eval.group_by");
+  o.distance = cfg.get<std::string>("eval.distance");
+  o.batch = cfg.get<int>("eval.batch");
+  o.imgsz = cfg.get<int>("data.imgsz");
+  o.workers = cfg.get<int>("data.workers");
+  if (!(o.conf >= 0 && o.conf < 1)) throw ConfigError("eval.conf", "must be in [0, 1)");
+  if (!(o.iou > 0 && o.iou <= 1)) throw ConfigError("eval.iou", "must be in (0, 1]");
+  if (o.max_det < 1) throw ConfigError("eval.max_det", "must be >= 1");
+  if (!(o.match_iou >= 0 && o.match_iou < 1)) throw ConfigError("eval.match_iou", "must be in [0, 1)");
+  if (o.batch < 1) throw ConfigError("eval.batch", "must be >= 1");
+  if (!o.group_by.empty() && o.group_by != "condition")
+    throw ConfigError("eval.group_by", "can group by `condition` (the meta column) only, not '" + o.group_by + "'");
+  if (o.distance != "learned" && o.distance != "geometric" && o.distance != "depth-model")
+    throw ConfigError("eval.distance", "must be learned, geometric or depth-model, not '" + o.distance + "'");
+  return o;
+}
+
+eval::MetricsOptions metrics_options(const EvalOptions& o, const data::DatasetConfig& ds, double d_max) {
+  eval::MetricsOptions m;
+  m.names = ds.names;
+  m.match_iou = o.match_iou;
+  std::vector<double> bins = o.distance_bins;
+  if (bins.empty()) {
+    auto it = ds.info.find("preset");
+    if (it != ds.info.end()) bins = eval::paper_distance_bins(it->second);
+  }
+  m.distance_bins = eval::resolve_distance_bins(bins, d_max);
+  m.grouped = !o.group_by.empty();
+  return m;
+}
+
+data::Json settings_json(const EvalOptions& o) {
+  data::Json::Object s;
+  s["conf"] = data::Json(o.conf);
+  s["nms_iou"] = data::Json(o.iou);
+  s["max_det"] = data::Json(o.max_det);
+  s["multi_label"] = data::Json(o.multi_label);
+  s["shift_pp"] = data::Json(o.shift_pp);
+  s["group_by"] = data::Json(o.group_by);
+  s["distance"] = data::Json(o.distance);
+  s["imgsz"] = data::Json(o.imgsz);
+  return s;
+}
+
+std::string group_of(const std::string& group_by, const std::string& condition) {
+  return group_by.empty() ? std::string() : condition;
+}
+
+torch::Device device_from_string(const std::string& want) {
+  if (want == "cpu") return torch::kCPU;
+  if (want == "auto") return torch::cuda::is_available() ? torch::Device(torch::kCUDA) : torch::Device(torch::kCPU);
+  if (want.rfind("cuda", 0) == 0) {
+    if (!torch::cuda::is_available()) throw ConfigError("device", "CUDA requested but this LibTorch/machine has none");
+    return torch::Device(want);
+  }
+  throw ConfigError("device", "unknown device '" + want + "' (auto|cpu|cuda|cuda:N)");
+}
+
+LoadedModel load_model_checkpoint(const std::string& path, torch::Device device, bool fuse,
+                                  const std::vector<std::string>& overrides) {
+  const model::Checkpoint c = model::load_checkpoint(path);
+  if (c.config_yaml.empty()) throw InputError(path, 0, "checkpoint holds no config (not an omnidist training checkpoint)");
+  LoadedModel lm;
+  // Defaults first, so that a checkpoint written before a new option existed still loads.
+  lm.cfg = Config(merge_yaml(Config::defaults().root(), Config::from_string(c.config_yaml, path).root()));
+  for (const auto& o : overrides) lm.cfg.apply_override(o);
+  lm.nc = lm.cfg.get<int>("model.nc");
+  lm.d_max = lm.cfg.get<double>("model.d_max");
+  if (lm.nc <= 0 || !(lm.d_max > 0))
+    throw InputError(path, 0, "checkpoint config lacks the resolved model.nc / model.d_max");
+  lm.model = model::Yolo(model_options_from_config(lm.cfg, lm.nc, lm.d_max));
+  model::load_model_state(*lm.model, c, /*use_ema=*/!c.ema.empty());
+  lm.model->eval();
+  if (fuse) lm.model->fuse();
+  lm.model->to(device);
+  model::compat::module_to_channels_last(*lm.model);  // inputs go in channels-last too (DESIGN.md)
+  return lm;
+}
+
+std::vector<eval::Detection> detections_from_nms(const torch::Tensor& dets_in, const data::LetterboxInfo& lb) {
+  std::vector<eval::Detection> out;
+  if (!dets_in.defined() || dets_in.numel() == 0) return out;
+  const auto dets = dets_in.to(torch::kCPU, torch::kFloat32).contiguous();
+  OD_CHECK(dets.dim() == 2 && dets.size(1) >= 6, "detections_from_nms: expected [n, 6 + E], got ", dets.sizes());
+  const auto a = dets.accessor<float, 2>();
+  const float W = static_cast<float>(lb.original.width), H = static_cast<float>(lb.original.height);
+  out.reserve(dets.size(0));
+  for (int64_t i = 0; i < dets.size(0); ++i) {
+    const cv::Point2f p1 = lb.backward(cv::Point2f(a[i][0], a[i][1]));
+    const cv::Point2f p2 = lb.backward(cv::Point2f(a[i][2], a[i][3]));
+    eval::Detection d;
+    d.x1 = std::clamp(p1.x, 0.f, W), d.y1 = std::clamp(p1.y, 0.f, H);
+    d.x2 = std::clamp(p2.x, 0.f, W), d.y2 = std::clamp(p2.y, 0.f, H);
+    d.score = a[i][4];
+    d.cls = static_cast<int>(a[i][5]);
+    d.distance = dets.size(1) > 6 ? a[i][6] : -1.0f;
+    out.push_back(d);
+  }
+  return out;
+}
+
+torch::Tensor shift_images_x(const torch::Tensor& images, double dx) {
+  if (dx == 0) return images;
+  const int64_t W = images.size(-1);
+  auto shift_int = [&](int64_t k) {
+    auto out = torch::full_like(images, 114.0 / 255.0);
+    if (std::llabs(k) >= W) return out;
+    if (k >= 0)
+      out.narrow(-1, k, W - k).copy_(images.narrow(-1, 0, W - k));
+    else
+      out.narrow(-1, 0, W + k).copy_(images.narrow(-1, -k, W + k));
+    return out;
+  };
+  const double fl = std::floor(dx);
+  const double f = dx - fl;
+  auto a = shift_int(static_cast<int64_t>(fl));
+  if (f < 1e-9) return a;
+  return a * (1 - f) + shift_int(static_cast<int64_t>(fl) + 1) * f;
+}
+
+cv::Mat shift_image_x(const cv::Mat& bgr, double dx) {
+  if (dx == 0) return bgr;
+  cv::Mat out;
+  const cv::Matx23d M(1, 0, dx, 0, 1, 0);
+  cv::warpAffine(bgr, out, M, bgr.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(114, 114, 114));
+  return out;
+}
+
+Evaluator::Evaluator(model::Yolo model, EvalOptions opt, torch::Device device)
+    : model_(std::move(model)), opt_(std::move(opt)), device_(device) {}
+
+eval::MetricsReport Evaluator::run(const data::Dataset& ds, eval::DistanceEstimator* estimator) {
+  data::LoaderOptions lo;
+  lo.imgsz = opt_.imgsz;
+  lo.stride = static_cast<int>(model_->strides().back());
+  lo.batch = opt_.batch;
+  lo.workers = opt_.workers;
+  lo.shuffle = false;
+  lo.augment = data::TransformOptions::none();
+  data::Loader loader(ds, lo);
+  return run(loader, estimator);
+}
+
+eval::MetricsReport Evaluator::run(data::Loader& loader, eval::DistanceEstimator* estimator, const BatchHook& hook) {
+  const auto& ds = loader.dataset();
+  const int nc = model_->nc();
+  OD_CHECK(ds.config().nc() == nc, "model has ", nc, " classes but dataset ", ds.config().root, " has ",
+           ds.config().nc());
+  const double d_max = ds.config().d_max > 0 ? ds.config().d_max : model_->options().d_max();
+  eval::MetricsEvaluator ev(metrics_options(opt_, ds.config(), d_max));
+  const auto nms_opt = eval::NmsOptions()
+                           .conf_thres(opt_.conf)
+                           .iou_thres(opt_.iou)
+                           .multi_label(opt_.multi_label)
+                           .max_det(opt_.max_det);
+  const bool was_training = model_->is_training();
+  model_->eval();
+  torch::NoGradGuard no_grad;
+  data::Diagnostics diag;
+  std::unique_ptr<ProgressBar> bar;
+  if (opt_.progress) bar = std::make_unique<ProgressBar>("eval " + ds.split(), loader.batches_per_epoch(), "batch");
+  loader.start_epoch(0);
+  while (auto b = loader.next()) {
+    torch::Tensor images = b->images;
+    if (opt_.shift_pp != 0) {
+      std::vector<torch::Tensor> shifted;
+      for (int64_t i = 0; i < b->size(); ++i)
+        shifted.push_back(shift_images_x(images[i], opt_.shift_pp * b->info[i].letterbox.scale_x));
+      images = torch::stack(shifted);
+    }
+    auto out = model_->forward(model::compat::to_channels_last(images.to(device_)));
+    if (hook) hook(*b, out);
+    const auto nms = eval::non_max_suppression(out.decoded, nc, nms_opt);
+    for (int64_t i = 0; i < b->size(); ++i) {
+      const auto& info = b->info[i];
+      OD_CHECK(!info.augmented, "evaluation loader must not augment (image ", info.path, ")");
+      eval::ImageRecord rec;
+      rec.image = info.stem;
+      rec.group = group_of(opt_.group_by, info.condition);
+      rec.detections = detections_from_nms(nms[i], info.letterbox);
+      if (estimator) {
+        cv::Mat img;
+        if (estimator->needs_image()) {
+          img = cv::imread(info.path, cv::IMREAD_COLOR);
+          if (img.empty()) throw InputError(info.path, 0, "cannot decode image for the distance estimator");
+          img = shift_image_x(img, opt_.shift_pp);
+        }
+        estimator->estimate(img, info.original, rec.detections);
+      }
+      // Back to the unshifted image, where the ground truth lives.
+      for (auto& d : rec.detections) d.x1 -= float(opt_.shift_pp), d.x2 -= float(opt_.shift_pp);
+      auto objs = data::read_labels(ds.ref(info.index).labels, info.original, &diag, nc);
+      if (!objs) continue;  // the loader already warned and skipped such samples
+      for (const auto& o : *objs)
+        rec.truths.push_back({o.cls, o.box.x, o.box.y, o.box.x + o.box.width, o.box.y + o.box.height, o.distance});
+      ev.process(rec);
+    }
+    if (bar) bar->update(1);
+  }
+  if (bar) bar->finish();
+  model_->train(was_training);
+  return ev.evaluate();
+}
+
+}  // namespace omnidist::engine

@@ -1,0 +1,185 @@
+#include "omnidist/engine/predictor.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "omnidist/core/atomic_file.hpp"
+#include "omnidist/core/error.hpp"
+#include "omnidist/core/progress.hpp"
+#include "omnidist/data/dataset.hpp"
+#include "omnidist/data/letterbox.hpp"
+#include "omnidist/engine/evaluator.hpp"
+#include "omnidist/eval/nms.hpp"
+#include "omnidist/eval/plot.hpp"
+#include "omnidist/eval/predictions.hpp"
+#include "omnidist/model/torch_compat.hpp"
+
+namespace fs = std::filesystem;
+
+namespace omnidist::engine {
+
+PredictOptions PredictOptions::from_config(const Config& cfg) {
+  PredictOptions o;
+  o.conf = cfg.get<double>("detect.conf");
+  o.iou = cfg.get<double>("detect.iou");
+  o.max_det = cfg.get<int>("detect.max_det");
+  o.imgsz = cfg.get<int>("data.imgsz");
+  if (!(o.conf >= 0 && o.conf < 1)) throw ConfigError("detect.conf", "must be in [0, 1)");
+  if (!(o.iou > 0 && o.iou <= 1)) throw ConfigError("detect.iou", "must be in (0, 1]");
+  return o;
+}
+
+Predictor::Predictor(model::Yolo model, PredictOptions opt, std::vector<std::string> names, torch::Device device,
+                     eval::DistanceEstimator* estimator)
+    : model_(std::move(model)), opt_(opt), names_(std::move(names)), device_(device), estimator_(estimator) {
+  model_->eval();
+}
+
+std::vector<eval::Detection> Predictor::predict(const cv::Mat& bgr) {
+  OD_CHECK(!bgr.empty() && bgr.type() == CV_8UC3, "predict: expects a BGR uint8 image");
+  data::LetterboxOptions lo;
+  lo.target = {opt_.imgsz, opt_.imgsz};
+  lo.stride = static_cast<int>(model_->strides().back());
+  data::LetterboxInfo info;
+  cv::Mat lb = data::letterbox(bgr, lo, &info);
+  cv::Mat rgb;
+  cv::cvtColor(lb, rgb, cv::COLOR_BGR2RGB);
+  auto x = torch::from_blob(rgb.data, {1, rgb.rows, rgb.cols, 3}, torch::kUInt8)
+               .permute({0, 3, 1, 2})
+               .to(torch::kFloat32)
+               .div_(255.0);
+  std::vector<eval::Detection> dets;
+  {
+    model::compat::InferenceGuard guard;
+    auto out = model_->forward(model::compat::to_channels_last(x.to(device_)));
+    const auto nms = eval::non_max_suppression(
+        out.decoded, model_->nc(),
+        eval::NmsOptions().conf_thres(opt_.conf).iou_thres(opt_.iou).multi_label(opt_.multi_label).max_det(opt_.max_det));
+    dets = detections_from_nms(nms[0], info);
+  }
+  if (estimator_) estimator_->estimate(bgr, bgr.size(), dets);
+  return dets;
+}
+
+cv::Mat Predictor::draw(const cv::Mat& bgr, const std::vector<eval::Detection>& dets) const {
+  cv::Mat img = bgr.clone();
+  const int font = cv::FONT_HERSHEY_SIMPLEX;
+  const double scale = std::max(0.35, img.cols / 1400.0);
+  const int thick = std::max(1, img.cols / 600);
+  for (const auto& d : dets) {
+    const cv::Scalar col = eval::palette_color(d.cls);
+    cv::rectangle(img, cv::Point(cvRound(d.x1), cvRound(d.y1)), cv::Point(cvRound(d.x2), cvRound(d.y2)), col, thick,
+                  cv::LINE_AA);
+    char buf[160];
+    const std::string name = d.cls < static_cast<int>(names_.size()) ? names_[d.cls] : std::to_string(d.cls);
+    if (d.distance >= 0)
+      std::snprintf(buf, sizeof buf, "%s %.2f %.1f m", name.c_str(), d.score, d.distance);
+    else
+      std::snprintf(buf, sizeof buf, "%s %.2f", name.c_str(), d.score);
+    int base = 0;
+    const auto sz = cv::getTextSize(buf, font, scale, 1, &base);
+    const int x = std::clamp(cvRound(d.x1), 0, std::max(0, img.cols - sz.width));
+    const int y = cvRound(d.y1) - sz.height - base >= 0 ? cvRound(d.y1) : cvRound(d.y1) + sz.height + base;
+    cv::rectangle(img, cv::Point(x, y - sz.height - base), cv::Point(x + sz.width, y), col, -1);
+    cv::putText(img, buf, cv::Point(x, y - base), font, scale, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+  }
+  return img;
+}
+
+namespace {
+
+bool is_image_file(const fs::path& p) {
+  std::string e = p.extension().string();
+  for (auto& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  for (const char* x : {".jpg", ".jpeg", ".png", ".bmp", ".tif", ".tiff", ".webp"})
+    if (e == x) return true;
+  return false;
+}
+
+void write_jpg(const std::string& path, const cv::Mat& img) {
+  std::vector<uchar> buf;
+  OD_CHECK(cv::imencode(".jpg", img, buf, {cv::IMWRITE_JPEG_QUALITY, 92}), "could not encode ", path);
+  write_file_atomic(path, std::string(buf.begin(), buf.end()));
+}
+
+}  // namespace
+
+DetectSummary detect_source(Predictor& p, const std::string& source, const std::string& out_dir, bool save_overlays,
+                            bool progress) {
+  DetectSummary s;
+  s.out_dir = out_dir;
+  s.jsonl = out_dir + "/detections.jsonl";
+  make_dirs(out_dir);
+  std::string lines;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto record = [&](const std::string& key, const std::vector<eval::Detection>& dets) {
+    for (const auto& d : dets) lines += eval::format_prediction(key, d) + "\n";
+    s.detections += static_cast<long>(dets.size());
+    ++s.frames;
+  };
+
+  const fs::path src(source);
+  if (!fs::exists(src)) throw InputError(source, 0, "--source: no such file or folder");
+  if (fs::is_directory(src) || is_image_file(src)) {
+    const std::vector<std::string> files = fs::is_directory(src) ? data::list_images(source) : std::vector<std::string>{source};
+    if (files.empty()) throw InputError(source, 0, "--source: the folder holds no images");
+    std::unique_ptr<ProgressBar> bar;
+    if (progress) bar = std::make_unique<ProgressBar>("detect", static_cast<int64_t>(files.size()), "img");
+    for (const auto& f : files) {
+      cv::Mat img = cv::imread(f, cv::IMREAD_COLOR);
+      if (img.empty()) {
+        spdlog::warn("{}: cannot decode image, skipped", f);
+        continue;
+      }
+      const auto dets = p.predict(img);
+      const std::string stem = fs::path(f).stem().string();
+      record(stem, dets);
+      if (save_overlays) write_jpg(out_dir + "/" + stem + ".jpg", p.draw(img, dets));
+      if (bar) bar->update(1, std::to_string(dets.size()) + " objects");
+    }
+    if (bar) bar->finish();
+  } else {
+    cv::VideoCapture cap(source);
+    if (!cap.isOpened()) throw InputError(source, 0, "--source: not an image, a folder or a readable video");
+    const auto n = static_cast<int64_t>(cap.get(cv::CAP_PROP_FRAME_COUNT));
+    const double fps = cap.get(cv::CAP_PROP_FPS) > 0 ? cap.get(cv::CAP_PROP_FPS) : 25.0;
+    const std::string stem = src.stem().string();
+    const std::string video_out = out_dir + "/" + stem + ".mp4";
+    const std::string tmp_out = out_dir + "/." + stem + ".partial.mp4";
+    cv::VideoWriter writer;
+    std::unique_ptr<ProgressBar> bar;
+    if (progress) bar = std::make_unique<ProgressBar>("detect", std::max<int64_t>(n, 1), "frame");
+    cv::Mat frame;
+    for (long k = 0; cap.read(frame); ++k) {
+      const auto dets = p.predict(frame);
+      char key[32];
+      std::snprintf(key, sizeof key, "_%06ld", k);
+      record(stem + key, dets);
+      if (save_overlays) {
+        if (!writer.isOpened()) {
+          writer.open(tmp_out, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, frame.size());
+          if (!writer.isOpened()) throw Error("cannot write video " + video_out + " (no mp4v encoder)");
+        }
+        writer.write(p.draw(frame, dets));
+      }
+      if (bar) bar->update(1, std::to_string(dets.size()) + " objects");
+    }
+    if (bar) bar->finish();
+    if (writer.isOpened()) {
+      writer.release();
+      fs::rename(tmp_out, video_out);  // whole video or none
+    }
+  }
+  write_file_atomic(s.jsonl, lines);
+  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return s;
+}
+
+}  // namespace omnidist::engine

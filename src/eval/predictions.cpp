@@ -1,0 +1,120 @@
+#include "omnidist/eval/predictions.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+#include "omnidist/core/atomic_file.hpp"
+#include "omnidist/core/error.hpp"
+#include "omnidist/data/json.hpp"
+
+namespace omnidist::eval {
+
+using data::Json;
+
+namespace {
+
+double number(const Json& obj, const std::string& key, const std::string& file, long line) {
+  const Json* v = obj.find(key);
+  if (!v) throw InputError(file, line, "missing key \"" + key + "\"");
+  if (!v->is_number()) throw InputError(file, line, "\"" + key + "\" must be a number");
+  const double x = v->as_number();
+  if (!std::isfinite(x)) throw InputError(file, line, "\"" + key + "\" is not finite");
+  return x;
+}
+
+bool has_bare_token(const std::string& s, const std::string& tok) {
+  bool in_str = false;
+  for (size_t i = 0; i < s.size(); ++i) {
+    if (s[i] == '\\' && in_str) {
+      ++i;
+      continue;
+    }
+    if (s[i] == '"') in_str = !in_str;
+    if (!in_str && s.compare(i, tok.size(), tok) == 0) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+PredictionMap parse_predictions(const std::string& text, const std::string& file, const std::set<std::string>& images,
+                                int nc) {
+  PredictionMap out;
+  std::istringstream in(text);
+  std::string line;
+  long lineno = 0;
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find_first_not_of(" \t") == std::string::npos) continue;
+    Json j;
+    try {
+      j = Json::parse(line, "line");
+    } catch (const InputError& e) {
+      if (has_bare_token(line, "NaN") || has_bare_token(line, "Infinity"))
+        throw InputError(file, lineno, "non-finite number (NaN/Infinity is not JSON)");
+      std::string msg = e.what();
+      if (auto p = msg.find(": "); p != std::string::npos) msg = msg.substr(p + 2);
+      throw InputError(file, lineno, "not a JSON object: " + msg);
+    }
+    if (!j.is_object()) throw InputError(file, lineno, "not a JSON object");
+
+    const Json* im = j.find("image");
+    if (!im || !im->is_string()) throw InputError(file, lineno, "\"image\" must be a string (the image stem)");
+    std::string stem = im->as_string();
+    if (!images.empty() && !images.count(stem)) {
+      const std::string alt = std::filesystem::path(stem).stem().string();
+      if (!images.count(alt)) throw InputError(file, lineno, "unknown image \"" + stem + "\" (not in the split)");
+      stem = alt;
+    }
+
+    Detection d;
+    const double cls = number(j, "class", file, lineno);
+    if (cls != std::floor(cls)) throw InputError(file, lineno, "\"class\" must be an integer");
+    if (cls < 0 || (nc > 0 && cls >= nc))
+      throw InputError(file, lineno,
+                       "class " + std::to_string(static_cast<long>(cls)) + " out of range [0, " + std::to_string(nc) + ")");
+    d.cls = static_cast<int>(cls);
+    d.score = static_cast<float>(number(j, "score", file, lineno));
+    if (d.score < 0) throw InputError(file, lineno, "\"score\" must be >= 0");
+
+    const Json* bb = j.find("bbox");
+    if (!bb || !bb->is_array() || bb->size() != 4)
+      throw InputError(file, lineno, "\"bbox\" must be an array [x1, y1, x2, y2]");
+    double b[4];
+    for (int k = 0; k < 4; ++k) {
+      const Json& v = bb->as_array()[k];
+      if (!v.is_number() || !std::isfinite(v.as_number()))
+        throw InputError(file, lineno, "\"bbox\" values must be finite numbers");
+      b[k] = v.as_number();
+    }
+    if (b[2] < b[0] || b[3] < b[1]) throw InputError(file, lineno, "\"bbox\" has x2 < x1 or y2 < y1");
+    d.x1 = float(b[0]), d.y1 = float(b[1]), d.x2 = float(b[2]), d.y2 = float(b[3]);
+
+    const Json* dist = j.find("distance");
+    if (dist && !dist->is_null()) {
+      const double v = number(j, "distance", file, lineno);
+      if (v < 0 && v != -1) throw InputError(file, lineno, "\"distance\" must be >= 0 (or -1 / null for none)");
+      d.distance = static_cast<float>(v);
+    }
+    out[stem].push_back(d);
+  }
+  return out;
+}
+
+PredictionMap read_predictions(const std::string& path, const std::set<std::string>& images, int nc) {
+  return parse_predictions(read_file(path), path, images, nc);
+}
+
+std::string format_prediction(const std::string& image, const Detection& d) {
+  Json::Object o;
+  o["image"] = Json(image);
+  o["class"] = Json(d.cls);
+  o["score"] = Json(double(d.score));
+  o["bbox"] = Json(Json::Array{Json(double(d.x1)), Json(double(d.y1)), Json(double(d.x2)), Json(double(d.y2))});
+  if (d.distance >= 0) o["distance"] = Json(double(d.distance));
+  return Json(o).dump();
+}
+
+}  // namespace omnidist::eval

@@ -1,0 +1,103 @@
+#include "omnidist/model/benchmark.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <numeric>
+
+#include "omnidist/core/error.hpp"
+#include "omnidist/model/checkpoint.hpp"
+#include "omnidist/model/torch_compat.hpp"
+#include "omnidist/model/yolo.hpp"
+
+namespace omnidist::model {
+
+Timing summarize(std::vector<double> ms) {
+  OD_CHECK(!ms.empty(), "summarize: no timings");
+  Timing t;
+  t.ms = ms;
+  std::sort(ms.begin(), ms.end());
+  const std::size_t n = ms.size();
+  t.median_ms = n % 2 ? ms[n / 2] : 0.5 * (ms[n / 2 - 1] + ms[n / 2]);
+  t.mean_ms = std::accumulate(ms.begin(), ms.end(), 0.0) / double(n);
+  t.min_ms = ms.front();
+  t.max_ms = ms.back();
+  return t;
+}
+
+static double time_once(const std::function<void()>& fn) {
+  const auto t0 = std::chrono::steady_clock::now();
+  fn();
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+Timing time_runs(const std::function<void()>& fn, int warmup, int iters) {
+  OD_CHECK(iters >= 1, "time_runs: iters must be >= 1, got ", iters);
+  for (int i = 0; i < warmup; ++i) fn();
+  std::vector<double> ms;
+  for (int i = 0; i < iters; ++i) ms.push_back(time_once(fn));
+  return summarize(ms);
+}
+
+std::string format_timing(const Timing& t) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "median %.2f ms (min %.2f, max %.2f, n %zu)", t.median_ms, t.min_ms, t.max_ms,
+                t.ms.size());
+  return buf;
+}
+
+std::string BenchVariant::name() const {
+  return std::string(fuse ? "fused" : "unfused") + (channels_last ? "+channels-last" : "");
+}
+
+std::vector<BenchResult> run_benchmark(const BenchOptions& o) {
+  OD_CHECK(o.iters >= 1 && o.warmup >= 0 && o.batch >= 1 && o.imgsz >= 32, "bench: bad sizes");
+  OD_CHECK(!o.variants.empty(), "bench: no variants");
+  const auto opts = YoloOptions(o.cfg).nc(o.nc).distance(o.distance);
+  Yolo reference(opts);
+  const StateDict weights = state_dict(*reference);
+  struct Run {
+    Yolo model;
+    torch::Tensor x;
+    std::vector<double> fwd, post;
+  };
+  std::vector<Run> runs;
+  std::vector<BenchResult> results;
+  auto input = torch::rand({o.batch, 3, o.imgsz, o.imgsz});
+  for (const auto& v : o.variants) {
+    Yolo m(opts);
+    load_state_dict(*m, weights);
+    m->eval();
+    if (v.fuse) m->fuse();
+    auto x = input.clone();
+    if (v.channels_last) {
+      compat::module_to_channels_last(*m);
+      x = compat::to_channels_last(x);
+    }
+    runs.push_back({m, x, {}, {}});
+    BenchResult r;
+    r.variant = v;
+    r.gflops = m->gflops(o.imgsz) * o.batch;
+    results.push_back(r);
+  }
+  compat::InferenceGuard guard;
+  auto fwd = [&](Run& r) { return r.model->forward(r.x); };
+  for (auto& r : runs)
+    for (int i = 0; i < o.warmup; ++i) fwd(r);
+  for (int it = 0; it < o.iters; ++it) {
+    for (auto& r : runs) {
+      r.fwd.push_back(time_once([&] { fwd(r); }));
+      r.post.push_back(time_once([&] {
+        auto out = fwd(r);
+        if (o.postprocess) o.postprocess(out.decoded);
+      }));
+    }
+  }
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    results[i].forward = summarize(runs[i].fwd);
+    results[i].forward_post = summarize(runs[i].post);
+  }
+  return results;
+}
+
+}  // namespace omnidist::model

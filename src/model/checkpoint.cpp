@@ -1,0 +1,178 @@
+#include "omnidist/model/checkpoint.hpp"
+
+#include <cstring>
+#include <fstream>
+#include <optional>
+#include <sstream>
+
+#include "omnidist/core/atomic_file.hpp"
+#include "omnidist/core/error.hpp"
+#include "omnidist/model/torch_compat.hpp"
+
+namespace omnidist::model {
+namespace {
+
+std::string shape_str(c10::IntArrayRef s) {
+  std::ostringstream os;
+  os << s;
+  return os.str();
+}
+
+c10::Dict<std::string, at::Tensor> to_dict(const StateDict& sd) {
+  c10::Dict<std::string, at::Tensor> d;
+  // Contiguous CPU copies: the pickle must not depend on our memory format.
+  for (const auto& [k, v] : sd) d.insert(k, v.detach().to(torch::kCPU).contiguous());
+  return d;
+}
+
+StateDict from_ivalue_dict(const c10::IValue& v, const std::string& what, const std::string& src) {
+  if (!v.isGenericDict()) throw InputError(src, 0, what + " is not a dict");
+  StateDict sd;
+  for (const auto& e : v.toGenericDict()) {
+    if (!e.key().isString()) throw InputError(src, 0, what + " has a non-string key");
+    if (!e.value().isTensor())
+      throw InputError(src, 0, what + "['" + e.key().toStringRef() + "'] is not a tensor");
+    sd[e.key().toStringRef()] = e.value().toTensor();
+  }
+  return sd;
+}
+
+}  // namespace
+
+std::vector<char> read_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, 0, "cannot open file");
+  return std::vector<char>((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+StateDict state_dict(const torch::nn::Module& m) {
+  StateDict sd;
+  for (const auto& p : m.named_parameters()) sd[p.key()] = p.value().detach();
+  for (const auto& b : m.named_buffers()) sd[b.key()] = b.value().detach();
+  return sd;
+}
+
+std::string state_dict_difference(const torch::nn::Module& m, const StateDict& sd) {
+  const StateDict ours = state_dict(m);
+  std::vector<std::string> missing, unexpected, shapes;
+  for (const auto& [k, v] : ours) {
+    auto it = sd.find(k);
+    if (it == sd.end())
+      missing.push_back(k);
+    else if (it->second.sizes() != v.sizes())
+      shapes.push_back(k + " (model " + shape_str(v.sizes()) + ", file " + shape_str(it->second.sizes()) + ")");
+  }
+  for (const auto& [k, v] : sd)
+    if (!ours.count(k)) unexpected.push_back(k);
+  if (missing.empty() && unexpected.empty() && shapes.empty()) return "";
+  auto first = [](const std::vector<std::string>& v) {
+    std::string s;
+    for (std::size_t i = 0; i < v.size() && i < 5; ++i) s += (i ? ", " : "") + v[i];
+    if (v.size() > 5) s += ", ... (" + std::to_string(v.size()) + " in all)";
+    return s;
+  };
+  std::string msg = "state does not fit this model architecture:";
+  if (!shapes.empty()) msg += " shape mismatch: " + first(shapes) + ";";
+  if (!missing.empty()) msg += " missing: " + first(missing) + ";";
+  if (!unexpected.empty()) msg += " unexpected: " + first(unexpected) + ";";
+  return msg;
+}
+
+void load_state_dict(torch::nn::Module& m, const StateDict& sd) {
+  const std::string diff = state_dict_difference(m, sd);
+  if (!diff.empty()) throw Error(diff);
+  torch::NoGradGuard ng;
+  for (auto& p : m.named_parameters()) p.value().copy_(sd.at(p.key()));
+  for (auto& b : m.named_buffers()) b.value().copy_(sd.at(b.key()));
+}
+
+void save_checkpoint(const std::string& path, const Checkpoint& c) {
+  c10::impl::GenericDict d(c10::StringType::get(), c10::AnyType::get());
+  d.insert("format", std::string(kCheckpointFormat));
+  d.insert("torch_version", compat::torch_version());
+  d.insert("model", to_dict(c.model));
+  if (!c.ema.empty()) d.insert("ema", to_dict(c.ema));
+  if (!c.optimizer.empty()) {
+    auto t = torch::empty({int64_t(c.optimizer.size())}, torch::kUInt8);
+    std::memcpy(t.data_ptr(), c.optimizer.data(), c.optimizer.size());
+    d.insert("optimizer", t);
+  }
+  d.insert("epoch", c.epoch);
+  d.insert("config", c.config_yaml);
+  d.insert("tensors", to_dict(StateDict(c.tensors.begin(), c.tensors.end())));
+  c10::Dict<std::string, std::string> strings;
+  for (const auto& [k, v] : c.strings) strings.insert(k, v);
+  d.insert("strings", strings);
+  c10::Dict<std::string, double> scalars;
+  for (const auto& [k, v] : c.scalars) scalars.insert(k, v);
+  d.insert("scalars", scalars);
+  const std::vector<char> bytes = compat::pickle_save(d);
+  write_file_atomic(path, std::string(bytes.begin(), bytes.end()));
+}
+
+bool is_checkpoint(const c10::IValue& v) {
+  if (!v.isGenericDict()) return false;
+  auto d = v.toGenericDict();
+  auto it = d.find(std::string("format"));
+  return it != d.end() && it->value().isString() && it->value().toStringRef() == kCheckpointFormat;
+}
+
+Checkpoint checkpoint_from_ivalue(const c10::IValue& v, const std::string& src) {
+  if (!is_checkpoint(v)) throw InputError(src, 0, std::string("not an OmniDist checkpoint (no format tag '") + kCheckpointFormat + "')");
+  auto d = v.toGenericDict();
+  auto get = [&](const char* k) -> std::optional<c10::IValue> {
+    auto it = d.find(std::string(k));
+    if (it == d.end()) return std::nullopt;
+    return it->value();
+  };
+  Checkpoint c;
+  if (auto m = get("model")) c.model = from_ivalue_dict(*m, "model", src);
+  if (auto m = get("ema")) c.ema = from_ivalue_dict(*m, "ema", src);
+  if (auto o = get("optimizer")) {
+    auto t = o->toTensor().contiguous();
+    c.optimizer.assign(static_cast<const char*>(t.data_ptr()), size_t(t.numel()));
+  }
+  if (auto e = get("epoch")) c.epoch = e->toInt();
+  if (auto s = get("config")) c.config_yaml = s->toStringRef();
+  if (auto t = get("tensors")) {
+    auto sd = from_ivalue_dict(*t, "tensors", src);
+    c.tensors.insert(sd.begin(), sd.end());
+  }
+  if (auto s = get("strings"))
+    for (const auto& e : s->toGenericDict()) c.strings[e.key().toStringRef()] = e.value().toStringRef();
+  if (auto s = get("scalars"))
+    for (const auto& e : s->toGenericDict()) c.scalars[e.key().toStringRef()] = e.value().toDouble();
+  return c;
+}
+
+Checkpoint load_checkpoint(const std::string& path) {
+  c10::IValue v;
+  try {
+    v = compat::pickle_load(read_bytes(path));
+  } catch (const c10::Error& e) {
+    throw InputError(path, 0, std::string("cannot unpickle: ") + e.what_without_backtrace());
+  }
+  return checkpoint_from_ivalue(v, path);
+}
+
+void load_model_state(torch::nn::Module& m, const Checkpoint& c, bool use_ema) {
+  const StateDict& sd = (use_ema && !c.ema.empty()) ? c.ema : c.model;
+  load_state_dict(m, sd);
+}
+
+std::string serialize_optimizer(const torch::optim::Optimizer& opt) {
+  torch::serialize::OutputArchive ar;
+  opt.save(ar);
+  std::ostringstream os;
+  ar.save_to(os);
+  return os.str();
+}
+
+void deserialize_optimizer(torch::optim::Optimizer& opt, const std::string& bytes) {
+  torch::serialize::InputArchive ar;
+  std::istringstream is(bytes);
+  ar.load_from(is);
+  opt.load(ar);
+}
+
+}  // namespace omnidist::model

@@ -1,0 +1,131 @@
+#include "omnidist/model/yolo.hpp"
+
+#include <cmath>
+
+#include "omnidist/core/error.hpp"
+
+namespace omnidist::model {
+namespace nn = torch::nn;
+
+// ------------------------------------------------------------- distance
+double normalize_distance(double d, const YoloOptions& o) {
+  if (o.dist_norm() == "log") return std::log(d + 1.0) / std::log(o.d_max() + 1.0);
+  return d / o.d_max();
+}
+double denormalize_distance(double y, const YoloOptions& o) {
+  if (o.dist_norm() == "log") return std::exp(y * std::log(o.d_max() + 1.0)) - 1.0;
+  return y * o.d_max();
+}
+torch::Tensor normalize_distance(const torch::Tensor& d, const YoloOptions& o) {
+  if (o.dist_norm() == "log") return torch::log(d + 1.0) / std::log(o.d_max() + 1.0);
+  return d / o.d_max();
+}
+torch::Tensor denormalize_distance(const torch::Tensor& y, const YoloOptions& o) {
+  if (o.dist_norm() == "log") return torch::exp(y * std::log(o.d_max() + 1.0)) - 1.0;
+  return y * o.d_max();
+}
+
+// ------------------------------------------------------------- forward
+ModelOutput YoloImpl::forward(torch::Tensor x) {
+  const int L = int(layers_.size());
+  const auto max_stride = int64_t(std::lround(detect()->options.strides().back()));
+  OD_CHECK(x.dim() == 4 && x.size(1) == 3, "Yolo::forward: expected a B×3×H×W image tensor, got ", x.sizes());
+  OD_CHECK(x.size(2) % max_stride == 0 && x.size(3) % max_stride == 0, "Yolo::forward: H and W must be multiples of ",
+           max_stride, " (letterbox-pad the image), got ", x.size(2), "×", x.size(3));
+  std::vector<torch::Tensor> outs(L);
+  const torch::Tensor input = x;
+  torch::Tensor cur = x;
+  ModelOutput out;
+  for (int i = 0; i < L; ++i) {
+    const LayerInfo& info = layers_[i];
+    auto in = [&](int j) -> const torch::Tensor& { return j == i - 1 ? cur : (j < 0 ? input : outs[j]); };
+    nn::Module* mod = model->ptr(i).get();
+    switch (info.kind) {
+      case LayerInfo::kConv: cur = mod->as<ConvImpl>()->forward(in(info.from[0])); break;
+      case LayerInfo::kRepConv: cur = mod->as<RepConvImpl>()->forward(in(info.from[0])); break;
+      case LayerInfo::kSPPCSPC: cur = mod->as<SPPCSPCImpl>()->forward(in(info.from[0])); break;
+      case LayerInfo::kMP: cur = mod->as<MPImpl>()->forward(in(info.from[0])); break;
+      case LayerInfo::kSP: cur = mod->as<SPImpl>()->forward(in(info.from[0])); break;
+      case LayerInfo::kUpsample: cur = mod->as<UpsampleImpl>()->forward(in(info.from[0])); break;
+      case LayerInfo::kSequential: cur = mod->as<nn::SequentialImpl>()->forward(in(info.from[0])); break;
+      case LayerInfo::kConcat: {
+        std::vector<torch::Tensor> xs;
+        for (int j : info.from) xs.push_back(in(j));
+        cur = mod->as<ConcatImpl>()->forward(xs);
+        break;
+      }
+      case LayerInfo::kDetect: {
+        std::vector<torch::Tensor> xs;
+        for (int j : info.from) xs.push_back(in(j));
+        out.levels = mod->as<DetectImpl>()->forward(xs);
+        break;
+      }
+    }
+    if (save_[i]) outs[i] = cur;
+  }
+  if (!height_head.is_empty()) {
+    auto feat = outs[height_source_].mean({2, 3});
+    out.height_logit = height_head->forward(feat).squeeze(1);
+  }
+  if (!is_training()) {
+    out.decoded = detect()->decode(out.levels);
+    if (num_extras() > 0) {
+      auto d = out.decoded.narrow(-1, 5 + nc(), 1);
+      d.copy_(denormalize_distance(d, options_).clamp(0.0, options_.d_max()));
+    }
+    if (out.height_logit.defined()) out.height_m = out.height_logit.sigmoid() * options_.h_max();
+  }
+  return out;
+}
+
+// ------------------------------------------------------------- accessors
+Detect YoloImpl::detect() const {
+  return Detect(std::dynamic_pointer_cast<DetectImpl>(model->ptr(detect_index_)));
+}
+std::vector<int64_t> YoloImpl::strides() const {
+  std::vector<int64_t> s;
+  for (double v : detect()->options.strides()) s.push_back(int64_t(std::lround(v)));
+  return s;
+}
+torch::Tensor YoloImpl::anchors() const {
+  auto d = detect();
+  return d->anchor_grid.view({d->nl(), d->na(), 2}).clone();
+}
+int YoloImpl::na() const { return int(detect()->na()); }
+int YoloImpl::nl() const { return int(detect()->nl()); }
+
+int64_t YoloImpl::num_parameters() const {
+  int64_t n = 0;
+  for (const auto& p : parameters()) n += p.numel();
+  return n;
+}
+
+// ------------------------------------------------------------- fuse
+void YoloImpl::fuse() {
+  if (fused_) return;
+  torch::NoGradGuard ng;
+  for (std::size_t i = 0; i < layers_.size(); ++i) {
+    auto mod = model->ptr(i);
+    switch (layers_[i].kind) {
+      case LayerInfo::kConv: std::dynamic_pointer_cast<ConvImpl>(mod)->fuse(); break;
+      case LayerInfo::kRepConv: std::dynamic_pointer_cast<RepConvImpl>(mod)->fuse(); break;
+      case LayerInfo::kSPPCSPC: std::dynamic_pointer_cast<SPPCSPCImpl>(mod)->fuse(); break;
+      case LayerInfo::kDetect: std::dynamic_pointer_cast<DetectImpl>(mod)->fuse(); break;
+      case LayerInfo::kSequential:
+        for (auto& c : mod->children()) {
+          if (auto* cv = c->as<ConvImpl>()) cv->fuse();
+          if (auto* rc = c->as<RepConvImpl>()) rc->fuse();
+        }
+        break;
+      default: break;
+    }
+  }
+  fused_ = true;
+}
+
+void YoloImpl::pretty_print(std::ostream& os) const {
+  os << "Yolo(cfg=" << options_.cfg() << ", nc=" << nc() << ", extras=" << num_extras()
+     << (options_.camera_height() ? ", camera_height" : "") << (fused_ ? ", fused" : "") << ")";
+}
+
+}  // namespace omnidist::model

@@ -1,0 +1,190 @@
+// The model-running evaluator, the trainer's validator, predictions scoring
+// and the predictor, on a tiny synthetic dataset.
+#include "catch_torch.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+#include <set>
+
+#include "omnidist/core/atomic_file.hpp"
+#include "omnidist/core/config.hpp"
+#include "omnidist/core/error.hpp"
+#include "omnidist/data/dataset.hpp"
+#include "omnidist/data/letterbox.hpp"
+#include "omnidist/data/synth.hpp"
+#include "omnidist/engine/evaluator.hpp"
+#include "omnidist/engine/predictor.hpp"
+#include "omnidist/eval/predictions.hpp"
+#include "omnidist/eval/report.hpp"
+#include "test_support.hpp"
+
+namespace fs = std::filesystem;
+using namespace omnidist;
+
+namespace {
+
+const std::string& dataset() {
+  static std::string path = [] {
+    auto d = test::temp_dir("evaluator_ds");
+    data::SynthOptions o;
+    o.preset = "ulm";
+    o.n = 30;
+    o.imgsz = 64;
+    o.seed = 5;
+    o.supersample = 1;
+    o.out = d.string();
+    o.progress = false;
+    data::generate_synth_dataset(o);
+    return (d / "dataset.yaml").string();
+  }();
+  return path;
+}
+
+Config config(const fs::path& project, const std::string& name) {
+  return Config::defaults({"name=" + name, "project=" + project.string(), "data.dataset=" + dataset(),
+                           "data.imgsz=64", "data.workers=1", "eval.batch=2",
+                           "model.cfg=" + std::string(OMNIDIST_SOURCE_DIR) + "/configs/models/yolov7-tiny.yaml",
+                           "train.batch=4", "train.nbs=4", "train.epochs=1", "train.max_iters=1",
+                           "hyp.warmup_epochs=0", "hyp.warmup_min_iters=0", "hyp.mosaic=0"});
+}
+
+// The ground truth of a split as a predictions map (score 0.9, exact distance).
+eval::PredictionMap perfect_predictions(const data::Dataset& ds) {
+  eval::PredictionMap p;
+  for (size_t i = 0; i < ds.size(); ++i) {
+    auto s = ds.load(i);
+    for (const auto& o : s->objects)
+      p[s->stem].push_back({o.box.x, o.box.y, o.box.x + o.box.width, o.box.y + o.box.height, 0.9f, o.cls, o.distance});
+  }
+  return p;
+}
+
+}  // namespace
+
+TEST_CASE("Letterbox undone and image shift") {
+  data::LetterboxOptions lo;
+  lo.target = {64, 64};
+  auto info = data::letterbox_geometry({128, 64}, lo);  // scale 0.5, 16 px pad top and bottom
+  auto t = torch::tensor({{8.f, 16.f, 40.f, 48.f, 0.8f, 1.f, 12.5f}, {-4.f, 10.f, 70.f, 60.f, 0.3f, 0.f, 3.f}});
+  auto d = engine::detections_from_nms(t, info);
+  REQUIRE(d.size() == 2);
+  CHECK(d[0].x1 == Approx(16));
+  CHECK(d[0].y1 == Approx(0));
+  CHECK(d[0].x2 == Approx(80));
+  CHECK(d[0].y2 == Approx(64));
+  CHECK(d[0].cls == 1);
+  CHECK(d[0].distance == Approx(12.5));
+  CHECK(d[1].x1 == 0);     // clipped to the original image
+  CHECK(d[1].x2 == 128);
+  CHECK(d[1].y2 == 64);
+
+  auto img = torch::arange(8, torch::kFloat32).reshape({1, 1, 1, 8});
+  auto s2 = engine::shift_images_x(img, 2);
+  CHECK(s2[0][0][0][2].item<float>() == 0);
+  CHECK(s2[0][0][0][7].item<float>() == 5);
+  CHECK(s2[0][0][0][0].item<float>() == Approx(114.0 / 255));
+  auto sh = engine::shift_images_x(img, 1.5);
+  CHECK(sh[0][0][0][4].item<float>() == Approx(2.5));
+  CHECK(engine::shift_images_x(img, -1)[0][0][0][0].item<float>() == 1);
+}
+
+TEST_CASE("Predictions scoring: the ground truth scores perfectly; geometric distances on the same boxes") {
+  auto ds = data::Dataset::open(dataset(), "val");
+  REQUIRE(ds.size() >= 2);
+  auto cfg = Config::defaults({"eval.group_by=condition"});
+  auto eo = engine::EvalOptions::from_config(cfg);
+  eo.progress = false;
+  auto preds = perfect_predictions(ds);
+  auto r = engine::evaluate_predictions(ds, preds, eo, nullptr);
+  REQUIRE(r.overall.n_gt > 0);
+  CHECK(r.overall.map50 == Approx(1));
+  CHECK(r.overall.map50_95 == Approx(1));
+  CHECK(r.overall.distance.abs_err == Approx(0).margin(1e-4));
+  CHECK(r.overall.distance.n_matched == r.overall.n_gt_distance);
+  CHECK(r.groups.count("moving") == 1);
+  REQUIRE(r.overall.per_bin.size() == 3);  // the ulm preset: the paper's 0-4-8-12 m
+  CHECK(r.overall.per_bin[2].label == "8-12");
+
+  auto geo = eval::make_distance_estimator("geometric", cfg, ds, ds.config().d_max);
+  auto rg = engine::evaluate_predictions(ds, preds, eo, geo.get());
+  CHECK(rg.overall.map50 == Approx(1));
+  CHECK(rg.overall.distance.abs_err > 0);
+  CHECK(std::isfinite(rg.overall.distance.abs_err));
+  CHECK_THROWS_WITH(eval::make_distance_estimator("sonar", cfg, ds, 12), Catch::Contains("eval.distance"));
+  CHECK_THROWS_WITH(engine::EvalOptions::from_config(Config::defaults({"eval.group_by=height"})),
+                    Catch::Contains("eval.group_by"));
+}
+
+TEST_CASE("Trainer validator, checkpoint evaluation, predictor and detect round trip") {
+  const auto project = test::temp_dir("evaluator_runs");
+  engine::Trainer t(config(project, "v"));
+  t.set_validator(engine::metrics_validator());
+  auto s = t.train();
+  std::set<std::string> keys;
+  for (const auto& kv : t.last_val.values) keys.insert(kv.first);
+  for (const char* k : {"val/total", "metrics/precision", "metrics/recall", "metrics/map50", "metrics/map50_95",
+                        "metrics/abs_err", "metrics/w_err"})
+    CHECK(keys.count(k) == 1);
+  CHECK(std::isfinite(t.last_val.fitness));
+  CHECK(t.last_val.fitness >= 0);
+
+  const std::string ckpt = s.last_ckpt;
+  REQUIRE(fs::exists(ckpt));
+  auto lm = engine::load_model_checkpoint(ckpt, torch::kCPU, /*fuse=*/true);
+  CHECK(lm.nc == 2);
+  auto ds = data::Dataset::open(dataset(), "val");
+  auto eo = engine::EvalOptions::from_config(lm.cfg);
+  eo.progress = false;
+  engine::Evaluator ev(lm.model, eo);
+  auto r = ev.run(ds, nullptr);
+  CHECK(r.overall.n_images == static_cast<long>(ds.size()));
+  CHECK(r.overall.n_gt > 0);
+  eo.shift_pp = 5;
+  auto rs = engine::Evaluator(lm.model, eo).run(ds, nullptr);
+  CHECK(rs.overall.n_images == r.overall.n_images);
+  auto settings = engine::settings_json(eo);
+  const auto path = eval::write_report((project / "eval").string(), rs, settings, false);
+  CHECK(data::Json::parse(read_file(path), path).at("settings").at("shift_pp").as_number() == 5);
+
+  // Predictor + detect on the split's image folder; its JSON lines score like any predictions file.
+  engine::PredictOptions po;
+  po.conf = 0.001;
+  po.imgsz = 64;
+  engine::Predictor p(lm.model, po, ds.config().names);
+  auto sum = engine::detect_source(p, fs::path(ds.ref(0).image).parent_path().string(), (project / "detect").string(),
+                                   true, false);
+  CHECK(sum.frames == static_cast<long>(ds.size()));
+  CHECK(fs::exists(project / "detect" / (ds.ref(0).stem + ".jpg")));
+  std::set<std::string> stems;
+  for (const auto& ref : ds.refs()) stems.insert(ref.stem);
+  auto preds = eval::read_predictions(sum.jsonl, stems, 2);
+  long n = 0;
+  for (auto& kv : preds) n += static_cast<long>(kv.second.size());
+  CHECK(n == sum.detections);
+  auto one = p.predict(cv::imread(ds.ref(0).image));
+  CHECK(one.size() == preds[ds.ref(0).stem].size());
+  CHECK_THROWS_AS(engine::detect_source(p, (project / "nothing.mp4").string(), (project / "d2").string(), true, false),
+                  InputError);
+
+  // A video: frame keys <stem>_<frame>, an overlay video next to the JSON lines.
+  const std::string video = (project / "clip.avi").string();
+  cv::VideoWriter w(video, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 5, {64, 64});
+  if (!w.isOpened()) {
+    WARN("no MJPG video writer in this OpenCV build: video source not tested");
+    return;
+  }
+  for (size_t i = 0; i < ds.size(); ++i) w.write(cv::imread(ds.ref(i).image));
+  w.release();
+  cv::VideoCapture probe(video);
+  cv::Mat f;
+  if (!probe.isOpened() || !probe.read(f)) {
+    WARN("no video reader for " << video << " in this OpenCV build: video source not tested");
+    return;
+  }
+  auto vs = engine::detect_source(p, video, (project / "video").string(), false, false);
+  CHECK(vs.frames == static_cast<long>(ds.size()));
+  auto vp = eval::read_predictions(vs.jsonl, {}, 2);
+  for (auto& kv : vp) CHECK(kv.first.rfind("clip_00000", 0) == 0);
+}

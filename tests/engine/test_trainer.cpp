@@ -1,0 +1,172 @@
+// The trainer end to end on a tiny synthetic set: losses fall, resume is
+// bit-for-bit, faults (NaN loss, config mismatch) are handled.
+#include "catch_torch.hpp"
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "omnidist/core/atomic_file.hpp"
+#include "omnidist/core/config.hpp"
+#include "omnidist/core/runtime.hpp"
+#include "omnidist/data/synth.hpp"
+#include "omnidist/engine/trainer.hpp"
+#include "omnidist/model/checkpoint.hpp"
+#include "test_support.hpp"
+
+namespace fs = std::filesystem;
+using omnidist::Config;
+using omnidist::engine::Trainer;
+
+namespace {
+
+const std::string& dataset() {
+  static std::string path = [] {
+    auto d = omnidist::test::temp_dir("trainer_ds");
+    omnidist::data::SynthOptions o;
+    o.preset = "ulm";  // two classes: the class term is active
+    o.n = 60;
+    o.imgsz = 128;
+    o.seed = 3;
+    o.out = d.string();
+    o.progress = false;
+    omnidist::data::generate_synth_dataset(o);
+    return (d / "dataset.yaml").string();
+  }();
+  return path;
+}
+
+Config base_config(const std::string& name, const fs::path& project, std::vector<std::string> extra = {}) {
+  std::vector<std::string> ov{"name=" + name,
+                              "project=" + project.string(),
+                              "data.dataset=" + dataset(),
+                              "data.imgsz=128",
+                              "data.workers=1",
+                              "model.cfg=" + std::string(OMNIDIST_SOURCE_DIR) + "/configs/models/yolov7-tiny.yaml",
+                              "model.camera_height=true",
+                              "train.batch=4",
+                              "train.nbs=4",
+                              "train.epochs=2",
+                              "hyp.warmup_epochs=0",
+                              "hyp.warmup_min_iters=0",
+                              "hyp.lr0=0.01",
+                              "hyp.dist_fraction=0.16666",
+                              "hyp.height_fraction=0.16666",
+                              "hyp.hsv_h=0",
+                              "hyp.hsv_s=0",
+                              "hyp.hsv_v=0",
+                              "hyp.fliplr=0",
+                              "hyp.flipud=0",
+                              "hyp.rotate=0",
+                              "hyp.loss_ota=0"};
+  for (auto& e : extra) ov.push_back(e);
+  return Config::defaults(ov);
+}
+
+std::vector<std::vector<double>> read_csv(const std::string& path, std::vector<std::string>& header) {
+  std::ifstream f(path);
+  std::string line;
+  std::getline(f, line);
+  std::stringstream hs(line);
+  for (std::string c; std::getline(hs, c, ',');) header.push_back(c);
+  std::vector<std::vector<double>> rows;
+  while (std::getline(f, line)) {
+    std::stringstream ls(line);
+    std::vector<double> r;
+    for (std::string c; std::getline(ls, c, ',');) r.push_back(std::stod(c));
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+struct RecordInitialLoss : omnidist::engine::HookBase {
+  void before_train(Trainer& t) override { values = t.validate_loss().values; }
+  std::vector<std::pair<std::string, double>> values;
+};
+
+struct StopAfterFirstEpoch : omnidist::engine::HookBase {
+  void after_epoch(Trainer& t) override { t.stop = true; }
+};
+
+struct PoisonWeights : omnidist::engine::HookBase {
+  void before_step(Trainer& t) override {
+    torch::NoGradGuard ng;
+    if (t.global_iter == 1) t.model->parameters().front().fill_(std::numeric_limits<float>::quiet_NaN());
+  }
+};
+
+}  // namespace
+
+TEST_CASE("two epochs on a tiny synthetic set lower every loss term", "[engine][trainer]") {
+  // Measured on a fixed set (the training images, no augmentation), before
+  // and after training: per-epoch training means are too noisy on 12 steps.
+  // Objectness targets are fixed at 1 (gr = 0): with YOLOv7's IoU-valued
+  // targets (gr = 1) the obj term rises while the boxes improve, early on.
+  omnidist::setup_threads(2);
+  auto proj = omnidist::test::temp_dir("trainer_loss");
+  Trainer t(base_config("losses", proj, {"train.optimizer=adam", "hyp.lr0=0.002", "data.val_split=train", "train.ema=false", "hyp.gr=0"}));
+  auto initial = std::make_shared<RecordInitialLoss>();
+  t.register_hook(initial);
+  auto s = t.train();
+  CHECK(s.epochs_done == 2);
+  std::vector<std::string> h;
+  auto rows = read_csv((proj / "losses" / "results.csv").string(), h);
+  REQUIRE(rows.size() == 2);
+  REQUIRE(initial->values.size() >= 5);
+  for (size_t term = 0; term < 5; ++term) {
+    auto name = initial->values[term].first;  // val/box, val/obj, ...
+    auto it = std::find(h.begin(), h.end(), name);
+    REQUIRE(it != h.end());
+    double before = initial->values[term].second, after = rows[1][it - h.begin()];
+    INFO(name << ": " << before << " -> " << after);
+    CHECK(before > 0);
+    CHECK(after < before);
+  }
+  for (auto f : {"config.yaml", "results.csv", "train.log", "last.ckpt", "best.ckpt"})
+    CHECK(fs::exists(proj / "losses" / f));
+  // The saved config carries the resolved class count and d_max.
+  auto saved = Config::from_string(omnidist::read_file((proj / "losses" / "config.yaml").string()));
+  CHECK(saved.get<int>("model.nc") == 2);
+  CHECK(saved.get<double>("model.d_max") == Approx(12.0));
+}
+
+TEST_CASE("resume continues bit-for-bit", "[engine][trainer][resume]") {
+  omnidist::setup_threads(2);
+  auto proj = omnidist::test::temp_dir("trainer_resume");
+  { Trainer(base_config("straight", proj)).train(); }
+  {
+    Trainer first(base_config("split", proj));
+    first.register_hook(std::make_shared<StopAfterFirstEpoch>());
+    CHECK(first.train().epochs_done == 1);
+  }
+  {
+    // A config that differs from the saved one is refused, naming the key.
+    Trainer bad(base_config("split", proj, {"hyp.lr0=0.02"}), /*resume=*/true);
+    CHECK_THROWS_WITH(bad.train(), Catch::Contains("hyp.lr0"));
+  }
+  { Trainer(base_config("split", proj), /*resume=*/true).train(); }
+  auto a = omnidist::model::load_checkpoint((proj / "straight" / "last.ckpt").string());
+  auto b = omnidist::model::load_checkpoint((proj / "split" / "last.ckpt").string());
+  CHECK(a.epoch == 2);
+  CHECK(b.epoch == 2);
+  REQUIRE(a.model.size() == b.model.size());
+  size_t differ = 0;
+  for (auto& [k, v] : a.model)
+    if (!torch::equal(v, b.model.at(k))) ++differ;
+  CHECK(differ == 0);
+  for (auto& [k, v] : a.ema)
+    if (!torch::equal(v, b.ema.at(k))) ++differ;
+  CHECK(differ == 0);
+  // A fresh run into a folder that holds a checkpoint is refused (no lost work).
+  CHECK_THROWS_WITH(Trainer(base_config("straight", proj)).train(), Catch::Contains("--resume"));
+}
+
+TEST_CASE("non-finite losses are skipped, counted and stop the run with a checkpoint", "[engine][trainer][fault]") {
+  omnidist::setup_threads(2);
+  auto proj = omnidist::test::temp_dir("trainer_nan");
+  Trainer t(base_config("nan", proj, {"train.max_bad_steps=2", "train.epochs=3"}));
+  t.register_hook(std::make_shared<PoisonWeights>());
+  CHECK_THROWS_WITH(t.train(), Catch::Contains("non-finite"));
+  CHECK(t.bad_steps == 3);
+  CHECK(fs::exists(proj / "nan" / "last.ckpt"));
+}

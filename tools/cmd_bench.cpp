@@ -1,0 +1,53 @@
+// omnidist bench --model CFG [--imgsz 1024] [--batch 1] [--threads T] [--fuse]
+//                [--channels-last] [--iters N] [--warmup W] [--nc N] [--conf C]
+//                [--variants all]
+// Median latency and FPS, forward only and forward + NMS, under InferenceMode.
+// `--variants all` times unfused/fused × NCHW/channels-last interleaved.
+#include <cstdio>
+
+#include "cli.hpp"
+#include "omnidist/core/error.hpp"
+#include "omnidist/eval/nms.hpp"
+#include "omnidist/model/benchmark.hpp"
+
+namespace {
+
+int run_bench(omnidist::cli::Args& a) {
+  using namespace omnidist::model;
+  BenchOptions o;
+  o.cfg = a.require("model");
+  o.nc = a.get_int("nc", 1);
+  o.distance = !a.flag("no-distance");
+  o.imgsz = a.get_int("imgsz", 1024);
+  o.batch = a.get_int("batch", 1);
+  o.iters = a.get_int("iters", 10);
+  o.warmup = a.get_int("warmup", 2);
+  const bool fuse = a.flag("fuse"), cl = a.flag("channels-last");
+  const std::string variants = a.get("variants", "");
+  const double conf = a.get_double("conf", 0.25);
+  a.finish();
+  if (variants == "all")
+    o.variants = {{false, false}, {true, false}, {false, true}, {true, true}};
+  else if (variants.empty())
+    o.variants = {{fuse, cl}};
+  else
+    throw omnidist::Error("--variants: expected 'all', got '" + variants + "'");
+  const auto nms = omnidist::eval::NmsOptions().conf_thres(conf);
+  o.postprocess = [&](const torch::Tensor& d) { omnidist::eval::non_max_suppression(d, o.nc, nms); };
+
+  auto results = run_benchmark(o);
+  std::printf("model %s  nc %d  imgsz %d  batch %d  threads %d  iters %d (+%d warm-up)\n", o.cfg.c_str(), o.nc,
+              o.imgsz, o.batch, at::get_num_threads(), o.iters, o.warmup);
+  for (const auto& r : results) {
+    std::printf("[%s]  GFLOPs/batch %.2f\n", r.variant.name().c_str(), r.gflops);
+    std::printf("  forward      %s  FPS %.2f  GFLOP/s %.1f\n", format_timing(r.forward).c_str(),
+                r.forward.fps(o.batch), r.gflop_per_s(r.forward));
+    std::printf("  forward+nms  %s  FPS %.2f  GFLOP/s %.1f\n", format_timing(r.forward_post).c_str(),
+                r.forward_post.fps(o.batch), r.gflop_per_s(r.forward_post));
+  }
+  return 0;
+}
+
+}  // namespace
+
+OD_COMMAND(bench, "time a model's forward pass (and + NMS) at a given size", run_bench);

@@ -1,0 +1,27 @@
+// omnidist info --model CFG --nc N [--no-distance] [--camera-height] [--fuse]
+#include <cstdio>
+
+#include "cli.hpp"
+#include "omnidist/model/yolo.hpp"
+
+namespace {
+
+int run_info(omnidist::cli::Args& a) {
+  using namespace omnidist::model;
+  auto opts = YoloOptions(a.require("model"))
+                  .nc(a.get_int("nc", 80))
+                  .distance(!a.flag("no-distance"))
+                  .camera_height(a.flag("camera-height"));
+  const bool fuse = a.flag("fuse");
+  a.finish();
+  Yolo m(opts);
+  if (fuse) m->fuse();
+  std::printf("%s", m->summary().c_str());
+  std::printf("parameters: %lld\n", static_cast<long long>(m->num_parameters()));
+  std::printf("gflops@640: %.2f\n", m->gflops(640));
+  return 0;
+}
+
+}  // namespace
+
+OD_COMMAND(info, "print a model's layer table, parameter count and GFLOPs at 640", run_info);

@@ -1,0 +1,32 @@
+// omnidist synth --preset loaf|ulm|boat --n N --seed S --out DIR [--imgsz 512]
+//                [--perturb 1] [--supersample 2] [--workers N] [--format png|jpg]
+#include <cstdio>
+
+#include "cli.hpp"
+#include "omnidist/data/synth.hpp"
+
+namespace {
+
+int run_synth(omnidist::cli::Args& a) {
+  omnidist::data::SynthOptions o;
+  o.preset = a.require("preset");
+  o.n = a.get_int("n", 100);
+  o.seed = uint64_t(a.get_int("seed", 0));
+  o.out = a.require("out");
+  o.imgsz = a.get_int("imgsz", 512);
+  o.perturb = a.get_double("perturb", 1.0);
+  o.supersample = a.get_int("supersample", 2);
+  o.workers = a.get_int("workers", 0);
+  o.ext = a.get("format", "png");
+  o.progress = !a.flag("quiet");
+  a.finish();
+  auto s = omnidist::data::generate_synth_dataset(o);
+  std::printf("%d images, %d objects, %.1f s, %.2f images/s -> %s\n", s.images, s.objects,
+              s.seconds, s.images_per_s, o.out.c_str());
+  return 0;
+}
+
+}  // namespace
+
+OD_COMMAND(synth, "render a synthetic 360-degree fisheye dataset (--preset loaf|ulm|boat)",
+           run_synth);
