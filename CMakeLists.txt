@@ -61,7 +61,7 @@ target_compile_definitions(omnidist_core PUBLIC OMNIDIST_SOURCE_DIR_DEFAULT="${P
 omnidist_layer(geometry DEPS omnidist_core Eigen3::Eigen ${OpenCV_LIBS})
 omnidist_layer(data     DEPS omnidist_geometry)
 omnidist_layer(model    DEPS omnidist_core ${TORCH_LIBRARIES})
-omnidist_layer(loss     DEPS omnidist_core ${TORCH_LIBRARIES})  # loss needs only tensors, not the model
+omnidist_layer(loss     DEPS omnidist_model)
 omnidist_layer(eval     DEPS omnidist_geometry omnidist_data omnidist_model)
 omnidist_layer(engine   DEPS omnidist_loss omnidist_eval omnidist_data)
 omnidist_layer(report   DEPS omnidist_eval)

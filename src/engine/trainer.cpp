@@ -12,6 +12,7 @@
 #include "omnidist/core/runtime.hpp"
 #include "omnidist/data/dataset.hpp"
 #include "omnidist/data/loader.hpp"
+#include "omnidist/engine/evaluator.hpp"
 #include "omnidist/engine/optimizer.hpp"
 #include "omnidist/engine/train_hooks.hpp"
 #include "omnidist/loss/loss_weights.hpp"
@@ -32,16 +33,6 @@ model::YoloOptions model_options_from_config(const Config& cfg, int nc, double d
 }
 
 namespace {
-
-torch::Device pick_device(const std::string& want) {
-  if (want == "cpu") return torch::kCPU;
-  if (want == "auto") return torch::cuda::is_available() ? torch::Device(torch::kCUDA) : torch::Device(torch::kCPU);
-  if (want.rfind("cuda", 0) == 0) {
-    if (!torch::cuda::is_available()) throw ConfigError("device", "CUDA requested but this LibTorch/machine has none");
-    return torch::Device(want);
-  }
-  throw ConfigError("device", "unknown device '" + want + "' (auto|cpu|cuda|cuda:N)");
-}
 
 data::LoaderOptions loader_options(const Config& cfg, bool train, int stride, const DistEnv& dist) {
   data::LoaderOptions o;
@@ -65,7 +56,8 @@ data::LoaderOptions loader_options(const Config& cfg, bool train, int stride, co
 
 }  // namespace
 
-Trainer::Trainer(Config c, bool resume) : cfg(std::move(c)), resume_(resume) {}
+// The full evaluator (mAP, P/R, distance errors) validates by default.
+Trainer::Trainer(Config c, bool resume) : cfg(std::move(c)), validator_(metrics_validator()), resume_(resume) {}
 Trainer::~Trainer() = default;
 
 model::Yolo Trainer::eval_model() {
@@ -96,7 +88,7 @@ void Trainer::setup(bool resume) {
     add_log_file(run_dir + "/train.log");
   }
   seed_everything(cfg.get<uint64_t>("seed"));
-  device = pick_device(cfg.get<std::string>("device"));
+  device = device_from_string(cfg.get<std::string>("device"));
   if (device.is_cuda() && dist.enabled()) device = torch::Device(torch::kCUDA, dist.local_rank);
 
   const std::string ds_path = cfg.get<std::string>("data.dataset");

@@ -4,9 +4,12 @@
 #include <numeric>
 
 #include "omnidist/core/error.hpp"
-#include "omnidist/eval/box_ops.hpp"
+#include "omnidist/model/box_ops.hpp"
 
 namespace omnidist::eval {
+
+using model::box_iou;
+using model::xywh2xyxy;
 
 torch::Tensor nms(const torch::Tensor& boxes_in, const torch::Tensor& scores_in, double iou_thres) {
   const int64_t n = boxes_in.size(0);

@@ -1,6 +1,6 @@
 #include "omnidist/loss/assigner.hpp"
 
-#include "omnidist/loss/box_iou.hpp"
+#include "omnidist/model/box_ops.hpp"
 
 namespace omnidist::loss {
 
@@ -115,7 +115,7 @@ std::vector<LevelAssignment> assign_ota(const std::vector<torch::Tensor>& levels
     if (num_gt == 0) continue;
     auto this_t = targets.index({trows});
     auto scale = torch::tensor({img_w, img_h, img_w, img_h}, targets.options());
-    auto txyxy = xywh_to_xyxy(this_t.index({Slice(), Slice(2, 6)}) * scale);
+    auto txyxy = model::xywh2xyxy(this_t.index({Slice(), Slice(2, 6)}) * scale);
     std::vector<torch::Tensor> pxyxy, pobj, pcls, layer, local_idx, cand_row;
     for (size_t i = 0; i < nl; ++i) {
       auto& la = cand[i].la;
@@ -127,7 +127,7 @@ std::vector<LevelAssignment> assign_ota(const std::vector<torch::Tensor>& levels
       auto pxy = (fg.index({Slice(), Slice(0, 2)}).sigmoid() * 2 - 0.5 + grid) * (double)strides[i];
       auto pwh = (fg.index({Slice(), Slice(2, 4)}).sigmoid() * 2).pow(2) * la.anchors.index({idx}) *
                  (double)strides[i];
-      pxyxy.push_back(xywh_to_xyxy(torch::cat({pxy, pwh}, 1)));
+      pxyxy.push_back(model::xywh2xyxy(torch::cat({pxy, pwh}, 1)));
       pobj.push_back(fg.index({Slice(), Slice(4, 5)}));
       pcls.push_back(fg.index({Slice(), Slice(5, 5 + opt.nc)}));
       layer.push_back(torch::full({idx.size(0)}, (int64_t)i, lopt));
@@ -138,7 +138,7 @@ std::vector<LevelAssignment> assign_ota(const std::vector<torch::Tensor>& levels
     auto P = torch::cat(pxyxy), O = torch::cat(pobj), C = torch::cat(pcls);
     auto L = torch::cat(layer), LI = torch::cat(local_idx);
     const int64_t nc_cand = P.size(0);
-    auto iou = box_iou(txyxy, P);  // [num_gt, nc_cand]
+    auto iou = model::box_iou(txyxy, P);  // [num_gt, nc_cand]
     auto iou_loss = -torch::log(iou + 1e-8);
     auto topk = std::get<0>(iou.topk(std::min<int64_t>(10, nc_cand), 1));
     auto dyn_k = topk.sum(1).to(torch::kInt).clamp_min(1);

@@ -1,7 +1,8 @@
 #include "omnidist/loss/yolo_loss.hpp"
 
 #include "omnidist/core/error.hpp"
-#include "omnidist/loss/box_iou.hpp"
+#include "omnidist/model/box_ops.hpp"
+#include "omnidist/model/yolo.hpp"
 
 namespace omnidist::loss {
 
@@ -13,9 +14,9 @@ const std::vector<std::string>& LossResult::names() {
 }
 
 torch::Tensor normalize_distance(const torch::Tensor& d, double d_max, const std::string& norm) {
-  if (norm == "linear") return d / d_max;
-  if (norm == "log") return torch::log(d + 1.0) / std::log(d_max + 1.0);
-  throw ConfigError("model.dist_norm", "unknown normalisation '" + norm + "' (linear|log)");
+  if (norm != "linear" && norm != "log")
+    throw ConfigError("model.dist_norm", "unknown normalisation '" + norm + "' (linear|log)");
+  return model::normalize_distance(d, model::YoloOptions().d_max(d_max).dist_norm(norm));
 }
 
 YoloLoss::YoloLoss(YoloLossOptions opt, torch::Tensor anchors_px, std::vector<int64_t> strides)
@@ -76,7 +77,7 @@ LossResult YoloLoss::operator()(const std::vector<torch::Tensor>& levels, const 
       auto ps = pi.index({la.b, la.a, la.gj, la.gi}).to(torch::kFloat);  // [n, no]
       auto pxy = ps.index({Slice(), Slice(0, 2)}).sigmoid() * 2 - 0.5;
       auto pwh = (ps.index({Slice(), Slice(2, 4)}).sigmoid() * 2).pow(2) * la.anchors;
-      auto iou = ciou_xywh(torch::cat({pxy, pwh}, 1), la.tbox);
+      auto iou = model::bbox_ciou(torch::cat({pxy, pwh}, 1), la.tbox);
       lbox = lbox + (1.0 - iou).mean();
       tobj.index_put_({la.b, la.a, la.gj, la.gi}, (1.0 - opt_.gr) + opt_.gr * iou.detach().clamp_min(0));
       if (nc > 1) {

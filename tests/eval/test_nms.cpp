@@ -3,10 +3,11 @@
 #undef CHECK  // glog's CHECK (pulled in by LibTorch) clashes with Catch's
 #include <catch2/catch.hpp>
 
-#include "omnidist/eval/box_ops.hpp"
+#include "omnidist/model/box_ops.hpp"
 #include "omnidist/eval/nms.hpp"
 
 using namespace omnidist::eval;
+using namespace omnidist::model;
 
 namespace {
 // One prediction row from a corner box: cx cy w h, obj, cls..., extras...

@@ -5,11 +5,13 @@
 #include <tuple>
 
 #include "omnidist/loss/assigner.hpp"
-#include "omnidist/loss/box_iou.hpp"
+#include "omnidist/model/box_ops.hpp"
 #include "omnidist/loss/loss_weights.hpp"
 #include "omnidist/loss/yolo_loss.hpp"
 
 using namespace omnidist::loss;
+using omnidist::model::bbox_ciou;
+using omnidist::model::box_iou;
 
 namespace {
 // One level, 8×8 grid, one anchor of 2×2 grid cells (stride 8 → 16 px).
@@ -23,13 +25,13 @@ TEST_CASE("CIoU against hand-computed values", "[loss]") {
   auto p = torch::tensor({0.0f, 0.0f, 2.0f, 2.0f}).view({1, 4});
   auto t = torch::tensor({1.0f, 0.0f, 2.0f, 2.0f}).view({1, 4});
   // IoU 2/6; enclosing box 3×2 → c² = 13; centre distance² 1; same aspect → v = 0.
-  CHECK(ciou_xywh(p, t).item<float>() == Approx(1.0 / 3.0 - 1.0 / 13.0).epsilon(1e-5));
-  CHECK(ciou_xywh(t, t).item<float>() == Approx(1.0).epsilon(1e-5));
+  CHECK(bbox_ciou(p, t).item<float>() == Approx(1.0 / 3.0 - 1.0 / 13.0).epsilon(1e-5));
+  CHECK(bbox_ciou(t, t).item<float>() == Approx(1.0).epsilon(1e-5));
   // Aspect term: 2×2 vs 4×1 at the same centre: IoU = 2/(4+4-2); v = 4/π²(atan4 − atan1)².
   auto q = torch::tensor({0.0f, 0.0f, 4.0f, 1.0f}).view({1, 4});
   double iou = 2.0 / 6.0, v = 4 / (M_PI * M_PI) * std::pow(std::atan(4.0) - std::atan(1.0), 2);
   double c2 = 16 + 4, alpha = v / (v - iou + 1);
-  CHECK(ciou_xywh(p, q).item<float>() == Approx(iou - v * alpha - 0.0 / c2).epsilon(1e-4));
+  CHECK(bbox_ciou(p, q).item<float>() == Approx(iou - v * alpha - 0.0 / c2).epsilon(1e-4));
   auto a = torch::tensor({0.0f, 0.0f, 2.0f, 2.0f, 1.0f, 1.0f, 3.0f, 3.0f}).view({2, 4});
   auto m = box_iou(a, a);
   CHECK(m[0][1].item<float>() == Approx(1.0 / 7.0));

@@ -1,8 +1,8 @@
-#include "omnidist/eval/box_ops.hpp"
+#include "omnidist/model/box_ops.hpp"
 
 #include <cmath>
 
-namespace omnidist::eval {
+namespace omnidist::model {
 
 torch::Tensor xywh2xyxy(const torch::Tensor& b) {
   auto xy = b.narrow(-1, 0, 2), half = b.narrow(-1, 2, 2) / 2;
@@ -62,4 +62,4 @@ torch::Tensor bbox_ciou(const torch::Tensor& box1, const torch::Tensor& box2, do
   return iou - (rho2 / c2 + v * alpha);
 }
 
-}  // namespace omnidist::eval
+}  // namespace omnidist::model

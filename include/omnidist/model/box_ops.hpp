@@ -1,9 +1,10 @@
 #pragma once
 // Box conversions and overlaps on [N, 4] tensors (any float dtype, any
-// device). bbox_ciou is differentiable and is what the box loss uses.
+// device). Shared by the loss (bbox_ciou is differentiable: the box term) and
+// by evaluation (NMS, matching).
 #include <torch/torch.h>
 
-namespace omnidist::eval {
+namespace omnidist::model {
 
 /// cx, cy, w, h → x1, y1, x2, y2 (last dimension of size 4).
 torch::Tensor xywh2xyxy(const torch::Tensor& b);
@@ -17,4 +18,4 @@ torch::Tensor bbox_ciou(const torch::Tensor& box1_xywh, const torch::Tensor& box
 /// Element-wise IoU of matching rows of two [N, 4] xywh tensors → [N].
 torch::Tensor bbox_iou_xywh(const torch::Tensor& box1_xywh, const torch::Tensor& box2_xywh, double eps = 1e-7);
 
-}  // namespace omnidist::eval
+}  // namespace omnidist::model

@@ -1,0 +1,30 @@
+# The paper's ablation on the synthetic BOAT-style preset (docs/reproducing.md):
+#   omnidist ablate --config configs/ablations/synth-boat.yaml
+#   omnidist report runs/ablation-synth-boat
+# Keys under `ablation:` are this runner's (the section is free-form in
+# configs/default.yaml); seed and threads at the top level apply as usual.
+seed: 0
+ablation:
+  name: synth-boat
+  out: runs/ablation-synth-boat
+  dataset:
+    path: datasets/abl-synth-boat                 # generated when missing:
+    synth: {preset: boat, n: 500, seed: 0, imgsz: 320, perturb: 1}  # half steady, half dynamic: the condition table
+    equirect: datasets/abl-synth-boat-eq          # twin for Y7-D-Eq (converted when missing)
+  # The CPU budget of this machine (2 cores): 2 epochs of 30 batches of 8 at
+  # 256 px per variant, nominal batch 8 (one step per batch), short warmup.
+  # For the paper's budget drop these (200 epochs, imgsz 512, nbs 64).
+  train_overrides: [seed=0, data.imgsz=256, train.max_iters=30, train.epochs=2, train.batch=8, train.nbs=8,
+                    hyp.warmup_epochs=1, hyp.warmup_min_iters=10, train.plots=true]
+  variants:
+    - {name: Y7-w/oDist, folder: y7-wodist, config: configs/experiments/synth-boat/y7-wodist.yaml}
+    - {name: Y7-D, folder: y7-d, config: configs/experiments/synth-boat/y7-d.yaml}
+    - {name: Y7-D-Eq, folder: y7-d-eq, config: configs/experiments/synth-boat/y7-d-eq.yaml, equirect: true}
+    - {name: Y7-D+C, folder: y7-dc, config: configs/experiments/synth-boat/y7-dc.yaml}
+  baselines:
+    - {name: Y7-Geo, folder: y7-geo, estimator: geometric, boxes_of: Y7-D}
+    # Give a TorchScript Depth-Anything-V2 export to score Y7-DA2 (docs/metrics.md):
+    # depth_model: {path: models/da2_small.pt, input_size: [518, 518], output: disparity, n_lowest: 20}
+    - {name: Y7-DA2, folder: y7-da2, estimator: depth-model, boxes_of: Y7-D, depth_model: {path: ""}}
+  eval: {split: test, shift_pp: [0, 1, 5], group_by: auto}
+  speed: {imgsz: 1024, iters: 5, warmup: 1}

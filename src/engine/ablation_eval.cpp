@@ -1,0 +1,132 @@
+// Evaluation, baselines and speed of the ablation runner (ablation.cpp has
+// the plan, datasets, training and manifest).
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+
+#include "ablation_internal.hpp"
+#include "omnidist/core/atomic_file.hpp"
+#include "omnidist/data/dataset.hpp"
+#include "omnidist/engine/evaluator.hpp"
+#include "omnidist/eval/distance_estimator.hpp"
+#include "omnidist/eval/nms.hpp"
+#include "omnidist/eval/report.hpp"
+#include "omnidist/model/benchmark.hpp"
+
+namespace omnidist::engine::ablation_detail {
+
+namespace fs = std::filesystem;
+using data::Json;
+
+namespace {
+
+struct EvalJob {
+  std::string dataset_yaml;
+  std::string folder;  ///< relative to plan.out
+  std::string estimator = "learned";
+  std::string weights;
+};
+
+// One model (or baseline) at every shift; config.yaml in its folder is `cfg`.
+void evaluate_at_shifts(const AblationPlan& p, const EvalJob& job, const LoadedModel& lm, const Config& cfg,
+                        const std::vector<double>& shifts, bool reeval) {
+  auto ds = data::Dataset::open(job.dataset_yaml, p.split);
+  const double d_max = ds.config().d_max > 0 ? ds.config().d_max : lm.d_max;
+  const std::string group_by = resolve_group_by(p, job.dataset_yaml);
+  std::unique_ptr<eval::DistanceEstimator> est;
+  if (job.estimator != "learned") est = eval::make_distance_estimator(job.estimator, cfg, ds, d_max);
+  for (double s : shifts) {
+    const std::string rel = metrics_rel(job.folder, s);
+    const std::string path = join(p.out, rel);
+    if (!reeval && fs::exists(path)) continue;
+    EvalOptions eo = EvalOptions::from_config(cfg);
+    eo.shift_pp = s;
+    eo.group_by = group_by;
+    eo.distance = job.estimator;
+    eo.progress = false;
+    spdlog::info("ablation: evaluating {} ({}) on {} at shift {} px", job.folder, job.estimator, p.split, s);
+    Evaluator ev(lm.model, eo, device_from_string(cfg.get<std::string>("device")));
+    const eval::MetricsReport report = ev.run(ds, est.get());
+    Json settings = settings_json(eo);
+    settings["data"] = Json(job.dataset_yaml);
+    settings["split"] = Json(p.split);
+    settings["weights"] = Json(job.weights);
+    settings["config"] = Json(join(p.out, job.folder + "/config.yaml"));
+    settings["fused"] = Json(true);
+    eval::write_report(fs::path(path).parent_path().string(), report, settings, /*plots=*/s == 0);
+  }
+}
+
+}  // namespace
+
+void evaluate_variant(const AblationPlan& p, const AblationVariant& v, bool reeval) {
+  const std::string run = join(p.out, v.folder);
+  const std::string weights = join(run, "best.ckpt");
+  const auto lm = load_model_checkpoint(weights, device_from_string(Config::defaults().get<std::string>("device")), true);
+  // The trainer wrote config.yaml (the resolved config) into the run folder.
+  EvalJob job{p.dataset_yaml(v.equirect), v.folder, "learned", weights};
+  evaluate_at_shifts(p, job, lm, lm.cfg, shifts_for(p, v.equirect), reeval);
+}
+
+std::string evaluate_baseline(const AblationPlan& p, const AblationBaseline& b, bool reeval) {
+  if (b.estimator == "depth-model") {
+    const YAML::Node path = b.depth_model ? b.depth_model["path"] : YAML::Node();
+    if (!path || path.as<std::string>().empty()) {
+      spdlog::warn("ablation: {} not run: no depth model given (ablation.baselines[].depth_model.path)", b.name);
+      return "not run: no depth model given";
+    }
+    if (!fs::exists(path.as<std::string>())) return "not run: depth model " + path.as<std::string>() + " not found";
+  }
+  const AblationVariant* v = p.variant(b.boxes_of);
+  const std::string weights = join(join(p.out, v->folder), "best.ckpt");
+  if (!fs::exists(weights)) return "not run: " + v->name + " is not trained";
+  std::vector<std::string> ov{"eval.distance=" + b.estimator};
+  auto lm = load_model_checkpoint(weights, device_from_string(Config::defaults().get<std::string>("device")), true, ov);
+  Config cfg = lm.cfg;
+  if (b.depth_model) cfg.set("eval.depth_model", b.depth_model);
+  const std::string dir = join(p.out, b.folder);
+  make_dirs(dir);
+  write_file_atomic(join(dir, "config.yaml"), "# " + b.name + ": distances from the " + b.estimator +
+                                                  " estimator on the boxes of " + v->name + " (" + weights + ")\n" +
+                                                  cfg.dump());
+  EvalJob job{p.dataset_yaml(false), b.folder, b.estimator, weights};
+  evaluate_at_shifts(p, job, lm, cfg, shifts_for(p, false), reeval);
+  return "";
+}
+
+void time_variant(const AblationPlan& p, const AblationVariant& v, bool reeval) {
+  const std::string path = join(join(p.out, v.folder), "speed.json");
+  if (!reeval && fs::exists(path)) return;
+  const Config cfg = Config::load(join(join(p.out, v.folder), "config.yaml"));
+  model::BenchOptions o;
+  o.cfg = cfg.get<std::string>("model.cfg");
+  o.nc = cfg.get<int>("model.nc");
+  o.distance = cfg.get<bool>("model.distance");
+  o.imgsz = p.speed_imgsz;
+  o.iters = p.speed_iters;
+  o.warmup = p.speed_warmup;
+  o.variants = {model::BenchVariant{true, true}};  // fused + channels-last: the deployed form
+  const auto nms = eval::NmsOptions().conf_thres(cfg.get<double>("detect.conf"));
+  o.postprocess = [&](const torch::Tensor& d) { eval::non_max_suppression(d, o.nc, nms); };
+  spdlog::info("ablation: timing {} at {}x{} ({} iterations)", v.name, o.imgsz, o.imgsz, o.iters);
+  const auto res = model::run_benchmark(o);
+  const auto& r = res.at(0);
+  Json::Object j;
+  j["imgsz"] = Json(o.imgsz);
+  j["batch"] = Json(o.batch);
+  j["iters"] = Json(o.iters);
+  j["warmup"] = Json(o.warmup);
+  j["variant"] = Json(r.variant.name());
+  j["fps"] = Json(r.forward_post.fps(o.batch));
+  j["median_ms"] = Json(r.forward_post.median_ms);
+  j["forward_fps"] = Json(r.forward.fps(o.batch));
+  j["forward_median_ms"] = Json(r.forward.median_ms);
+  j["gflops"] = Json(r.gflops);
+  j["device"] = Json(std::string("cpu"));
+  j["threads"] = Json(at::get_num_threads());
+  j["model_cfg"] = Json(o.cfg);
+  j["note"] = Json(std::string("forward + NMS under InferenceMode on random input of the variant's architecture"));
+  write_file_atomic(path, eval::pretty_json(Json(j)));
+}
+
+}  // namespace omnidist::engine::ablation_detail

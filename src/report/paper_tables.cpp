@@ -1,0 +1,208 @@
+#include "omnidist/report/paper_tables.hpp"
+
+#include <cmath>
+#include <set>
+
+namespace omnidist::report {
+
+using data::Json;
+
+namespace {
+
+Cell name_cell(const ModelResult& m) { return Cell::label(m.name, m.baseline()); }
+
+void finish(Table& t, const AblationResults& r, const std::vector<const ModelResult*>& rows,
+            const std::vector<std::pair<size_t, bool>>& best_cols) {
+  for (size_t i = 0; i < rows.size(); ++i)
+    if (rows[i]->baseline()) italicize_row(t, i);
+  for (auto [c, lower] : best_cols) mark_best(t, c, lower);
+  for (const auto* m : rows) {
+    if (!m->ok()) t.notes.push_back(m->name + ": " + m->status);
+    else if (!m->boxes_of.empty()) t.notes.push_back(m->name + ": distances on the boxes of " + m->boxes_of);
+  }
+}
+
+std::string config_note(const ModelResult& m) { return m.config.empty() ? "" : " (config " + m.config + ")"; }
+
+// The farthest bin that has scored pairs in the unshifted evaluation of any model.
+int farthest_bin(const AblationResults& r) {
+  int far = -1;
+  for (const auto& m : r.models) {
+    const MetricsFile* f = m.at_shift(0);
+    if (!f) continue;
+    const Json* bins = f->json.find("per_bin");
+    if (!bins || !bins->is_array()) continue;
+    for (size_t i = 0; i < bins->size(); ++i)
+      if (std::isfinite(metric(bins->as_array()[i], {"abs_err"}))) far = std::max(far, int(i));
+  }
+  return far;
+}
+
+std::vector<std::string> bin_labels(const AblationResults& r) {
+  for (const auto& m : r.models)
+    if (const MetricsFile* f = m.at_shift(0))
+      if (const Json* bins = f->json.find("per_bin"); bins && bins->is_array() && bins->size()) {
+        std::vector<std::string> out;
+        for (const auto& b : bins->as_array()) out.push_back(b.find("bin") ? b.at("bin").as_string() : "?");
+        return out;
+      }
+  return {};
+}
+
+double bin_value(const Json& metrics, size_t bin, const std::string& key) {
+  const Json* bins = metrics.find("per_bin");
+  if (!bins || !bins->is_array() || bin >= bins->size()) return NAN;
+  return metric(bins->as_array()[bin], {key});
+}
+
+}  // namespace
+
+Table overall_table(const AblationResults& r) {
+  Table t("overall", "Overall results on the test split",
+          {"Model", "W.Err", "Abs.Err (m)", "P", "R", "mAP@50", "mAP@50:95"});
+  std::vector<const ModelResult*> rows;
+  for (const auto& m : r.models) {
+    const MetricsFile* f = m.at_shift(0);
+    std::vector<Cell> cells{name_cell(m)};
+    for (const char* k : {"w_err", "abs_err", "precision", "recall", "map50", "map50_95"})
+      cells.push_back(Cell::number(f ? metric(f->json, {"overall", k}) : NAN, 3));
+    t.add_row(std::move(cells), f ? f->path + config_note(m) : "");
+    rows.push_back(&m);
+  }
+  finish(t, r, rows, {{1, true}, {2, true}, {3, false}, {4, false}, {5, false}, {6, false}});
+  t.notes.push_back("W.Err: confidence-weighted relative error Σc·|d̂−d|/d / Σc; Abs.Err: mean |d̂−d| over matched "
+                    "detections (IoU > 0.5). Baselines in italics, best in bold.");
+  return t;
+}
+
+Table bins_table(const AblationResults& r) {
+  const auto labels = bin_labels(r);
+  std::vector<std::string> header{"Model"};
+  for (const auto& l : labels) {
+    header.push_back(l + " m W.Err");
+    header.push_back(l + " m Abs.Err");
+  }
+  Table t("bins", "Distance errors per ground-truth distance bin", header);
+  if (labels.empty()) return t;
+  std::vector<const ModelResult*> rows;
+  for (const auto& m : r.models) {
+    const MetricsFile* f = m.at_shift(0);
+    std::vector<Cell> cells{name_cell(m)};
+    for (size_t b = 0; b < labels.size(); ++b) {
+      cells.push_back(Cell::number(f ? bin_value(f->json, b, "w_err") : NAN, 3));
+      cells.push_back(Cell::number(f ? bin_value(f->json, b, "abs_err") : NAN, 3));
+    }
+    t.add_row(std::move(cells), f ? f->path : "");
+    rows.push_back(&m);
+  }
+  std::vector<std::pair<size_t, bool>> best;
+  for (size_t c = 1; c < header.size(); ++c) best.emplace_back(c, true);
+  finish(t, r, rows, best);
+  return t;
+}
+
+Table shift_table(const AblationResults& r) {
+  std::vector<double> shifts = r.shift_pp;
+  if (shifts.empty()) shifts = {0};
+  const int far = farthest_bin(r);
+  const auto labels = bin_labels(r);
+  const std::string far_name = far >= 0 && far < int(labels.size()) ? labels[far] + " m" : "farthest bin";
+  std::vector<std::string> header{"Model"};
+  for (double s : shifts) {
+    const std::string p = shift_key(s) + " px ";
+    header.push_back(p + "Abs.Err");
+    if (s != 0) header.push_back(p + "Δ");
+    header.push_back(p + "Abs.Err " + far_name);
+    if (s != 0) header.push_back(p + "Δ " + far_name);
+  }
+  Table t("shift", "Robustness to a principal-point shift along x (Abs.Err in m; Δ vs 0 px)", header);
+  std::vector<const ModelResult*> rows;
+  for (const auto& m : r.models) {
+    if (m.shifts.size() < 2 && m.ok()) continue;  // evaluated at one shift only (e.g. equirect input)
+    std::vector<Cell> cells{name_cell(m)};
+    std::string src;
+    const MetricsFile* f0 = m.at_shift(0);
+    const double a0 = f0 ? metric(f0->json, {"overall", "abs_err"}) : NAN;
+    const double b0 = f0 && far >= 0 ? bin_value(f0->json, far, "abs_err") : NAN;
+    for (double s : shifts) {
+      const MetricsFile* f = m.at_shift(s);
+      const double a = f ? metric(f->json, {"overall", "abs_err"}) : NAN;
+      const double b = f && far >= 0 ? bin_value(f->json, far, "abs_err") : NAN;
+      cells.push_back(Cell::number(a, 3));
+      if (s != 0) cells.push_back(Cell::number(a - a0, 3, true));
+      cells.push_back(Cell::number(b, 3));
+      if (s != 0) cells.push_back(Cell::number(b - b0, 3, true));
+      if (f) src += (src.empty() ? "" : " ") + f->path;
+    }
+    t.add_row(std::move(cells), src);
+    rows.push_back(&m);
+  }
+  if (t.empty()) return t;
+  std::vector<std::pair<size_t, bool>> best;
+  for (size_t c = 1; c < header.size(); ++c)
+    if (header[c].find("Δ") == std::string::npos) best.emplace_back(c, true);
+  finish(t, r, rows, best);
+  for (const auto& m : r.models)
+    if (m.ok() && m.shifts.size() < 2)
+      t.notes.push_back(m.name + ": not in the shift study (evaluated at 0 px only)");
+  return t;
+}
+
+Table condition_table(const AblationResults& r) {
+  std::set<std::string> groups;
+  for (const auto& m : r.models)
+    if (const MetricsFile* f = m.at_shift(0))
+      if (const Json* g = f->json.find("per_group"); g && g->is_object())
+        for (const auto& kv : g->as_object()) groups.insert(kv.first);
+  std::vector<std::string> header{"Model"};
+  for (const auto& g : groups)
+    for (const char* k : {" W.Err", " Abs.Err", " mAP@50"}) header.push_back(g + k);
+  Table t("condition", "Results per motion condition", header);
+  if (groups.size() < 2) return Table("condition", t.title, header);
+  std::vector<const ModelResult*> rows;
+  for (const auto& m : r.models) {
+    const MetricsFile* f = m.at_shift(0);
+    std::vector<Cell> cells{name_cell(m)};
+    for (const auto& g : groups) {
+      cells.push_back(Cell::number(f ? metric(f->json, {"per_group", g, "overall", "w_err"}) : NAN, 3));
+      cells.push_back(Cell::number(f ? metric(f->json, {"per_group", g, "overall", "abs_err"}) : NAN, 3));
+      cells.push_back(Cell::number(f ? metric(f->json, {"per_group", g, "overall", "map50"}) : NAN, 3));
+    }
+    t.add_row(std::move(cells), f ? f->path : "");
+    rows.push_back(&m);
+  }
+  std::vector<std::pair<size_t, bool>> best;
+  for (size_t c = 1; c < header.size(); ++c) best.emplace_back(c, header[c].find("mAP") == std::string::npos);
+  finish(t, r, rows, best);
+  return t;
+}
+
+Table speed_table(const AblationResults& r) {
+  Table t("speed", "Inference speed (forward + NMS, batch 1)",
+          {"Model", "Image size", "FPS", "Median (ms)", "Device", "Threads"});
+  std::vector<const ModelResult*> rows;
+  for (const auto& m : r.models) {
+    if (!m.speed && m.ok()) continue;  // e.g. Y7-Geo: the detector's speed plus geometry
+    const Json* j = m.speed ? &m.speed->json : nullptr;
+    const double sz = j ? metric(*j, {"imgsz"}) : NAN;
+    std::vector<Cell> cells{name_cell(m),
+                            Cell::label(std::isfinite(sz) ? shift_key(sz) + "×" + shift_key(sz) : "–"),
+                            Cell::number(j ? metric(*j, {"fps"}) : NAN, 1),
+                            Cell::number(j ? metric(*j, {"median_ms"}) : NAN, 1),
+                            Cell::label(j && j->find("device") ? j->at("device").as_string() : "–"),
+                            Cell::number(j ? metric(*j, {"threads"}) : NAN, 0)};
+    t.add_row(std::move(cells), m.speed ? m.speed->path : "");
+    rows.push_back(&m);
+  }
+  finish(t, r, rows, {{2, false}});
+  return t;
+}
+
+std::vector<Table> paper_tables(const AblationResults& r) {
+  std::vector<Table> out;
+  for (auto&& t : {overall_table(r), bins_table(r), shift_table(r), condition_table(r), speed_table(r)})
+    if (!t.empty()) out.push_back(t);
+  return out;
+}
+
+}  // namespace omnidist::report
