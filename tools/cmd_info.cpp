@@ -2,16 +2,14 @@
 #include <cstdio>
 
 #include "cli.hpp"
+#include "model_flags.hpp"
 #include "omnidist/model/yolo.hpp"
 
 namespace {
 
 int run_info(omnidist::cli::Args& a) {
   using namespace omnidist::model;
-  auto opts = YoloOptions(a.require("model"))
-                  .nc(a.get_int("nc", 80))
-                  .distance(!a.flag("no-distance"))
-                  .camera_height(a.flag("camera-height"));
+  auto opts = omnidist::cli::model_options_from_flags(a);
   const bool fuse = a.flag("fuse");
   a.finish();
   Yolo m(opts);

@@ -7,6 +7,7 @@
 #include <cstdio>
 
 #include "cli.hpp"
+#include "model_flags.hpp"
 #include "omnidist/core/error.hpp"
 #include "omnidist/model/torch_compat.hpp"
 #include "omnidist/model/weights_import.hpp"
@@ -15,10 +16,7 @@ namespace {
 
 int run_raw(omnidist::cli::Args& a) {
   using namespace omnidist::model;
-  auto opts = YoloOptions(a.require("model"))
-                  .nc(a.get_int("nc", 80))
-                  .distance(!a.flag("no-distance"))
-                  .camera_height(a.flag("camera-height"));
+  auto opts = omnidist::cli::model_options_from_flags(a);
   const std::string weights = a.require("weights"), input = a.require("input"), out = a.require("out");
   const bool fuse = a.flag("fuse");
   a.finish();

@@ -3,6 +3,7 @@
 
 #include "cli.hpp"
 #include "omnidist/core/config.hpp"
+#include "omnidist/core/logging.hpp"
 #include "omnidist/core/runtime.hpp"
 #include "omnidist/engine/trainer.hpp"
 
@@ -17,6 +18,7 @@ int run_train(omnidist::cli::Args& a) {
   if (nproc > 1) return cli::relaunch_workers(nproc);
   Config cfg = cfg_path.empty() ? Config::defaults(a.overrides()) : Config::load(cfg_path, a.overrides());
   if (int t = cfg.get<int>("threads"); t > 0) setup_threads(t);
+  if (auto lvl = cfg.get<std::string>("log_level"); lvl != "info") setup_logging(lvl);
   engine::Trainer trainer(cfg, resume);
   auto s = trainer.train();
   spdlog::info("done: {} epochs, best epoch {} (fitness {:.5f}); checkpoints in {}", s.epochs_done, s.best_epoch + 1,

@@ -175,7 +175,7 @@ AblationPlan AblationPlan::from_config(const Config& c, const std::vector<std::s
   if (!d || !d["path"]) throw ConfigError("ablation.dataset.path", "missing");
   p.dataset = d["path"].as<std::string>();
   p.equirect_dataset = str_or(d, "equirect", "");
-  p.synth = d["synth"];
+  if (d["synth"]) p.synth = d["synth"];  // yaml-cpp: assigning a missing node throws
   p.train_overrides = str_list(a["train_overrides"], "ablation.train_overrides");
   p.train_overrides.insert(p.train_overrides.end(), extra.begin(), extra.end());
   if (!a["variants"] || !a["variants"].IsSequence() || a["variants"].size() == 0)
@@ -205,7 +205,7 @@ AblationPlan AblationPlan::from_config(const Config& c, const std::vector<std::s
     b.boxes_of = v->name;
     b.folder = str_or(n, "folder", folder_of(b.name));
     if (!folders.insert(b.folder).second) throw ConfigError("ablation.baselines", "folder '" + b.folder + "' used twice");
-    b.depth_model = n["depth_model"];
+    if (n["depth_model"]) b.depth_model = n["depth_model"];
     p.baselines.push_back(b);
   }
   if (const YAML::Node e = a["eval"]) {
@@ -240,7 +240,7 @@ Json machine_info() {
   if (uname(&u) == 0)
     m["uname"] = Json(std::string(u.sysname) + " " + u.release + " " + u.version + " " + u.machine);
   m["cores"] = Json(hardware_threads());
-  m["libtorch"] = Json(model::torch_version());
+  m["libtorch"] = Json(model::compat::torch_version());
   m["threads"] = Json(at::get_num_threads());
   m["device"] = Json(torch::cuda::is_available() ? std::string("cuda") : std::string("cpu"));
   m["date"] = Json(now_utc());

@@ -9,6 +9,7 @@
 #include "omnidist/core/atomic_file.hpp"
 #include "omnidist/engine/distributed.hpp"
 #include "omnidist/engine/optimizer.hpp"
+#include "omnidist/engine/results_plot.hpp"
 #include "omnidist/engine/trainer.hpp"
 
 namespace fs = std::filesystem;
@@ -56,6 +57,8 @@ class ValidationHook : public HookBase {
     }
     for (auto& kv : t.last_val.values) t.row.push_back(kv);
     t.row.emplace_back("time_s", t.epoch_seconds);
+    static const char* kPhase[] = {"time/data", "time/forward", "time/loss", "time/backward", "time/step"};
+    for (size_t k = 0; k < t.phase_seconds.size() && k < 5; ++k) t.row.emplace_back(kPhase[k], t.phase_seconds[k]);
     t.row.emplace_back("images_per_s", t.epoch_seconds > 0 ? t.epoch_images / t.epoch_seconds : 0.0);
     const bool better = t.last_val.fitness > t.best_fitness;
     if (better) {
@@ -122,6 +125,14 @@ class CheckpointHook : public HookBase {
   std::shared_ptr<ValidationHook> val_;
 };
 
+class PlotHook : public HookBase {
+ public:
+  void after_epoch(Trainer& t) override {
+    if (!t.is_main() || !t.cfg.get<bool>("train.plots")) return;
+    plot_results(t.run_dir + "/results.csv", t.run_dir + "/results.png");
+  }
+};
+
 class EarlyStopHook : public HookBase {
  public:
   void after_epoch(Trainer& t) override {
@@ -143,7 +154,7 @@ class EarlyStopHook : public HookBase {
 void add_default_hooks(Trainer& t, std::vector<std::shared_ptr<HookBase>>& hooks) {
   auto val = std::make_shared<ValidationHook>();
   std::vector<std::shared_ptr<HookBase>> std_hooks{std::make_shared<ScheduleHook>(), val, std::make_shared<CsvHook>(),
-                                                   std::make_shared<CheckpointHook>(val),
+                                                   std::make_shared<CheckpointHook>(val), std::make_shared<PlotHook>(),
                                                    std::make_shared<EarlyStopHook>()};
   // Standard hooks first, so that user hooks see this epoch's row and checkpoint.
   hooks.insert(hooks.begin(), std_hooks.begin(), std_hooks.end());

@@ -227,13 +227,25 @@ void Trainer::train_one_epoch() {
   optimizer->zero_grad();
   const int max_bad = cfg.get<int>("train.max_bad_steps");
   const double clip = cfg.get<double>("train.grad_clip");
+  // Where the time goes (seconds this epoch): data wait, forward, loss, backward, step.
+  phase_seconds.assign(5, 0.0);
+  auto tick = std::chrono::steady_clock::now();
+  auto lap = [&](int k) {
+    auto now = std::chrono::steady_clock::now();
+    phase_seconds[k] += std::chrono::duration<double>(now - tick).count();
+    tick = now;
+  };
   for (int i = 0; i < batches_per_epoch; ++i) {
+    tick = std::chrono::steady_clock::now();
     auto batch = train_loader->next();
     if (!batch) break;
+    lap(0);
     global_iter = i + static_cast<long>(batches_per_epoch) * epoch;
     for (auto& h : hooks_) h->before_step(*this);
     auto out = model->forward(batch->images.to(device));
+    lap(1);
     auto r = (*criterion)(out.levels, batch->targets.to(device), out.height_logit, batch->heights.to(device));
+    lap(2);
     if (!std::isfinite(r.total.item<double>())) {
       ++bad_steps;
       spdlog::warn("non-finite loss at epoch {} iteration {} (bad step {}/{}): step skipped", epoch, i, bad_steps,
@@ -248,6 +260,7 @@ void Trainer::train_one_epoch() {
       continue;
     }
     r.total.backward();
+    lap(3);
     if (global_iter - last_opt_step >= accumulate) {
       if (pg) average_gradients(*pg, *model);
       if (clip > 0) torch::nn::utils::clip_grad_norm_(model->parameters(), clip);
@@ -256,6 +269,7 @@ void Trainer::train_one_epoch() {
       if (ema) ema->update(*model);
       last_opt_step = global_iter;
     }
+    lap(4);
     epoch_loss_sum += r.items.cpu();
     ++epoch_steps;
     epoch_images += batch->images.size(0);

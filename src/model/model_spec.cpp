@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -135,9 +136,12 @@ std::string resolve_model_cfg(const std::string& cfg) {
   };
   if (fs::is_regular_file(cfg)) return cfg;
   tried.push_back(cfg);
+  // The working folder, then $OMNIDIST_HOME, then the source tree the binary
+  // was built from (so `omnidist` works from any folder).
   std::vector<std::string> bases = {"."};
-#ifdef OMNIDIST_SOURCE_DIR
-  bases.push_back(OMNIDIST_SOURCE_DIR);
+  if (const char* home = std::getenv("OMNIDIST_HOME"); home && *home) bases.push_back(home);
+#ifdef OMNIDIST_SOURCE_DIR_DEFAULT
+  bases.push_back(OMNIDIST_SOURCE_DIR_DEFAULT);
 #endif
   for (const auto& b : bases)
     for (const auto& c : candidates(b)) {

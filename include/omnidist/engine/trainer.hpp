@@ -75,6 +75,7 @@ class Trainer {
   torch::Tensor epoch_loss_sum;  ///< [5] running sum of loss items this epoch
   long epoch_steps = 0, epoch_images = 0;
   double epoch_seconds = 0;
+  std::vector<double> phase_seconds;  ///< this epoch: data wait, forward, loss, backward, optimizer step
   ValMetrics last_val;
   std::vector<std::pair<std::string, double>> row;  ///< this epoch's results.csv row
   DistEnv dist;                         ///< rank and world size (1 process: rank 0 of 1)

@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# The synthetic LOAF ablation with this machine's CPU budget
+# (configs/ablations/synth-loaf.yaml; docs/reproducing.md has its tables).
+# Generates datasets/abl-synth-loaf (+ its equirect twin) when missing, trains
+# the four variants that are not finished (a killed run resumes), evaluates,
+# scores Y7-Geo/Y7-DA2, times 1024x1024 inference and writes the report.
+#   bench/ablation_loaf.sh [BUILD_DIR] [key=value ...]
+# Runs in the background friendly way: nohup bench/ablation_loaf.sh > abl.log 2>&1 &
+set -euo pipefail
+cd "$(dirname "$0")/.."
+BUILD=${1:-build}
+[ $# -gt 0 ] && shift
+OMNIDIST="$BUILD/omnidist"
+[ -x "$OMNIDIST" ] || { echo "no $OMNIDIST: build first (ninja -C $BUILD omnidist)" >&2; exit 1; }
+start=$(date +%s)
+"$OMNIDIST" ablate --config configs/ablations/synth-loaf.yaml "$@"
+"$OMNIDIST" report runs/ablation-synth-loaf --format md,tex,csv
+echo "ablation + report: $(( $(date +%s) - start )) s wall; tables in runs/ablation-synth-loaf/report/"

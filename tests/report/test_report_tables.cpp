@@ -1,0 +1,193 @@
+// Table formatting of `omnidist report` on hand-written metrics.json fixtures:
+// best in bold, baselines in italics, Δ columns, missing models, CSV sources.
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "omnidist/report/paper_tables.hpp"
+#include "omnidist/report/report_writer.hpp"
+#include "test_support.hpp"
+
+namespace fs = std::filesystem;
+using namespace omnidist::report;
+
+namespace {
+
+std::string metrics_json(double w, double a, double p, double r, double m50, double m5095, double bin_far_abs,
+                         const std::string& groups = "{}") {
+  std::ostringstream os;
+  os << "{\"overall\": {\"w_err\": " << w << ", \"abs_err\": " << a << ", \"precision\": " << p
+     << ", \"recall\": " << r << ", \"map50\": " << m50 << ", \"map50_95\": " << m5095 << "},"
+     << "\"per_bin\": [{\"bin\": \"0-18\", \"lo\": 0, \"hi\": 18, \"w_err\": " << w / 2 << ", \"abs_err\": " << a / 2
+     << "}, {\"bin\": \"18-36\", \"lo\": 18, \"hi\": 36, \"w_err\": " << w * 2 << ", \"abs_err\": " << bin_far_abs
+     << "}], \"per_class\": [], \"per_group\": " << groups << ", \"settings\": {}}";
+  return os.str();
+}
+
+std::string group_json(double w, double a, double m50) {
+  std::ostringstream os;
+  os << "{\"overall\": {\"w_err\": " << w << ", \"abs_err\": " << a << ", \"map50\": " << m50 << "}}";
+  return os.str();
+}
+
+fs::path make_fixture() {
+  const fs::path d = omnidist::test::temp_dir("report_tables");
+  using omnidist::test::write_text;
+  const std::string groups_d = "{\"steady\": " + group_json(0.05, 0.8, 0.9) + ", \"dynamic\": " +
+                               group_json(0.07, 1.2, 0.85) + "}";
+  const std::string groups_g = "{\"steady\": " + group_json(0.3, 9.0, 0.9) + ", \"dynamic\": " +
+                               group_json(0.5, 12.0, 0.85) + "}";
+  write_text(d / "y7-d/metrics.json", metrics_json(0.0612, 0.874, 0.91, 0.88, 0.93, 0.61, 1.5, groups_d));
+  write_text(d / "y7-d/shift_1/metrics.json", metrics_json(0.07, 0.9, 0.91, 0.88, 0.93, 0.61, 1.6, groups_d));
+  write_text(d / "y7-d/shift_5/metrics.json", metrics_json(0.08, 1.0, 0.90, 0.87, 0.92, 0.60, 2.0, groups_d));
+  write_text(d / "y7-d/distance_scatter.png", "png");
+  write_text(d / "y7-d/speed.json", "{\"imgsz\": 1024, \"fps\": 3.25, \"median_ms\": 307.7, \"device\": \"cpu\", "
+                                    "\"threads\": 2}");
+  write_text(d / "y7-wodist/metrics.json", "{\"overall\": {\"w_err\": null, \"abs_err\": null, \"precision\": 0.93, "
+                                           "\"recall\": 0.88, \"map50\": 0.94, \"map50_95\": 0.62}, \"per_bin\": [], "
+                                           "\"per_group\": {}}");
+  write_text(d / "y7-wodist/speed.json", "{\"imgsz\": 1024, \"fps\": 3.5, \"median_ms\": 285.7, \"device\": \"cpu\", "
+                                         "\"threads\": 2}");
+  write_text(d / "y7-geo/metrics.json", metrics_json(0.41, 10.822, 0.91, 0.88, 0.93, 0.61, 20.0, groups_g));
+  write_text(d / "y7-geo/shift_1/metrics.json", metrics_json(0.45, 11.5, 0.91, 0.88, 0.93, 0.61, 22.5, groups_g));
+  write_text(d / "y7-geo/shift_5/metrics.json", metrics_json(0.6, 14.0, 0.90, 0.87, 0.92, 0.60, 30.0, groups_g));
+  write_text(d / "ablation.json", R"({
+    "name": "fixture", "shift_pp": [0, 1, 5], "train_overrides": ["train.epochs=2"],
+    "machine": {"cores": 2, "uname": "Linux test", "libtorch": "1.13.0", "threads": 2, "device": "cpu", "date": "x"},
+    "models": [
+      {"name": "Y7-w/oDist", "folder": "y7-wodist", "kind": "variant", "status": "ok",
+       "metrics": {"0": "y7-wodist/metrics.json"}, "speed": "y7-wodist/speed.json"},
+      {"name": "Y7-D", "folder": "y7-d", "kind": "variant", "status": "ok", "config": "y7-d/config.yaml",
+       "metrics": {"0": "y7-d/metrics.json", "1": "y7-d/shift_1/metrics.json", "5": "y7-d/shift_5/metrics.json"},
+       "speed": "y7-d/speed.json"},
+      {"name": "Y7-Geo", "folder": "y7-geo", "kind": "baseline", "status": "ok", "boxes_of": "Y7-D",
+       "metrics": {"0": "y7-geo/metrics.json", "1": "y7-geo/shift_1/metrics.json", "5": "y7-geo/shift_5/metrics.json"}},
+      {"name": "Y7-DA2", "folder": "y7-da2", "kind": "baseline", "status": "not run: no depth model given",
+       "boxes_of": "Y7-D", "metrics": {}}
+    ]})");
+  return d;
+}
+
+const Cell& cell(const Table& t, size_t row, size_t col) { return t.rows.at(row).at(col); }
+
+}  // namespace
+
+TEST_CASE("overall table: best in bold, baselines in italics, missing models noted", "[report]") {
+  const auto r = load_ablation_results(make_fixture().string());
+  const Table t = overall_table(r);
+  REQUIRE(t.rows.size() == 4);
+  // Abs.Err: Y7-D (row 1) lowest; w/oDist has none.
+  CHECK(cell(t, 1, 2).text == "0.874");
+  CHECK(cell(t, 1, 2).bold);
+  CHECK_FALSE(cell(t, 2, 2).bold);
+  CHECK(cell(t, 0, 2).text == "–");
+  // mAP@50: w/oDist highest.
+  CHECK(cell(t, 0, 5).bold);
+  CHECK_FALSE(cell(t, 1, 5).bold);
+  // P: w/oDist best; R ties (0.880 for all three) are all bold.
+  CHECK(cell(t, 0, 3).bold);
+  CHECK_FALSE(cell(t, 1, 3).bold);
+  CHECK(cell(t, 0, 4).bold);
+  CHECK(cell(t, 1, 4).bold);
+  CHECK(cell(t, 2, 4).bold);
+  // Baselines italic, variants not.
+  CHECK(cell(t, 2, 0).italic);
+  CHECK(cell(t, 2, 2).italic);
+  CHECK(cell(t, 3, 0).italic);
+  CHECK_FALSE(cell(t, 1, 0).italic);
+  const std::string md = to_markdown(t);
+  CHECK(md.find("| Y7-D | **0.061** | **0.874** |") != std::string::npos);
+  CHECK(md.find("| *Y7-Geo* | *0.410* | *10.822* |") != std::string::npos);
+  CHECK(md.find("Y7-DA2: not run: no depth model given") != std::string::npos);
+  CHECK(md.find("Y7-Geo: distances on the boxes of Y7-D") != std::string::npos);
+  CHECK(md.find("y7-d/metrics.json") != std::string::npos);
+}
+
+TEST_CASE("shift table: Δ vs 0 px overall and in the farthest bin", "[report]") {
+  const auto r = load_ablation_results(make_fixture().string());
+  const Table t = shift_table(r);
+  // Y7-w/oDist has no shifted evaluation; DA2 not run keeps its row.
+  REQUIRE(t.rows.size() == 3);
+  REQUIRE(t.header.size() == 1 + 2 + 4 + 4);
+  CHECK(t.header[3] == "1 px Abs.Err");
+  CHECK(t.header[4] == "1 px Δ");
+  CHECK(t.header[5] == "1 px Abs.Err 18-36 m");
+  CHECK(cell(t, 0, 0).text == "Y7-D");
+  CHECK(cell(t, 0, 1).text == "0.874");
+  CHECK(cell(t, 0, 2).text == "1.500");
+  CHECK(cell(t, 0, 4).text == "+0.026");
+  CHECK(cell(t, 0, 6).text == "+0.100");
+  CHECK(cell(t, 0, 8).text == "+0.126");
+  CHECK(cell(t, 1, 8).text == "+3.178");
+  CHECK(cell(t, 1, 10).text == "+10.000");
+  CHECK(cell(t, 0, 7).bold);       // 5 px Abs.Err: Y7-D best
+  CHECK_FALSE(cell(t, 0, 8).bold); // Δ columns are not ranked
+  CHECK(cell(t, 1, 8).italic);
+  bool noted = false;
+  for (const auto& n : t.notes) noted = noted || n.find("Y7-w/oDist: not in the shift study") != std::string::npos;
+  CHECK(noted);
+}
+
+TEST_CASE("bins, condition and speed tables", "[report]") {
+  const auto r = load_ablation_results(make_fixture().string());
+  const Table b = bins_table(r);
+  REQUIRE(b.header.size() == 5);
+  CHECK(b.header[1] == "0-18 m W.Err");
+  CHECK(cell(b, 1, 2).text == "0.437");
+  CHECK(cell(b, 1, 2).bold);
+  const Table c = condition_table(r);
+  REQUIRE(c.rows.size() == 4);
+  CHECK(c.header[1] == "dynamic W.Err");
+  CHECK(cell(c, 1, 2).text == "1.200");
+  CHECK(cell(c, 1, 2).bold);
+  CHECK(cell(c, 2, 5).text == "9.000");
+  const Table s = speed_table(r);
+  REQUIRE(s.rows.size() == 3);  // Y7-Geo has no speed of its own; DA2 is listed as not run
+  CHECK(cell(s, 0, 1).text == "1024×1024");
+  CHECK(cell(s, 0, 2).text == "3.5");
+  CHECK(cell(s, 0, 2).bold);
+  CHECK(cell(s, 2, 2).text == "–");
+}
+
+TEST_CASE("LaTeX, CSV and HTML renderings", "[report]") {
+  const fs::path d = make_fixture();
+  const auto r = load_ablation_results(d.string());
+  const Table t = overall_table(r);
+  const std::string tex = to_latex(t);
+  CHECK(tex.find("\\toprule") != std::string::npos);
+  CHECK(tex.find("\\midrule") != std::string::npos);
+  CHECK(tex.find("\\bottomrule") != std::string::npos);
+  CHECK(tex.find("Y7-D & \\textbf{0.061} & \\textbf{0.874}") != std::string::npos);
+  CHECK(tex.find("\\textit{Y7-Geo}") != std::string::npos);
+  CHECK(tex.find("mAP@50:95") != std::string::npos);
+  const std::string csv = to_csv(t);
+  CHECK(csv.find("Model,W.Err,Abs.Err (m),P,R,mAP@50,mAP@50:95,source\n") == 0);
+  CHECK(csv.find("Y7-D,0.0612,0.874,0.91,0.88,0.93,0.61,y7-d/metrics.json (config y7-d/config.yaml)\n") !=
+        std::string::npos);
+  CHECK(csv.find("Y7-DA2,,,,,,,\n") != std::string::npos);
+
+  ReportOptions o;
+  o.formats = parse_formats("md,tex,csv");
+  const auto files = write_ablation_report(d.string(), o);
+  CHECK(files.size() == 1 + 1 + 5 + 1);
+  std::ifstream in(d / "report" / "index.html");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string html = ss.str();
+  CHECK(html.find("<b>0.874</b>") != std::string::npos);
+  CHECK(html.find("<i>Y7-Geo</i>") != std::string::npos);
+  CHECK(html.find("src=\"../y7-d/distance_scatter.png\"") != std::string::npos);
+  CHECK(html.find("http") == std::string::npos);  // offline: no remote assets
+  CHECK(html.find("LibTorch 1.13.0") != std::string::npos);
+  CHECK_THROWS(parse_formats("md,pdf"));
+}
+
+TEST_CASE("missing manifest or metrics file is an error naming the file", "[report]") {
+  const fs::path d = omnidist::test::temp_dir("report_missing");
+  CHECK_THROWS_WITH(load_ablation_results(d.string()), Catch::Contains("ablation.json"));
+  omnidist::test::write_text(d / "ablation.json",
+                             R"({"models": [{"name": "A", "metrics": {"0": "a/metrics.json"}}]})");
+  CHECK_THROWS_WITH(load_ablation_results(d.string()), Catch::Contains("a/metrics.json"));
+}
