@@ -97,7 +97,7 @@ if(OMNIDIST_BUILD_TESTS)
         OMNIDIST_BINARY_DIR="${PROJECT_BINARY_DIR}")
       target_compile_options(test_${layer} PRIVATE ${OMNIDIST_WARNINGS})
       catch_discover_tests(test_${layer} WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
-        PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2")
+        PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
     endif()
   endforeach()
 endif()

@@ -12,6 +12,11 @@
 namespace omnidist {
 
 int hardware_threads() {
+  // OMP_NUM_THREADS, when set, is the user's (or the test runner's) budget.
+  if (const char* e = std::getenv("OMP_NUM_THREADS"); e && *e) {
+    int n = std::atoi(e);
+    if (n > 0) return n;
+  }
   unsigned n = std::thread::hardware_concurrency();
   return n == 0 ? 1 : static_cast<int>(n);
 }

@@ -59,7 +59,9 @@ class ValidationHook : public HookBase {
     t.row.emplace_back("time_s", t.epoch_seconds);
     static const char* kPhase[] = {"time/data", "time/forward", "time/loss", "time/backward", "time/step"};
     for (size_t k = 0; k < t.phase_seconds.size() && k < 5; ++k) t.row.emplace_back(kPhase[k], t.phase_seconds[k]);
-    t.row.emplace_back("images_per_s", t.epoch_seconds > 0 ? t.epoch_images / t.epoch_seconds : 0.0);
+    // All ranks together (each rank sees its shard of the global batch).
+    t.row.emplace_back("images_per_s",
+                       t.epoch_seconds > 0 ? double(t.epoch_images) * t.dist.world_size / t.epoch_seconds : 0.0);
     const bool better = t.last_val.fitness > t.best_fitness;
     if (better) {
       t.best_fitness = t.last_val.fitness;

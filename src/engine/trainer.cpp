@@ -16,6 +16,7 @@
 #include "omnidist/engine/optimizer.hpp"
 #include "omnidist/engine/train_hooks.hpp"
 #include "omnidist/loss/loss_weights.hpp"
+#include "omnidist/model/torch_compat.hpp"
 #include "omnidist/model/weights_import.hpp"
 
 namespace fs = std::filesystem;
@@ -226,6 +227,7 @@ void Trainer::train_one_epoch() {
   ProgressBar bar("epoch " + std::to_string(epoch + 1) + "/" + std::to_string(epochs), batches_per_epoch, "it");
   optimizer->zero_grad();
   const int max_bad = cfg.get<int>("train.max_bad_steps");
+  const bool use_amp = device.is_cuda() && cfg.get<bool>("train.amp");
   const double clip = cfg.get<double>("train.grad_clip");
   // Where the time goes (seconds this epoch): data wait, forward, loss, backward, step.
   phase_seconds.assign(5, 0.0);
@@ -239,10 +241,16 @@ void Trainer::train_one_epoch() {
     tick = std::chrono::steady_clock::now();
     auto batch = train_loader->next();
     if (!batch) break;
+    // On CUDA, page-locked host memory lets the copy overlap (non_blocking).
+    if (device.is_cuda()) batch->images = batch->images.pin_memory();
     lap(0);
     global_iter = i + static_cast<long>(batches_per_epoch) * epoch;
     for (auto& h : hooks_) h->before_step(*this);
-    auto out = model->forward(batch->images.to(device));
+    model::ModelOutput out;
+    {  // mixed precision on CUDA only (bf16 autocast); the loss runs in fp32
+      model::compat::AutocastGuard amp(use_amp);
+      out = model->forward(batch->images.to(device, /*non_blocking=*/true));
+    }
     lap(1);
     auto r = (*criterion)(out.levels, batch->targets.to(device), out.height_logit, batch->heights.to(device));
     lap(2);

@@ -59,19 +59,20 @@ double bin_value(const Json& metrics, size_t bin, const std::string& key) {
 
 Table overall_table(const AblationResults& r) {
   Table t("overall", "Overall results on the test split",
-          {"Model", "W.Err", "Abs.Err (m)", "P", "R", "mAP@50", "mAP@50:95"});
+          {"Model", "W.Err", "Abs.Err (m)", "P", "R", "mAP@50", "mAP@50:95", "Matched"});
   std::vector<const ModelResult*> rows;
   for (const auto& m : r.models) {
     const MetricsFile* f = m.at_shift(0);
     std::vector<Cell> cells{name_cell(m)};
     for (const char* k : {"w_err", "abs_err", "precision", "recall", "map50", "map50_95"})
       cells.push_back(Cell::number(f ? metric(f->json, {"overall", k}) : NAN, 3));
+    cells.push_back(Cell::number(f ? metric(f->json, {"overall", "n_matched"}) : NAN, 0));
     t.add_row(std::move(cells), f ? f->path + config_note(m) : "");
     rows.push_back(&m);
   }
   finish(t, r, rows, {{1, true}, {2, true}, {3, false}, {4, false}, {5, false}, {6, false}});
   t.notes.push_back("W.Err: confidence-weighted relative error Σc·|d̂−d|/d / Σc; Abs.Err: mean |d̂−d| over matched "
-                    "detections (IoU > 0.5). Baselines in italics, best in bold.");
+                    "detections (IoU > 0.5); Matched: the pairs those errors are over. Baselines in italics, best in bold.");
   return t;
 }
 
@@ -187,7 +188,7 @@ Table speed_table(const AblationResults& r) {
     const double sz = j ? metric(*j, {"imgsz"}) : NAN;
     std::vector<Cell> cells{name_cell(m),
                             Cell::label(std::isfinite(sz) ? shift_key(sz) + "×" + shift_key(sz) : "–"),
-                            Cell::number(j ? metric(*j, {"fps"}) : NAN, 1),
+                            Cell::number(j ? metric(*j, {"fps"}) : NAN, 2),
                             Cell::number(j ? metric(*j, {"median_ms"}) : NAN, 1),
                             Cell::label(j && j->find("device") ? j->at("device").as_string() : "–"),
                             Cell::number(j ? metric(*j, {"threads"}) : NAN, 0)};

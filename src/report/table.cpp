@@ -118,6 +118,11 @@ std::string latex_escape(const std::string& s) {
     if (o.compare(i, 3, "–") == 0) { r += "--"; i += 3; }
     else if (o.compare(i, 2, "Δ") == 0) { r += "$\\Delta$"; i += 2; }
     else if (o.compare(i, 2, "×") == 0) { r += "$\\times$"; i += 2; }
+    else if (o.compare(i, 2, "Σ") == 0) { r += "$\\Sigma$"; i += 2; }
+    else if (o.compare(i, 2, "·") == 0) { r += "$\\cdot$"; i += 2; }
+    else if (o.compare(i, 3, "−") == 0) { r += "-"; i += 3; }
+    else if (o.compare(i, 3, "d̂") == 0) { r += "$\\hat{d}$"; i += 3; }
+    else if (o[i] == '|') { r += "$|$"; ++i; }
     else r += o[i++];
   }
   return r;
@@ -139,7 +144,7 @@ std::string to_latex(const Table& t) {
     os << " \\\\\n";
   }
   os << "\\bottomrule\n\\end{tabular}\n";
-  for (const auto& n : t.notes) os << "\\\\[2pt]{\\footnotesize " << latex_escape(n) << "}\n";
+  for (const auto& n : t.notes) os << "\\par{\\footnotesize " << latex_escape(n) << "}\n";
   os << "\\end{table}\n";
   const std::string src = numbered_sources(t, "% source ", "\n", identity);
   return os.str() + src;

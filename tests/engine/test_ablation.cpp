@@ -161,6 +161,7 @@ TEST_CASE("micro-ablation end to end: tables match their metrics files", "[ablat
     const Json m = Json::parse(read_file((out / rel).string()));
     const char* keys[] = {"w_err", "abs_err", "precision", "recall", "map50", "map50_95"};
     for (int k = 0; k < 6; ++k) check_cell(row[1 + k], num_at(m, {"overall", keys[k]}));
+    check_cell(row[7], num_at(m, {"overall", "n_matched"}));
     ++checked;
   }
   CHECK(checked == 4);

@@ -102,7 +102,7 @@ TEST_CASE("two epochs on a tiny synthetic set lower every loss term", "[engine][
   // and after training: per-epoch training means are too noisy on 12 steps.
   // Objectness targets are fixed at 1 (gr = 0): with YOLOv7's IoU-valued
   // targets (gr = 1) the obj term rises while the boxes improve, early on.
-  omnidist::setup_threads(2);
+  omnidist::setup_threads(0);  // $OMP_NUM_THREADS under ctest, else all cores
   auto proj = omnidist::test::temp_dir("trainer_loss");
   Trainer t(base_config("losses", proj, {"train.optimizer=adam", "hyp.lr0=0.002", "data.val_split=train", "train.ema=false", "hyp.gr=0"}));
   auto initial = std::make_shared<RecordInitialLoss>();
@@ -131,7 +131,7 @@ TEST_CASE("two epochs on a tiny synthetic set lower every loss term", "[engine][
 }
 
 TEST_CASE("resume continues bit-for-bit", "[engine][trainer][resume]") {
-  omnidist::setup_threads(2);
+  omnidist::setup_threads(0);  // $OMP_NUM_THREADS under ctest, else all cores
   auto proj = omnidist::test::temp_dir("trainer_resume");
   { Trainer(base_config("straight", proj)).train(); }
   {
@@ -162,7 +162,7 @@ TEST_CASE("resume continues bit-for-bit", "[engine][trainer][resume]") {
 }
 
 TEST_CASE("non-finite losses are skipped, counted and stop the run with a checkpoint", "[engine][trainer][fault]") {
-  omnidist::setup_threads(2);
+  omnidist::setup_threads(0);  // $OMP_NUM_THREADS under ctest, else all cores
   auto proj = omnidist::test::temp_dir("trainer_nan");
   Trainer t(base_config("nan", proj, {"train.max_bad_steps=2", "train.epochs=3"}));
   t.register_hook(std::make_shared<PoisonWeights>());

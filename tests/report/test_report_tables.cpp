@@ -146,7 +146,7 @@ TEST_CASE("bins, condition and speed tables", "[report]") {
   const Table s = speed_table(r);
   REQUIRE(s.rows.size() == 3);  // Y7-Geo has no speed of its own; DA2 is listed as not run
   CHECK(cell(s, 0, 1).text == "1024×1024");
-  CHECK(cell(s, 0, 2).text == "3.5");
+  CHECK(cell(s, 0, 2).text == "3.50");
   CHECK(cell(s, 0, 2).bold);
   CHECK(cell(s, 2, 2).text == "–");
 }
@@ -163,10 +163,10 @@ TEST_CASE("LaTeX, CSV and HTML renderings", "[report]") {
   CHECK(tex.find("\\textit{Y7-Geo}") != std::string::npos);
   CHECK(tex.find("mAP@50:95") != std::string::npos);
   const std::string csv = to_csv(t);
-  CHECK(csv.find("Model,W.Err,Abs.Err (m),P,R,mAP@50,mAP@50:95,source\n") == 0);
-  CHECK(csv.find("Y7-D,0.0612,0.874,0.91,0.88,0.93,0.61,y7-d/metrics.json (config y7-d/config.yaml)\n") !=
+  CHECK(csv.find("Model,W.Err,Abs.Err (m),P,R,mAP@50,mAP@50:95,Matched,source\n") == 0);
+  CHECK(csv.find("Y7-D,0.0612,0.874,0.91,0.88,0.93,0.61,,y7-d/metrics.json (config y7-d/config.yaml)\n") !=
         std::string::npos);
-  CHECK(csv.find("Y7-DA2,,,,,,,\n") != std::string::npos);
+  CHECK(csv.find("Y7-DA2,,,,,,,,\n") != std::string::npos);
 
   ReportOptions o;
   o.formats = parse_formats("md,tex,csv");

@@ -10,7 +10,10 @@ namespace omnidist {
 int setup_threads(int n);
 /// Seed std, LibTorch's CPU (and CUDA when present) generators.
 void seed_everything(uint64_t seed);
-/// Number of hardware cores (>= 1).
+/// Threads to use by default: $OMP_NUM_THREADS when set, else the number of
+/// hardware cores (>= 1). Two processes that each spin 2 OpenMP threads on 2
+/// cores slow each other down by orders of magnitude, so parallel test runs
+/// give each test one thread.
 int hardware_threads();
 /// Mix (seed, a, b) into one well-spread 64-bit seed (SplitMix64); used for
 /// per-sample, per-epoch RNG streams that do not depend on thread count.

@@ -27,15 +27,19 @@ inline c10::IValue pickle_load(const std::vector<char>& bytes) { return torch::p
 
 /// Mixed-precision guard for CUDA (no-op when `enabled` is false). The autocast
 /// entry points were renamed in 2.4 (`set_autocast_enabled(device, bool)`).
+/// `dtype`: bfloat16 by default — it needs no loss scaling, and the C++ API
+/// has no GradScaler.
 class AutocastGuard {
  public:
-  explicit AutocastGuard(bool enabled) : enabled_(enabled) {
+  explicit AutocastGuard(bool enabled, at::ScalarType dtype = at::kBFloat16) : enabled_(enabled) {
     if (!enabled_) return;
 #if OD_TORCH_AT_LEAST(2, 4)
     prev_ = at::autocast::is_autocast_enabled(at::kCUDA);
+    at::autocast::set_autocast_dtype(at::kCUDA, dtype);
     at::autocast::set_autocast_enabled(at::kCUDA, true);
 #else
     prev_ = at::autocast::is_enabled();
+    at::autocast::set_autocast_gpu_dtype(dtype);
     at::autocast::set_enabled(true);
 #endif
   }
