@@ -13,6 +13,6 @@ BUILD=${1:-build}
 OMNIDIST="$BUILD/omnidist"
 [ -x "$OMNIDIST" ] || { echo "no $OMNIDIST: build first (ninja -C $BUILD omnidist)" >&2; exit 1; }
 start=$(date +%s)
+# ablate ends by writing the report into <ablation.out>/report/ (re-make it with `omnidist report DIR`).
 "$OMNIDIST" ablate --config configs/ablations/synth-loaf.yaml "$@"
-"$OMNIDIST" report runs/ablation-synth-loaf --format md,tex,csv
-echo "ablation + report: $(( $(date +%s) - start )) s wall; tables in runs/ablation-synth-loaf/report/"
+echo "ablation + report: $(( $(date +%s) - start )) s wall; tables in <ablation.out>/report/ (default runs/ablation-synth-loaf/report/)"

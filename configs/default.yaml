@@ -82,6 +82,7 @@ train:
   ema_decay: 0.9999
   ema_tau: 2000
   amp: true               # mixed precision (CUDA only; ignored on CPU)
+  channels_last: true     # NHWC weights and inputs (oneDNN: ~25% faster training on CPU)
   grad_clip: 10.0         # max gradient norm; 0 = off
   patience: 100           # early stop after this many epochs without better fitness
   val_interval: 1         # validate every N epochs

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 #include <sys/utsname.h>
 
+#include <algorithm>
 #include <chrono>
 #include <ctime>
 #include <filesystem>
@@ -264,13 +265,16 @@ AblationOutcome run_ablation(const AblationPlan& p, const AblationOptions& o) {
   for (const auto& v : p.variants) {
     if (!selected(v.name, v.folder)) continue;
     try {
+      bool fresh = false;
       if (is_done(join(p.out, v.folder))) {
         res.skipped.push_back(v.name);
       } else {
         train_variant(p, v);
         res.trained.push_back(v.name);
+        fresh = true;
       }
-      evaluate_variant(p, v, o.reeval);
+      // Metrics of a model trained now replace any left from an earlier run.
+      evaluate_variant(p, v, o.reeval || fresh);
       if (p.speed) time_variant(p, v, o.reeval);
     } catch (const std::exception& e) {
       spdlog::error("ablation: {} failed: {}", v.name, e.what());
@@ -281,7 +285,8 @@ AblationOutcome run_ablation(const AblationPlan& p, const AblationOptions& o) {
   for (const auto& b : p.baselines) {
     if (!selected(b.name, b.folder)) continue;
     try {
-      status[b.name] = evaluate_baseline(p, b, o.reeval);
+      const bool fresh = std::find(res.trained.begin(), res.trained.end(), b.boxes_of) != res.trained.end();
+      status[b.name] = evaluate_baseline(p, b, o.reeval || fresh);
     } catch (const std::exception& e) {
       spdlog::error("ablation: {} failed: {}", b.name, e.what());
       res.failed.push_back(b.name + ": " + e.what());

@@ -122,6 +122,8 @@ void Trainer::setup(bool resume) {
     spdlog::info("initialised from {}: {}", init, rep.summary());
   }
   model->to(device);
+  channels_last_ = cfg.get<bool>("train.channels_last");
+  if (channels_last_) model::compat::module_to_channels_last(*model);
 
   const int max_stride = static_cast<int>(model->strides().back());
   const int imgsz = cfg.get<int>("data.imgsz");
@@ -249,7 +251,8 @@ void Trainer::train_one_epoch() {
     model::ModelOutput out;
     {  // mixed precision on CUDA only (bf16 autocast); the loss runs in fp32
       model::compat::AutocastGuard amp(use_amp);
-      out = model->forward(batch->images.to(device, /*non_blocking=*/true));
+      auto x = batch->images.to(device, /*non_blocking=*/true);
+      out = model->forward(channels_last_ ? model::compat::to_channels_last(x) : x);
     }
     lap(1);
     auto r = (*criterion)(out.levels, batch->targets.to(device), out.height_logit, batch->heights.to(device));

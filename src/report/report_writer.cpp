@@ -89,7 +89,7 @@ std::string html_report(const AblationResults& r, const std::vector<Table>& tabl
 std::string machine_line(const AblationResults& r) {
   const Json* m = r.manifest.find("machine");
   if (!m || !m->is_object()) return "Machine: not recorded.";
-  return "Machine: " + jstr(*m, "cores") + " cores, `" + jstr(*m, "uname") + "`; LibTorch " + jstr(*m, "libtorch") +
+  return "Machine: " + jstr(*m, "cores") + " cores, " + jstr(*m, "uname") + "; LibTorch " + jstr(*m, "libtorch") +
          ", " + jstr(*m, "threads") + " intra-op threads, device " + jstr(*m, "device") + "; run " +
          jstr(*m, "date") + ".";
 }

@@ -102,6 +102,7 @@ class Trainer {
   double d_max_ = 100;
   std::vector<std::string> names_;
   bool resume_ = false;
+  bool channels_last_ = false;
 };
 
 /// Build the model a config describes (nc/d_max resolved already).
