@@ -1,19 +1,15 @@
 #!/usr/bin/env bash
 # The main job on the built-in default: set up, generate a small synthetic
-# fisheye dataset, train a tiny model briefly, evaluate it and print the tables.
+# fisheye dataset, train a tiny YOLOv7 with the distance head briefly, score it
+# and the geometric baseline on the test split, and print the paper's tables.
+#   extra arguments go to `omnidist ablate` (e.g. train.epochs=30)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 BIN=build/omnidist
-have() { "$BIN" --help 2>/dev/null | grep -q "^  $1 "; }
-DATA=datasets/quickstart-loaf
-if have synth; then
-  [[ -f $DATA/dataset.yaml ]] || "$BIN" synth --preset loaf --n 240 --seed 0 --imgsz 320 --out "$DATA"
-else
-  echo "[quickstart] 'synth' has not landed yet"; exit 0
-fi
-if have train; then
-  "$BIN" train --config configs/experiments/quickstart.yaml
-else
-  echo "[quickstart] 'train' has not landed yet"; exit 0
-fi
+"$BIN" ablate --config configs/ablations/quickstart.yaml "$@"
+"$BIN" report runs/ablation-quickstart --format md,tex,csv > /dev/null
+REPORT=$(ls -d runs/ablation-quickstart/report 2>/dev/null || echo runs/ablation-quickstart)
+cat "$REPORT/tables.md"
+echo
+echo "[quickstart] tables: $REPORT/tables.{md,tex}, CSVs and index.html; run folders under runs/ablation-quickstart/"

@@ -96,6 +96,10 @@ void Trainer::setup(bool resume) {
   if (ds_path.empty()) throw ConfigError("data.dataset", "no dataset given (data.dataset=path/to/dataset.yaml)");
   auto train_ds = data::Dataset::open(ds_path, cfg.get<std::string>("data.train_split"));
   auto val_ds = data::Dataset::open(ds_path, cfg.get<std::string>("data.val_split"));
+  if (int mi = cfg.get<int>("data.max_images"); mi > 0) {  // smoke runs: the first N of each split
+    train_ds.truncate(static_cast<size_t>(mi));
+    val_ds.truncate(static_cast<size_t>(mi));
+  }
   names_ = train_ds.config().names;
   nc_ = cfg.get<int>("model.nc") > 0 ? cfg.get<int>("model.nc") : static_cast<int>(names_.size());
   OD_CHECK(nc_ > 0, "dataset ", ds_path, " has no class names");
