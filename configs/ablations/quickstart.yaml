@@ -1,4 +1,4 @@
-# The README's main job (scripts/quickstart.sh): a small synthetic LOAF-style
+# The README's main job (scripts/quickstart.sh): a small synthetic ULM360-style
 # set, Y7-D (yolov7-tiny, configs/experiments/quickstart.yaml) trained briefly
 # on the CPU, scored on the test split with its learned distances and with the
 # geometric baseline (Y7-Geo) on the same boxes, the principal-point shift
@@ -10,8 +10,8 @@ ablation:
   name: quickstart
   out: runs/ablation-quickstart
   dataset:
-    path: datasets/quickstart-loaf
-    synth: {preset: loaf, n: 300, seed: 0, imgsz: 320, perturb: 1}
+    path: datasets/quickstart-ulm
+    synth: {preset: ulm, n: 300, seed: 0, imgsz: 320, perturb: 1}
   train_overrides: [seed=0]
   variants:
     - {name: Y7-D, folder: y7-d, config: configs/experiments/quickstart.yaml}
