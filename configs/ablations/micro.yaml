@@ -2,7 +2,7 @@
 # a handful of 64 px synthetic boat images (two conditions), yolov7-tiny at
 # 64 px, one epoch of two batches, speed at 64 px. Not a measurement.
 seed: 0
-threads: 2
+threads: 0   # all cores, or $OMP_NUM_THREADS (1 per test under ctest)
 ablation:
   name: micro
   out: runs/ablation-micro
