@@ -1,7 +1,7 @@
 #pragma once
 // Sub-command registry and a small flag parser shared by the thin CLI files.
 // Each tools/cmd_<name>.cpp registers itself:
-//   OD_COMMAND(info, "print the layer table of a model", run_info);
+//   OD_COMMAND(info, "print the layer table of a model", kUsage, run_info);
 // where `int run_info(omnidist::cli::Args& a)`.
 #include <functional>
 #include <map>
@@ -37,7 +37,8 @@ class Args {
 
 using CommandFn = std::function<int(Args&)>;
 struct Command {
-  std::string name, help;
+  std::string name, help;  ///< help: one line for `omnidist --help`
+  std::string usage;       ///< the whole text of `omnidist <name> --help`
   CommandFn fn;
 };
 
@@ -48,15 +49,15 @@ std::vector<std::string>& raw_argv();
 /// return their combined exit code; the workers see RANK/WORLD_SIZE/...
 int relaunch_workers(int nproc);
 struct Registrar {
-  Registrar(const std::string& name, const std::string& help, CommandFn fn) {
-    registry()[name] = Command{name, help, std::move(fn)};
+  Registrar(const std::string& name, const std::string& help, const std::string& usage, CommandFn fn) {
+    registry()[name] = Command{name, help, usage, std::move(fn)};
   }
 };
 
 }  // namespace omnidist::cli
 
-#define OD_COMMAND(name, help, fn) \
-  static ::omnidist::cli::Registrar od_registrar_##name(#name, help, fn)
+#define OD_COMMAND(name, help, usage, fn) \
+  static ::omnidist::cli::Registrar od_registrar_##name(#name, help, usage, fn)
 /// For command names that are not identifiers (e.g. "ddp-check").
-#define OD_COMMAND_NAMED(ident, name, help, fn) \
-  static ::omnidist::cli::Registrar od_registrar_##ident(name, help, fn)
+#define OD_COMMAND_NAMED(ident, name, help, usage, fn) \
+  static ::omnidist::cli::Registrar od_registrar_##ident(name, help, usage, fn)

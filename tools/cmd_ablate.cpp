@@ -1,8 +1,4 @@
-// omnidist ablate --config configs/ablations/<preset>.yaml [--only NAME] [--force] [key=value ...]
-// Trains what is missing, evaluates everything, scores the baselines, writes
-// <out>/ablation.json and then the report (<out>/report). `ablation.*`
-// overrides change the ablation file; any other key=value is added to every
-// variant's training config (e.g. train.epochs=2).
+// `omnidist ablate`; its usage text (kUsage, below) is what `omnidist ablate --help` prints.
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
@@ -38,5 +34,14 @@ int run_ablate(omnidist::cli::Args& a) {
 
 }  // namespace
 
-OD_COMMAND(ablate, "run the paper's ablation from configs/ablations/<preset>.yaml (train, evaluate, baselines, speed)",
+namespace {
+const char* const kUsage = R"(omnidist ablate --config configs/ablations/<preset>.yaml [--only NAME] [--force] [key=value ...]
+Trains what is missing, evaluates everything, scores the baselines, writes
+<out>/ablation.json and then the report (<out>/report). `ablation.*`
+overrides change the ablation file; any other key=value is added to every
+variant's training config (e.g. train.epochs=2).
+)";
+}  // namespace
+
+OD_COMMAND(ablate, "run the paper's ablation from configs/ablations/<preset>.yaml (train, evaluate, baselines, speed)", kUsage,
            run_ablate);

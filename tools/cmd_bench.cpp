@@ -1,8 +1,4 @@
-// omnidist bench --model CFG [--imgsz 1024] [--batch 1] [--threads T] [--fuse]
-//                [--channels-last] [--iters N] [--warmup W] [--nc N] [--conf C]
-//                [--variants all]
-// Median latency and FPS, forward only and forward + NMS, under InferenceMode.
-// `--variants all` times unfused/fused × NCHW/channels-last interleaved.
+// `omnidist bench`; its usage text (kUsage, below) is what `omnidist bench --help` prints.
 #include <cstdio>
 
 #include "cli.hpp"
@@ -50,4 +46,13 @@ int run_bench(omnidist::cli::Args& a) {
 
 }  // namespace
 
-OD_COMMAND(bench, "time a model's forward pass (and + NMS) at a given size", run_bench);
+namespace {
+const char* const kUsage = R"(omnidist bench --model CFG [--imgsz 1024] [--batch 1] [--threads T] [--fuse]
+               [--channels-last] [--iters N] [--warmup W] [--nc N] [--conf C]
+               [--variants all]
+Median latency and FPS, forward only and forward + NMS, under InferenceMode.
+`--variants all` times unfused/fused × NCHW/channels-last interleaved.
+)";
+}  // namespace
+
+OD_COMMAND(bench, "time a model's forward pass (and + NMS) at a given size", kUsage, run_bench);

@@ -1,10 +1,4 @@
-// omnidist convert --to equirect SRC DST [--width W] [--height H]
-//                  [--theta-min DEG] [--theta-max DEG] [--threads N]
-//   the equirectangular twin of a fisheye dataset (labels included).
-// omnidist convert --from coco DST --d-max M [--train ANN.json --train-images DIR]
-//                  [--val ... --val-images ...] [--test ... --test-images ...]
-//                  [--projection fisheye] [--calibration FILE] [--distance-key distance]
-//   import COCO-style JSON (LOAF's rotated_box) into a dataset folder.
+// `omnidist convert`; its usage text (kUsage, below) is what `omnidist convert --help` prints.
 #include <cstdio>
 #include <filesystem>
 
@@ -91,4 +85,15 @@ int run_convert(cli::Args& a) {
 
 }  // namespace
 
-OD_COMMAND(convert, "convert datasets: --to equirect SRC DST, --from coco DST", run_convert);
+namespace {
+const char* const kUsage = R"(omnidist convert --to equirect SRC DST [--width W] [--height H]
+                 [--theta-min DEG] [--theta-max DEG] [--threads N]
+  the equirectangular twin of a fisheye dataset (labels included).
+omnidist convert --from coco DST --d-max M [--train ANN.json --train-images DIR]
+                 [--val ... --val-images ...] [--test ... --test-images ...]
+                 [--projection fisheye] [--calibration FILE] [--distance-key distance]
+  import COCO-style JSON (LOAF's rotated_box) into a dataset folder.
+)";
+}  // namespace
+
+OD_COMMAND(convert, "convert datasets: --to equirect SRC DST, --from coco DST", kUsage, run_convert);

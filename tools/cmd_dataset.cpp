@@ -1,8 +1,4 @@
-// omnidist dataset check DIR [--threads N] [--max-issues N]
-//   validate every split; summary and every problem (file:line); exit 1 on problems.
-// omnidist dataset bench DIR [--imgsz 512] [--workers N] [--batch 16] [--batches 30]
-//                            [--split train] [--augment fisheye|none|CONFIG.yaml] [--cache]
-//   (not listed in the help) loader throughput in images/s.
+// `omnidist dataset`; its usage text (kUsage, below) is what `omnidist dataset --help` prints.
 #include <spdlog/spdlog.h>
 
 #include <chrono>
@@ -89,4 +85,13 @@ int run_dataset(cli::Args& a) {
 
 }  // namespace
 
-OD_COMMAND(dataset, "validate a dataset and summarise it: dataset check DIR", run_dataset);
+namespace {
+const char* const kUsage = R"(omnidist dataset check DIR [--threads N] [--max-issues N]
+  validate every split; summary and every problem (file:line); exit 1 on problems.
+omnidist dataset bench DIR [--imgsz 512] [--workers N] [--batch 16] [--batches 30]
+                           [--split train] [--augment fisheye|none|CONFIG.yaml] [--cache]
+  (not listed in the help) loader throughput in images/s.
+)";
+}  // namespace
+
+OD_COMMAND(dataset, "validate a dataset and summarise it: dataset check DIR", kUsage, run_dataset);

@@ -1,7 +1,4 @@
-// omnidist ddp-check --nproc N [--steps S] [--batch B] [--out F] [--kill-rank R --kill-after K]
-// A small data-parallel training whose result is exactly checkable (see
-// engine/ddp_selftest.hpp); used by the distributed tests and to check a
-// cluster's set-up (run it under the cluster's launcher without --nproc).
+// `omnidist ddp-check`; its usage text (kUsage, below) is what `omnidist ddp-check --help` prints.
 #include "cli.hpp"
 #include "omnidist/engine/ddp_selftest.hpp"
 
@@ -26,4 +23,12 @@ int run_ddp_check(omnidist::cli::Args& a) {
 
 }  // namespace
 
-OD_COMMAND_NAMED(ddp_check, "ddp-check", "check data-parallel training: N processes must match 1 (distributed set-up test)", run_ddp_check);
+namespace {
+const char* const kUsage = R"(omnidist ddp-check --nproc N [--steps S] [--batch B] [--out F] [--kill-rank R --kill-after K]
+A small data-parallel training whose result is exactly checkable (see
+engine/ddp_selftest.hpp); used by the distributed tests and to check a
+cluster's set-up (run it under the cluster's launcher without --nproc).
+)";
+}  // namespace
+
+OD_COMMAND_NAMED(ddp_check, "ddp-check", "check data-parallel training: N processes must match 1 (distributed set-up test)", kUsage, run_ddp_check);

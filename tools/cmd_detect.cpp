@@ -1,5 +1,4 @@
-// omnidist detect --weights CKPT --source IMG|DIR|VIDEO [--out DIR] [--conf 0.25] [--iou 0.45]
-//                 [--distance learned|geometric|depth-model] [--data DATASET.yaml] [--no-fuse] [key=value ...]
+// `omnidist detect`; its usage text (kUsage, below) is what `omnidist detect --help` prints.
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
@@ -64,4 +63,10 @@ int run_detect(cli::Args& a) {
 
 }  // namespace
 
-OD_COMMAND(detect, "run a checkpoint on an image, a folder or a video: overlays with metres + detections.jsonl", run_detect);
+namespace {
+const char* const kUsage = R"(omnidist detect --weights CKPT --source IMG|DIR|VIDEO [--out DIR] [--conf 0.25] [--iou 0.45]
+                [--distance learned|geometric|depth-model] [--data DATASET.yaml] [--no-fuse] [key=value ...]
+)";
+}  // namespace
+
+OD_COMMAND(detect, "run a checkpoint on an image, a folder or a video: overlays with metres + detections.jsonl", kUsage, run_detect);

@@ -1,7 +1,4 @@
-// omnidist eval --weights CKPT [--data DATASET.yaml] [--split SPLIT] [--out DIR]
-//               [--distance learned|geometric|depth-model] [--shift-pp PX] [--group-by condition] [key=value ...]
-// omnidist eval --predictions P.jsonl --data DATASET.yaml [--split SPLIT] [--out DIR] [--config EXP.yaml]
-//               [--distance ...] [--group-by condition] [key=value ...]
+// `omnidist eval`; its usage text (kUsage, below) is what `omnidist eval --help` prints.
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
@@ -114,4 +111,12 @@ int run_eval(cli::Args& a) {
 
 }  // namespace
 
-OD_COMMAND(eval, "score a checkpoint (--weights) or a predictions file (--predictions) on a dataset split", run_eval);
+namespace {
+const char* const kUsage = R"(omnidist eval --weights CKPT [--data DATASET.yaml] [--split SPLIT] [--out DIR]
+              [--distance learned|geometric|depth-model] [--shift-pp PX] [--group-by condition] [key=value ...]
+omnidist eval --predictions P.jsonl --data DATASET.yaml [--split SPLIT] [--out DIR] [--config EXP.yaml]
+              [--distance ...] [--group-by condition] [key=value ...]
+)";
+}  // namespace
+
+OD_COMMAND(eval, "score a checkpoint (--weights) or a predictions file (--predictions) on a dataset split", kUsage, run_eval);

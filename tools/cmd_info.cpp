@@ -1,4 +1,4 @@
-// omnidist info --model CFG --nc N [--no-distance] [--camera-height] [--fuse]
+// `omnidist info`; its usage text (kUsage, below) is what `omnidist info --help` prints.
 #include <cstdio>
 
 #include "cli.hpp"
@@ -22,4 +22,9 @@ int run_info(omnidist::cli::Args& a) {
 
 }  // namespace
 
-OD_COMMAND(info, "print a model's layer table, parameter count and GFLOPs at 640", run_info);
+namespace {
+const char* const kUsage = R"(omnidist info --model CFG --nc N [--no-distance] [--camera-height] [--fuse]
+)";
+}  // namespace
+
+OD_COMMAND(info, "print a model's layer table, parameter count and GFLOPs at 640", kUsage, run_info);

@@ -1,7 +1,4 @@
-// omnidist raw --model CFG --nc N [--no-distance] [--camera-height] --weights FILE
-//              --input X.pt --out Y.pt [--fuse]
-// Writes the decoded, concatenated head output [B, A, 5 + nc + E] (before NMS)
-// with torch::pickle_save: the check of converted weights against PyTorch.
+// `omnidist raw`; its usage text (kUsage, below) is what `omnidist raw --help` prints.
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
@@ -46,5 +43,13 @@ int run_raw(omnidist::cli::Args& a) {
 
 }  // namespace
 
-OD_COMMAND(raw, "run a model on a saved tensor and write the decoded head output (check converted weights)",
+namespace {
+const char* const kUsage = R"(omnidist raw --model CFG --nc N [--no-distance] [--camera-height] --weights FILE
+             --input X.pt --out Y.pt [--fuse]
+Writes the decoded, concatenated head output [B, A, 5 + nc + E] (before NMS)
+with torch::pickle_save: the check of converted weights against PyTorch.
+)";
+}  // namespace
+
+OD_COMMAND(raw, "run a model on a saved tensor and write the decoded head output (check converted weights)", kUsage,
            run_raw);

@@ -1,6 +1,4 @@
-// omnidist report RUNS_DIR [--format md,tex,csv] [--out DIR]
-// The paper's tables of an ablation folder (written by `omnidist ablate`) as
-// Markdown, LaTeX and CSV, plus index.html with the tables and plots.
+// `omnidist report`; its usage text (kUsage, below) is what `omnidist report --help` prints.
 #include <cstdio>
 
 #include "cli.hpp"
@@ -23,4 +21,11 @@ int run_report(omnidist::cli::Args& a) {
 
 }  // namespace
 
-OD_COMMAND(report, "tables (md, tex, csv) and index.html of an ablation folder", run_report);
+namespace {
+const char* const kUsage = R"(omnidist report RUNS_DIR [--format md,tex,csv] [--out DIR]
+The paper's tables of an ablation folder (written by `omnidist ablate`) as
+Markdown, LaTeX and CSV, plus index.html with the tables and plots.
+)";
+}  // namespace
+
+OD_COMMAND(report, "tables (md, tex, csv) and index.html of an ablation folder", kUsage, run_report);

@@ -1,5 +1,4 @@
-// omnidist synth --preset loaf|ulm|boat --n N --seed S --out DIR [--imgsz 512]
-//                [--perturb 1] [--supersample 2] [--workers N] [--format png|jpg]
+// `omnidist synth`; its usage text (kUsage, below) is what `omnidist synth --help` prints.
 #include <cstdio>
 
 #include "cli.hpp"
@@ -28,5 +27,11 @@ int run_synth(omnidist::cli::Args& a) {
 
 }  // namespace
 
-OD_COMMAND(synth, "render a synthetic 360-degree fisheye dataset (--preset loaf|ulm|boat)",
+namespace {
+const char* const kUsage = R"(omnidist synth --preset loaf|ulm|boat --n N --seed S --out DIR [--imgsz 512]
+               [--perturb 1] [--supersample 2] [--workers N] [--format png|jpg]
+)";
+}  // namespace
+
+OD_COMMAND(synth, "render a synthetic 360-degree fisheye dataset (--preset loaf|ulm|boat)", kUsage,
            run_synth);

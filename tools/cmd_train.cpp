@@ -1,4 +1,4 @@
-// omnidist train --config EXP.yaml [key=value ...] [--resume] [--nproc N]
+// `omnidist train`; its usage text (kUsage, below) is what `omnidist train --help` prints.
 #include <spdlog/spdlog.h>
 
 #include "cli.hpp"
@@ -28,4 +28,15 @@ int run_train(omnidist::cli::Args& a) {
 
 }  // namespace
 
-OD_COMMAND(train, "train a model from a YAML experiment config (key=value overrides)", run_train);
+namespace {
+const char* const kUsage = R"(omnidist train --config EXP.yaml [key=value ...] [--resume] [--nproc N]
+Trains the model an experiment file describes. key=value overrides any config
+key (configs/default.yaml lists every key), e.g. train.epochs=50 data.imgsz=640.
+Writes <project>/<name>/: last.ckpt, best.ckpt, results.csv, results.png,
+train.log, config.yaml (the resolved config).
+  --resume    continue <project>/<name>/ from last.ckpt, exactly where it stopped
+  --nproc N   data-parallel on N local processes (train.batch is the global batch)
+)";
+}  // namespace
+
+OD_COMMAND(train, "train a model from a YAML experiment config (key=value overrides)", kUsage, run_train);

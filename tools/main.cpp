@@ -131,6 +131,7 @@ static void usage() {
   for (auto& [name, c] : omnidist::cli::registry())
     std::printf("  %-10s %s\n", name.c_str(), c.help.c_str());
   std::printf("\ncommon flags: --threads N (default: all cores), --log-level debug|info|warn\n");
+  std::printf("omnidist <command> --help: that command's flags\n");
 }
 
 int main(int argc, char** argv) {
@@ -147,6 +148,12 @@ int main(int argc, char** argv) {
     usage();
     return 2;
   }
+  for (int i = 2; i < argc; ++i)
+    if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") {
+      std::printf("%s\n\n%s", it->second.help.c_str(), it->second.usage.c_str());
+      std::printf("\ncommon flags: --threads N (default: all cores), --log-level debug|info|warn\n");
+      return 0;
+    }
   try {
     cli::Args args(argc, argv, 2);
     setup_logging(args.get("log-level", "info"));

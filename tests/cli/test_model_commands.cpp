@@ -84,3 +84,23 @@ TEST_CASE("bench prints median latency and FPS for forward and forward+NMS", "[c
   CHECK(std::regex_search(out, std::regex("forward +median [0-9.]+ ms.*FPS [0-9.]+")));
   CHECK(std::regex_search(out, std::regex("forward\\+nms +median [0-9.]+ ms.*FPS [0-9.]+")));
 }
+
+TEST_CASE("every command prints its usage for --help and -h, and an unknown flag is named", "[cli]") {
+  for (const char* cmd : {"ablate", "bench", "convert", "dataset", "ddp-check", "detect", "eval", "info", "raw",
+                          "report", "synth", "train"}) {
+    INFO(cmd);
+    auto [rc, out] = run(exe() + " " + cmd + " --help");
+    CHECK(rc == 0);
+    CHECK(out.find(std::string("omnidist ") + cmd + " ") != std::string::npos);  // the usage line
+    CHECK(out.find("--threads") != std::string::npos);
+    auto [rc2, out2] = run(exe() + " " + cmd + " -h");
+    CHECK(rc2 == 0);
+    CHECK(out2 == out);
+  }
+  auto [rc, out] = run(exe() + " train --config x.yaml --epochz 3");
+  CHECK(rc != 0);
+  CHECK(out.find("--epochz") != std::string::npos);
+  auto [rc2, out2] = run(exe() + " --help");
+  CHECK(rc2 == 0);
+  CHECK(out2.find("omnidist <command> --help") != std::string::npos);
+}
