@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <sstream>
 
 #include "omnidist/core/atomic_file.hpp"
@@ -47,6 +48,35 @@ std::string fmt(double v) {
   return buf;
 }
 
+// Walks the lines of a label-style file: `row(numbers, fail)` for each line
+// (numbers empty for a blank line); a line that is not all numbers is
+// reported here. `fail(msg)` reports a problem at the current line. Returns
+// false when any problem was reported.
+using Fail = std::function<void(const std::string&)>;
+bool for_each_row(const std::string& text, const std::string& file, Diagnostics* diag,
+                  const std::function<void(const std::vector<double>&, const Fail&)>& row) {
+  std::istringstream in(text);
+  std::string line, bad;
+  std::vector<double> v;
+  bool ok = true;
+  long n = 0;
+  const Fail fail = [&](const std::string& msg) {
+    report(diag, file, n, msg);
+    ok = false;
+  };
+  while (std::getline(in, line)) {
+    ++n;
+    if (blank(line)) {
+      row({}, fail);
+    } else if (!parse_numbers(line, v, bad)) {
+      fail("not a number: '" + bad + "'");
+    } else {
+      row(v, fail);
+    }
+  }
+  return ok;
+}
+
 std::string read_text(const std::string& path) { return read_file(path); }
 
 void write_text(const std::string& path, const std::string& text) {
@@ -62,52 +92,24 @@ std::optional<std::vector<Object>> parse_labels(const std::string& text, const s
                                                 int num_classes) {
   OD_CHECK(size.width > 0 && size.height > 0, file, ": image size unknown for labels");
   std::vector<Object> objects;
-  std::istringstream in(text);
-  std::string line, bad;
-  std::vector<double> v;
-  bool ok = true;
-  long n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    if (blank(line)) continue;
-    auto fail = [&](const std::string& msg) {
-      report(diag, file, n, msg);
-      ok = false;
-    };
-    if (!parse_numbers(line, v, bad)) {
-      fail("not a number: '" + bad + "'");
-      continue;
-    }
-    if (v.size() != 5 && v.size() != 6) {
-      fail("expected `class cx cy w h distance`, got " + std::to_string(v.size()) + " values");
-      continue;
-    }
-    if (v[0] < 0 || v[0] != std::floor(v[0])) {
-      fail("class must be a non-negative integer, got " + fmt(v[0]));
-      continue;
-    }
-    if (num_classes > 0 && v[0] >= num_classes) {
-      fail("class " + fmt(v[0]) + " beyond the " + std::to_string(num_classes) +
-           " class names of the dataset");
-      continue;
-    }
+  bool ok = for_each_row(text, file, diag, [&](const std::vector<double>& v, const Fail& fail) {
+    if (v.empty()) return;
+    if (v.size() != 5 && v.size() != 6)
+      return fail("expected `class cx cy w h distance`, got " + std::to_string(v.size()) + " values");
+    if (v[0] < 0 || v[0] != std::floor(v[0]))
+      return fail("class must be a non-negative integer, got " + fmt(v[0]));
+    if (num_classes > 0 && v[0] >= num_classes)
+      return fail("class " + fmt(v[0]) + " beyond the " + std::to_string(num_classes) +
+                  " class names of the dataset");
     double cx = v[1], cy = v[2], w = v[3], h = v[4];
     double d = v.size() == 6 ? v[5] : kUnknownDistance;
-    if (w <= 0 || h <= 0) {
-      fail("box width and height must be > 0, got " + fmt(w) + " x " + fmt(h));
-      continue;
-    }
+    if (w <= 0 || h <= 0) return fail("box width and height must be > 0, got " + fmt(w) + " x " + fmt(h));
     double x0 = cx - w / 2, y0 = cy - h / 2, x1 = cx + w / 2, y1 = cy + h / 2;
     const double t = kBoxTolerance;
-    if (x0 < -t || y0 < -t || x1 > 1 + t || y1 > 1 + t) {
-      fail("box outside the image: cx " + fmt(cx) + " cy " + fmt(cy) + " w " + fmt(w) + " h " +
-           fmt(h) + " (normalised)");
-      continue;
-    }
-    if (d < 0 && d != kUnknownDistance) {
-      fail("negative distance " + fmt(d) + " (use -1 for unknown)");
-      continue;
-    }
+    if (x0 < -t || y0 < -t || x1 > 1 + t || y1 > 1 + t)
+      return fail("box outside the image: cx " + fmt(cx) + " cy " + fmt(cy) + " w " + fmt(w) + " h " +
+                  fmt(h) + " (normalised)");
+    if (d < 0 && d != kUnknownDistance) return fail("negative distance " + fmt(d) + " (use -1 for unknown)");
     x0 = std::max(0.0, x0), y0 = std::max(0.0, y0);
     x1 = std::min(1.0, x1), y1 = std::min(1.0, y1);
     Object o;
@@ -116,7 +118,7 @@ std::optional<std::vector<Object>> parse_labels(const std::string& text, const s
                        float((x1 - x0) * size.width), float((y1 - y0) * size.height));
     o.distance = static_cast<float>(d);
     objects.push_back(std::move(o));
-  }
+  });
   if (!ok) return std::nullopt;
   return objects;
 }
@@ -148,39 +150,19 @@ void write_labels(const std::string& path, const std::vector<Object>& objects, c
 bool parse_polygons(const std::string& text, const std::string& file, cv::Size size,
                     std::vector<Object>& objects, Diagnostics* diag) {
   std::vector<std::vector<cv::Point2f>> polys;
-  std::istringstream in(text);
-  std::string line, bad;
-  std::vector<double> v;
-  bool ok = true;
-  long n = 0;
   const double t = kBoxTolerance;
-  while (std::getline(in, line)) {
-    ++n;
-    polys.emplace_back();
-    if (blank(line)) continue;
-    auto fail = [&](const std::string& msg) {
-      report(diag, file, n, msg);
-      ok = false;
-    };
-    if (!parse_numbers(line, v, bad)) {
-      fail("not a number: '" + bad + "'");
-      continue;
-    }
-    if (v.size() % 2 != 0 || v.size() < 6) {
-      fail("a polygon needs an even number (>= 6) of coordinates, got " +
-           std::to_string(v.size()));
-      continue;
-    }
-    auto& p = polys.back();
+  bool ok = for_each_row(text, file, diag, [&](const std::vector<double>& v, const Fail& fail) {
+    auto& p = polys.emplace_back();  // line k = object k; a blank line = no polygon
+    if (v.empty()) return;
+    if (v.size() % 2 != 0 || v.size() < 6)
+      return fail("a polygon needs an even number (>= 6) of coordinates, got " + std::to_string(v.size()));
     for (size_t i = 0; i < v.size(); i += 2) {
-      if (v[i] < -t || v[i] > 1 + t || v[i + 1] < -t || v[i + 1] > 1 + t) {
-        fail("polygon point outside the image: " + fmt(v[i]) + " " + fmt(v[i + 1]));
-        break;
-      }
+      if (v[i] < -t || v[i] > 1 + t || v[i + 1] < -t || v[i + 1] > 1 + t)
+        return fail("polygon point outside the image: " + fmt(v[i]) + " " + fmt(v[i + 1]));
       double x = std::clamp(v[i], 0.0, 1.0), y = std::clamp(v[i + 1], 0.0, 1.0);
       p.emplace_back(float(x * size.width), float(y * size.height));
     }
-  }
+  });
   // Trailing blank lines from the writer are not extra objects.
   while (!polys.empty() && polys.back().empty() && polys.size() > objects.size()) polys.pop_back();
   if (ok && polys.size() > objects.size()) {

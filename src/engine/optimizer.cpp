@@ -3,7 +3,6 @@
 #include <set>
 
 #include "omnidist/core/error.hpp"
-#include "omnidist/engine/schedule.hpp"
 
 namespace omnidist::engine {
 
