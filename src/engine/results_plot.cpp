@@ -34,6 +34,7 @@ std::map<std::string, std::vector<double>> read_columns(const std::string& csv, 
       }
       cols[order[k]].push_back(v);
     }
+    for (; k < order.size(); ++k) cols[order[k]].push_back(NAN);  // trailing empty cells
   }
   return cols;
 }
@@ -71,8 +72,11 @@ bool plot_results(const std::string& csv_path, const std::string& png_path) {
       if (!any) continue;
       eval::PlotSeries s;
       s.label = name;
-      s.x = x;
-      s.y = y;
+      for (size_t i = 0; i < x.size() && i < y.size(); ++i)
+        if (std::isfinite(y[i])) {  // epochs without validation: join the validated ones
+          s.x.push_back(x[i]);
+          s.y.push_back(y[i]);
+        }
       series.push_back(s);
     }
     eval::PlotOptions o;

@@ -2,7 +2,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <map>
 #include <fstream>
 #include <sstream>
 
@@ -54,8 +56,9 @@ class ValidationHook : public HookBase {
     if (((t.epoch + 1) % every == 0 || last) && t.is_main()) {
       t.last_val = t.run_validation();
       t.last_val.values.emplace_back("fitness", t.last_val.fitness);
+      // Only a validated epoch has val/metrics cells (no stale copies).
+      for (auto& kv : t.last_val.values) t.row.push_back(kv);
     }
-    for (auto& kv : t.last_val.values) t.row.push_back(kv);
     t.row.emplace_back("time_s", t.epoch_seconds);
     static const char* kPhase[] = {"time/data", "time/forward", "time/loss", "time/backward", "time/step"};
     for (size_t k = 0; k < t.phase_seconds.size() && k < 5; ++k) t.row.emplace_back(kPhase[k], t.phase_seconds[k]);
@@ -82,27 +85,65 @@ class ValidationHook : public HookBase {
   bool improved_ = false;
 };
 
+// results.csv: one row per epoch. Its columns are the union of the rows'
+// keys in first-seen order, so an epoch without validation (val_interval > 1)
+// leaves the val/metrics cells empty; when a row brings a new column the file
+// is rewritten with the wider header (atomically, like every append).
 class CsvHook : public HookBase {
  public:
   void after_epoch(Trainer& t) override {
     if (!t.is_main()) return;
     const std::string path = t.run_dir + "/results.csv";
-    std::string text;
-    if (fs::exists(path)) text = read_file(path);
+    std::vector<std::string> header;
+    std::vector<std::vector<std::string>> rows;  // old rows, cells by the old header
+    if (fs::exists(path)) {
+      std::istringstream in(read_file(path));
+      std::string line;
+      for (bool first = true; std::getline(in, line); first = false) {
+        auto cells = split(line);
+        (first ? header : rows.emplace_back()) = std::move(cells);
+      }
+    }
+    const std::vector<std::string> old_header = header;
+    size_t pos = 0;  // insert new keys after the row's previous key
+    for (auto& kv : t.row) {
+      auto it = std::find(header.begin(), header.end(), kv.first);
+      if (it == header.end()) it = header.insert(header.begin() + long(std::min(pos, header.size())), kv.first);
+      pos = size_t(it - header.begin()) + 1;
+    }
     std::ostringstream os;
-    if (text.empty()) {
-      for (size_t k = 0; k < t.row.size(); ++k) os << (k ? "," : "") << t.row[k].first;
+    auto write_row = [&](const std::map<std::string, std::string>& cell) {
+      for (size_t k = 0; k < header.size(); ++k) {
+        auto c = cell.find(header[k]);
+        os << (k ? "," : "") << (c == cell.end() ? "" : c->second);
+      }
       os << "\n";
-    }
-    for (size_t k = 0; k < t.row.size(); ++k) {
-      os << (k ? "," : "");
-      if (t.row[k].first == "epoch")
-        os << static_cast<long>(t.row[k].second);
-      else
-        os << t.row[k].second;
-    }
+    };
+    for (size_t k = 0; k < header.size(); ++k) os << (k ? "," : "") << header[k];
     os << "\n";
-    write_file_atomic(path, text + os.str());
+    for (auto& r : rows) {
+      std::map<std::string, std::string> cell;
+      for (size_t k = 0; k < r.size() && k < old_header.size(); ++k) cell[old_header[k]] = r[k];
+      write_row(cell);
+    }
+    std::map<std::string, std::string> cell;
+    for (auto& kv : t.row) {
+      std::ostringstream v;
+      if (kv.first == "epoch")
+        v << static_cast<long>(kv.second);
+      else
+        v << kv.second;
+      cell[kv.first] = v.str();
+    }
+    write_row(cell);
+    write_file_atomic(path, os.str());
+  }
+
+ private:
+  static std::vector<std::string> split(const std::string& line) {
+    std::vector<std::string> out(1);
+    for (char c : line) c == ',' ? (void)out.emplace_back() : out.back().push_back(c);
+    return out;
   }
 };
 

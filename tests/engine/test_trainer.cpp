@@ -170,3 +170,41 @@ TEST_CASE("non-finite losses are skipped, counted and stop the run with a checkp
   CHECK(t.bad_steps == 3);
   CHECK(fs::exists(proj / "nan" / "last.ckpt"));
 }
+
+TEST_CASE("with val_interval 2 results.csv keeps one header and leaves unvalidated cells empty", "[engine][trainer]") {
+  omnidist::setup_threads(0);
+  auto proj = omnidist::test::temp_dir("trainer_val_interval");
+  Trainer t(base_config("vi", proj, {"train.epochs=3", "train.max_iters=2", "train.val_interval=2",
+                                      "data.max_images=8", "train.plots=true"}));
+  t.train();
+  std::ifstream f(proj / "vi" / "results.csv");
+  std::vector<std::vector<std::string>> lines;
+  for (std::string line; std::getline(f, line);) {
+    auto& cells = lines.emplace_back(1);
+    for (char c : line) c == ',' ? (void)cells.emplace_back() : cells.back().push_back(c);
+  }
+  REQUIRE(lines.size() == 4);  // header + 3 epochs
+  const auto& h = lines[0];
+  for (auto& l : lines) CHECK(l.size() == h.size());
+  auto col = [&](const std::string& name) {
+    auto it = std::find(h.begin(), h.end(), name);
+    REQUIRE(it != h.end());
+    return size_t(it - h.begin());
+  };
+  // Validation after epochs 2 and 3 (the last); epoch 1 has train columns only.
+  for (auto name : {"metrics/map50", "val/box", "fitness"}) {
+    INFO(name);
+    CHECK(lines[1][col(name)].empty());
+    CHECK_FALSE(lines[2][col(name)].empty());
+    CHECK_FALSE(lines[3][col(name)].empty());
+  }
+  for (int e = 0; e < 3; ++e) {
+    CHECK(lines[1 + e][col("epoch")] == std::to_string(e));
+    CHECK_FALSE(lines[1 + e][col("train/box")].empty());
+    CHECK_FALSE(lines[1 + e][col("images_per_s")].empty());
+  }
+  // The columns keep the order of a validated row: val/metrics before the timing.
+  CHECK(col("lr2") < col("val/box"));
+  CHECK(col("fitness") < col("time_s"));
+  CHECK(fs::exists(proj / "vi" / "results.png"));
+}
