@@ -3,7 +3,7 @@
 # are large enough at 320 px for a short CPU training to detect them),
 # trained briefly on the CPU (a few minutes on 2 cores). Not a measurement of
 # the method: see docs/reproducing.md for the ablation.
-base: [../hyp/tiny.yaml, ../hyp/fisheye.yaml]
+base: [../hyp/tiny.yaml, ../hyp/fisheye.yaml, ../hyp/short-run.yaml]  # short-run: AdamW
 name: quickstart
 data:
   dataset: datasets/quickstart-ulm/dataset.yaml
@@ -12,8 +12,6 @@ model:
   cfg: configs/models/yolov7-tiny.yaml
 hyp:
   dist_fraction: 0.3333333333333333
-  warmup_epochs: 1
-  warmup_min_iters: 30
 train:
   epochs: 12
   batch: 16
