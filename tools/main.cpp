@@ -136,6 +136,7 @@ static void usage() {
 
 int main(int argc, char** argv) {
   using namespace omnidist;
+  tune_allocator();  // before the first large tensor (core/runtime.hpp)
   if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
     usage();
     return argc < 2 ? 1 : 0;

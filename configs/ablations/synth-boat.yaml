@@ -11,10 +11,13 @@ ablation:
     path: datasets/abl-synth-boat                 # generated when missing:
     synth: {preset: boat, n: 500, seed: 0, imgsz: 320, perturb: 1}  # half steady, half dynamic: the condition table
     equirect: datasets/abl-synth-boat-eq          # twin for Y7-D-Eq (converted when missing)
-  # The CPU budget of this machine (2 cores): 2 epochs of 30 batches of 8 at
-  # 256 px per variant, nominal batch 8 (one step per batch), short warmup.
-  # For the paper's budget drop these (200 epochs, imgsz 512, nbs 64).
+  # A smoke budget (~25 min on 2 cores): 2 epochs of 30 batches of 8 at 256 px
+  # per variant, one AdamW step per batch (configs/hyp/short-run.yaml) — it
+  # checks the whole pipeline, it does not train a detector (60 steps; see
+  # docs/reproducing.md for budgets that do). For the paper's budget set
+  # train_overrides to [seed=0] (200 epochs, imgsz 512, SGD, nominal batch 64).
   train_overrides: [seed=0, data.imgsz=256, train.max_iters=30, train.epochs=2, train.batch=8, train.nbs=8,
+                    train.optimizer=adamw, hyp.lr0=0.002, hyp.warmup_bias_lr=0.0,
                     hyp.warmup_epochs=1, hyp.warmup_min_iters=10, train.plots=true]
   variants:
     - {name: Y7-w/oDist, folder: y7-wodist, config: configs/experiments/synth-boat/y7-wodist.yaml}

@@ -8,14 +8,16 @@ ablation:
   name: synth-loaf
   out: runs/ablation-synth-loaf
   dataset:
-    path: datasets/abl-synth-loaf                 # generated when missing:
-    synth: {preset: loaf, n: 500, seed: 0, imgsz: 320, perturb: 1}
-    equirect: datasets/abl-synth-loaf-eq          # twin for Y7-D-Eq (converted when missing)
-  # The CPU budget of this machine (2 cores): 2 epochs of 30 batches of 8 at
-  # 256 px per variant, nominal batch 8 (one step per batch), short warmup.
-  # For the paper's budget drop these (200 epochs, imgsz 512, nbs 64).
-  train_overrides: [seed=0, data.imgsz=256, train.max_iters=30, train.epochs=2, train.batch=8, train.nbs=8,
-                    hyp.warmup_epochs=1, hyp.warmup_min_iters=10, train.plots=true]
+    path: datasets/abl-synth-loaf-512-n600        # generated when missing:
+    synth: {preset: loaf, n: 600, seed: 0, imgsz: 512, perturb: 1}
+    equirect: datasets/abl-synth-loaf-512-n600-eq # twin for Y7-D-Eq (converted when missing)
+  # The CPU budget of configs/ablations/synth-loaf-cpu.yaml (600 AdamW steps
+  # per variant at 512 px, ~40 min each on 2 cores; its results are in
+  # docs/reproducing.md), here for all four variants. For the paper's budget
+  # set train_overrides to [seed=0] (200 epochs, SGD, nominal batch 64).
+  train_overrides: [seed=0, data.imgsz=512, train.epochs=20, train.batch=16, train.nbs=16,
+                    train.optimizer=adamw, hyp.lr0=0.002, hyp.warmup_bias_lr=0.0,
+                    hyp.warmup_epochs=1, hyp.warmup_min_iters=30, train.val_interval=2]
   variants:
     - {name: Y7-w/oDist, folder: y7-wodist, config: configs/experiments/synth-loaf/y7-wodist.yaml}
     - {name: Y7-D, folder: y7-d, config: configs/experiments/synth-loaf/y7-d.yaml}

@@ -7,7 +7,12 @@
 
 #include <opencv2/core.hpp>
 #include <cstdlib>
+#include <cstring>
 #include <thread>
+
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 namespace omnidist {
 
@@ -19,6 +24,21 @@ int hardware_threads() {
   }
   unsigned n = std::thread::hardware_concurrency();
   return n == 0 ? 1 : static_cast<int>(n);
+}
+
+bool tune_allocator() {
+  if (const char* e = std::getenv("OMNIDIST_MALLOC"); e && std::strcmp(e, "system") == 0) return false;
+#if defined(__GLIBC__)
+  // glibc serves blocks above its mmap threshold (at most 32 MiB) with fresh
+  // mmap()s and unmaps them on free; a detector's activations are 10–200 MB,
+  // so every pass would fault in and zero them again. Serve everything from
+  // the heap and never trim it: freed blocks are reused like a caching allocator.
+  const bool a = mallopt(M_MMAP_MAX, 0) == 1;
+  const bool b = mallopt(M_TRIM_THRESHOLD, -1) == 1;
+  return a && b;
+#else
+  return false;
+#endif
 }
 
 int setup_threads(int n) {

@@ -8,6 +8,14 @@ namespace omnidist {
 /// Set LibTorch intra-op threads and OpenCV's pool; n <= 0 means all cores.
 /// Returns the thread count in effect.
 int setup_threads(int n);
+/// Keep freed large blocks in the process (glibc: no mmap for big blocks, no
+/// heap trimming) so that the next forward pass reuses them instead of
+/// page-faulting fresh zeroed pages: yolov7-tiny at 640 px on 2 threads went
+/// from 135–150 ms to 106–111 ms (bench/python_vs_cpp.sh, docs/performance.md).
+/// The price is that the process keeps its peak heap. Call once, first thing
+/// in main(); `OMNIDIST_MALLOC=system` leaves the allocator alone. Returns
+/// whether anything was changed (false on non-glibc systems).
+bool tune_allocator();
 /// Seed std, LibTorch's CPU (and CUDA when present) generators.
 void seed_everything(uint64_t seed);
 /// Threads to use by default: $OMP_NUM_THREADS when set, else the number of
