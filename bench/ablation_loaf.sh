@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# The synthetic LOAF ablation with this machine's CPU budget
-# (configs/ablations/synth-loaf.yaml; docs/reproducing.md has its tables).
-# Generates datasets/abl-synth-loaf (+ its equirect twin) when missing, trains
+# The synthetic LOAF ablation, all four variants, at the CPU budget of
+# configs/ablations/synth-loaf-cpu.yaml (~40 min a variant on 2 cores; docs/reproducing.md).
+# Generates datasets/abl-synth-loaf-512-n600 (+ its equirect twin) when missing, trains
 # the four variants that are not finished (a killed run resumes), evaluates,
 # scores Y7-Geo/Y7-DA2, times 1024x1024 inference and writes the report.
 #   bench/ablation_loaf.sh [BUILD_DIR] [key=value ...]
