@@ -86,9 +86,10 @@ TEST_CASE("ablation plan: parsing and errors", "[ablation]") {
   REQUIRE(p.baselines.size() == 2);
   CHECK(p.baselines[0].boxes_of == "Y7-D");
   CHECK(p.shift_pp == std::vector<double>{0, 1, 5});
-  CHECK(p.dataset_yaml(true) == "datasets/abl-synth-loaf-eq/dataset.yaml");
+  CHECK(p.dataset_yaml(true) == "datasets/abl-synth-loaf-512-n600-eq/dataset.yaml");
   for (const char* f : {"configs/ablations/synth-ulm.yaml", "configs/ablations/synth-boat.yaml",
-                        "configs/ablations/micro.yaml"})
+                        "configs/ablations/micro.yaml", "configs/ablations/quickstart.yaml",
+                        "configs/ablations/synth-loaf-cpu.yaml", "configs/ablations/synth-ulm-cpu.yaml"})
     CHECK_NOTHROW(engine::AblationPlan::from_config(Config::load(f)));
   const char* bad = R"(ablation:
   name: x
