@@ -32,9 +32,6 @@ int run_ablate(omnidist::cli::Args& a) {
   return res.failed.empty() ? 0 : 1;
 }
 
-}  // namespace
-
-namespace {
 const char* const kUsage = R"(omnidist ablate --config configs/ablations/<preset>.yaml [--only NAME] [--force] [key=value ...]
 Trains what is missing, evaluates everything, scores the baselines, writes
 <out>/ablation.json and then the report (<out>/report). `ablation.*`

@@ -44,9 +44,6 @@ int run_bench(omnidist::cli::Args& a) {
   return 0;
 }
 
-}  // namespace
-
-namespace {
 const char* const kUsage = R"(omnidist bench --model CFG [--imgsz 1024] [--batch 1] [--threads T] [--fuse]
                [--channels-last] [--iters N] [--warmup W] [--nc N] [--conf C]
                [--variants all]

@@ -83,9 +83,6 @@ int run_convert(cli::Args& a) {
   throw Error("usage: omnidist convert --to equirect SRC DST | --from coco DST ...");
 }
 
-}  // namespace
-
-namespace {
 const char* const kUsage = R"(omnidist convert --to equirect SRC DST [--width W] [--height H]
                  [--theta-min DEG] [--theta-max DEG] [--threads N]
   the equirectangular twin of a fisheye dataset (labels included).

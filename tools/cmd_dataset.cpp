@@ -83,9 +83,6 @@ int run_dataset(cli::Args& a) {
   return pos[0] == "check" ? run_check(a, pos[1]) : run_bench(a, pos[1]);
 }
 
-}  // namespace
-
-namespace {
 const char* const kUsage = R"(omnidist dataset check DIR [--threads N] [--max-issues N]
   validate every split; summary and every problem (file:line); exit 1 on problems.
 omnidist dataset bench DIR [--imgsz 512] [--workers N] [--batch 16] [--batches 30]

@@ -21,9 +21,6 @@ int run_ddp_check(omnidist::cli::Args& a) {
   return 0;
 }
 
-}  // namespace
-
-namespace {
 const char* const kUsage = R"(omnidist ddp-check --nproc N [--steps S] [--batch B] [--out F] [--kill-rank R --kill-after K]
 A small data-parallel training whose result is exactly checkable (see
 engine/ddp_selftest.hpp); used by the distributed tests and to check a

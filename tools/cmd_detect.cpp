@@ -61,9 +61,6 @@ int run_detect(cli::Args& a) {
   return 0;
 }
 
-}  // namespace
-
-namespace {
 const char* const kUsage = R"(omnidist detect --weights CKPT --source IMG|DIR|VIDEO [--out DIR] [--conf 0.25] [--iou 0.45]
                 [--distance learned|geometric|depth-model] [--data DATASET.yaml] [--no-fuse] [key=value ...]
 )";

@@ -109,9 +109,6 @@ int run_eval(cli::Args& a) {
   return 0;
 }
 
-}  // namespace
-
-namespace {
 const char* const kUsage = R"(omnidist eval --weights CKPT [--data DATASET.yaml] [--split SPLIT] [--out DIR]
               [--distance learned|geometric|depth-model] [--shift-pp PX] [--group-by condition] [key=value ...]
 omnidist eval --predictions P.jsonl --data DATASET.yaml [--split SPLIT] [--out DIR] [--config EXP.yaml]

@@ -20,9 +20,6 @@ int run_info(omnidist::cli::Args& a) {
   return 0;
 }
 
-}  // namespace
-
-namespace {
 const char* const kUsage = R"(omnidist info --model CFG --nc N [--no-distance] [--camera-height] [--fuse]
 )";
 }  // namespace

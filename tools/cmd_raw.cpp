@@ -41,9 +41,6 @@ int run_raw(omnidist::cli::Args& a) {
   return 0;
 }
 
-}  // namespace
-
-namespace {
 const char* const kUsage = R"(omnidist raw --model CFG --nc N [--no-distance] [--camera-height] --weights FILE
              --input X.pt --out Y.pt [--fuse]
 Writes the decoded, concatenated head output [B, A, 5 + nc + E] (before NMS)

@@ -19,9 +19,6 @@ int run_report(omnidist::cli::Args& a) {
   return 0;
 }
 
-}  // namespace
-
-namespace {
 const char* const kUsage = R"(omnidist report RUNS_DIR [--format md,tex,csv] [--out DIR]
 The paper's tables of an ablation folder (written by `omnidist ablate`) as
 Markdown, LaTeX and CSV, plus index.html with the tables and plots.

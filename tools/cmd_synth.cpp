@@ -25,9 +25,6 @@ int run_synth(omnidist::cli::Args& a) {
   return 0;
 }
 
-}  // namespace
-
-namespace {
 const char* const kUsage = R"(omnidist synth --preset loaf|ulm|boat --n N --seed S --out DIR [--imgsz 512]
                [--perturb 1] [--supersample 2] [--workers N] [--format png|jpg]
 )";

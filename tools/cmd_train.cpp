@@ -26,9 +26,6 @@ int run_train(omnidist::cli::Args& a) {
   return 0;
 }
 
-}  // namespace
-
-namespace {
 const char* const kUsage = R"(omnidist train --config EXP.yaml [key=value ...] [--resume] [--nproc N]
 Trains the model an experiment file describes. key=value overrides any config
 key (configs/default.yaml lists every key), e.g. train.epochs=50 data.imgsz=640.

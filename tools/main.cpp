@@ -44,7 +44,7 @@ int relaunch_workers(int nproc) {
 Args::Args(int argc, char** argv, int first) {
   // Flags that never take a value; everything else starting with -- does.
   static const char* kBool[] = {"no-distance", "camera-height", "fuse", "channels-last",
-                                "resume", "help", "quiet", "verbose", "no-fuse",
+                                "resume", "quiet", "verbose", "no-fuse",
                                 "force", "polygons", "deploy", "cache", "list"};
   auto is_bool = [](const std::string& n) {
     for (auto* b : kBool)
@@ -126,18 +126,22 @@ void Args::finish() const {
 
 }  // namespace omnidist::cli
 
+static const char* const kCommonFlags =
+    "\ncommon flags: --threads N (default: all cores), --log-level debug|info|warn\n";
+static bool is_help(const char* arg) { return std::string(arg) == "--help" || std::string(arg) == "-h"; }
+
 static void usage() {
   std::printf("usage: omnidist <command> [flags]\n\ncommands:\n");
   for (auto& [name, c] : omnidist::cli::registry())
     std::printf("  %-10s %s\n", name.c_str(), c.help.c_str());
-  std::printf("\ncommon flags: --threads N (default: all cores), --log-level debug|info|warn\n");
+  std::printf("%s", kCommonFlags);
   std::printf("omnidist <command> --help: that command's flags\n");
 }
 
 int main(int argc, char** argv) {
   using namespace omnidist;
   tune_allocator();  // before the first large tensor (core/runtime.hpp)
-  if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
+  if (argc < 2 || is_help(argv[1])) {
     usage();
     return argc < 2 ? 1 : 0;
   }
@@ -150,9 +154,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   for (int i = 2; i < argc; ++i)
-    if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") {
-      std::printf("%s\n\n%s", it->second.help.c_str(), it->second.usage.c_str());
-      std::printf("\ncommon flags: --threads N (default: all cores), --log-level debug|info|warn\n");
+    if (is_help(argv[i])) {
+      std::printf("%s\n\n%s%s", it->second.help.c_str(), it->second.usage.c_str(), kCommonFlags);
       return 0;
     }
   try {

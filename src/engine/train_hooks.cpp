@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <filesystem>
 #include <map>
-#include <fstream>
 #include <sstream>
 
 #include "omnidist/core/atomic_file.hpp"
@@ -108,7 +107,7 @@ class CsvHook : public HookBase {
     size_t pos = 0;  // insert new keys after the row's previous key
     for (auto& kv : t.row) {
       auto it = std::find(header.begin(), header.end(), kv.first);
-      if (it == header.end()) it = header.insert(header.begin() + long(std::min(pos, header.size())), kv.first);
+      if (it == header.end()) it = header.insert(header.begin() + long(pos), kv.first);
       pos = size_t(it - header.begin()) + 1;
     }
     std::ostringstream os;
