@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+
 namespace omnidist::data {
 
 std::string Issue::str() const {
@@ -28,8 +30,15 @@ size_t Diagnostics::count() const {
 }
 
 std::vector<Issue> Diagnostics::issues() const {
-  std::lock_guard<std::mutex> lk(mu_);
-  return issues_;
+  std::vector<Issue> out;
+  {
+    std::lock_guard<std::mutex> lk(mu_);
+    out = issues_;
+  }
+  std::stable_sort(out.begin(), out.end(), [](const Issue& a, const Issue& b) {
+    return a.file != b.file ? a.file < b.file : a.line < b.line;
+  });
+  return out;
 }
 
 void Diagnostics::clear() {

@@ -84,7 +84,8 @@ TEST_CASE("dataset check: counts, histograms and every problem", "[data][check]"
   CHECK(r.splits[0].usable == 1);
   std::vector<std::string> where;
   for (auto& i : r.issues) where.push_back(fs::path(i.file).filename().string() + ":" + std::to_string(i.line));
-  CHECK(where == std::vector<std::string>{"f2.txt:0", "f1.png:0", "f3.txt:2", "f3.txt:3",
+  // Sorted by path (images/ before labels/), then line.
+  CHECK(where == std::vector<std::string>{"f1.png:0", "f2.txt:0", "f3.txt:2", "f3.txt:3",
                                           "f3.txt:4", "f3.txt:5"});
   auto text = format_check_report(r, 2);
   CHECK(text.find("6 problem(s):") != std::string::npos);

@@ -141,7 +141,10 @@ TEST_CASE("dataset folder: writer, scan, load, bad samples", "[data][formats]") 
   CHECK(diag.issues()[1].line == 1);
   fs::remove(tmp / "images/train/img0.png");
   CHECK_FALSE(ds.load(0, &diag));
-  CHECK(diag.issues().back().message.find("missing") != std::string::npos);
+  REQUIRE(diag.count() == 3);
+  const auto third = diag.issues()[1];  // sorted by file: both img0.png issues come first, in recorded order
+  CHECK(third.file == tmp / "images/train/img0.png");
+  CHECK(third.message.find("missing") != std::string::npos);
   CHECK_THROWS_AS(ds.load(0), omnidist::InputError);
 }
 

@@ -110,3 +110,19 @@ TEST_CASE("labels: polygon problems", "[data][labels]") {
   CHECK(objs[0].polygon.size() == 3);
   CHECK(polygon_bounds(objs[0].polygon).width == Approx(2));
 }
+
+TEST_CASE("diagnostics report issues sorted by file and line, ties in recorded order", "[data]") {
+  // Loader workers record in whatever order they finish; the report must not.
+  Diagnostics diag;
+  diag.set_quiet(true);
+  diag.warn("b.txt", 3, "first b3");
+  diag.warn("a.txt", 5, "a5");
+  diag.warn("b.txt", 1, "b1");
+  diag.warn("a.txt", 2, "a2");
+  diag.warn("b.txt", 3, "second b3");
+  std::vector<std::string> got;
+  for (auto& i : diag.issues()) got.push_back(i.str());
+  CHECK(got == std::vector<std::string>{"a.txt:2: a2", "a.txt:5: a5", "b.txt:1: b1", "b.txt:3: first b3",
+                                        "b.txt:3: second b3"});
+  CHECK(diag.count() == 5);
+}

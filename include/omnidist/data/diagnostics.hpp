@@ -25,7 +25,9 @@ class Diagnostics {
   /// Record a problem. Logged at warn level for the first `log_limit` issues.
   void warn(const std::string& file, long line, const std::string& message);
   size_t count() const;
-  std::vector<Issue> issues() const;  ///< a copy, in the order recorded
+  /// A copy, sorted by file then line (stable): loader workers record in
+  /// whatever order they finish, the report is the same every run.
+  std::vector<Issue> issues() const;
   void clear();
   /// Issues beyond this many are counted and kept but not logged (default 20).
   void set_log_limit(size_t n);
