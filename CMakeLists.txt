@@ -56,7 +56,10 @@ file(READ ${PROJECT_SOURCE_DIR}/configs/default.yaml OMNIDIST_DEFAULT_YAML)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/configs/default.yaml)
 configure_file(${PROJECT_SOURCE_DIR}/cmake/default_config.cpp.in ${PROJECT_BINARY_DIR}/generated/default_config.cpp @ONLY)
 target_sources(omnidist_core PRIVATE ${PROJECT_BINARY_DIR}/generated/default_config.cpp)
-target_compile_definitions(omnidist_core PUBLIC OMNIDIST_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
+# Only the model-config finder needs the source path; keeping it off every
+# other translation unit lets ccache share objects between checkouts.
+set_source_files_properties(${PROJECT_SOURCE_DIR}/src/model/model_spec.cpp PROPERTIES
+  COMPILE_DEFINITIONS OMNIDIST_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
 
 omnidist_layer(geometry DEPS omnidist_core Eigen3::Eigen ${OpenCV_LIBS})
 omnidist_layer(data     DEPS omnidist_geometry)
@@ -80,6 +83,7 @@ if(OMNIDIST_BUILD_TESTS)
   enable_testing()
   find_package(Catch2 REQUIRED)
   include(Catch)
+  configure_file(${PROJECT_SOURCE_DIR}/cmake/test_paths.cpp.in ${PROJECT_BINARY_DIR}/generated/test_paths.cpp @ONLY)
   # One test binary per layer: tests/<layer>/*.cpp -> test_<layer>.
   foreach(layer core geometry data model loss eval engine report cli)
     file(GLOB tsrcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/${layer}/*.cpp)
@@ -95,9 +99,8 @@ if(OMNIDIST_BUILD_TESTS)
         target_link_libraries(test_${layer} PRIVATE omnidist_${layer} Catch2::Catch2WithMain)
       endif()
       target_include_directories(test_${layer} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
-      target_compile_definitions(test_${layer} PRIVATE
-        OMNIDIST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-        OMNIDIST_BINARY_DIR="${PROJECT_BINARY_DIR}")
+      target_sources(test_${layer} PRIVATE ${PROJECT_BINARY_DIR}/generated/test_paths.cpp)
+      target_compile_options(test_${layer} PRIVATE -include ${PROJECT_SOURCE_DIR}/tests/test_paths.hpp)
       target_compile_options(test_${layer} PRIVATE ${OMNIDIST_WARNINGS})
       catch_discover_tests(test_${layer} WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
         PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
