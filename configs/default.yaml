@@ -18,7 +18,6 @@ data:
   cache: false            # keep decoded images in RAM
   train_split: train
   val_split: val
-  test_split: test
   max_images: 0           # use only the first N images of each split (0 = all)
 
 model:
@@ -27,7 +26,7 @@ model:
   distance: true          # distance output per anchor
   camera_height: false    # per-image camera-height head
   d_max: 0                # distance normalisation range (m); 0 = dataset's d_max
-  dist_norm: linear       # linear: d/d_max | log: log(d+eps)/log(d_max+eps)
+  dist_norm: linear       # linear: d/d_max | log: log(d+1)/log(d_max+1); targets beyond d_max clip to 1
   h_max: 10               # camera-height range (m) of the height head
   weights: ""             # initialise from our checkpoint or an official dict (.pt)
 
@@ -54,7 +53,7 @@ hyp:                      # YOLOv7 hyp.scratch.p5 defaults plus the distance ter
   gr: 1.0                 # objectness target of a positive: (1-gr) + gr*IoU (YOLOv7 model.gr)
   fl_gamma: 0.0           # focal loss gamma (0 = plain BCE)
   label_smoothing: 0.0
-  loss_ota: 1             # 1 = OTA (SimOTA) assignment, 0 = 3-positive assignment
+  loss_ota: 1             # 1 = OTA assignment (official YOLOv7), 0 = 3-positive (the distance forks, the paper's files)
   hsv_h: 0.015            # HSV jitter gains
   hsv_s: 0.7
   hsv_v: 0.4
@@ -83,7 +82,8 @@ train:
   ema_tau: 2000
   amp: true               # mixed precision (CUDA only; ignored on CPU)
   channels_last: true     # NHWC weights and inputs (oneDNN: ~25% faster training on CPU)
-  grad_clip: 10.0         # max gradient norm; 0 = off
+  grad_clip: 10.0         # max gradient norm; 0 = off (official YOLOv7 and the distance forks: off)
+  freeze_bn: false        # BatchNorm in eval mode while training (frozen running statistics)
   patience: 100           # early stop after this many epochs without better fitness
   val_interval: 1         # validate every N epochs
   fitness_dist_weight: 0.0 # fitness += w * (1 - min(1, abs_err / d_max))
@@ -113,7 +113,7 @@ detect:
 
 distributed:
   backend: auto           # auto | gloo | nccl
-  nproc: 1
+  nproc: 1               # data-parallel processes on this machine (`train --nproc N` sets it)
   timeout_s: 300
   sync_bn: false
 

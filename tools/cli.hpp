@@ -25,6 +25,11 @@ class Args {
   std::string require(const std::string& name);  ///< error naming the flag if absent
   const std::vector<std::string>& positionals() const { return positional_; }
   const std::vector<std::string>& overrides() const { return overrides_; }
+  /// `threads=N` / `log_level=L` from --threads / --log-level (also in overrides()).
+  const std::vector<std::string>& runtime_overrides() const { return runtime_overrides_; }
+  static bool is_runtime_override(const std::string& ov) {
+    return ov.rfind("threads=", 0) == 0 || ov.rfind("log_level=", 0) == 0;
+  }
   /// Throws naming every flag that no code asked for (typos fail loudly).
   void finish() const;
 
@@ -33,6 +38,7 @@ class Args {
   std::map<std::string, bool> used_;
   std::vector<std::string> positional_;
   std::vector<std::string> overrides_;
+  std::vector<std::string> runtime_overrides_;
 };
 
 using CommandFn = std::function<int(Args&)>;
@@ -47,7 +53,7 @@ std::map<std::string, Command>& registry();
 std::vector<std::string>& raw_argv();
 /// Run this very command in `nproc` worker processes (without --nproc) and
 /// return their combined exit code; the workers see RANK/WORLD_SIZE/...
-int relaunch_workers(int nproc);
+int relaunch_workers(int nproc, const std::vector<std::string>& extra_args = {});
 struct Registrar {
   Registrar(const std::string& name, const std::string& help, const std::string& usage, CommandFn fn) {
     registry()[name] = Command{name, help, usage, std::move(fn)};

@@ -19,9 +19,12 @@ int run_ablate(omnidist::cli::Args& a) {
   o.reeval = a.flag("force");  // redo evaluations and speed tests
   a.finish();
   std::vector<std::string> file_ov, train_ov;
-  for (const auto& ov : a.overrides()) (ov.rfind("ablation.", 0) == 0 ? file_ov : train_ov).push_back(ov);
+  for (const auto& ov : a.overrides()) {
+    if (cli::Args::is_runtime_override(ov)) file_ov.push_back(ov);  // --threads: the ablation and every run
+    (ov.rfind("ablation.", 0) == 0 ? file_ov : train_ov).push_back(ov);
+  }
   const Config cfg = Config::load(cfg_path, file_ov);
-  if (int t = cfg.get<int>("threads"); t >= 0) setup_threads(t);
+  apply_runtime(cfg);
   seed_everything(static_cast<uint64_t>(cfg.get<int>("seed")));
   const auto plan = engine::AblationPlan::from_config(cfg, train_ov);
   const auto res = engine::run_ablation(plan, o);

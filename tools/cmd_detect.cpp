@@ -35,7 +35,7 @@ int run_detect(cli::Args& a) {
   const torch::Device device = engine::device_from_string(peek.get<std::string>("device"));
   auto lm = engine::load_model_checkpoint(weights, device, fuse, overrides);
   const Config& cfg = lm.cfg;
-  if (int t = cfg.get<int>("threads"); t >= 0) setup_threads(t);
+  apply_runtime(cfg);
 
   // Class names and (for geometric / depth-model) calibration come from the dataset.
   const std::string data_path = data_flag.empty() ? cfg.get<std::string>("data.dataset") : data_flag;

@@ -68,7 +68,7 @@ int run_eval(cli::Args& a) {
   } else {
     cfg = cfg_path.empty() ? Config::defaults(overrides) : Config::load(cfg_path, overrides);
   }
-  if (int t = cfg.get<int>("threads"); t >= 0) setup_threads(t);
+  apply_runtime(cfg);
   const std::string data_path = data_flag.empty() ? cfg.get<std::string>("data.dataset") : data_flag;
   if (data_path.empty()) throw Error("eval: --data DATASET.yaml is required");
   const std::string split = !split_flag.empty() ? split_flag : weights ? cfg.get<std::string>("data.val_split") : "val";
@@ -103,6 +103,7 @@ int run_eval(cli::Args& a) {
     if (out.empty()) out = (fs::path(*preds_path).parent_path() / ("eval_" + split)).string();
     report = engine::evaluate_predictions(ds, preds, eo, est.get());
   }
+  settings["threads"] = data::Json(static_cast<int64_t>(at::get_num_threads()));  // what the run used
   const std::string path = eval::write_report(out, report, settings, true);
   print_summary(report);
   spdlog::info("wrote {} (+ per_image.csv and plots)", path);

@@ -1,6 +1,8 @@
 // `omnidist train`; its usage text (kUsage, below) is what `omnidist train --help` prints.
 #include <spdlog/spdlog.h>
 
+#include <cstdlib>
+
 #include "cli.hpp"
 #include "omnidist/core/config.hpp"
 #include "omnidist/core/logging.hpp"
@@ -13,12 +15,17 @@ int run_train(omnidist::cli::Args& a) {
   using namespace omnidist;
   const std::string cfg_path = a.get("config");
   const bool resume = a.flag("resume");
-  const int nproc = a.get_int("nproc", 1);
+  const auto nproc_flag = a.opt("nproc");
   a.finish();
-  if (nproc > 1) return cli::relaunch_workers(nproc);
-  Config cfg = cfg_path.empty() ? Config::defaults(a.overrides()) : Config::load(cfg_path, a.overrides());
-  if (int t = cfg.get<int>("threads"); t > 0) setup_threads(t);
-  if (auto lvl = cfg.get<std::string>("log_level"); lvl != "info") setup_logging(lvl);
+  std::vector<std::string> ov = a.overrides();
+  if (nproc_flag) ov.push_back("distributed.nproc=" + *nproc_flag);  // --nproc is that key's override
+  Config cfg = cfg_path.empty() ? Config::defaults(ov) : Config::load(cfg_path, ov);
+  const int nproc = cfg.get<int>("distributed.nproc");
+  if (nproc < 1) throw ConfigError("distributed.nproc", "must be >= 1, got " + std::to_string(nproc));
+  // Workers (or an external launcher's processes) carry WORLD_SIZE already.
+  if (nproc > 1 && !std::getenv("WORLD_SIZE"))
+    return cli::relaunch_workers(nproc, {"distributed.nproc=" + std::to_string(nproc)});
+  apply_runtime(cfg);
   engine::Trainer trainer(cfg, resume);
   auto s = trainer.train();
   spdlog::info("done: {} epochs, best epoch {} (fitness {:.5f}); checkpoints in {}", s.epochs_done, s.best_epoch + 1,
@@ -32,7 +39,8 @@ key (configs/default.yaml lists every key), e.g. train.epochs=50 data.imgsz=640.
 Writes <project>/<name>/: last.ckpt, best.ckpt, results.csv, results.png,
 train.log, config.yaml (the resolved config).
   --resume    continue <project>/<name>/ from last.ckpt, exactly where it stopped
-  --nproc N   data-parallel on N local processes (train.batch is the global batch)
+  --nproc N   data-parallel on N local processes (sets distributed.nproc; train.batch
+              is the global batch)
 )";
 }  // namespace
 

@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "cli.hpp"
+#include "omnidist/core/config.hpp"
 #include "omnidist/core/error.hpp"
 #include "omnidist/core/logging.hpp"
 #include "omnidist/core/runtime.hpp"
@@ -23,7 +24,7 @@ std::vector<std::string>& raw_argv() {
   return v;
 }
 
-int relaunch_workers(int nproc) {
+int relaunch_workers(int nproc, const std::vector<std::string>& extra_args) {
   engine::LaunchOptions lo;
   lo.nproc = nproc;
   lo.argv.push_back(engine::self_exe());
@@ -36,6 +37,7 @@ int relaunch_workers(int nproc) {
     if (a[i].rfind("--nproc=", 0) == 0) continue;
     lo.argv.push_back(a[i]);
   }
+  lo.argv.insert(lo.argv.end(), extra_args.begin(), extra_args.end());
   auto r = engine::launch_local(lo);
   if (r.exit_code != 0) std::fprintf(stderr, "omnidist: distributed run failed: %s\n", r.reason.c_str());
   return r.exit_code;
@@ -81,6 +83,15 @@ Args::Args(int argc, char** argv, int first) {
     } else {
       positional_.push_back(a);
     }
+  }
+  // The common flags are overrides of the config keys they name, so every
+  // command (and every config a command loads) sees the same value.
+  for (auto [flag, key] : {std::pair{"threads", "threads"}, std::pair{"log-level", "log_level"}}) {
+    auto it = values_.find(flag);
+    if (it == values_.end()) continue;
+    used_[flag] = true;
+    runtime_overrides_.push_back(std::string(key) + "=" + it->second);
+    overrides_.push_back(runtime_overrides_.back());
   }
 }
 std::optional<std::string> Args::opt(const std::string& n) {
@@ -160,8 +171,8 @@ int main(int argc, char** argv) {
     }
   try {
     cli::Args args(argc, argv, 2);
-    setup_logging(args.get("log-level", "info"));
-    setup_threads(args.get_int("threads", 0));
+    // Commands that load a config apply it again (apply_runtime) once loaded.
+    apply_runtime(Config::defaults(args.runtime_overrides()));
     return it->second.fn(args);
   } catch (const c10::Error& e) {  // LibTorch errors: the message without the C++ backtrace
     std::fprintf(stderr, "omnidist %s: error: %s\n", argv[1], e.what_without_backtrace());

@@ -3,7 +3,7 @@
 # are large enough at 320 px for a short CPU training to detect them),
 # trained briefly on the CPU (a few minutes on 2 cores). Not a measurement of
 # the method: see docs/reproducing.md for the ablation.
-base: [../hyp/tiny.yaml, ../hyp/fisheye.yaml, ../hyp/short-run.yaml]  # short-run: AdamW
+base: [../hyp/tiny.yaml, ../hyp/fisheye.yaml, ../hyp/distance-forks.yaml, ../hyp/short-run.yaml]  # short-run: AdamW
 name: quickstart
 data:
   dataset: datasets/quickstart-ulm/dataset.yaml

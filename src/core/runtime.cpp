@@ -10,6 +10,11 @@
 #include <cstring>
 #include <thread>
 
+#include <spdlog/spdlog.h>
+
+#include "omnidist/core/config.hpp"
+#include "omnidist/core/logging.hpp"
+
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
@@ -55,6 +60,23 @@ int setup_threads(int n) {
   }
   cv::setNumThreads(n);
   return at::get_num_threads();
+}
+
+int apply_runtime(const Config& cfg) {
+  static std::string level_applied;
+  const auto level = cfg.get<std::string>("log_level");
+  if (level != level_applied) {
+    setup_logging(level);
+    level_applied = level;
+  }
+  const int want = cfg.get<int>("threads");
+  if (want < 0) throw ConfigError("threads", "must be >= 0 (0 = all cores), got " + std::to_string(want));
+  const int before = at::get_num_threads();
+  const int n = setup_threads(want);
+  static bool logged = false;
+  if (!logged || n != before) spdlog::info("runtime: {} intra-op thread{}", n, n == 1 ? "" : "s");
+  logged = true;
+  return n;
 }
 
 uint64_t mix_seed(uint64_t seed, uint64_t a, uint64_t b) {

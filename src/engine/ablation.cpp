@@ -123,7 +123,7 @@ void train_variant(const AblationPlan& p, const AblationVariant& v) {
   const std::string run = join(p.out, v.folder);
   const bool resume = fs::exists(join(run, "last.ckpt"));
   spdlog::info("ablation: {} {} ({})", resume ? "resuming" : "training", v.name, run);
-  if (int t = cfg.get<int>("threads"); t > 0) setup_threads(t);
+  apply_runtime(cfg);
   Trainer trainer(cfg, resume);
   trainer.train();
   write_file_atomic(join(run, "train.done"), now_utc() + "\n");

@@ -91,6 +91,9 @@ LoadedModel load_model_checkpoint(const std::string& path, torch::Device device,
   LoadedModel lm;
   // Defaults first, so that a checkpoint written before a new option existed still loads.
   lm.cfg = Config(merge_yaml(Config::defaults().root(), Config::from_string(c.config_yaml, path).root()));
+  // Machine settings belong to this machine, not to the run that trained it.
+  const Config here = Config::defaults();
+  for (const char* k : {"threads", "log_level"}) lm.cfg.set(k, YAML::Clone(here.root()[k]));
   for (const auto& o : overrides) lm.cfg.apply_override(o);
   lm.nc = lm.cfg.get<int>("model.nc");
   lm.d_max = lm.cfg.get<double>("model.d_max");

@@ -25,8 +25,8 @@ ValMetrics validate_metrics(Trainer& t) {
   auto sum = torch::zeros({5});
   long n = 0;
   auto hook = [&](const data::Batch& b, const model::ModelOutput& out) {
-    if (!t.criterion) return;
-    auto r = (*t.criterion)(out.levels, b.targets.to(t.device), out.height_logit, b.heights.to(t.device));
+    if (!t.val_criterion) return;
+    auto r = (*t.val_criterion)(out.levels, b.targets.to(t.device), out.height_logit, b.heights.to(t.device));
     sum += r.items.cpu();
     ++n;
   };

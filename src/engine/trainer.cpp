@@ -55,6 +55,14 @@ data::LoaderOptions loader_options(const Config& cfg, bool train, int stride, co
   return o;
 }
 
+// BatchNorm in eval mode: running statistics frozen and used in the forward,
+// so a step no longer depends on how the batch is split (the affine weights
+// still train). For fine-tuning on small batches, and exact DDP checks.
+void freeze_batchnorm(torch::nn::Module& m) {
+  for (auto& sub : m.modules(/*include_self=*/false))
+    if (dynamic_cast<torch::nn::BatchNorm2dImpl*>(sub.get())) sub->eval();
+}
+
 }  // namespace
 
 // The full evaluator (mAP, P/R, distance errors) validates by default.
@@ -110,7 +118,8 @@ void Trainer::setup(bool resume) {
   if (resume) {
     Config saved = Config::from_string(read_file(run_dir + "/config.yaml"), run_dir + "/config.yaml");
     // Only the length of the run and machine settings may change on resume.
-    auto d = Config::diff(saved, cfg, {"train.epochs", "threads", "log_level", "data.workers", "train.patience"});
+    auto d = Config::diff(saved, cfg, {"train.epochs", "threads", "log_level", "data.workers", "train.patience",
+                                          "distributed.nproc"});
     if (!d.empty()) {
       std::string keys;
       for (auto& k : d) keys += (keys.empty() ? "" : ", ") + k;
@@ -179,6 +188,11 @@ void Trainer::setup(bool resume) {
   lo.camera_height = cfg.get<bool>("model.camera_height");
   lo.h_max = cfg.get<double>("model.h_max");
   criterion = std::make_unique<loss::YoloLoss>(lo, model->anchors(), model->strides());
+  // The validation loss uses 3-positive assignment whatever the training one,
+  // as official test.py (ComputeLoss): comparable across assignments.
+  auto vo = lo;
+  vo.ota = false;
+  val_criterion = std::make_unique<loss::YoloLoss>(vo, model->anchors(), model->strides());
   spdlog::info("loss gains: box {:.4f} obj {:.4f} cls {:.4f} dist {:.4f} height {:.4f}", lo.weights.box,
                lo.weights.obj, lo.weights.cls, lo.weights.dist, lo.weights.height);
 
@@ -207,7 +221,7 @@ ValMetrics Trainer::validate_loss() {
   val_loader->start_epoch(0);
   while (auto b = val_loader->next()) {
     auto out = m->forward(b->images.to(device));
-    auto r = (*criterion)(out.levels, b->targets.to(device), out.height_logit, b->heights.to(device));
+    auto r = (*val_criterion)(out.levels, b->targets.to(device), out.height_logit, b->heights.to(device));
     sum += r.items.cpu();
     ++n;
   }
@@ -226,6 +240,7 @@ ValMetrics Trainer::validate_loss() {
 
 void Trainer::train_one_epoch() {
   model->train();
+  if (cfg.get<bool>("train.freeze_bn")) freeze_batchnorm(*model);
   train_loader->start_epoch(epoch);
   epoch_loss_sum = torch::zeros({5});
   epoch_steps = epoch_images = 0;
@@ -274,7 +289,10 @@ void Trainer::train_one_epoch() {
       bar.update(1);
       continue;
     }
-    r.total.backward();
+    // Gradients are averaged over ranks (average_gradients), and each rank's
+    // loss is × its local batch; × world size makes N ranks' step that of one
+    // process on the global batch (official YOLOv7: loss *= WORLD_SIZE).
+    (pg ? r.total * static_cast<double>(dist.world_size) : r.total).backward();
     lap(3);
     if (global_iter - last_opt_step >= accumulate) {
       if (pg) average_gradients(*pg, *model);

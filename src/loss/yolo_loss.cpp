@@ -26,13 +26,13 @@ YoloLoss::YoloLoss(YoloLossOptions opt, torch::Tensor anchors_px, std::vector<in
   auto s = torch::tensor(strides_, torch::kFloat).view({nl, 1, 1});
   anchors_grid_ = anchors_px.to(torch::kFloat) / s;
   if (opt_.balance.empty()) {
-    if (nl == 3)
-      opt_.balance = {4.0, 1.0, 0.4};
-    else if (nl == 4)
-      opt_.balance = {4.0, 1.0, 0.25, 0.06};
-    else
-      opt_.balance = std::vector<double>(nl, 1.0);
+    // YOLOv7: {3: [4.0, 1.0, 0.4]}.get(nl, [4.0, 1.0, 0.25, 0.06, 0.02]); levels
+    // past the fifth (which YOLOv7 cannot build) keep the last weight.
+    const std::vector<double> other{4.0, 1.0, 0.25, 0.06, 0.02};
+    for (int64_t i = 0; i < nl; ++i)
+      opt_.balance.push_back(nl == 3 ? std::vector<double>{4.0, 1.0, 0.4}[i] : other[std::min<int64_t>(i, 4)]);
   }
+  OD_CHECK((int64_t)opt_.balance.size() == nl, "loss: ", opt_.balance.size(), " balance weights for ", nl, " levels");
 }
 
 torch::Tensor YoloLoss::bce(const torch::Tensor& x, const torch::Tensor& t, double pw) const {
@@ -89,7 +89,8 @@ LossResult YoloLoss::operator()(const std::vector<torch::Tensor>& levels, const 
         auto known = la.tdist >= 0;
         if (known.any().item<bool>()) {
           auto pd = ps.index({known, 5 + nc}).sigmoid();
-          auto td = normalize_distance(la.tdist.index({known}), opt_.d_max, opt_.dist_norm);
+          // Targets beyond d_max clip to 1, as the forks (the sigmoid cannot pass it).
+          auto td = normalize_distance(la.tdist.index({known}), opt_.d_max, opt_.dist_norm).clamp(0.0, 1.0);
           ldist = ldist + (pd - td).abs().mean();
         }
       }

@@ -1,14 +1,21 @@
 // Distributed training through the real binary: N Gloo processes on loopback
-// against 1 process on the same global batch, and a worker killed mid-run.
+// against 1 process on the same global batch (an MLP self-check and the real
+// trainer with the YOLO loss), and a worker killed mid-run.
 #include "catch_torch.hpp"
 
 #include <sys/wait.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
+#include "omnidist/model/checkpoint.hpp"
+#include "omnidist/model/yolo.hpp"
+#include "cli_test_util.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -55,4 +62,47 @@ TEST_CASE("a rendezvous nobody joins times out with a clear error", "[distribute
   double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   CHECK(rc != 0);
   CHECK(s < 30.0);
+}
+
+
+TEST_CASE("the real trainer: 2 Gloo processes on a global batch step like 1 process on it", "[distributed][trainer]") {
+  namespace fs = std::filesystem;
+  auto d = omnidist::test::temp_dir("ddp_trainer");
+  const std::string ds = omnidist::test::write_equal_count_dataset(d / "ds", 8);
+  // Frozen BatchNorm (the only batch-dependent layer), no augmentation, SGD,
+  // one optimizer step per global batch of 4, 3-positive assignment, no EMA or
+  // clipping: after 4 steps the weights must agree whatever the split.
+  const std::string common =
+      " train --threads 1 seed=0 data.dataset=" + ds + " model.cfg=" + std::string(OMNIDIST_SOURCE_DIR) +
+      "/configs/models/yolov7-tiny.yaml data.imgsz=64 data.workers=0 train.batch=4 train.nbs=4 train.epochs=2"
+      " train.optimizer=sgd hyp.lr0=0.01 hyp.warmup_bias_lr=0.01 train.ema=false train.grad_clip=0 train.freeze_bn=true hyp.loss_ota=0"
+      " hyp.rotate=0 hyp.fliplr=0 hyp.flipud=0 hyp.hsv_h=0 hyp.hsv_s=0 hyp.hsv_v=0 train.plots=false"
+      " train.save_period=1 eval.batch=8 project=" + (d / "runs").string();
+  REQUIRE(run(exe() + common + " name=one 2>" + (d / "one.log").string()) == 0);
+  REQUIRE(run(exe() + common + " name=two --nproc 2 2>" + (d / "two.log").string()) == 0);
+  auto one = omnidist::model::load_checkpoint((d / "runs/one/last.ckpt").string());
+  auto two = omnidist::model::load_checkpoint((d / "runs/two/last.ckpt").string());
+  // After epoch 1 of 2: the second epoch's two steps must move the weights
+  // far more than the 1-vs-2-process difference (the check is not vacuous).
+  auto mid = omnidist::model::load_checkpoint((d / "runs/one/epoch_1.ckpt").string());
+  REQUIRE(one.model.size() == two.model.size());
+  // Relative difference ||a − b|| / ||a|| of all weights together (< 1e-6) and
+  // of each tensor (< 1e-5: a small BatchNorm bias that moved a lot carries
+  // the fp32 rounding of summing 8 images' gradients in another order).
+  double worst = 0, moved = 0, diff2 = 0, norm2 = 0;
+  std::string worst_key;
+  for (const auto& [k, a] : one.model) {
+    if (!a.is_floating_point() || a.norm().item<double>() == 0) continue;
+    const double n = a.norm().item<double>(), dn = (a - two.model.at(k)).norm().item<double>();
+    diff2 += dn * dn;
+    norm2 += n * n;
+    if (dn / n > worst) worst = dn / n, worst_key = k;
+    moved = std::max(moved, (a - mid.model.at(k)).norm().item<double>() / n);
+  }
+  const double overall = std::sqrt(diff2 / norm2);
+  INFO("relative difference 1 vs 2 processes: " << overall << " overall, " << worst << " at most (" << worst_key
+                                                << "); the last epoch moved a tensor by " << moved);
+  CHECK(overall < 1e-6);
+  CHECK(worst < 1e-5);
+  CHECK(moved > 1e-2);  // ~0.7: the 1/N gradient of an unscaled loss would differ by ~0.3
 }

@@ -1,5 +1,5 @@
 # Shared settings of the synth-boat experiments (dataset from: omnidist synth --preset boat).
-base: [../../hyp/tiny.yaml, ../../hyp/fisheye.yaml]
+base: [../../hyp/tiny.yaml, ../../hyp/fisheye.yaml, ../../hyp/distance-forks.yaml]
 data:
   dataset: datasets/synth-boat/dataset.yaml
   imgsz: 512

@@ -1,5 +1,5 @@
 # Shared settings of the synth-loaf experiments (dataset from: omnidist synth --preset loaf).
-base: [../../hyp/tiny.yaml, ../../hyp/fisheye.yaml]
+base: [../../hyp/tiny.yaml, ../../hyp/fisheye.yaml, ../../hyp/distance-forks.yaml]
 data:
   dataset: datasets/synth-loaf/dataset.yaml
   imgsz: 512

@@ -1,5 +1,5 @@
 # Shared settings of the synth-ulm experiments (dataset from: omnidist synth --preset ulm).
-base: [../../hyp/tiny.yaml, ../../hyp/fisheye.yaml]
+base: [../../hyp/tiny.yaml, ../../hyp/fisheye.yaml, ../../hyp/distance-forks.yaml]
 data:
   dataset: datasets/synth-ulm/dataset.yaml
   imgsz: 512

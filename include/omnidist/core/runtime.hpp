@@ -5,6 +5,8 @@
 
 namespace omnidist {
 
+class Config;
+
 /// Set LibTorch intra-op threads and OpenCV's pool; n <= 0 means all cores.
 /// Returns the thread count in effect.
 int setup_threads(int n);
@@ -26,5 +28,11 @@ int hardware_threads();
 /// Mix (seed, a, b) into one well-spread 64-bit seed (SplitMix64); used for
 /// per-sample, per-epoch RNG streams that do not depend on thread count.
 uint64_t mix_seed(uint64_t seed, uint64_t a = 0, uint64_t b = 0);
+/// The one place that applies a resolved config's machine settings: `threads`
+/// (intra-op and OpenCV pools; 0 = hardware_threads()) and `log_level`. The
+/// CLI's --threads / --log-level are plain overrides of those keys, so the
+/// value a command runs with is the config's, whichever command it is. Logs
+/// the thread count whenever it changes. Returns the thread count in effect.
+int apply_runtime(const Config& cfg);
 
 }  // namespace omnidist

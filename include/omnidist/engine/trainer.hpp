@@ -62,6 +62,7 @@ class Trainer {
   std::unique_ptr<ModelEma> ema;
   std::unique_ptr<torch::optim::Optimizer> optimizer;
   std::unique_ptr<loss::YoloLoss> criterion;
+  std::unique_ptr<loss::YoloLoss> val_criterion;  ///< 3-positive, for the validation loss
   std::unique_ptr<data::Loader> train_loader, val_loader;
   std::unique_ptr<Schedule> schedule;
   int epoch = 0, start_epoch = 0, epochs = 0, batches_per_epoch = 0;

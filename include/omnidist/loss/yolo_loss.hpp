@@ -21,7 +21,7 @@ struct YoloLossOptions {
   double fl_gamma = 0.0;         ///< > 0: focal loss (alpha 0.25)
   double label_smoothing = 0.0;
   double gr = 1.0;               ///< objectness target = (1−gr) + gr·IoU
-  std::vector<double> balance;   ///< per level; empty = {4, 1, 0.4} for 3 levels
+  std::vector<double> balance;   ///< per level; empty = YOLOv7's: {4, 1, 0.4} for 3 levels, else {4, 1, 0.25, 0.06, 0.02}
   bool distance = true;          ///< the head carries a distance channel at 5+nc
   double d_max = 100.0;
   std::string dist_norm = "linear";
