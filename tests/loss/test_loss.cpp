@@ -84,7 +84,7 @@ TEST_CASE("OTA keeps the dynamic-k cheapest candidates", "[loss][assign]") {
 TEST_CASE("loss terms equal hand-computed values", "[loss]") {
   // Target exactly at a cell centre with the anchor's size: one match, CIoU = 1
   // with zero logits, so L_box = 0. BCE(0, t) = log 2 for any t, so
-  // L_obj = log 2 · balance. Distance: |σ(0) − d/d_max| = |0.5 − 3/10|.
+  // L_obj = log 2 · balance (YOLOv7's first-level weight 4 for nl = 1). Distance: |σ(0) − d/d_max| = |0.5 − 3/10|.
   auto targets = torch::tensor({0.0f, 0.0f, 2.5f / 8, 5.5f / 8, 0.25f, 0.25f, 3.0f,  //
                                 1.0f, 0.0f, 2.5f / 8, 5.5f / 8, 0.25f, 0.25f, -1.0f})
                      .view({2, 7});
@@ -98,10 +98,10 @@ TEST_CASE("loss terms equal hand-computed values", "[loss]") {
   CHECK(r.n_matched == 2);
   auto it = r.items;
   CHECK(it[0].item<float>() == Approx(0.0).margin(1e-5));             // box
-  CHECK(it[1].item<float>() == Approx(0.7 * std::log(2.0)).epsilon(1e-5));  // obj, balance 1 for nl=1
+  CHECK(it[1].item<float>() == Approx(0.7 * 4.0 * std::log(2.0)).epsilon(1e-5));  // obj, balance[0] = 4
   CHECK(it[2].item<float>() == 0.0f);                                   // nc = 1: no cls term
   CHECK(it[3].item<float>() == Approx(0.2 * 0.2).epsilon(1e-5));       // only the known distance counts
-  CHECK(r.total.item<float>() == Approx(2 * (0.7 * std::log(2.0) + 0.04)).epsilon(1e-5));
+  CHECK(r.total.item<float>() == Approx(2 * (0.7 * 4.0 * std::log(2.0) + 0.04)).epsilon(1e-5));
 
   // Class term with nc = 2: BCE(0, onehot) = log 2 per element.
   o.nc = 2;
@@ -183,4 +183,24 @@ TEST_CASE("fraction weights sum as documented", "[loss][weights]") {
   in.dist_fraction = 0.6;
   in.height_fraction = 0.5;
   CHECK_THROWS(resolve_weights(in));
+}
+
+TEST_CASE("objectness balance follows YOLOv7 for every level count; far targets clip to 1", "[loss]") {
+  YoloLossOptions o;
+  o.nc = 1;
+  o.ota = false;
+  auto anchors = [](int nl) { return anchors_grid().repeat({nl, 1, 1}) * 8; };
+  for (int nl : {1, 2, 3, 4, 5}) {
+    YoloLoss l(o, anchors(nl), std::vector<int64_t>(nl, 8));
+    const std::vector<double> want =
+        nl == 3 ? std::vector<double>{4.0, 1.0, 0.4} : std::vector<double>{4.0, 1.0, 0.25, 0.06, 0.02};
+    REQUIRE(l.options().balance.size() == size_t(nl));
+    for (int i = 0; i < nl; ++i) CHECK(l.options().balance[i] == want[i]);
+  }
+  // A distance past d_max: the target is 1 (not 1.5), so |σ(0) − 1| = 0.5.
+  o.d_max = 10;
+  o.weights = {0.05, 0.7, 0.3, 1.0, 0.0};
+  YoloLoss loss(o, anchors(1), {8});
+  auto t = torch::tensor({0.0f, 0.0f, 2.5f / 8, 5.5f / 8, 0.25f, 0.25f, 15.0f}).view({1, 7});
+  CHECK(loss({level(1, 7)}, t).items[3].item<float>() == Approx(0.5).epsilon(1e-5));
 }
