@@ -90,7 +90,9 @@ train:
   max_bad_steps: 20       # NaN/inf losses tolerated before the run stops
   max_iters: 0            # stop each epoch after N iterations (0 = full epoch; for smoke tests)
   save_period: 0          # also keep epoch_N.ckpt every N epochs (0 = off)
-  plots: true             # PNG plots of losses and metrics in the run folder
+  plots: true             # run-folder pictures: results.png, labels.jpg, train/val batch mosaics, confusion matrix, P/R/F1/PR curves
+  tensorboard: true       # events.out.tfevents.* in the run folder (tensorboard --logdir <project>)
+  exist_ok: false         # reuse <project>/<name>; false = number a taken name (name2, name3, ...)
 
 eval:
   conf: 0.001             # confidence threshold for mAP

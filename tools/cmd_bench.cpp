@@ -22,6 +22,11 @@ int run_bench(omnidist::cli::Args& a) {
   const std::string variants = a.get("variants", "");
   const double conf = a.get_double("conf", 0.25);
   a.finish();
+  // bench reads no config: a stray positional or key=value would be silently ignored.
+  if (!a.positionals().empty() || !a.overrides().empty())
+    throw omnidist::Error("bench: unexpected argument '" +
+                          (a.positionals().empty() ? a.overrides()[0] : a.positionals()[0]) +
+                          "' (bench takes only --flags; see omnidist bench --help)");
   if (variants == "all")
     o.variants = {{false, false}, {true, false}, {false, true}, {true, true}};
   else if (variants.empty())

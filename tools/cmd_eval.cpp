@@ -10,6 +10,7 @@
 #include "omnidist/core/runtime.hpp"
 #include "omnidist/data/dataset.hpp"
 #include "omnidist/engine/evaluator.hpp"
+#include "omnidist/eval/console_table.hpp"
 #include "omnidist/eval/predictions.hpp"
 #include "omnidist/eval/report.hpp"
 
@@ -29,6 +30,7 @@ void print_summary(const eval::MetricsReport& r) {
   };
   row("all", m);
   for (const auto& [g, gm] : r.groups) row(g, gm);
+  std::printf("\n%s\n", eval::class_table(m).c_str());
   if (!m.per_bin.empty()) {
     std::printf("\n%-12s %9s %9s %9s %8s %8s\n", "bin (m)", "Abs.Err", "W.Err", "CW.Abs", "matched", "gt");
     for (const auto& b : m.per_bin)
@@ -113,7 +115,14 @@ const char* const kUsage = R"(omnidist eval --weights CKPT [--data DATASET.yaml]
               [--distance learned|geometric|depth-model] [--shift-pp PX] [--group-by condition] [key=value ...]
 omnidist eval --predictions P.jsonl --data DATASET.yaml [--split SPLIT] [--out DIR] [--config EXP.yaml]
               [--distance ...] [--group-by condition] [key=value ...]
+omnidist val ...   the same command under the name YOLO users know
+Flags that set config keys: --distance = eval.distance, --shift-pp = eval.shift_pp,
+--group-by = eval.group_by (key=value works too, e.g. eval.conf=0.25 eval.iou=0.6).
+Prints the overall, per-group, per-bin and per-class rows; writes metrics.json,
+per_image.csv and the plots (PR, P/R/F1-confidence, confusion matrix, distance
+scatter / error histogram / bins) to --out (default: next to the weights).
 )";
 }  // namespace
 
 OD_COMMAND(eval, "score a checkpoint (--weights) or a predictions file (--predictions) on a dataset split", kUsage, run_eval);
+OD_COMMAND(val, "alias of eval (as in YOLOv5/v8)", kUsage, run_eval);

@@ -2,6 +2,7 @@
 #include <cstdio>
 
 #include "cli.hpp"
+#include "omnidist/core/error.hpp"
 #include "omnidist/data/synth.hpp"
 
 namespace {
@@ -19,6 +20,11 @@ int run_synth(omnidist::cli::Args& a) {
   o.ext = a.get("format", "png");
   o.progress = !a.flag("quiet");
   a.finish();
+  // synth reads no config: a stray positional or key=value would be silently ignored.
+  if (!a.positionals().empty() || !a.overrides().empty())
+    throw omnidist::Error("synth: unexpected argument '" +
+                          (a.positionals().empty() ? a.overrides()[0] : a.positionals()[0]) +
+                          "' (synth takes only --flags; see omnidist synth --help)");
   auto s = omnidist::data::generate_synth_dataset(o);
   std::printf("%d images, %d objects, %.1f s, %.2f images/s -> %s\n", s.images, s.objects,
               s.seconds, s.images_per_s, o.out.c_str());

@@ -29,8 +29,11 @@ int run_train(omnidist::cli::Args& a) {
 const char* const kUsage = R"(omnidist train --config EXP.yaml [key=value ...] [--resume] [--nproc N]
 Trains the model an experiment file describes. key=value overrides any config
 key (configs/default.yaml lists every key), e.g. train.epochs=50 data.imgsz=640.
-Writes <project>/<name>/: last.ckpt, best.ckpt, results.csv, results.png,
-train.log, config.yaml (the resolved config).
+Writes <project>/<name>/ (a taken name becomes name2, name3, ... unless
+train.exist_ok=true): last.ckpt, best.ckpt, results.csv, results.png,
+train.log, config.yaml (the resolved config), events.out.tfevents.*
+(TensorBoard), labels.jpg, train_batchN.jpg, val_batchN_labels/pred.jpg,
+confusion_matrix.png, P/R/F1/PR curves and distance plots.
   --resume    continue <project>/<name>/ from last.ckpt, exactly where it stopped
   --nproc N   data-parallel on N local processes (train.batch is the global batch)
 )";

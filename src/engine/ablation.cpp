@@ -114,6 +114,7 @@ Config variant_config(const AblationPlan& p, const AblationVariant& v) {
   ov.insert(ov.end(), v.overrides.begin(), v.overrides.end());
   ov.push_back("project=" + p.out);
   ov.push_back("name=" + v.folder);
+  ov.push_back("train.exist_ok=true");  // the manifest names this folder: never a numbered copy
   ov.push_back("data.dataset=" + p.dataset_yaml(v.equirect));
   return Config::load(v.config, ov);
 }

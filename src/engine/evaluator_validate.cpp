@@ -5,7 +5,10 @@
 
 #include "omnidist/core/progress.hpp"
 #include "omnidist/data/loader.hpp"
+#include "omnidist/engine/batch_plots.hpp"
 #include "omnidist/engine/evaluator.hpp"
+#include "omnidist/eval/console_table.hpp"
+#include "omnidist/eval/nms.hpp"
 
 namespace omnidist::engine {
 
@@ -24,7 +27,19 @@ ValMetrics validate_metrics(Trainer& t) {
   Evaluator ev(t.eval_model(), o, t.device);
   auto sum = torch::zeros({5});
   long n = 0;
+  // val_batch0..2_labels.jpg / _pred.jpg: ground truth and predictions side by side.
+  const bool mosaics = t.is_main() && t.cfg.get<bool>("train.plots") && !t.run_dir.empty();
+  const auto nms_opt =
+      eval::NmsOptions().conf_thres(o.conf).iou_thres(o.iou).multi_label(o.multi_label).max_det(o.max_det);
+  int batch_i = 0;
   auto hook = [&](const data::Batch& b, const model::ModelOutput& out) {
+    if (mosaics && batch_i < 3) {
+      const auto preds = eval::non_max_suppression(out.decoded, t.nc(), nms_opt);
+      const std::string stem = t.run_dir + "/val_batch" + std::to_string(batch_i);
+      save_jpg(stem + "_labels.jpg", batch_mosaic(b, t.class_names()));
+      save_jpg(stem + "_pred.jpg", batch_mosaic(b, t.class_names(), &preds));
+    }
+    ++batch_i;
     if (!t.criterion) return;
     auto r = (*t.criterion)(out.levels, b.targets.to(t.device), out.height_logit, b.heights.to(t.device));
     sum += r.items.cpu();
@@ -47,9 +62,9 @@ ValMetrics validate_metrics(Trainer& t) {
   v.values.emplace_back("metrics/abs_err", m.distance.abs_err);
   v.values.emplace_back("metrics/w_err", m.distance.w_err);
   v.fitness = fitness(m, t.cfg.get<double>("train.fitness_dist_weight"), t.d_max());
-  spdlog::info("val: P {:.4f} R {:.4f} mAP@.5 {:.4f} mAP@.5:.95 {:.4f} Abs.Err {:.3f} m W.Err {:.4f} ({} matched)",
-               m.precision, m.recall, m.map50, m.map50_95, m.distance.abs_err, m.distance.w_err,
-               m.distance.n_matched);
+  spdlog::info("validation ({} images, {} matched distance pairs):\n{}", m.n_images, m.distance.n_matched,
+               eval::class_table(m));
+  v.report = std::make_shared<const eval::MetricsReport>(rep);
   return v;
 }
 

@@ -47,54 +47,66 @@ bool plot_results(const std::string& csv_path, const std::string& png_path) {
   if (!cols.count("epoch") || cols["epoch"].empty()) return false;
   std::vector<double> x;
   for (double e : cols["epoch"]) x.push_back(e + 1);
+  // One unit per panel; series named for people, not by their csv keys.
   struct Panel {
     std::string title, ylabel;
-    std::vector<std::string> prefixes;
+    std::vector<std::pair<std::string, std::string>> series;  // csv key, legend
   };
   const std::vector<Panel> panels = {
-      {"training loss", "weighted loss", {"train/"}},
-      {"validation loss", "weighted loss", {"val/"}},
-      {"detection", "metric", {"metrics/precision", "metrics/recall", "metrics/map50", "fitness"}},
-      {"distance error", "metres / relative", {"metrics/abs_err", "metrics/w_err"}},
-      {"learning rate", "lr", {"lr"}},
-      {"throughput", "images/s", {"images_per_s"}},
+      {"Training loss", "loss (weighted)",
+       {{"train/box", "box"}, {"train/obj", "objectness"}, {"train/cls", "class"}, {"train/dist", "distance"},
+        {"train/height", "camera height"}}},
+      {"Validation loss", "loss (weighted)",
+       {{"val/box", "box"}, {"val/obj", "objectness"}, {"val/cls", "class"}, {"val/dist", "distance"},
+        {"val/height", "camera height"}}},
+      {"Detection", "score (0-1)",
+       {{"metrics/precision", "precision"}, {"metrics/recall", "recall"}, {"metrics/map50", "mAP@0.5"},
+        {"metrics/map50_95", "mAP@0.5:0.95"}}},
+      {"Fitness (best.ckpt criterion)", "fitness", {{"fitness", "fitness"}}},
+      {"Distance error", "Abs.Err (m)", {{"metrics/abs_err", "mean |d_hat - d|"}}},
+      {"Relative distance error", "W.Err (fraction of d)", {{"metrics/w_err", "W.Err"}}},
+      {"Learning rate", "learning rate",
+       {{"lr0", "BatchNorm weights"}, {"lr1", "weights (decay)"}, {"lr2", "biases"}}},
+      {"Throughput", "images / s", {{"images_per_s", "training"}}},
   };
   std::vector<cv::Mat> tiles;
   for (const auto& p : panels) {
     std::vector<eval::PlotSeries> series;
-    for (const auto& name : order) {
-      bool match = false;
-      for (auto& pre : p.prefixes) match |= name.rfind(pre, 0) == 0;
-      if (!match || name == "train/total" || name == "val/total") continue;
-      const auto& y = cols[name];
+    for (size_t si = 0; si < p.series.size(); ++si) {
+      const auto& [key, legend] = p.series[si];
+      if (!cols.count(key)) continue;
+      const auto& y = cols[key];
       bool any = false;
-      for (double v : y) any |= std::isfinite(v) && v != 0;
+      for (double v : y) any |= std::isfinite(v);
       if (!any) continue;
       eval::PlotSeries s;
-      s.label = name;
-      for (size_t i = 0; i < x.size() && i < y.size(); ++i)
-        if (std::isfinite(y[i])) {  // epochs without validation: join the validated ones
-          s.x.push_back(x[i]);
-          s.y.push_back(y[i]);
-        }
+      s.label = legend;
+      s.color = eval::palette_color(static_cast<int>(si));  // a quantity keeps its colour when others are absent
+      // Missing epochs (no validation) stay NaN: the line breaks there instead of bridging.
+      for (size_t i = 0; i < x.size() && i < y.size(); ++i) {
+        s.x.push_back(x[i]);
+        s.y.push_back(y[i]);
+      }
       series.push_back(s);
     }
     eval::PlotOptions o;
     o.title = p.title;
     o.xlabel = "epoch";
     o.ylabel = p.ylabel;
-    o.width = 640;
-    o.height = 420;
+    o.width = 720;
+    o.height = 480;
+    o.font_scale = 1.1;
+    o.integer_x = true;
     if (series.empty()) {  // keep the grid regular: an empty panel says so
       eval::PlotSeries s;
-      s.label = "(no data yet)";
+      s.label = "(not computed)";
       series.push_back(s);
     }
     tiles.push_back(eval::render_plot(series, o));
   }
   cv::Mat row0, row1, grid;
-  cv::hconcat(std::vector<cv::Mat>{tiles[0], tiles[1], tiles[2]}, row0);
-  cv::hconcat(std::vector<cv::Mat>{tiles[3], tiles[4], tiles[5]}, row1);
+  cv::hconcat(std::vector<cv::Mat>{tiles[0], tiles[1], tiles[2], tiles[3]}, row0);
+  cv::hconcat(std::vector<cv::Mat>{tiles[4], tiles[5], tiles[6], tiles[7]}, row1);
   cv::vconcat(row0, row1, grid);
   eval::save_png(png_path, grid);
   return true;

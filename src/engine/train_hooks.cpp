@@ -12,6 +12,7 @@
 #include "omnidist/engine/optimizer.hpp"
 #include "omnidist/engine/results_plot.hpp"
 #include "omnidist/engine/trainer.hpp"
+#include "omnidist/eval/console_table.hpp"
 
 namespace fs = std::filesystem;
 
@@ -73,13 +74,9 @@ class ValidationHook : public HookBase {
       ++t.epochs_without_improvement;
     }
     improved_ = better;
-    std::ostringstream msg;
-    msg << "epoch " << t.epoch + 1 << "/" << t.epochs;
-    for (auto& kv : t.row)
-      if (kv.first.rfind("val/total", 0) == 0 || kv.first.rfind("metrics/", 0) == 0 || kv.first == "fitness" ||
-          kv.first == "train/total")
-        msg << "  " << kv.first << " " << kv.second;
-    spdlog::info("{}", msg.str());
+    // Fixed columns (eval/console_table.hpp); "–" where this epoch computed nothing.
+    spdlog::info("\n{}\n{}", eval::epoch_header(),
+                 eval::epoch_row(t.row, std::to_string(t.epoch + 1) + "/" + std::to_string(t.epochs)));
   }
   bool improved_ = false;
 };

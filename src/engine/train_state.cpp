@@ -21,6 +21,7 @@ double scalar(const model::Checkpoint& c, const std::string& key, const std::str
 }  // namespace
 
 void Trainer::save_checkpoint(const std::string& path) {
+  spdlog::info("saving {}", path);  // a large model takes seconds: say why the terminal waits
   model::Checkpoint c;
   c.model = model::state_dict(*model);
   if (ema) c.ema = model::state_dict(*ema->module());

@@ -14,6 +14,7 @@
 #include "omnidist/data/loader.hpp"
 #include "omnidist/engine/evaluator.hpp"
 #include "omnidist/engine/optimizer.hpp"
+#include "omnidist/engine/run_outputs.hpp"
 #include "omnidist/engine/train_hooks.hpp"
 #include "omnidist/loss/loss_weights.hpp"
 #include "omnidist/model/torch_compat.hpp"
@@ -67,7 +68,16 @@ model::Yolo Trainer::eval_model() {
 }
 
 void Trainer::setup(bool resume) {
-  run_dir = (fs::path(cfg.get<std::string>("project")) / cfg.get<std::string>("name")).string();
+  {  // name2, name3 ... when the folder is taken (train.exist_ok reuses it). Under DDP every
+     // rank must agree on the folder, so the numbering is left to single-process runs.
+    std::string name = cfg.get<std::string>("name");
+    const bool ddp = DistEnv::from_env().enabled();
+    run_dir = resolve_run_dir(cfg.get<std::string>("project"), name, cfg.get<bool>("train.exist_ok") || ddp, resume);
+    if (name != cfg.get<std::string>("name")) {
+      spdlog::info("{}/{} is taken: this run goes to {}", cfg.get<std::string>("project"), cfg.get<std::string>("name"), run_dir);
+      cfg.set("name", YAML::Node(name));
+    }
+  }
   const std::string last = run_dir + "/last.ckpt";
   if (resume) {
     if (!fs::exists(last)) throw InputError(last, 0, "--resume: no checkpoint to resume from");
@@ -251,6 +261,7 @@ void Trainer::train_one_epoch() {
     if (device.is_cuda()) batch->images = batch->images.pin_memory();
     lap(0);
     global_iter = i + static_cast<long>(batches_per_epoch) * epoch;
+    current_batch = &*batch;
     for (auto& h : hooks_) h->before_step(*this);
     model::ModelOutput out;
     {  // mixed precision on CUDA only (bf16 autocast); the loss runs in fp32
@@ -272,6 +283,7 @@ void Trainer::train_one_epoch() {
                     " non-finite losses (train.max_bad_steps); last.ckpt saved in " + run_dir);
       }
       bar.update(1);
+      current_batch = nullptr;
       continue;
     }
     r.total.backward();
@@ -289,6 +301,7 @@ void Trainer::train_one_epoch() {
     ++epoch_steps;
     epoch_images += batch->images.size(0);
     for (auto& h : hooks_) h->after_step(*this);
+    current_batch = nullptr;
     auto mean = epoch_loss_sum / static_cast<double>(epoch_steps);
     char buf[160];
     std::snprintf(buf, sizeof buf, "box %.4f obj %.4f cls %.4f dist %.4f h %.4f", mean[0].item<double>(),
@@ -302,6 +315,7 @@ void Trainer::train_one_epoch() {
 TrainSummary Trainer::train() {
   setup(resume_);
   add_default_hooks(*this, hooks_);
+  add_output_hooks(*this, hooks_);
   for (auto& h : hooks_) h->before_train(*this);
   for (epoch = start_epoch; epoch < epochs && !stop; ++epoch) {
     for (auto& h : hooks_) h->before_epoch(*this);

@@ -116,7 +116,8 @@ void DistanceEvaluator::evaluate(Metrics& out) const {
 
 // ---- MetricsEvaluator ------------------------------------------------------
 
-MetricsEvaluator::MetricsEvaluator(MetricsOptions opt) : opt_(std::move(opt)), all_(make_stream()) {
+MetricsEvaluator::MetricsEvaluator(MetricsOptions opt)
+    : opt_(std::move(opt)), all_(make_stream()), confusion_(static_cast<int>(opt_.names.size())) {
   OD_CHECK(!opt_.iou_thresholds.empty(), "MetricsEvaluator: no IoU thresholds");
 }
 
@@ -127,6 +128,7 @@ MetricsEvaluator::Stream MetricsEvaluator::make_stream() const {
 void MetricsEvaluator::reset() {
   all_.det.reset();
   all_.dist.reset();
+  confusion_ = ConfusionMatrix(static_cast<int>(opt_.names.size()));
   groups_.clear();
 }
 
@@ -147,6 +149,7 @@ void MetricsEvaluator::process(const ImageRecord& rec) {
     s.dist.process(rec, m_dist);
   };
   feed(all_);
+  confusion_.process(rec);
   if (opt_.grouped) {
     const std::string key = rec.group.empty() ? "unknown" : rec.group;
     auto it = groups_.find(key);
@@ -165,6 +168,7 @@ MetricsReport MetricsEvaluator::evaluate() const {
   score(all_, r.overall);
   for (const auto& [k, s] : groups_) score(s, r.groups[k]);
   r.pairs = all_.dist.pairs();
+  r.confusion = confusion_.counts();
   return r;
 }
 

@@ -69,7 +69,8 @@ cv::Mat render_plot(const std::vector<PlotSeries>& series, const PlotOptions& op
   OD_CHECK(opt.width >= 200 && opt.height >= 150, "render_plot: image too small");
   cv::Mat img(opt.height, opt.width, CV_8UC3, cv::Scalar(255, 255, 255));
   const int font = cv::FONT_HERSHEY_SIMPLEX;
-  const int left = 80, right = 20, top = opt.title.empty() ? 20 : 45, bottom = 60;
+  const double fs = opt.font_scale;
+  const int left = int(90 * fs), right = 25, top = opt.title.empty() ? 20 : int(50 * fs), bottom = int(65 * fs);
   const cv::Rect area(left, top, opt.width - left - right, opt.height - top - bottom);
 
   double x0 = opt.x_min, x1 = opt.x_max, y0 = opt.y_min, y1 = opt.y_max;
@@ -79,7 +80,13 @@ cv::Mat render_plot(const std::vector<PlotSeries>& series, const PlotOptions& op
   }
   range_of(series, true, x0, x1);
   range_of(series, false, y0, y1);
-  if (std::isnan(opt.y_max)) y1 += (y1 - y0) * 0.05;  // headroom for automatic ranges
+  {  // automatic ranges get 5% room, so low and high series stay off the frame
+    const double span = y1 - y0;
+    if (std::isnan(opt.y_max)) y1 += span * 0.05;
+    bool bars = false;  // bars grow from 0: no room below
+    for (const auto& p : series) bars |= p.kind == PlotKind::Bar;
+    if (std::isnan(opt.y_min) && !bars) y0 -= span * 0.05;
+  }
   auto px = [&](double x) { return area.x + (x - x0) / (x1 - x0) * area.width; };
   auto py = [&](double y) { return area.y + area.height - (y - y0) / (y1 - y0) * area.height; };
   auto pt = [&](double x, double y) { return cv::Point(cvRound(px(x)), cvRound(py(y))); };
@@ -90,15 +97,18 @@ cv::Mat render_plot(const std::vector<PlotSeries>& series, const PlotOptions& op
   if (!opt.x_labels.empty())
     for (size_t i = 0; i < opt.x_labels.size(); ++i) xt.emplace_back(double(i), opt.x_labels[i]);
   else
-    for (double v : nice_ticks(x0, x1)) xt.emplace_back(v, tick_text(v));
+    for (double v : nice_ticks(x0, x1))
+      if (!opt.integer_x || std::fabs(v - std::round(v)) < 1e-9) xt.emplace_back(v, tick_text(v));
+  if (opt.integer_x && xt.empty())
+    for (double v = std::ceil(x0); v <= x1; v += 1) xt.emplace_back(v, tick_text(v));
   for (const auto& [v, s] : xt) {
     if (v < x0 || v > x1) continue;
     const int X = cvRound(px(v));
     cv::line(img, {X, area.y}, {X, area.y + area.height}, grid, 1);
     cv::line(img, {X, area.y + area.height}, {X, area.y + area.height + 5}, axis, 1);
     int base = 0;
-    auto sz = cv::getTextSize(s, font, 0.4, 1, &base);
-    cv::putText(img, s, {X - sz.width / 2, area.y + area.height + 20}, font, 0.4, text, 1, cv::LINE_AA);
+    auto sz = cv::getTextSize(s, font, 0.5 * fs, 1, &base);
+    cv::putText(img, s, {X - sz.width / 2, area.y + area.height + int(24 * fs)}, font, 0.5 * fs, text, 1, cv::LINE_AA);
   }
   for (double v : nice_ticks(y0, y1)) {
     if (v < y0 || v > y1) continue;
@@ -107,8 +117,8 @@ cv::Mat render_plot(const std::vector<PlotSeries>& series, const PlotOptions& op
     cv::line(img, {area.x - 5, Y}, {area.x, Y}, axis, 1);
     int base = 0;
     const std::string s = tick_text(v);
-    auto sz = cv::getTextSize(s, font, 0.4, 1, &base);
-    cv::putText(img, s, {area.x - 8 - sz.width, Y + sz.height / 2}, font, 0.4, text, 1, cv::LINE_AA);
+    auto sz = cv::getTextSize(s, font, 0.5 * fs, 1, &base);
+    cv::putText(img, s, {area.x - 8 - sz.width, Y + sz.height / 2}, font, 0.5 * fs, text, 1, cv::LINE_AA);
   }
 
   if (opt.identity_line) {
@@ -132,6 +142,8 @@ cv::Mat render_plot(const std::vector<PlotSeries>& series, const PlotOptions& op
       std::vector<cv::Point> run;
       auto flush = [&] {
         if (run.size() >= 2) cv::polylines(roi, run, false, col, s.thickness, cv::LINE_AA);
+        // A lone point (one epoch, or one between gaps) would vanish as a line: mark it.
+        if (run.size() == 1) cv::circle(roi, run[0], s.thickness + 2, col, -1, cv::LINE_AA);
         run.clear();
       };
       for (size_t i = 0; i < n; ++i) {
@@ -162,35 +174,130 @@ cv::Mat render_plot(const std::vector<PlotSeries>& series, const PlotOptions& op
   // Labels, title, legend.
   int base = 0;
   if (!opt.title.empty()) {
-    auto sz = cv::getTextSize(opt.title, font, 0.6, 1, &base);
-    cv::putText(img, opt.title, {(opt.width - sz.width) / 2, 28}, font, 0.6, axis, 1, cv::LINE_AA);
+    auto sz = cv::getTextSize(opt.title, font, 0.7 * fs, fs > 1.2 ? 2 : 1, &base);
+    cv::putText(img, opt.title, {(opt.width - sz.width) / 2, int(32 * fs)}, font, 0.7 * fs, axis, fs > 1.2 ? 2 : 1,
+                cv::LINE_AA);
   }
   if (!opt.xlabel.empty()) {
-    auto sz = cv::getTextSize(opt.xlabel, font, 0.5, 1, &base);
-    cv::putText(img, opt.xlabel, {area.x + (area.width - sz.width) / 2, opt.height - 15}, font, 0.5, axis, 1,
-                cv::LINE_AA);
+    auto sz = cv::getTextSize(opt.xlabel, font, 0.6 * fs, 1, &base);
+    cv::putText(img, opt.xlabel, {area.x + (area.width - sz.width) / 2, opt.height - int(14 * fs)}, font, 0.6 * fs,
+                axis, 1, cv::LINE_AA);
   }
   if (!opt.ylabel.empty()) {
     // Vertical text: draw horizontally, then rotate into place.
-    auto sz = cv::getTextSize(opt.ylabel, font, 0.5, 1, &base);
+    auto sz = cv::getTextSize(opt.ylabel, font, 0.6 * fs, 1, &base);
     cv::Mat t(sz.height + base + 4, sz.width + 4, CV_8UC3, cv::Scalar(255, 255, 255));
-    cv::putText(t, opt.ylabel, {2, sz.height + 2}, font, 0.5, axis, 1, cv::LINE_AA);
+    cv::putText(t, opt.ylabel, {2, sz.height + 2}, font, 0.6 * fs, axis, 1, cv::LINE_AA);
     cv::Mat r;
     cv::rotate(t, r, cv::ROTATE_90_COUNTERCLOCKWISE);
     const int y = std::max(0, area.y + (area.height - r.rows) / 2);
     if (y + r.rows <= img.rows && 8 + r.cols <= img.cols) r.copyTo(img(cv::Rect(8, y, r.cols, r.rows)));
   }
-  int ly = area.y + 18;
-  for (size_t k = 0; k < series.size(); ++k) {
-    if (series[k].label.empty()) continue;
-    const cv::Scalar col = series[k].color[0] < 0 ? palette_color(static_cast<int>(k)) : series[k].color;
-    auto sz = cv::getTextSize(series[k].label, font, 0.45, 1, &base);
-    const int lx = area.x + area.width - sz.width - 40;
-    cv::rectangle(img, {lx, ly - 10}, {lx + 18, ly}, col, -1);
-    cv::putText(img, series[k].label, {lx + 24, ly}, font, 0.45, text, 1, cv::LINE_AA);
-    ly += 20;
+  // Legend: top-right inside the plot, on a framed white box so that lines under it stay readable.
+  const double lf = 0.5 * fs;
+  int lw = 0, n_leg = 0, row_h = int(22 * fs);
+  for (const auto& p : series)
+    if (!p.label.empty()) {
+      lw = std::max(lw, cv::getTextSize(p.label, font, lf, 1, &base).width);
+      ++n_leg;
+    }
+  if (n_leg > 0) {
+    const int box_w = lw + int(40 * fs), box_h = n_leg * row_h + 8;
+    const cv::Rect box(area.x + area.width - box_w - 8, area.y + 8, box_w, box_h);
+    cv::Mat sub = img(box & cv::Rect(0, 0, img.cols, img.rows));
+    cv::addWeighted(sub, 0.15, cv::Mat(sub.size(), sub.type(), cv::Scalar(255, 255, 255)), 0.85, 0, sub);
+    cv::rectangle(img, box, cv::Scalar(160, 160, 160), 1);
+    int ly = box.y + row_h - 4;
+    for (size_t k = 0; k < series.size(); ++k) {
+      if (series[k].label.empty()) continue;
+      const cv::Scalar col = series[k].color[0] < 0 ? palette_color(static_cast<int>(k)) : series[k].color;
+      const int lx = box.x + 8;
+      if (series[k].kind == PlotKind::Line)
+        cv::line(img, {lx, ly - int(6 * fs)}, {lx + int(20 * fs), ly - int(6 * fs)}, col, 2, cv::LINE_AA);
+      else
+        cv::rectangle(img, {lx + 4, ly - int(12 * fs)}, {lx + int(16 * fs), ly}, col, -1);
+      cv::putText(img, series[k].label, {lx + int(26 * fs), ly}, font, lf, text, 1, cv::LINE_AA);
+      ly += row_h;
+    }
   }
   return img;
+}
+
+cv::Mat render_heatmap(const std::vector<std::vector<double>>& cells, const std::vector<std::string>& row_labels,
+                       const std::vector<std::string>& col_labels, const PlotOptions& opt, double vmax) {
+  const int rows = int(cells.size()), cols = rows ? int(cells[0].size()) : 0;
+  const double fs = opt.font_scale;
+  const int font = cv::FONT_HERSHEY_SIMPLEX;
+  int base = 0, label_w = 0;
+  for (const auto& l : row_labels) label_w = std::max(label_w, cv::getTextSize(l, font, 0.5 * fs, 1, &base).width);
+  const int left = label_w + int(60 * fs), top = int(55 * fs), bottom = int(90 * fs), right = 25;
+  cv::Mat img(opt.height, opt.width, CV_8UC3, cv::Scalar(255, 255, 255));
+  if (rows == 0 || cols == 0) return img;
+  if (std::isnan(vmax)) {
+    vmax = 0;
+    for (const auto& r : cells)
+      for (double v : r) vmax = std::max(vmax, v);
+  }
+  const double cw = double(opt.width - left - right) / cols, ch = double(opt.height - top - bottom) / rows;
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) {
+      const double v = cells[size_t(r)][size_t(c)];
+      const double t = vmax > 0 ? std::clamp(v / vmax, 0.0, 1.0) : 0.0;
+      // White to dark blue (BGR), as matplotlib's Blues.
+      const cv::Scalar col(255 - 148 * t, 255 - 207 * t, 255 - 247 * t);
+      const cv::Rect cell(left + int(c * cw), top + int(r * ch), int((c + 1) * cw) - int(c * cw),
+                          int((r + 1) * ch) - int(r * ch));
+      cv::rectangle(img, cell, col, -1);
+      cv::rectangle(img, cell, cv::Scalar(220, 220, 220), 1);
+      if (v > 0) {
+        char b[16];
+        std::snprintf(b, sizeof b, v >= 10 ? "%.0f" : "%.2f", v);
+        auto sz = cv::getTextSize(b, font, 0.5 * fs, 1, &base);
+        if (sz.width < cell.width - 2)
+          cv::putText(img, b, {cell.x + (cell.width - sz.width) / 2, cell.y + (cell.height + sz.height) / 2}, font,
+                      0.5 * fs, t > 0.5 ? cv::Scalar(255, 255, 255) : cv::Scalar(30, 30, 30), 1, cv::LINE_AA);
+      }
+    }
+  for (int r = 0; r < rows && r < int(row_labels.size()); ++r) {
+    auto sz = cv::getTextSize(row_labels[size_t(r)], font, 0.5 * fs, 1, &base);
+    cv::putText(img, row_labels[size_t(r)], {left - 8 - sz.width, top + int((r + 0.5) * ch) + sz.height / 2}, font,
+                0.5 * fs, cv::Scalar(40, 40, 40), 1, cv::LINE_AA);
+  }
+  for (int c = 0; c < cols && c < int(col_labels.size()); ++c) {
+    auto sz = cv::getTextSize(col_labels[size_t(c)], font, 0.5 * fs, 1, &base);
+    cv::putText(img, col_labels[size_t(c)], {left + int((c + 0.5) * cw) - sz.width / 2, top + int(rows * ch) + int(22 * fs)},
+                font, 0.5 * fs, cv::Scalar(40, 40, 40), 1, cv::LINE_AA);
+  }
+  auto centred = [&](const std::string& s, int y, double scale) {
+    auto sz = cv::getTextSize(s, font, scale, 1, &base);
+    cv::putText(img, s, {left + (opt.width - left - right - sz.width) / 2, y}, font, scale, cv::Scalar(0, 0, 0), 1,
+                cv::LINE_AA);
+  };
+  if (!opt.title.empty()) centred(opt.title, int(32 * fs), 0.7 * fs);
+  if (!opt.xlabel.empty()) centred(opt.xlabel, opt.height - int(30 * fs), 0.6 * fs);
+  if (!opt.ylabel.empty()) {
+    auto sz = cv::getTextSize(opt.ylabel, font, 0.6 * fs, 1, &base);
+    cv::Mat t(sz.height + base + 4, sz.width + 4, CV_8UC3, cv::Scalar(255, 255, 255));
+    cv::putText(t, opt.ylabel, {2, sz.height + 2}, font, 0.6 * fs, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    cv::Mat r;
+    cv::rotate(t, r, cv::ROTATE_90_COUNTERCLOCKWISE);
+    const int y = std::max(0, top + (int(rows * ch) - r.rows) / 2);
+    if (y + r.rows <= img.rows && 8 + r.cols <= img.cols) r.copyTo(img(cv::Rect(8, y, r.cols, r.rows)));
+  }
+  return img;
+}
+
+void histogram(const std::vector<double>& v, double lo, double hi, int bins, std::vector<double>& centres,
+               std::vector<double>& counts) {
+  OD_CHECK(bins > 0 && hi > lo, "histogram: need bins > 0 and hi > lo");
+  centres.assign(size_t(bins), 0.0);
+  counts.assign(size_t(bins), 0.0);
+  const double w = (hi - lo) / bins;
+  for (int b = 0; b < bins; ++b) centres[size_t(b)] = lo + (b + 0.5) * w;
+  for (double x : v) {
+    if (!std::isfinite(x) || x < lo || x > hi) continue;
+    counts[size_t(std::min(bins - 1, int((x - lo) / w)))] += 1;
+  }
 }
 
 void save_png(const std::string& path, const cv::Mat& image) {

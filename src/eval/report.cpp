@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <sstream>
 
 #include "omnidist/core/atomic_file.hpp"
@@ -169,7 +170,16 @@ std::string write_report(const std::string& dir, const MetricsReport& r, const J
   const std::string path = dir + "/metrics.json";
   write_file_atomic(path, pretty_json(to_json(r, settings)));
   write_file_atomic(dir + "/per_image.csv", per_image_csv(r));
-  if (plots) write_report_plots(dir, r);
+  if (plots) {
+    std::string model;  // titles name what was scored: the weights' run folder, or the predictions file
+    if (const data::Json* w = settings.find("weights"); w && w->is_string()) {
+      const auto p = std::filesystem::path(w->as_string());
+      model = p.parent_path().filename().string() + "/" + p.filename().string();
+    } else if (const data::Json* q = settings.find("predictions"); q && q->is_string()) {
+      model = std::filesystem::path(q->as_string()).filename().string();
+    }
+    write_report_plots(dir, r, model);
+  }
   return path;
 }
 

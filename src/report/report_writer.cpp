@@ -1,6 +1,8 @@
 #include "omnidist/report/report_writer.hpp"
 
+#include <cstdint>
 #include <filesystem>
+#include <initializer_list>
 #include <sstream>
 
 #include "omnidist/core/atomic_file.hpp"
@@ -49,37 +51,129 @@ std::string budget_line(const AblationResults& r) {
   return s;
 }
 
-// Plots of the unshifted evaluation of every model, relative to `out`.
-std::vector<std::pair<std::string, std::string>> plots(const AblationResults& r, const std::string& out) {
-  std::vector<std::pair<std::string, std::string>> p;
-  for (const auto& m : r.models) {
-    const MetricsFile* f = m.at_shift(0);
-    if (!f) continue;
-    const fs::path dir = fs::path(r.dir) / fs::path(f->path).parent_path();
-    for (const char* png : {"distance_scatter.png", "distance_bins.png", "pr_curve.png"})
-      if (fs::exists(dir / png))
-        p.emplace_back(m.name + " — " + png, fs::relative(dir / png, fs::absolute(out)).generic_string());
+// Base64 (RFC 4648) for data: URIs, so index.html carries its images.
+std::string base64(const std::string& in) {
+  static const char* k = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((in.size() + 2) / 3 * 4);
+  size_t i = 0;
+  for (; i + 2 < in.size(); i += 3) {
+    const uint32_t v = uint32_t(uint8_t(in[i])) << 16 | uint32_t(uint8_t(in[i + 1])) << 8 | uint8_t(in[i + 2]);
+    for (int s = 18; s >= 0; s -= 6) out += k[(v >> s) & 63];
   }
-  return p;
+  if (i + 1 == in.size()) {
+    const uint32_t v = uint32_t(uint8_t(in[i])) << 16;
+    out += k[(v >> 18) & 63];
+    out += k[(v >> 12) & 63];
+    out += "==";
+  } else if (i + 2 == in.size()) {
+    const uint32_t v = uint32_t(uint8_t(in[i])) << 16 | uint32_t(uint8_t(in[i + 1])) << 8;
+    out += k[(v >> 18) & 63];
+    out += k[(v >> 12) & 63];
+    out += k[(v >> 6) & 63];
+    out += '=';
+  }
+  return out;
+}
+
+std::string data_uri(const fs::path& file) {
+  const std::string ext = file.extension().string();
+  const std::string mime = ext == ".png" ? "image/png" : "image/jpeg";
+  return "data:" + mime + ";base64," + base64(read_file(file.string()));
+}
+
+// Markdown `code` in notes → <code>, the rest escaped.
+std::string html_text(const std::string& s) {
+  std::string out;
+  bool code = false;
+  size_t start = 0;
+  for (size_t i = 0; i <= s.size(); ++i)
+    if (i == s.size() || s[i] == '`') {
+      const std::string part = html_escape(s.substr(start, i - start));
+      out += code ? "<code>" + part + "</code>" : part;
+      code = !code;
+      start = i + 1;
+    }
+  return out;
+}
+
+struct Figure {
+  std::string caption, file;  // file: absolute or relative to the cwd
+};
+
+// Per model: training curves and val predictions from its run folder, the
+// evaluation plots of its unshifted metrics file.
+std::vector<std::pair<std::string, std::vector<Figure>>> figures(const AblationResults& r) {
+  std::vector<std::pair<std::string, std::vector<Figure>>> out;
+  for (const auto& m : r.models) {
+    std::vector<Figure> f;
+    const fs::path run = fs::path(r.dir) / m.folder;
+    auto add = [&](const fs::path& dir, const char* name, const char* caption) {
+      if (!m.folder.empty() && fs::exists(dir / name)) f.push_back({caption, (dir / name).string()});
+    };
+    add(run, "results.png", "training curves");
+    add(run, "val_batch0_labels.jpg", "validation batch: ground truth");
+    add(run, "val_batch0_pred.jpg", "validation batch: predictions");
+    if (const MetricsFile* mf = m.at_shift(0)) {
+      const fs::path dir = fs::path(r.dir) / fs::path(mf->path).parent_path();
+      for (auto [png, cap] : std::initializer_list<std::pair<const char*, const char*>>{
+               {"distance_scatter.png", "predicted vs true distance"},
+               {"distance_error_hist.png", "distance error"},
+               {"distance_bins.png", "error per distance bin"},
+               {"pr_curve.png", "precision-recall"},
+               {"confusion_matrix.png", "confusion matrix"}})
+        if (fs::exists(dir / png)) f.push_back({cap, (dir / png).string()});
+    }
+    if (!f.empty()) out.emplace_back(m.name, std::move(f));
+  }
+  return out;
 }
 
 std::string html_report(const AblationResults& r, const std::vector<Table>& tables, const std::string& out) {
   std::ostringstream os;
-  os << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>" << html_escape(title(r))
-     << "</title>\n<style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse;margin:1em 0}"
-        "th,td{border-top:1px solid #999;border-bottom:1px solid #999;padding:3px 8px;text-align:right}"
-        "td:first-child,th:first-child{text-align:left}caption{font-weight:bold;text-align:left}"
-        ".note,.src{font-size:85%;color:#444}img{max-width:420px;margin:4px}</style></head><body>\n<h1>"
-     << html_escape(title(r)) << "</h1>\n<p>" << html_escape(machine_line(r)) << "</p>\n";
-  if (const std::string b = budget_line(r); !b.empty()) os << "<p>" << html_escape(b) << "</p>\n";
-  for (const auto& t : tables) os << to_html(t);
-  const auto pl = plots(r, out);
-  if (!pl.empty()) {
-    os << "<h2>Plots</h2>\n";
-    for (const auto& [caption, rel] : pl)
-      os << "<figure style=\"display:inline-block\"><img src=\"" << html_escape(rel) << "\" alt=\""
-         << html_escape(caption) << "\"><figcaption>" << html_escape(caption) << "</figcaption></figure>\n";
+  os << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+        "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>"
+     << html_escape(title(r)) << "</title>\n<style>\n"
+        "body{font-family:system-ui,-apple-system,'Segoe UI',Roboto,sans-serif;font-size:16px;line-height:1.45;"
+        "color:#222;max-width:1280px;margin:0 auto;padding:1.5em 2em}\n"
+        "h1{font-size:1.8em;margin-bottom:.2em}h2{margin-top:1.8em;border-bottom:1px solid #ddd;padding-bottom:.2em}\n"
+        "table{border-collapse:collapse;margin:1.2em 0 .4em;font-variant-numeric:tabular-nums}\n"
+        "th,td{padding:4px 12px;text-align:right}th{border-bottom:1px solid #444}\n"
+        "tr:first-of-type th{border-top:2px solid #444}tr:last-child td{border-bottom:2px solid #444}\n"
+        "tr:nth-child(odd) td{background:#f6f8fa}td:first-child,th:first-child{text-align:left}\n"
+        "caption{font-weight:600;text-align:left;padding-bottom:.3em}\n"
+        ".note,.src,.meta{font-size:90%;color:#555}.src{word-break:break-all}\n"
+        "code{background:#f0f0f0;padding:1px 4px;border-radius:3px}\n"
+        ".grid{display:grid;grid-template-columns:repeat(auto-fill,minmax(380px,1fr));gap:16px}\n"
+        "figure{margin:0;border:1px solid #e3e3e3;border-radius:6px;padding:8px;background:#fff}\n"
+        "figure img{width:100%;height:auto;cursor:zoom-in;display:block}\n"
+        "figcaption{font-size:90%;color:#444;margin-top:4px}\n"
+        "#lightbox{display:none;position:fixed;inset:0;background:rgba(0,0,0,.85);z-index:10;cursor:zoom-out;"
+        "align-items:center;justify-content:center}\n"
+        "#lightbox img{max-width:96vw;max-height:94vh;background:#fff}\n"
+        "</style></head><body>\n<h1>"
+     << html_escape(title(r)) << "</h1>\n<p class=\"meta\">" << html_escape(machine_line(r)) << "</p>\n";
+  if (const std::string b = budget_line(r); !b.empty()) os << "<p class=\"meta\">" << html_text(b) << "</p>\n";
+  os << "<p class=\"meta\">Data: <a href=\""
+     << html_escape(fs::relative(fs::absolute(fs::path(r.dir) / "ablation.json"), fs::absolute(out)).generic_string())
+     << "\">ablation.json</a>. The tables below link the metrics file behind each row.</p>\n";
+  std::string base = fs::relative(fs::absolute(r.dir), fs::absolute(out)).generic_string();
+  base = base.empty() || base == "." ? "" : base + "/";
+  for (const auto& t : tables) os << "<section>\n" << to_html(t, base.empty() ? "./" : base) << "</section>\n";
+  for (const auto& [model, figs] : figures(r)) {
+    os << "<h2>" << html_escape(model) << "</h2>\n<div class=\"grid\">\n";
+    for (const auto& f : figs) {
+      const std::string rel = fs::relative(fs::absolute(f.file), fs::absolute(out)).generic_string();
+      os << "<figure><img src=\"" << data_uri(f.file) << "\" alt=\"" << html_escape(model + ": " + f.caption)
+         << "\" onclick=\"zoom(this)\"><figcaption>" << html_escape(f.caption) << " &middot; <a href=\""
+         << html_escape(rel) << "\">" << html_escape(fs::path(f.file).filename().string()) << "</a></figcaption></figure>\n";
+    }
+    os << "</div>\n";
   }
+  os << "<div id=\"lightbox\" onclick=\"this.style.display='none'\"><img alt=\"enlarged figure\"></div>\n"
+        "<script>function zoom(i){var b=document.getElementById('lightbox');b.firstChild.src=i.src;"
+        "b.style.display='flex';}document.addEventListener('keydown',function(e){if(e.key==='Escape')"
+        "document.getElementById('lightbox').style.display='none';});</script>\n";
   os << "</body></html>\n";
   return os.str();
 }

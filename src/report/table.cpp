@@ -1,5 +1,6 @@
 #include "omnidist/report/table.hpp"
 
+#include <cctype>
 #include <cstdio>
 #include <sstream>
 
@@ -101,10 +102,34 @@ std::string to_markdown(const Table& t) {
   return os.str();
 }
 
-std::string latex_escape(const std::string& s) {
+std::string latex_escape(const std::string& s_in) {
+  // `code` (Markdown in notes and budget lines) becomes \texttt{code}; the
+  // text between backticks is escaped like the rest.
+  if (s_in.find('`') != std::string::npos) {
+    std::string out;
+    bool code = false;
+    size_t start = 0;
+    for (size_t i = 0; i <= s_in.size(); ++i)
+      if (i == s_in.size() || s_in[i] == '`') {
+        const std::string part = latex_escape(s_in.substr(start, i - start));
+        out += code ? "\\texttt{" + part + "}" : part;
+        code = !code;
+        start = i + 1;
+      }
+    return out;
+  }
+  // Numeric ranges ("0-7.2", "5-10") take an en dash, as in print.
+  std::string s;
+  for (size_t i = 0; i < s_in.size(); ++i) {
+    const bool range = s_in[i] == '-' && i > 0 && i + 1 < s_in.size() && std::isdigit((unsigned char)s_in[i - 1]) &&
+                       std::isdigit((unsigned char)s_in[i + 1]);
+    s += range ? std::string("--") : std::string(1, s_in[i]);
+  }
   std::string o;
   for (char c : s) {
     switch (c) {
+      case '<': o += "$<$"; break;  // text mode would print ¡ and ¿ with OT1 fonts
+      case '>': o += "$>$"; break;
       case '_': case '%': case '&': case '#': case '$': case '{': case '}': o += '\\'; o += c; break;
       case '~': o += "\\textasciitilde{}"; break;
       case '^': o += "\\textasciicircum{}"; break;
@@ -122,6 +147,11 @@ std::string latex_escape(const std::string& s) {
     else if (o.compare(i, 2, "·") == 0) { r += "$\\cdot$"; i += 2; }
     else if (o.compare(i, 3, "−") == 0) { r += "-"; i += 3; }
     else if (o.compare(i, 3, "d̂") == 0) { r += "$\\hat{d}$"; i += 3; }
+    else if (o.compare(i, 3, "≤") == 0) { r += "$\\le$"; i += 3; }
+    else if (o.compare(i, 3, "≥") == 0) { r += "$\\ge$"; i += 3; }
+    else if (o.compare(i, 2, "±") == 0) { r += "$\\pm$"; i += 2; }
+    else if (o.compare(i, 2, "°") == 0) { r += "$^\\circ$"; i += 2; }
+    else if (o.compare(i, 3, "—") == 0) { r += "---"; i += 3; }
     else if (o[i] == '|') { r += "$|$"; ++i; }
     else r += o[i++];
   }
@@ -130,7 +160,11 @@ std::string latex_escape(const std::string& s) {
 
 std::string to_latex(const Table& t) {
   std::ostringstream os;
-  os << "\\begin{table}[t]\n\\centering\n\\caption{" << latex_escape(t.title) << "}\n\\label{tab:" << t.id
+  // Wide tables span both columns of a two-column paper (table*) and shrink a little.
+  const bool wide = t.header.size() > 6;
+  const std::string env = wide ? "table*" : "table";
+  os << "\\begin{" << env << "}[t]\n\\centering\n" << (wide ? "\\small\n" : "") << "\\caption{"
+     << latex_escape(t.title) << "}\n\\label{tab:" << t.id
      << "}\n\\begin{tabular}{l" << std::string(t.header.size() - 1, 'r') << "}\n\\toprule\n";
   for (size_t i = 0; i < t.header.size(); ++i) os << (i ? " & " : "") << latex_escape(t.header[i]);
   os << " \\\\\n\\midrule\n";
@@ -145,7 +179,7 @@ std::string to_latex(const Table& t) {
   }
   os << "\\bottomrule\n\\end{tabular}\n";
   for (const auto& n : t.notes) os << "\\par{\\footnotesize " << latex_escape(n) << "}\n";
-  os << "\\end{table}\n";
+  os << "\\end{" << env << "}\n";
   const std::string src = numbered_sources(t, "% source ", "\n", identity);
   return os.str() + src;
 }
@@ -190,7 +224,7 @@ std::string html_escape(const std::string& s) {
   return o;
 }
 
-std::string to_html(const Table& t) {
+std::string to_html(const Table& t, const std::string& link_base) {
   std::ostringstream os;
   os << "<table id=\"" << html_escape(t.id) << "\">\n<caption>" << html_escape(t.title) << "</caption>\n<tr>";
   for (const auto& h : t.header) os << "<th>" << html_escape(h) << "</th>";
@@ -207,7 +241,21 @@ std::string to_html(const Table& t) {
   }
   os << "</table>\n";
   for (const auto& n : t.notes) os << "<p class=\"note\">" << html_escape(n) << "</p>\n";
-  const std::string src = numbered_sources(t, "", "<br>", html_escape);
+  std::string src = numbered_sources(t, "", "<br>", html_escape);
+  if (!link_base.empty()) {  // words naming files (metrics.json, config.yaml) become links
+    src.clear();
+    for (size_t i = 0; i < t.rows.size(); ++i) {
+      if (t.sources[i].empty()) continue;
+      std::istringstream words(t.sources[i]);
+      std::string line = html_escape(t.rows[i][0].text) + ":";
+      for (std::string w; words >> w;) {
+        const bool file = w.find('/') != std::string::npos && w.find('.') != std::string::npos && w[0] != '(';
+        line += " " + (file ? "<a href=\"" + html_escape(link_base + w) + "\">" + html_escape(w) + "</a>"
+                            : html_escape(w));
+      }
+      src += line + "<br>";
+    }
+  }
   if (!src.empty()) os << "<p class=\"src\">Sources:<br>" << src << "</p>\n";
   return os.str();
 }

@@ -2,6 +2,7 @@
 // best in bold, baselines in italics, Δ columns, missing models, CSV sources.
 #include <catch2/catch.hpp>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -178,7 +179,11 @@ TEST_CASE("LaTeX, CSV and HTML renderings", "[report]") {
   const std::string html = ss.str();
   CHECK(html.find("<b>0.874</b>") != std::string::npos);
   CHECK(html.find("<i>Y7-Geo</i>") != std::string::npos);
-  CHECK(html.find("src=\"../y7-d/distance_scatter.png\"") != std::string::npos);
+  // Images are embedded (the page works when copied alone) and link their file.
+  CHECK(html.find("src=\"data:image/png;base64,cG5n\"") != std::string::npos);  // base64("png")
+  CHECK(html.find("href=\"../y7-d/distance_scatter.png\"") != std::string::npos);
+  CHECK(html.find("href=\"../y7-d/metrics.json\"") != std::string::npos);  // each row's source file
+  CHECK(html.find("src=\"../") == std::string::npos);
   CHECK(html.find("http") == std::string::npos);  // offline: no remote assets
   CHECK(html.find("LibTorch 1.13.0") != std::string::npos);
   CHECK_THROWS(parse_formats("md,pdf"));
@@ -190,4 +195,47 @@ TEST_CASE("missing manifest or metrics file is an error naming the file", "[repo
   omnidist::test::write_text(d / "ablation.json",
                              R"({"models": [{"name": "A", "metrics": {"0": "a/metrics.json"}}]})");
   CHECK_THROWS_WITH(load_ablation_results(d.string()), Catch::Contains("a/metrics.json"));
+}
+
+TEST_CASE("tables.tex: math-mode symbols, table* for wide tables, en dashes, backticks", "[report]") {
+  Table t{"wide", "Errors for d > 5 m and d < 2 m", {"Model", "a", "b", "c", "d", "e", "f"}};
+  t.add_row({Cell::label("Y7-D"), Cell::label("0-7.2"), Cell::number(-0.5, 1), Cell::number(1, 1),
+             Cell::number(2, 1), Cell::number(3, 1), Cell::number(4, 1)},
+            "y7-d/metrics.json");
+  t.notes.push_back("trained with `train.epochs=2`");
+  const std::string tex = to_latex(t);
+  CHECK(tex.find("\\begin{table*}") != std::string::npos);
+  CHECK(tex.find("\\end{table*}") != std::string::npos);
+  CHECK(tex.find("d $>$ 5 m and d $<$ 2 m") != std::string::npos);
+  CHECK(tex.find("0--7.2") != std::string::npos);
+  CHECK(tex.find("-0.5") != std::string::npos);  // a minus sign is not a range
+  CHECK(tex.find("\\texttt{train.epochs=2}") != std::string::npos);
+  Table narrow{"n", "N", {"Model", "x"}};
+  narrow.add_row({Cell::label("A"), Cell::number(1, 1)});
+  CHECK(to_latex(narrow).find("\\begin{table}[t]") != std::string::npos);
+}
+
+TEST_CASE("tables.tex of a report compiles with pdflatex and booktabs", "[report][latex]") {
+  if (std::system("pdflatex --version > /dev/null 2>&1") != 0) {
+    WARN("pdflatex not installed (apt-get install texlive-latex-base texlive-latex-recommended): test skipped");
+    return;
+  }
+  const fs::path d = make_fixture();
+  ReportOptions o;
+  o.formats = parse_formats("tex");
+  write_ablation_report(d.string(), o);
+  const fs::path rep = d / "report";
+  omnidist::test::write_text(rep / "doc.tex",
+             "\\documentclass[twocolumn]{article}\n\\usepackage[T1]{fontenc}\n\\usepackage{booktabs}\n"
+             "\\begin{document}\n\\input{tables.tex}\n\\end{document}\n");
+  const std::string cmd = "cd '" + rep.string() +
+                          "' && pdflatex -interaction=nonstopmode -halt-on-error doc.tex > pdflatex.out 2>&1";
+  const int rc = std::system(cmd.c_str());
+  std::ifstream log(rep / "pdflatex.out");
+  std::stringstream ls;
+  ls << log.rdbuf();
+  INFO(ls.str());
+  CHECK(rc == 0);
+  CHECK(fs::exists(rep / "doc.pdf"));
+  CHECK(ls.str().find("Missing character") == std::string::npos);
 }

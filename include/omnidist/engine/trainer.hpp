@@ -25,6 +25,10 @@
 namespace omnidist::data {
 class Loader;
 class Dataset;
+struct Batch;
+}
+namespace omnidist::eval {
+struct MetricsReport;
 }
 
 namespace omnidist::engine {
@@ -41,6 +45,7 @@ struct TrainSummary {
 struct ValMetrics {
   std::vector<std::pair<std::string, double>> values;  ///< ordered, e.g. val/box ..., metrics/map50
   double fitness = 0;
+  std::shared_ptr<const eval::MetricsReport> report;  ///< the full evaluation, when the validator made one
 };
 
 class Trainer {
@@ -78,6 +83,7 @@ class Trainer {
   std::vector<double> phase_seconds;  ///< this epoch: data wait, forward, loss, backward, optimizer step
   ValMetrics last_val;
   std::vector<std::pair<std::string, double>> row;  ///< this epoch's results.csv row
+  const data::Batch* current_batch = nullptr;  ///< the batch being trained (valid in before/after_step)
   DistEnv dist;                         ///< rank and world size (1 process: rank 0 of 1)
   std::shared_ptr<ProcessGroup> pg;     ///< set when world_size > 1
   bool is_main() const { return dist.rank == 0; }

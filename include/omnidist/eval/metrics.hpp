@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "omnidist/eval/ap.hpp"
+#include "omnidist/eval/confusion.hpp"
 #include "omnidist/eval/detection.hpp"
 #include "omnidist/eval/distance_errors.hpp"
 #include "omnidist/eval/matching.hpp"
@@ -58,6 +59,7 @@ struct MetricsReport {
   Metrics overall;
   std::map<std::string, Metrics> groups;  ///< only when options.grouped
   std::vector<MatchedPair> pairs;         ///< every matched pair (per_image.csv)
+  std::vector<std::vector<long>> confusion;  ///< [nc + 1][nc + 1] counts, [predicted][true] (ConfusionMatrix)
 };
 
 /// Collects YOLOv7's stats (tp, conf, pred_cls, target_cls) and scores them.
@@ -114,6 +116,7 @@ class MetricsEvaluator {
   Stream make_stream() const;
   MetricsOptions opt_;
   Stream all_;
+  ConfusionMatrix confusion_;
   std::map<std::string, Stream> groups_;
 };
 

@@ -31,6 +31,8 @@ struct PlotOptions {
   /// Categorical x axis: tick i at x = i labelled x_labels[i] (bar charts).
   std::vector<std::string> x_labels;
   bool identity_line = false;  ///< dashed y = x (predicted vs true)
+  bool integer_x = false;      ///< x ticks on whole numbers only (epochs)
+  double font_scale = 1.0;     ///< text size relative to the defaults
 };
 
 /// "Nice" tick values (1, 2, 5 × 10^k steps) covering [lo, hi].
@@ -39,6 +41,15 @@ std::vector<double> nice_ticks(double lo, double hi, int target = 6);
 cv::Scalar palette_color(int i);
 /// The plot as a BGR image of width × height.
 cv::Mat render_plot(const std::vector<PlotSeries>& series, const PlotOptions& opt);
+/// A matrix as coloured cells with the value printed in each (confusion
+/// matrix): rows top to bottom, columns left to right; `vmax` NaN = max value.
+cv::Mat render_heatmap(const std::vector<std::vector<double>>& cells, const std::vector<std::string>& row_labels,
+                       const std::vector<std::string>& col_labels, const PlotOptions& opt,
+                       double vmax = PlotOptions::kAuto);
+/// Histogram of `v` (non-finite skipped) as bar heights over `bins` equal bins
+/// of [lo, hi]: returns bin centres and counts.
+void histogram(const std::vector<double>& v, double lo, double hi, int bins, std::vector<double>& centres,
+               std::vector<double>& counts);
 /// PNG, written atomically (parent folder created).
 void save_png(const std::string& path, const cv::Mat& image);
 

@@ -2,7 +2,8 @@
 // Files of an evaluation (docs/metrics.md "Outputs"):
 //   metrics.json    settings, overall, per_class, per_bin, per_group
 //   per_image.csv   image,group,class,name,score,iou,d,d_hat for every matched pair
-//   pr_curve.png, distance_scatter.png, distance_bins.png
+//   pr_curve.png, P/R/F1_curve.png, confusion_matrix.png, distance_scatter.png,
+//   distance_error_hist.png, distance_bins.png
 #include <string>
 
 #include "omnidist/data/json.hpp"
@@ -24,7 +25,11 @@ std::string per_image_csv(const MetricsReport& r);
 std::string write_report(const std::string& dir, const MetricsReport& r, const data::Json& settings,
                          bool plots = true);
 
-/// pr_curve.png, distance_scatter.png and distance_bins.png into `dir`.
-void write_report_plots(const std::string& dir, const MetricsReport& r);
+/// pr_curve.png, P_curve.png, R_curve.png, F1_curve.png, confusion_matrix.png,
+/// distance_scatter.png, distance_error_hist.png and distance_bins.png into
+/// `dir`; `model` (e.g. "Y7-D" or the weights file) goes into the titles.
+void write_report_plots(const std::string& dir, const MetricsReport& r, const std::string& model = "");
+/// confusion_matrix.png alone (normalised per true class, background row/column).
+void write_confusion_plot(const std::string& path, const MetricsReport& r);
 
 }  // namespace omnidist::eval

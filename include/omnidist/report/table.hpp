@@ -55,7 +55,9 @@ std::string to_latex(const Table& t);
 /// Header + a `source` column; numbers with full precision, emphasis dropped.
 std::string to_csv(const Table& t);
 /// A <table> with a <caption>; emphasis as <b>/<i>, notes and sources below.
-std::string to_html(const Table& t);
+/// `link_base` (non-empty): source files become links, `link_base` + path
+/// (e.g. "../" from a report folder inside the ablation folder).
+std::string to_html(const Table& t, const std::string& link_base = "");
 
 std::string latex_escape(const std::string& s);
 std::string html_escape(const std::string& s);

@@ -1,0 +1,133 @@
+#include "omnidist/engine/run_outputs.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+#include <map>
+#include <opencv2/imgcodecs.hpp>
+
+#include "omnidist/core/atomic_file.hpp"
+#include "omnidist/core/tb_events.hpp"
+#include "omnidist/data/loader.hpp"
+#include "omnidist/engine/batch_plots.hpp"
+#include "omnidist/engine/trainer.hpp"
+#include "omnidist/eval/console_table.hpp"
+#include "omnidist/eval/metrics.hpp"
+#include "omnidist/eval/report.hpp"
+
+namespace fs = std::filesystem;
+
+namespace omnidist::engine {
+
+std::string resolve_run_dir(const std::string& project, std::string& name, bool exist_ok, bool resume) {
+  auto busy = [](const fs::path& p) { return fs::exists(p) && !(fs::is_directory(p) && fs::is_empty(p)); };
+  fs::path dir = fs::path(project) / name;
+  if (resume || exist_ok || !busy(dir)) return dir.string();
+  for (int n = 2;; ++n) {
+    const fs::path cand = fs::path(project) / (name + std::to_string(n));
+    if (!busy(cand)) {
+      name += std::to_string(n);
+      return cand.string();
+    }
+  }
+}
+
+namespace {
+
+// TensorBoard: every results.csv cell of the epoch as a scalar (step = the
+// csv's epoch), and the pictures as images when they are (re)drawn.
+class TensorBoardHook : public HookBase {
+ public:
+  void before_train(Trainer& t) override {
+    if (t.is_main() && t.cfg.get<bool>("train.tensorboard")) tb_ = std::make_unique<TbWriter>(t.run_dir);
+  }
+  void after_epoch(Trainer& t) override {
+    if (!tb_) return;
+    for (const auto& [k, v] : t.row)
+      if (k != "epoch") tb_->scalar(k, v, t.epoch);
+    for (const char* name : {"val_batch0_labels.jpg", "val_batch0_pred.jpg", "train_batch0.jpg", "labels.jpg"})
+      image(t, name);
+    tb_->flush();
+  }
+  void after_train(Trainer&) override { tb_.reset(); }
+
+ private:
+  void image(Trainer& t, const std::string& name) {
+    const fs::path p = fs::path(t.run_dir) / name;
+    if (!fs::exists(p)) return;
+    const auto mtime = fs::last_write_time(p);
+    auto& seen = sent_[name];
+    if (seen == mtime) return;  // unchanged since the last epoch: don't store it again
+    seen = mtime;
+    const std::string bytes = read_file(p.string());
+    const cv::Mat img = cv::imdecode(std::vector<uchar>(bytes.begin(), bytes.end()), cv::IMREAD_COLOR);
+    if (img.empty()) return;
+    tb_->image(fs::path(name).stem().string(), bytes, img.rows, img.cols, t.epoch);
+  }
+  std::unique_ptr<TbWriter> tb_;
+  std::map<std::string, fs::file_time_type> sent_;
+};
+
+// train_batch0..2.jpg: the first batches this process trains, after augmentation.
+class TrainBatchHook : public HookBase {
+ public:
+  void before_train(Trainer& t) override {
+    done_ = !t.is_main() || !t.cfg.get<bool>("train.plots");
+    if (done_) return;
+    try {
+      const auto& ds = t.train_loader->dataset();
+      save_jpg(t.run_dir + "/labels.jpg", label_statistics(ds, t.d_max()));
+    } catch (const std::exception& e) {
+      spdlog::warn("labels.jpg not written: {}", e.what());
+    }
+  }
+  void after_step(Trainer& t) override {
+    if (done_ || !t.current_batch) return;
+    save_jpg(t.run_dir + "/train_batch" + std::to_string(n_) + ".jpg", batch_mosaic(*t.current_batch, t.class_names()));
+    done_ = ++n_ >= 3;
+  }
+
+ private:
+  bool done_ = true;
+  int n_ = 0;
+};
+
+// After the last epoch: the final validation's plots and the summary.
+class FinalOutputsHook : public HookBase {
+ public:
+  void after_train(Trainer& t) override {
+    if (!t.is_main()) return;
+    const bool plots = t.cfg.get<bool>("train.plots");
+    if (plots && t.last_val.report) {
+      spdlog::info("writing validation plots (confusion matrix, P/R/F1/PR curves, distance) to {}", t.run_dir);
+      eval::write_report_plots(t.run_dir, *t.last_val.report, t.cfg.get<std::string>("name"));
+    }
+    const std::string best = t.run_dir + "/best.ckpt";
+    const std::string msg = fmt::format("training finished: {} epoch(s), best epoch {} (fitness {:.4f}){}", t.epoch,
+                      t.best_epoch >= 0 ? std::to_string(t.best_epoch + 1) : std::string("\xE2\x80\x93"),
+                      t.best_fitness > -1e300 ? t.best_fitness : 0.0, t.early_stopped ? ", stopped early" : "");
+    spdlog::info("{}", msg);
+    if (t.last_val.report) spdlog::info("final validation:\n{}", eval::class_table(t.last_val.report->overall));
+    auto line = [&](const char* what, const std::string& path) {
+      if (fs::exists(path)) spdlog::info("  {:<12} {}", what, path);
+    };
+    line("best", best);
+    line("last", t.run_dir + "/last.ckpt");
+    line("results", t.run_dir + "/results.csv");
+    line("curves", t.run_dir + "/results.png");
+    line("log", t.run_dir + "/train.log");
+    spdlog::info("  {:<12} tensorboard --logdir {}", "tensorboard", fs::path(t.run_dir).parent_path().string());
+    spdlog::info("  {:<12} omnidist eval --weights {}   (metrics.json and plots)", "next", best);
+    spdlog::info("  {:<12} omnidist report <ablation folder>   (index.html, tables.tex)", "report");
+  }
+};
+
+}  // namespace
+
+void add_output_hooks(Trainer&, std::vector<std::shared_ptr<HookBase>>& hooks) {
+  hooks.push_back(std::make_shared<TrainBatchHook>());
+  hooks.push_back(std::make_shared<TensorBoardHook>());
+  hooks.push_back(std::make_shared<FinalOutputsHook>());
+}
+
+}  // namespace omnidist::engine

@@ -1,0 +1,141 @@
+// What a run folder holds after one epoch on the micro dataset (the synthetic
+// boat set of configs/ablations/micro.yaml): every file a YOLO user expects,
+// non-empty and decodable, and TensorBoard scalars equal to results.csv.
+#include "catch_torch.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+
+#include "../core/tb_reader.hpp"
+#include "omnidist/core/atomic_file.hpp"
+#include "omnidist/core/config.hpp"
+#include "omnidist/core/runtime.hpp"
+#include "omnidist/data/synth.hpp"
+#include "omnidist/engine/run_outputs.hpp"
+#include "omnidist/engine/trainer.hpp"
+#include "test_support.hpp"
+
+namespace fs = std::filesystem;
+using omnidist::Config;
+using omnidist::engine::Trainer;
+
+namespace {
+
+const std::string& micro_dataset() {
+  static std::string path = [] {
+    auto d = omnidist::test::temp_dir("run_outputs_ds");
+    omnidist::data::SynthOptions o;  // as configs/ablations/micro.yaml
+    o.preset = "boat";
+    o.n = 30;
+    o.seed = 1;
+    o.imgsz = 64;
+    o.out = d.string();
+    o.progress = false;
+    omnidist::data::generate_synth_dataset(o);
+    return (d / "dataset.yaml").string();
+  }();
+  return path;
+}
+
+Config micro_config(const fs::path& project, std::vector<std::string> extra = {}) {
+  std::vector<std::string> ov{"name=exp", "project=" + project.string(), "data.dataset=" + micro_dataset(),
+                              "model.cfg=" + std::string(OMNIDIST_SOURCE_DIR) + "/configs/models/yolov7-tiny.yaml",
+                              "data.imgsz=64", "data.workers=1", "train.epochs=1", "train.max_iters=2",
+                              "train.batch=4", "train.nbs=4", "eval.batch=4", "hyp.warmup_epochs=0",
+                              "hyp.warmup_min_iters=1", "train.plots=true"};
+  for (auto& e : extra) ov.push_back(e);
+  return Config::defaults(ov);
+}
+
+}  // namespace
+
+TEST_CASE("one epoch on the micro dataset leaves every expected file; TensorBoard reads back", "[engine][outputs]") {
+  omnidist::setup_threads(0);
+  const auto proj = omnidist::test::temp_dir("run_outputs");
+  Trainer t(micro_config(proj));
+  t.train();
+  const fs::path run = proj / "exp";
+  for (const char* f : {"config.yaml", "results.csv", "results.png", "train.log", "last.ckpt", "best.ckpt",
+                        "labels.jpg", "train_batch0.jpg", "train_batch1.jpg", "val_batch0_labels.jpg",
+                        "val_batch0_pred.jpg", "confusion_matrix.png", "pr_curve.png", "P_curve.png", "R_curve.png",
+                        "F1_curve.png", "distance_scatter.png", "distance_error_hist.png", "distance_bins.png"}) {
+    INFO(f);
+    REQUIRE(fs::exists(run / f));
+    CHECK(fs::file_size(run / f) > 0);
+    const std::string ext = fs::path(f).extension().string();
+    if (ext == ".png" || ext == ".jpg") {
+      const cv::Mat img = cv::imread((run / f).string());
+      CHECK(img.cols >= 64);
+      CHECK(img.rows >= 64);
+    }
+  }
+  // The event file: framing and CRCs checked by the independent reader.
+  std::vector<fs::path> events;
+  for (auto& e : fs::directory_iterator(run))
+    if (e.path().filename().string().rfind("events.out.tfevents.", 0) == 0) events.push_back(e.path());
+  REQUIRE(events.size() == 1);
+  const auto ev = tbtest::read_events(events[0].string());
+  REQUIRE(!ev.empty());
+  CHECK(ev[0].file_version == "brain.Event:2");
+  std::map<std::string, std::pair<int64_t, float>> scalars;
+  std::map<std::string, tbtest::Value> images;
+  for (const auto& e : ev)
+    for (const auto& v : e.values) {
+      if (v.has_simple) scalars[v.tag] = {e.step, v.simple};
+      if (v.has_image) images[v.tag] = v;
+    }
+  // Every results.csv column but the epoch, with its value (float precision), at step = epoch.
+  std::ifstream f(run / "results.csv");
+  std::string header, row;
+  std::getline(f, header);
+  std::getline(f, row);
+  std::vector<std::string> keys, cells;
+  std::stringstream hs(header), rs(row);
+  for (std::string c; std::getline(hs, c, ',');) keys.push_back(c);
+  for (std::string c; std::getline(rs, c, ',');) cells.push_back(c);
+  REQUIRE(keys.size() == cells.size());
+  for (size_t k = 0; k < keys.size(); ++k) {
+    if (keys[k] == "epoch") continue;
+    INFO(keys[k] << " = " << cells[k]);
+    REQUIRE(scalars.count(keys[k]));
+    CHECK(scalars[keys[k]].first == 0);
+    const double want = std::stod(cells[k]);
+    if (std::isnan(want))
+      CHECK(std::isnan(scalars[keys[k]].second));
+    else
+      CHECK(scalars[keys[k]].second == Approx(want).epsilon(1e-5).margin(1e-12));
+  }
+  for (const char* lr : {"lr0", "lr1", "lr2"}) CHECK(scalars.count(lr));
+  for (const char* tag : {"val_batch0_pred", "val_batch0_labels", "train_batch0", "labels"}) {
+    INFO(tag);
+    REQUIRE(images.count(tag));
+    const auto& im = images[tag];
+    const cv::Mat dec = cv::imdecode(std::vector<uchar>(im.encoded.begin(), im.encoded.end()), cv::IMREAD_COLOR);
+    CHECK(dec.rows == im.height);
+    CHECK(dec.cols == im.width);
+  }
+}
+
+TEST_CASE("run folders: a taken name is numbered, exist_ok reuses it, resume keeps it", "[engine][outputs]") {
+  using omnidist::engine::resolve_run_dir;
+  const auto proj = omnidist::test::temp_dir("run_numbering");
+  std::string name = "exp";
+  CHECK(resolve_run_dir(proj.string(), name, false, false) == (proj / "exp").string());
+  CHECK(name == "exp");
+  fs::create_directories(proj / "exp");  // an empty folder is not taken
+  CHECK(resolve_run_dir(proj.string(), name, false, false) == (proj / "exp").string());
+  omnidist::test::write_text(proj / "exp" / "results.csv", "epoch\n");
+  CHECK(resolve_run_dir(proj.string(), name, false, false) == (proj / "exp2").string());
+  CHECK(name == "exp2");
+  omnidist::test::write_text(proj / "exp2" / "x", "x");
+  name = "exp";
+  CHECK(resolve_run_dir(proj.string(), name, false, false) == (proj / "exp3").string());
+  name = "exp";
+  CHECK(resolve_run_dir(proj.string(), name, true, false) == (proj / "exp").string());
+  CHECK(resolve_run_dir(proj.string(), name, false, true) == (proj / "exp").string());
+  CHECK(name == "exp");
+}
