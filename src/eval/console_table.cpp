@@ -1,5 +1,6 @@
 #include "omnidist/eval/console_table.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <sstream>

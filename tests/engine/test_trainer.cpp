@@ -157,8 +157,14 @@ TEST_CASE("resume continues bit-for-bit", "[engine][trainer][resume]") {
   for (auto& [k, v] : a.ema)
     if (!torch::equal(v, b.ema.at(k))) ++differ;
   CHECK(differ == 0);
-  // A fresh run into a folder that holds a checkpoint is refused (no lost work).
-  CHECK_THROWS_WITH(Trainer(base_config("straight", proj)).train(), Catch::Contains("--resume"));
+  // A fresh run into a folder that holds a checkpoint is refused (no lost work)
+  // when the folder is to be reused; by default it goes to a numbered folder.
+  CHECK_THROWS_WITH(Trainer(base_config("straight", proj, {"train.exist_ok=true"})).train(), Catch::Contains("--resume"));
+  {
+    Trainer again(base_config("straight", proj, {"train.epochs=1", "train.max_iters=1"}));
+    CHECK(again.train().run_dir == (proj / "straight2").string());
+    CHECK(omnidist::model::load_checkpoint((proj / "straight" / "last.ckpt").string()).epoch == 2);  // untouched
+  }
 }
 
 TEST_CASE("non-finite losses are skipped, counted and stop the run with a checkpoint", "[engine][trainer][fault]") {
