@@ -55,7 +55,8 @@ cv::Mat batch_mosaic(const data::Batch& b, const std::vector<std::string>& names
   OD_CHECK(n > 0, "batch_mosaic: empty batch");
   const int H = int(b.images.size(2)), W = int(b.images.size(3));
   const int cols = int(std::ceil(std::sqrt(double(n)))), rows = (n + cols - 1) / cols;
-  const double s = std::min(1.0, double(max_side) / std::max(cols * W, rows * H));
+  // Small network images are enlarged (tiles of >= 400 px) so that the labels stay legible.
+  const double s = std::min(std::max(1.0, 400.0 / std::max(W, H)), double(max_side) / std::max(cols * W, rows * H));
   const int tw = std::max(1, int(W * s)), th = std::max(1, int(H * s));
   cv::Mat mosaic(rows * th, cols * tw, CV_8UC3, cv::Scalar(255, 255, 255));
   auto imgs = (b.images.slice(0, 0, n).detach().cpu().clamp(0, 1) * 255).to(torch::kUInt8).permute({0, 2, 3, 1}).contiguous();
@@ -65,7 +66,7 @@ cv::Mat batch_mosaic(const data::Batch& b, const std::vector<std::string>& names
     cv::Mat rgb(H, W, CV_8UC3, imgs[i].data_ptr<uint8_t>());
     cv::Mat tile;
     cv::cvtColor(rgb, tile, cv::COLOR_RGB2BGR);
-    if (s < 1) cv::resize(tile, tile, {tw, th}, 0, 0, cv::INTER_AREA);
+    if (s != 1) cv::resize(tile, tile, {tw, th}, 0, 0, s < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
     if (preds) {
       auto p = (*preds)[size_t(i)].detach().cpu().to(torch::kFloat).contiguous();
       for (int64_t k = 0; k < p.size(0); ++k) {

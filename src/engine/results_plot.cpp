@@ -97,7 +97,10 @@ bool plot_results(const std::string& csv_path, const std::string& png_path) {
     o.height = 480;
     o.font_scale = 1.1;
     o.integer_x = true;
+    if (p.title == "Detection") o.y_min = 0, o.y_max = 1.02;  // scores live in [0, 1]
     if (series.empty()) {  // keep the grid regular: an empty panel says so
+      o.x_min = x.front() - 0.04 * std::max(1.0, x.back() - x.front());  // the same epochs as its neighbours
+      o.x_max = x.back() + 0.04 * std::max(1.0, x.back() - x.front());
       eval::PlotSeries s;
       s.label = "(not computed)";
       series.push_back(s);

@@ -54,12 +54,14 @@ void range_of(const std::vector<PlotSeries>& s, bool xaxis, double& lo, double& 
       if (p.kind == PlotKind::Bar && !xaxis) a = std::min(a, 0.0);
     }
   if (!std::isfinite(a)) a = 0, b = 1;
-  if (std::isnan(lo)) lo = a;
-  if (std::isnan(hi)) hi = b;
-  if (!(hi > lo)) {
+  const bool fixed_lo = !std::isnan(lo), fixed_hi = !std::isnan(hi);
+  if (!fixed_lo) lo = a;
+  if (!fixed_hi) hi = b;
+  if (!(hi > lo)) {  // flat data: widen the free side(s) only (a fixed 0 stays the floor)
     const double pad = std::fabs(lo) > 0 ? std::fabs(lo) * 0.1 : 1.0;
-    lo -= pad;
-    hi += pad;
+    if (!fixed_lo) lo -= pad;
+    if (!fixed_hi) hi += pad;
+    if (!(hi > lo)) hi = lo + 2 * pad;
   }
 }
 
@@ -86,6 +88,10 @@ cv::Mat render_plot(const std::vector<PlotSeries>& series, const PlotOptions& op
     bool bars = false;  // bars grow from 0: no room below
     for (const auto& p : series) bars |= p.kind == PlotKind::Bar;
     if (std::isnan(opt.y_min) && !bars) y0 -= span * 0.05;
+    // Automatic x ranges too: the first and last point (epoch) sit off the frame.
+    const double xspan = x1 - x0;
+    if (opt.x_labels.empty() && std::isnan(opt.x_min)) x0 -= xspan * 0.04;
+    if (opt.x_labels.empty() && std::isnan(opt.x_max)) x1 += xspan * 0.04;
   }
   auto px = [&](double x) { return area.x + (x - x0) / (x1 - x0) * area.width; };
   auto py = [&](double y) { return area.y + area.height - (y - y0) / (y1 - y0) * area.height; };
@@ -270,6 +276,10 @@ cv::Mat render_heatmap(const std::vector<std::vector<double>>& cells, const std:
   }
   auto centred = [&](const std::string& s, int y, double scale) {
     auto sz = cv::getTextSize(s, font, scale, 1, &base);
+    if (sz.width > opt.width - left - right) {  // too long for the matrix: shrink to fit
+      scale *= double(opt.width - left - right) / sz.width;
+      sz = cv::getTextSize(s, font, scale, 1, &base);
+    }
     cv::putText(img, s, {left + (opt.width - left - right - sz.width) / 2, y}, font, scale, cv::Scalar(0, 0, 0), 1,
                 cv::LINE_AA);
   };

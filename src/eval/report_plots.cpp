@@ -15,16 +15,12 @@ namespace omnidist::eval {
 namespace {
 
 std::string f3(double v) {
+  if (!std::isfinite(v)) return "n/a";
   char b[32];
   std::snprintf(b, sizeof b, "%.3f", v);
   return b;
 }
 
-std::string f1s(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.1f", v);
-  return b;
-}
 
 std::string class_name(const MetricsReport& r, int c) {
   return c >= 0 && c < static_cast<int>(r.options.names.size()) ? r.options.names[size_t(c)] : std::to_string(c);
@@ -77,7 +73,7 @@ void write_confusion_plot(const std::string& path, const MetricsReport& r) {
     for (size_t k = 0; k < r.confusion.size(); ++k) sum += r.confusion[k][c];
     for (size_t k = 0; k < r.confusion.size() && sum > 0; ++k) cells[k][c] = double(r.confusion[k][c]) / sum;
   }
-  PlotOptions o = big("Confusion matrix (normalised per true class; conf > 0.25, IoU > 0.45)", "true class",
+  PlotOptions o = big("Confusion matrix (columns sum to 1)", "true class   (score > 0.25, IoU > 0.45)",
                       "predicted class");
   const int n = static_cast<int>(labels.size());
   o.width = std::max(900, 160 + 110 * n);
@@ -148,16 +144,17 @@ void write_report_plots(const std::string& dir, const MetricsReport& r, const st
     lim = lim > 0 ? lim * 1.05 : 1.0;
     std::vector<double> c, k;
     histogram(err, -lim, lim, 31, c, k);
-    PlotSeries bars{PlotKind::Bar, "", {}, {}, {180, 119, 31, 0}, 2};
+    PlotSeries bars{PlotKind::Line, "", {}, {}, {180, 119, 31, 0}, 2};
     PlotOptions o = big("Distance error" + of_model + " (" + std::to_string(err.size()) + " matched; Abs.Err " +
                             f3(m.distance.abs_err) + " m)",
                         "predicted - true distance (m)", "matched pairs");
     o.y_min = 0;
-    // Bars are drawn 0.8 x-units wide: plot in bin units, label the ticks in metres.
+    o.x_min = -lim, o.x_max = lim;
+    // Step outline of the bins on a metric x axis.
+    const double w = 2 * lim / double(c.size());
     for (size_t i = 0; i < c.size(); ++i) {
-      bars.x.push_back(double(i));
-      bars.y.push_back(k[i]);
-      o.x_labels.push_back(i % 5 == 0 || i + 1 == c.size() ? f1s(c[i]) : "");
+      bars.x.insert(bars.x.end(), {c[i] - w / 2, c[i] - w / 2, c[i] + w / 2, c[i] + w / 2});
+      bars.y.insert(bars.y.end(), {0, k[i], k[i], 0});
     }
     save_png(dir + "/distance_error_hist.png", render_plot({bars}, o));
   }

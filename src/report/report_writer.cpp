@@ -147,6 +147,7 @@ std::string html_report(const AblationResults& r, const std::vector<Table>& tabl
         ".grid{display:grid;grid-template-columns:repeat(auto-fill,minmax(380px,1fr));gap:16px}\n"
         "figure{margin:0;border:1px solid #e3e3e3;border-radius:6px;padding:8px;background:#fff}\n"
         "figure img{width:100%;height:auto;cursor:zoom-in;display:block}\n"
+        "figure.wide{grid-column:1/-1}\n"
         "figcaption{font-size:90%;color:#444;margin-top:4px}\n"
         "#lightbox{display:none;position:fixed;inset:0;background:rgba(0,0,0,.85);z-index:10;cursor:zoom-out;"
         "align-items:center;justify-content:center}\n"
@@ -164,7 +165,8 @@ std::string html_report(const AblationResults& r, const std::vector<Table>& tabl
     os << "<h2>" << html_escape(model) << "</h2>\n<div class=\"grid\">\n";
     for (const auto& f : figs) {
       const std::string rel = fs::relative(fs::absolute(f.file), fs::absolute(out)).generic_string();
-      os << "<figure><img src=\"" << data_uri(f.file) << "\" alt=\"" << html_escape(model + ": " + f.caption)
+      // The training curves are a 4x2 grid of panels: give them the whole row.
+      os << (fs::path(f.file).filename() == "results.png" ? "<figure class=\"wide\">" : "<figure>") << "<img src=\"" << data_uri(f.file) << "\" alt=\"" << html_escape(model + ": " + f.caption)
          << "\" onclick=\"zoom(this)\"><figcaption>" << html_escape(f.caption) << " &middot; <a href=\""
          << html_escape(rel) << "\">" << html_escape(fs::path(f.file).filename().string()) << "</a></figcaption></figure>\n";
     }

@@ -249,9 +249,11 @@ std::string to_html(const Table& t, const std::string& link_base) {
       std::istringstream words(t.sources[i]);
       std::string line = html_escape(t.rows[i][0].text) + ":";
       for (std::string w; words >> w;) {
+        std::string tail;  // "(config y7-d/config.yaml)": keep the bracket out of the link
+        while (!w.empty() && (w.back() == ')' || w.back() == ',' || w.back() == ';')) tail.insert(0, 1, w.back()), w.pop_back();
         const bool file = w.find('/') != std::string::npos && w.find('.') != std::string::npos && w[0] != '(';
         line += " " + (file ? "<a href=\"" + html_escape(link_base + w) + "\">" + html_escape(w) + "</a>"
-                            : html_escape(w));
+                            : html_escape(w)) + html_escape(tail);
       }
       src += line + "<br>";
     }

@@ -104,3 +104,19 @@ TEST_CASE("every command prints its usage for --help and -h, and an unknown flag
   CHECK(rc2 == 0);
   CHECK(out2.find("omnidist <command> --help") != std::string::npos);
 }
+
+TEST_CASE("val is eval; synth and bench refuse arguments they would ignore", "[cli]") {
+  auto [rc, out] = run(exe() + " val --help");
+  CHECK(rc == 0);
+  CHECK(out.find("omnidist eval --weights") != std::string::npos);
+  CHECK(out.find("eval.shift_pp") != std::string::npos);  // the help names the key a flag sets
+  auto [rc2, out2] = run(exe() + " val --weights nothing.ckpt --predictions p.jsonl");
+  CHECK(rc2 != 0);
+  CHECK(out2.find("exactly one of --weights") != std::string::npos);  // eval's own check ran
+  auto [rc3, out3] = run(exe() + " synth --preset ulm --n 1 --out /nonexistent/x train.epochs=3");
+  CHECK(rc3 != 0);
+  CHECK(out3.find("unexpected argument 'train.epochs=3'") != std::string::npos);
+  auto [rc4, out4] = run(exe() + " bench --model " + model_cfg() + " --imgsz 64 --iters 1 extra");
+  CHECK(rc4 != 0);
+  CHECK(out4.find("unexpected argument 'extra'") != std::string::npos);
+}
