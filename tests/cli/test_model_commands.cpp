@@ -105,7 +105,7 @@ TEST_CASE("every command prints its usage for --help and -h, and an unknown flag
   CHECK(out2.find("omnidist <command> --help") != std::string::npos);
 }
 
-TEST_CASE("val is eval; synth and bench refuse arguments they would ignore", "[cli]") {
+TEST_CASE("val is eval, and synth and bench refuse arguments they would ignore", "[cli]") {
   auto [rc, out] = run(exe() + " val --help");
   CHECK(rc == 0);
   CHECK(out.find("omnidist eval --weights") != std::string::npos);
