@@ -17,11 +17,12 @@ endif()
 option(OMNIDIST_BUILD_TESTS "Build the Catch2 test suite" ON)
 
 find_package(Torch REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d dnn)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(Threads REQUIRED)
+find_package(ONNX REQUIRED)  # Debian libonnx-dev: protobuf classes, checker, shape inference
 
 # Torch's exported flags carry -D_GLIBCXX_USE_CXX11_ABI and friends; keep them
 # only on targets that link torch.
@@ -66,7 +67,11 @@ omnidist_layer(data     DEPS omnidist_geometry)
 omnidist_layer(model    DEPS omnidist_core ${TORCH_LIBRARIES})
 omnidist_layer(loss     DEPS omnidist_model)
 omnidist_layer(eval     DEPS omnidist_geometry omnidist_data omnidist_model)
-omnidist_layer(engine   DEPS omnidist_loss omnidist_eval omnidist_data)
+# ONNX export (model → ONNX graph, checker, OpenCV DNN runner). ONNX's
+# definitions stay private to this layer.
+omnidist_layer(export   DEPS omnidist_model ${OpenCV_LIBS})
+target_link_libraries(omnidist_export PRIVATE onnx onnx_proto)
+omnidist_layer(engine   DEPS omnidist_loss omnidist_eval omnidist_data omnidist_export)
 omnidist_layer(report   DEPS omnidist_eval)
 
 add_library(omnidist INTERFACE)
@@ -85,7 +90,7 @@ if(OMNIDIST_BUILD_TESTS)
   include(Catch)
   configure_file(${PROJECT_SOURCE_DIR}/cmake/test_paths.cpp.in ${PROJECT_BINARY_DIR}/generated/test_paths.cpp @ONLY)
   # One test binary per layer: tests/<layer>/*.cpp -> test_<layer>.
-  foreach(layer core geometry data model loss eval engine report cli)
+  foreach(layer core geometry data model loss eval export engine report cli)
     file(GLOB tsrcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/${layer}/*.cpp)
     if(tsrcs)
       add_executable(test_${layer} ${tsrcs})

@@ -9,6 +9,7 @@ PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config
   libtorch-dev libgloo-dev libopenblas0-pthread
   libopencv-dev libeigen3-dev libyaml-cpp-dev libspdlog-dev catch2
+  libonnx-dev libprotobuf-dev   # ONNX export: protobuf classes, checker, shape inference
   python3-torch   # only for the converter script and a cross-check test
 )
 
