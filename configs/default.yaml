@@ -90,6 +90,7 @@ train:
   max_bad_steps: 20       # NaN/inf losses tolerated before the run stops
   max_iters: 0            # stop each epoch after N iterations (0 = full epoch; for smoke tests)
   save_period: 0          # also keep epoch_N.ckpt every N epochs (0 = off)
+  best_precision: fp32    # weights of the inference-only best.ckpt: fp32 | fp16 (half the size)
   plots: true             # PNG plots of losses and metrics in the run folder
 
 eval:

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -12,10 +13,13 @@
 #include "omnidist/data/labels.hpp"
 #include "omnidist/data/loader.hpp"
 #include "omnidist/eval/nms.hpp"
+#include "omnidist/engine/run_checkpoint.hpp"
 #include "omnidist/model/checkpoint.hpp"
+#include "omnidist/model/checkpoint_slim.hpp"
 #include "omnidist/model/torch_compat.hpp"
 
 namespace omnidist::engine {
+namespace fs = std::filesystem;
 
 EvalOptions EvalOptions::from_config(const Config& cfg) {
   EvalOptions o;
@@ -92,6 +96,11 @@ LoadedModel load_model_checkpoint(const std::string& path, torch::Device device,
   // Defaults first, so that a checkpoint written before a new option existed still loads.
   lm.cfg = Config(merge_yaml(Config::defaults().root(), Config::from_string(c.config_yaml, path).root()));
   for (const auto& o : overrides) lm.cfg.apply_override(o);
+  // Older runs saved paths relative to where training ran: try the working
+  // directory, then the checkpoint's folder and its parents (<root>/runs/<name>/).
+  const fs::path dir = fs::absolute(path).parent_path();
+  absolutize_paths(lm.cfg, {"", dir.string(), dir.parent_path().string(), dir.parent_path().parent_path().string()});
+  lm.names = model::checkpoint_names(c);
   lm.nc = lm.cfg.get<int>("model.nc");
   lm.d_max = lm.cfg.get<double>("model.d_max");
   if (lm.nc <= 0 || !(lm.d_max > 0))

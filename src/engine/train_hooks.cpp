@@ -11,6 +11,7 @@
 #include "omnidist/engine/distributed.hpp"
 #include "omnidist/engine/optimizer.hpp"
 #include "omnidist/engine/results_plot.hpp"
+#include "omnidist/engine/run_checkpoint.hpp"
 #include "omnidist/engine/trainer.hpp"
 
 namespace fs = std::filesystem;
@@ -153,10 +154,9 @@ class CheckpointHook : public HookBase {
     t.start_epoch = t.epoch + 1;  // what a resume continues with
     if (!t.is_main()) return;
     t.save_checkpoint(t.run_dir + "/last.ckpt");
-    if (val_->improved_) {  // copy + rename: best.ckpt is never half-written
-      fs::copy_file(t.run_dir + "/last.ckpt", t.run_dir + "/best.ckpt.tmp", fs::copy_options::overwrite_existing);
-      fs::rename(t.run_dir + "/best.ckpt.tmp", t.run_dir + "/best.ckpt");
-    }
+    // best.ckpt: inference-only (EMA weights, config, names, calibration),
+    // written atomically; last.ckpt keeps the full training state.
+    if (val_->improved_) save_inference_checkpoint(t, t.run_dir + "/best.ckpt");
     const int period = t.cfg.get<int>("train.save_period");
     if (period > 0 && (t.epoch + 1) % period == 0)
       fs::copy_file(t.run_dir + "/last.ckpt", t.run_dir + "/epoch_" + std::to_string(t.epoch + 1) + ".ckpt",

@@ -7,6 +7,7 @@
 #include <spdlog/spdlog.h>
 
 #include "omnidist/core/error.hpp"
+#include "omnidist/engine/run_checkpoint.hpp"
 #include "omnidist/engine/trainer.hpp"
 #include "omnidist/model/checkpoint.hpp"
 
@@ -35,6 +36,7 @@ void Trainer::save_checkpoint(const std::string& path) {
   c.scalars["epochs_without_improvement"] = epochs_without_improvement;
   c.scalars["best_fitness"] = best_fitness;
   c.tensors["rng_cpu"] = at::detail::getDefaultCPUGenerator().get_state();
+  add_run_info(c, cfg, names_, /*training=*/true);
   model::save_checkpoint(path, c);
 }
 

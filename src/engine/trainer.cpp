@@ -14,6 +14,7 @@
 #include "omnidist/data/loader.hpp"
 #include "omnidist/engine/evaluator.hpp"
 #include "omnidist/engine/optimizer.hpp"
+#include "omnidist/engine/run_checkpoint.hpp"
 #include "omnidist/engine/train_hooks.hpp"
 #include "omnidist/loss/loss_weights.hpp"
 #include "omnidist/model/torch_compat.hpp"
@@ -92,6 +93,7 @@ void Trainer::setup(bool resume) {
   device = device_from_string(cfg.get<std::string>("device"));
   if (device.is_cuda() && dist.enabled()) device = torch::Device(torch::kCUDA, dist.local_rank);
 
+  absolutize_paths(cfg, {""});  // config.yaml and checkpoints then work from any folder
   const std::string ds_path = cfg.get<std::string>("data.dataset");
   if (ds_path.empty()) throw ConfigError("data.dataset", "no dataset given (data.dataset=path/to/dataset.yaml)");
   auto train_ds = data::Dataset::open(ds_path, cfg.get<std::string>("data.train_split"));
@@ -300,7 +302,20 @@ void Trainer::train_one_epoch() {
 }
 
 TrainSummary Trainer::train() {
-  setup(resume_);
+  // A run that fails its checks in setup (dataset, model, weights) leaves no
+  // run folder behind: remove it when this call created it.
+  const fs::path planned = fs::path(cfg.get<std::string>("project")) / cfg.get<std::string>("name");
+  const bool existed = fs::exists(planned);
+  try {
+    setup(resume_);
+  } catch (...) {
+    if (!existed && is_main() && fs::exists(planned)) {
+      remove_log_files();
+      std::error_code ec;
+      fs::remove_all(planned, ec);
+    }
+    throw;
+  }
   add_default_hooks(*this, hooks_);
   for (auto& h : hooks_) h->before_train(*this);
   for (epoch = start_epoch; epoch < epochs && !stop; ++epoch) {

@@ -64,6 +64,7 @@ struct LoadedModel {
   Config cfg;
   int nc = 0;
   double d_max = 0;
+  std::vector<std::string> names;  ///< from the checkpoint; empty if it stores none
 };
 LoadedModel load_model_checkpoint(const std::string& path, torch::Device device, bool fuse,
                                   const std::vector<std::string>& overrides = {});

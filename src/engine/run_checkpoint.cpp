@@ -1,0 +1,77 @@
+#include "omnidist/engine/run_checkpoint.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "omnidist/core/error.hpp"
+#include "omnidist/data/dataset_config.hpp"
+#include "omnidist/engine/trainer.hpp"
+#include "omnidist/model/checkpoint_slim.hpp"
+
+namespace omnidist::engine {
+namespace fs = std::filesystem;
+
+namespace {
+std::string read_text(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::ostringstream os;
+  os << f.rdbuf();
+  return os.str();
+}
+}  // namespace
+
+void add_run_info(model::Checkpoint& c, const Config& cfg, const std::vector<std::string>& names, bool training) {
+  c.strings[model::kKindKey] = training ? "training" : "inference";
+  if (!names.empty()) c.strings[model::kNamesKey] = model::join_names(names);
+  // The calibration travels with the weights: a deployed model needs the
+  // principal point it was trained with even where the dataset is absent.
+  const std::string ds = cfg.get<std::string>("data.dataset");
+  if (ds.empty()) return;
+  try {
+    const std::string yaml = fs::is_directory(ds) ? (fs::path(ds) / "dataset.yaml").string() : ds;
+    const auto dc = data::read_dataset_config(yaml);
+    if (!dc.calibration.empty() && fs::exists(dc.calibration_path())) {
+      c.strings[model::kCalibrationKey] = read_text(dc.calibration_path());
+      c.strings[model::kCalibrationFileKey] = fs::absolute(dc.calibration_path()).lexically_normal().string();
+    }
+  } catch (const std::exception& e) {  // the weights are still worth saving
+    spdlog::warn("checkpoint: dataset calibration not stored: {}", e.what());
+  }
+}
+
+void save_inference_checkpoint(Trainer& t, const std::string& path) {
+  model::Checkpoint c;
+  c.model = model::state_dict(*t.eval_model());  // the EMA when on: what was validated
+  c.epoch = t.epoch + 1;
+  c.config_yaml = t.cfg.dump();
+  c.scalars["best_fitness"] = t.best_fitness;
+  c.scalars["best_epoch"] = t.best_epoch;
+  add_run_info(c, t.cfg, t.class_names(), /*training=*/false);
+  const std::string prec = t.cfg.get<std::string>("train.best_precision");
+  if (prec != "fp32" && prec != "fp16") throw ConfigError("train.best_precision", "must be fp32 or fp16, not '" + prec + "'");
+  model::save_checkpoint(path, model::inference_checkpoint(c, prec == "fp16"));
+}
+
+const std::vector<std::string>& path_keys() {
+  static const std::vector<std::string> k = {"data.dataset", "model.cfg", "model.weights"};
+  return k;
+}
+
+void absolutize_paths(Config& cfg, const std::vector<std::string>& bases) {
+  for (const auto& key : path_keys()) {
+    const std::string v = cfg.get<std::string>(key, "");
+    if (v.empty() || fs::path(v).is_absolute()) continue;
+    for (const auto& b : bases) {
+      const fs::path p = b.empty() ? fs::path(v) : fs::path(b) / v;
+      if (fs::exists(p)) {
+        cfg.set(key, YAML::Node(fs::absolute(p).lexically_normal().string()));
+        break;
+      }
+    }
+  }
+}
+
+}  // namespace omnidist::engine
