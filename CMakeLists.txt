@@ -14,6 +14,11 @@ if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
 endif()
 
+file(READ ${PROJECT_SOURCE_DIR}/include/omnidist/core/version.hpp OMNIDIST_VERSION_HPP)
+if(NOT OMNIDIST_VERSION_HPP MATCHES "kVersion = \"${PROJECT_VERSION}\"")
+  message(FATAL_ERROR "include/omnidist/core/version.hpp does not say ${PROJECT_VERSION}")
+endif()
+
 option(OMNIDIST_BUILD_TESTS "Build the Catch2 test suite" ON)
 
 find_package(Torch REQUIRED)

@@ -9,11 +9,38 @@
 #include "omnidist/data/dataset.hpp"
 #include "omnidist/engine/evaluator.hpp"
 #include "omnidist/engine/predictor.hpp"
+#include "omnidist/export/onnx_runner.hpp"
 
 namespace {
 
 using namespace omnidist;
 namespace fs = std::filesystem;
+
+void report(const engine::DetectSummary& s) {
+  spdlog::info("{} frame(s), {} detection(s) in {:.1f} s ({:.1f} FPS); overlays and {} in {}", s.frames,
+               s.detections, s.seconds, s.seconds > 0 ? s.frames / s.seconds : 0.0, fs::path(s.jsonl).filename().string(),
+               s.out_dir);
+}
+
+// An exported model through OpenCV DNN: names, size and d_max from its metadata.
+int detect_onnx(const std::string& weights, const std::string& source, const std::string& out_flag,
+                const std::string& data_flag, const Config& cfg) {
+  if (cfg.get<std::string>("eval.distance") != "learned")
+    throw Error("detect: an ONNX model gives the learned distance only (--distance learned)");
+  auto runner = std::make_shared<exporter::OnnxRunner>(weights);
+  std::vector<std::string> names = runner->names();
+  if (!data_flag.empty()) names = data::Dataset::open(data_flag, cfg.get<std::string>("data.val_split")).config().names;
+  engine::DecodedBackend b;
+  b.forward = [runner](const torch::Tensor& x) { return runner->forward(x).decoded; };
+  b.nc = runner->nc();
+  b.height = runner->imgsz_h(), b.width = runner->imgsz_w();
+  engine::PredictOptions po = engine::PredictOptions::from_config(cfg);
+  po.imgsz = std::max(b.height, b.width);
+  engine::Predictor p(b, po, names);
+  const std::string out = out_flag.empty() ? (fs::path(weights).parent_path() / "detect").string() : out_flag;
+  report(engine::detect_source(p, source, out));
+  return 0;
+}
 
 int run_detect(cli::Args& a) {
   const std::string weights = a.require("weights");
@@ -31,20 +58,22 @@ int run_detect(cli::Args& a) {
   if (iou) overrides.push_back("detect.iou=" + *iou);
   if (distance) overrides.push_back("eval.distance=" + *distance);
   const Config peek = Config::defaults(overrides);
+  if (fs::path(weights).extension() == ".onnx") return detect_onnx(weights, source, out_flag, data_flag, peek);
   const bool fuse = !no_fuse && peek.get<bool>("detect.fuse");
   const torch::Device device = engine::device_from_string(peek.get<std::string>("device"));
   auto lm = engine::load_model_checkpoint(weights, device, fuse, overrides);
   const Config& cfg = lm.cfg;
   if (int t = cfg.get<int>("threads"); t >= 0) setup_threads(t);
 
-  // Class names and (for geometric / depth-model) calibration come from the dataset.
+  // Class names come from the checkpoint (else the dataset); the geometric /
+  // depth-model estimators need the dataset for its calibration.
   const std::string data_path = data_flag.empty() ? cfg.get<std::string>("data.dataset") : data_flag;
   const std::string kind = cfg.get<std::string>("eval.distance");
-  std::vector<std::string> names;
+  std::vector<std::string> names = lm.names;
   std::unique_ptr<eval::DistanceEstimator> est;
-  if (!data_path.empty() && fs::exists(data_path)) {
+  if (!data_path.empty() && fs::exists(data_path) && (names.empty() || kind != "learned")) {
     auto ds = data::Dataset::open(data_path, cfg.get<std::string>("data.val_split"));
-    names = ds.config().names;
+    if (names.empty()) names = ds.config().names;
     if (kind != "learned") est = eval::make_distance_estimator(kind, cfg, ds, lm.d_max);
   } else if (kind != "learned") {
     throw Error("detect: --distance " + kind + " needs the dataset (--data DATASET.yaml) for its calibration");
@@ -54,14 +83,11 @@ int run_detect(cli::Args& a) {
 
   const std::string out = out_flag.empty() ? (fs::path(weights).parent_path() / "detect").string() : out_flag;
   engine::Predictor p(lm.model, engine::PredictOptions::from_config(cfg), names, device, est.get());
-  auto s = engine::detect_source(p, source, out);
-  spdlog::info("{} frame(s), {} detection(s) in {:.1f} s ({:.1f} FPS); overlays and {} in {}", s.frames,
-               s.detections, s.seconds, s.seconds > 0 ? s.frames / s.seconds : 0.0, fs::path(s.jsonl).filename().string(),
-               s.out_dir);
+  report(engine::detect_source(p, source, out));
   return 0;
 }
 
-const char* const kUsage = R"(omnidist detect --weights CKPT --source IMG|DIR|VIDEO [--out DIR] [--conf 0.25] [--iou 0.45]
+const char* const kUsage = R"(omnidist detect --weights CKPT|MODEL.onnx --source IMG|DIR|VIDEO [--out DIR] [--conf 0.25] [--iou 0.45]
                 [--distance learned|geometric|depth-model] [--data DATASET.yaml] [--no-fuse] [key=value ...]
 )";
 }  // namespace

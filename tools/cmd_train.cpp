@@ -1,10 +1,13 @@
 // `omnidist train`; its usage text (kUsage, below) is what `omnidist train --help` prints.
 #include <spdlog/spdlog.h>
 
+#include <filesystem>
+
 #include "cli.hpp"
 #include "omnidist/core/config.hpp"
 #include "omnidist/core/logging.hpp"
 #include "omnidist/core/runtime.hpp"
+#include "omnidist/engine/run_checkpoint.hpp"
 #include "omnidist/engine/trainer.hpp"
 
 namespace {
@@ -17,6 +20,10 @@ int run_train(omnidist::cli::Args& a) {
   a.finish();
   if (nproc > 1) return cli::relaunch_workers(nproc);
   Config cfg = cfg_path.empty() ? Config::defaults(a.overrides()) : Config::load(cfg_path, a.overrides());
+  // Paths in the experiment file are relative to that file (else to the
+  // working directory, as before); the trainer stores them absolute.
+  if (!cfg_path.empty())
+    engine::absolutize_paths(cfg, {std::filesystem::absolute(cfg_path).parent_path().string(), ""}, a.overrides());
   if (int t = cfg.get<int>("threads"); t > 0) setup_threads(t);
   if (auto lvl = cfg.get<std::string>("log_level"); lvl != "info") setup_logging(lvl);
   engine::Trainer trainer(cfg, resume);

@@ -1,5 +1,8 @@
 // omnidist: dispatcher. Sub-commands live in tools/cmd_*.cpp.
 #include <c10/util/Exception.h>
+#include <torch/version.h>
+
+#include <opencv2/core/version.hpp>
 
 #include <cctype>
 #include <cstdio>
@@ -7,6 +10,7 @@
 
 #include "cli.hpp"
 #include "omnidist/core/error.hpp"
+#include "omnidist/core/version.hpp"
 #include "omnidist/core/logging.hpp"
 #include "omnidist/core/runtime.hpp"
 #include "omnidist/engine/launcher.hpp"
@@ -45,7 +49,7 @@ Args::Args(int argc, char** argv, int first) {
   // Flags that never take a value; everything else starting with -- does.
   static const char* kBool[] = {"no-distance", "camera-height", "fuse", "channels-last",
                                 "resume", "quiet", "verbose", "no-fuse",
-                                "force", "polygons", "deploy", "cache", "list"};
+                                "force", "polygons", "deploy", "cache", "list", "dynamic-batch", "with-nms"};
   auto is_bool = [](const std::string& n) {
     for (auto* b : kBool)
       if (n == b) return true;
@@ -141,6 +145,10 @@ static void usage() {
 int main(int argc, char** argv) {
   using namespace omnidist;
   tune_allocator();  // before the first large tensor (core/runtime.hpp)
+  if (argc >= 2 && (std::string(argv[1]) == "--version" || std::string(argv[1]) == "version")) {
+    std::printf("omnidist %s (LibTorch %s, OpenCV %s)\n", kVersion, TORCH_VERSION, CV_VERSION);
+    return 0;
+  }
   if (argc < 2 || is_help(argv[1])) {
     usage();
     return argc < 2 ? 1 : 0;

@@ -42,11 +42,21 @@ Predictor::Predictor(model::Yolo model, PredictOptions opt, std::vector<std::str
   model_->eval();
 }
 
+Predictor::Predictor(DecodedBackend backend, PredictOptions opt, std::vector<std::string> names,
+                     eval::DistanceEstimator* estimator)
+    : backend_(std::move(backend)), opt_(opt), names_(std::move(names)), device_(torch::kCPU), estimator_(estimator) {
+  OD_CHECK(backend_.forward && backend_.nc > 0, "Predictor: empty backend");
+}
+
 std::vector<eval::Detection> Predictor::predict(const cv::Mat& bgr) {
   OD_CHECK(!bgr.empty() && bgr.type() == CV_8UC3, "predict: expects a BGR uint8 image");
   data::LetterboxOptions lo;
   lo.target = {opt_.imgsz, opt_.imgsz};
-  lo.stride = static_cast<int>(model_->strides().back());
+  if (backend_.forward) {
+    lo.target = {backend_.width, backend_.height};  // a fixed-size graph: pad to exactly its input
+  } else {
+    lo.stride = static_cast<int>(model_->strides().back());
+  }
   data::LetterboxInfo info;
   cv::Mat lb = data::letterbox(bgr, lo, &info);
   cv::Mat rgb;
@@ -58,9 +68,10 @@ std::vector<eval::Detection> Predictor::predict(const cv::Mat& bgr) {
   std::vector<eval::Detection> dets;
   {
     model::compat::InferenceGuard guard;
-    auto out = model_->forward(model::compat::to_channels_last(x.to(device_)));
+    const torch::Tensor decoded = backend_.forward ? backend_.forward(x)
+                                                   : model_->forward(model::compat::to_channels_last(x.to(device_))).decoded;
     const auto nms = eval::non_max_suppression(
-        out.decoded, model_->nc(),
+        decoded, backend_.forward ? backend_.nc : model_->nc(),
         eval::NmsOptions().conf_thres(opt_.conf).iou_thres(opt_.iou).multi_label(opt_.multi_label).max_det(opt_.max_det));
     dets = detections_from_nms(nms[0], info);
   }
@@ -77,12 +88,8 @@ cv::Mat Predictor::draw(const cv::Mat& bgr, const std::vector<eval::Detection>& 
     const cv::Scalar col = eval::palette_color(d.cls);
     cv::rectangle(img, cv::Point(cvRound(d.x1), cvRound(d.y1)), cv::Point(cvRound(d.x2), cvRound(d.y2)), col, thick,
                   cv::LINE_AA);
-    char buf[160];
-    const std::string name = d.cls < static_cast<int>(names_.size()) ? names_[d.cls] : std::to_string(d.cls);
-    if (d.distance >= 0)
-      std::snprintf(buf, sizeof buf, "%s %.2f %.1f m", name.c_str(), d.score, d.distance);
-    else
-      std::snprintf(buf, sizeof buf, "%s %.2f", name.c_str(), d.score);
+    const std::string text = label(d);
+    const char* buf = text.c_str();
     int base = 0;
     const auto sz = cv::getTextSize(buf, font, scale, 1, &base);
     const int x = std::clamp(cvRound(d.x1), 0, std::max(0, img.cols - sz.width));
@@ -110,6 +117,16 @@ void write_jpg(const std::string& path, const cv::Mat& img) {
 }
 
 }  // namespace
+
+std::string Predictor::label(const eval::Detection& d) const {
+  char buf[160];
+  const std::string name = d.cls < static_cast<int>(names_.size()) ? names_[d.cls] : std::to_string(d.cls);
+  if (d.distance >= 0)
+    std::snprintf(buf, sizeof buf, "%s %.2f %.1f m", name.c_str(), d.score, d.distance);
+  else
+    std::snprintf(buf, sizeof buf, "%s %.2f", name.c_str(), d.score);
+  return buf;
+}
 
 DetectSummary detect_source(Predictor& p, const std::string& source, const std::string& out_dir, bool save_overlays,
                             bool progress) {
@@ -141,6 +158,8 @@ DetectSummary detect_source(Predictor& p, const std::string& source, const std::
       const auto dets = p.predict(img);
       const std::string stem = fs::path(f).stem().string();
       record(stem, dets);
+      if (!fs::is_directory(src))  // one image: its detections on the terminal too
+        for (const auto& d : dets) spdlog::info("{}: {}", stem, p.label(d));
       if (save_overlays) write_jpg(out_dir + "/" + stem + ".jpg", p.draw(img, dets));
       if (bar) bar->update(1, std::to_string(dets.size()) + " objects");
     }

@@ -60,8 +60,11 @@ const std::vector<std::string>& path_keys() {
   return k;
 }
 
-void absolutize_paths(Config& cfg, const std::vector<std::string>& bases) {
+void absolutize_paths(Config& cfg, const std::vector<std::string>& bases, const std::vector<std::string>& overrides) {
   for (const auto& key : path_keys()) {
+    bool overridden = false;
+    for (const auto& o : overrides) overridden = overridden || o.rfind(key + "=", 0) == 0;
+    if (overridden) continue;
     const std::string v = cfg.get<std::string>(key, "");
     if (v.empty() || fs::path(v).is_absolute()) continue;
     for (const auto& b : bases) {

@@ -10,6 +10,7 @@
 //   detect_source(p, "video.mp4", "runs/detect");
 #include <torch/torch.h>
 
+#include <functional>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
@@ -30,8 +31,18 @@ struct PredictOptions {
   static PredictOptions from_config(const Config& cfg);
 };
 
+/// A model other than ours (e.g. an ONNX file through OpenCV DNN): images
+/// [1, 3, H, W] in [0, 1] → decoded [1, A, 5 + nc + E], at a fixed size.
+struct DecodedBackend {
+  std::function<torch::Tensor(const torch::Tensor&)> forward;
+  int nc = 0;
+  int height = 640, width = 640;  ///< the input size it takes
+};
+
 class Predictor {
  public:
+  Predictor(DecodedBackend backend, PredictOptions opt, std::vector<std::string> names,
+            eval::DistanceEstimator* estimator = nullptr);
   /// `estimator` (not owned; null = the learned head) fills the distances.
   Predictor(model::Yolo model, PredictOptions opt, std::vector<std::string> names,
             torch::Device device = torch::kCPU, eval::DistanceEstimator* estimator = nullptr);
@@ -39,10 +50,13 @@ class Predictor {
   std::vector<eval::Detection> predict(const cv::Mat& bgr);
   /// The image with boxes and "name score d m" labels drawn.
   cv::Mat draw(const cv::Mat& bgr, const std::vector<eval::Detection>& dets) const;
+  /// "name score d m" (the overlay text).
+  std::string label(const eval::Detection& d) const;
   const std::vector<std::string>& names() const { return names_; }
 
  private:
-  model::Yolo model_;
+  model::Yolo model_{nullptr};
+  DecodedBackend backend_;
   PredictOptions opt_;
   std::vector<std::string> names_;
   torch::Device device_;

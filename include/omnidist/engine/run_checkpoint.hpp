@@ -25,6 +25,9 @@ const std::vector<std::string>& path_keys();
 /// Make the path keys of `cfg` absolute: each relative value is looked up
 /// against `bases` in order and the first existing file wins; a value that
 /// exists nowhere is left as it is (model.cfg may be a name under configs/models/).
-void absolutize_paths(Config& cfg, const std::vector<std::string>& bases);
+/// Keys given as `key=value` in `overrides` are skipped (the command line
+/// names paths relative to the working directory, resolved later).
+void absolutize_paths(Config& cfg, const std::vector<std::string>& bases,
+                      const std::vector<std::string>& overrides = {});
 
 }  // namespace omnidist::engine
