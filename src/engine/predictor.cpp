@@ -147,6 +147,7 @@ DetectSummary detect_source(Predictor& p, const std::string& source, const std::
   if (fs::is_directory(src) || is_image_file(src)) {
     const std::vector<std::string> files = fs::is_directory(src) ? data::list_images(source) : std::vector<std::string>{source};
     if (files.empty()) throw InputError(source, 0, "--source: the folder holds no images");
+    std::vector<std::string> labels;
     std::unique_ptr<ProgressBar> bar;
     if (progress) bar = std::make_unique<ProgressBar>("detect", static_cast<int64_t>(files.size()), "img");
     for (const auto& f : files) {
@@ -158,12 +159,13 @@ DetectSummary detect_source(Predictor& p, const std::string& source, const std::
       const auto dets = p.predict(img);
       const std::string stem = fs::path(f).stem().string();
       record(stem, dets);
-      if (!fs::is_directory(src))  // one image: its detections on the terminal too
-        for (const auto& d : dets) spdlog::info("{}: {}", stem, p.label(d));
+      if (!fs::is_directory(src))  // one image: its detections on the terminal too (after the bar)
+        for (const auto& d : dets) labels.push_back(stem + ": " + p.label(d));
       if (save_overlays) write_jpg(out_dir + "/" + stem + ".jpg", p.draw(img, dets));
       if (bar) bar->update(1, std::to_string(dets.size()) + " objects");
     }
     if (bar) bar->finish();
+    for (const auto& l : labels) spdlog::info("{}", l);
   } else {
     cv::VideoCapture cap(source);
     if (!cap.isOpened()) throw InputError(source, 0, "--source: not an image, a folder or a readable video");

@@ -13,6 +13,7 @@
 #include <regex>
 #include <sstream>
 
+#include "omnidist/data/dataset.hpp"
 #include "omnidist/data/synth.hpp"
 #include "omnidist/export/onnx_export.hpp"
 #include "omnidist/model/checkpoint.hpp"
