@@ -125,7 +125,7 @@ TEST_CASE("ONNX export: options (fp16, dynamic batch, NMS) pass checker and shap
   CHECK(rep.metadata.at("with_nms") == "true");
   CHECK(std::count(rep.op_types.begin(), rep.op_types.end(), "NonMaxSuppression") == 1);
 
-  SECTION("fp16 weights: half the size, same outputs within fp16 precision") {
+  SECTION("fp16 weights: half the size, checker and shape inference pass") {
     exporter::OnnxExportOptions h;
     h.imgsz_h = h.imgsz_w = 64;
     const auto f32 = exporter::export_onnx(*net, h);
