@@ -111,6 +111,7 @@ void Trainer::setup(bool resume) {
   cfg.set("model.d_max", YAML::Node(d_max_));
   if (resume) {
     Config saved = Config::from_string(read_file(run_dir + "/config.yaml"), run_dir + "/config.yaml");
+    absolutize_paths(saved, {""});  // runs saved before paths were stored absolute
     // Only the length of the run and machine settings may change on resume.
     auto d = Config::diff(saved, cfg, {"train.epochs", "threads", "log_level", "data.workers", "train.patience"});
     if (!d.empty()) {
