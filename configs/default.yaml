@@ -93,6 +93,7 @@ train:
   plots: true             # run-folder pictures: results.png, labels.jpg, train/val batch mosaics, confusion matrix, P/R/F1/PR curves
   tensorboard: true       # events.out.tfevents.* in the run folder (tensorboard --logdir <project>)
   exist_ok: false         # reuse <project>/<name>; false = number a taken name (name2, name3, ...)
+  best_precision: fp32    # weights of the inference-only best.ckpt: fp32 | fp16 (half the size)
 
 eval:
   conf: 0.001             # confidence threshold for mAP

@@ -2,11 +2,13 @@
 #include <spdlog/spdlog.h>
 
 #include <cstdlib>
+#include <filesystem>
 
 #include "cli.hpp"
 #include "omnidist/core/config.hpp"
 #include "omnidist/core/logging.hpp"
 #include "omnidist/core/runtime.hpp"
+#include "omnidist/engine/run_checkpoint.hpp"
 #include "omnidist/engine/trainer.hpp"
 
 namespace {
@@ -25,6 +27,10 @@ int run_train(omnidist::cli::Args& a) {
   // Workers (or an external launcher's processes) carry WORLD_SIZE already.
   if (nproc > 1 && !std::getenv("WORLD_SIZE"))
     return cli::relaunch_workers(nproc, {"distributed.nproc=" + std::to_string(nproc)});
+  // Paths in the experiment file are relative to that file (else to the
+  // working directory, as before); the trainer stores them absolute.
+  if (!cfg_path.empty())
+    engine::absolutize_paths(cfg, {std::filesystem::absolute(cfg_path).parent_path().string(), ""}, ov);
   apply_runtime(cfg);
   engine::Trainer trainer(cfg, resume);
   auto s = trainer.train();
