@@ -15,6 +15,7 @@ if(CCACHE_PROGRAM)
 endif()
 
 option(OMNIDIST_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(OMNIDIST_BUILD_FUZZ "Build the libFuzzer targets in fuzz/ (clang; see fuzz/CMakeLists.txt)" OFF)
 
 find_package(Torch REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d)
@@ -106,4 +107,8 @@ if(OMNIDIST_BUILD_TESTS)
         PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
     endif()
   endforeach()
+endif()
+
+if(OMNIDIST_BUILD_FUZZ)
+  add_subdirectory(fuzz)
 endif()

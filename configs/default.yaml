@@ -30,6 +30,7 @@ model:
   dist_norm: linear       # linear: d/d_max | log: log(d+eps)/log(d_max+eps)
   h_max: 10               # camera-height range (m) of the height head
   weights: ""             # initialise from our checkpoint or an official dict (.pt)
+  weights_partial: false  # true: train on when model.weights lacks some of the model's tensors (left at init)
 
 hyp:                      # YOLOv7 hyp.scratch.p5 defaults plus the distance terms
   lr0: 0.01               # initial learning rate

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "omnidist/core/atomic_file.hpp"
+#include "omnidist/core/config_ranges.hpp"
 
 namespace fs = std::filesystem;
 
@@ -37,7 +38,7 @@ YAML::Node parse_yaml(const std::string& text, const std::string& origin) {
     if (!n || n.IsNull()) return YAML::Node(YAML::NodeType::Map);
     if (!n.IsMap()) throw InputError(origin, 0, "top level must be a mapping of keys");
     return n;
-  } catch (const YAML::ParserException& e) {
+  } catch (const YAML::Exception& e) {
     throw InputError(origin, e.mark.line + 1, std::string("YAML syntax error: ") + e.msg);
   }
 }
@@ -62,6 +63,8 @@ YAML::Node load_with_bases(const std::string& path, std::set<std::string>& stack
   std::string canon = fs::weakly_canonical(path).string();
   if (stack.count(canon)) throw InputError(path, 0, "circular `base:` inheritance");
   if (!fs::exists(path)) throw InputError(path, 0, "config file not found");
+  // Not a FIFO or /dev/zero: read_file would block or never end.
+  if (!fs::is_regular_file(path)) throw InputError(path, 0, "config is not a regular file");
   stack.insert(canon);
   YAML::Node n = parse_yaml(read_file(path), path);
   YAML::Node merged(YAML::NodeType::Map);
@@ -169,6 +172,14 @@ void Config::validate_against(const Config& schema, const std::map<std::string, 
               for (auto si : s) known += (known.empty() ? "" : ", ") + si.first.as<std::string>();
             throw ConfigError(full, "unknown key" + where + "; known keys here: " + known);
           }
+          // A section must stay a mapping: `train: 5` (or an empty `train:`)
+          // would otherwise replace every inherited train.* option.
+          if (sk.IsMap() && !it.second.IsMap())
+            throw ConfigError(full, "is a section and must be a mapping of keys, got '" + YAML::Dump(it.second) + "'" +
+                                        (origins.count(full) ? " (set in " + origins.at(full) + ")" : ""));
+          if (!sk.IsMap() && it.second.IsMap())
+            throw ConfigError(full, "takes a value, not a mapping" +
+                                        (origins.count(full) ? " (set in " + origins.at(full) + ")" : std::string()));
           if (it.second.IsMap() && sk.IsMap()) rec(it.second, sk, full);
         }
       };
@@ -176,6 +187,14 @@ void Config::validate_against(const Config& schema, const std::map<std::string, 
 }
 
 Config Config::defaults(const std::vector<std::string>& overrides) {
+  try {
+    return defaults_unchecked(overrides);
+  } catch (const YAML::Exception& e) {
+    throw InputError("command line", 0, std::string("unusable override: ") + e.msg);
+  }
+}
+
+Config Config::defaults_unchecked(const std::vector<std::string>& overrides) {
   Config schema = from_string(default_yaml(), "configs/default.yaml");
   Config c(YAML::Clone(schema.root_));
   Config ov;
@@ -184,10 +203,20 @@ Config Config::defaults(const std::vector<std::string>& overrides) {
   note_origins(ov.root_, "", "command line", origins);
   ov.validate_against(schema, origins);
   c.root_ = merge_yaml(c.root_, ov.root_);
+  check_config_ranges(c);
   return c;
 }
 
 Config Config::load(const std::string& path, const std::vector<std::string>& overrides) {
+  try {
+    return load_unchecked(path, overrides);
+  } catch (const YAML::Exception& e) {
+    // e.g. a non-string key (`[a]: 1`) or `base: {x: 1}`: still name the file.
+    throw InputError(path, e.mark.line + 1, std::string("unusable YAML: ") + e.msg);
+  }
+}
+
+Config Config::load_unchecked(const std::string& path, const std::vector<std::string>& overrides) {
   Config schema = from_string(default_yaml(), "configs/default.yaml");
   std::set<std::string> stack;
   std::map<std::string, std::string> origins;
@@ -197,7 +226,9 @@ Config Config::load(const std::string& path, const std::vector<std::string>& ove
     origins[o.substr(0, o.find('='))] = "command line";
   }
   user.validate_against(schema, origins);
-  return Config(merge_yaml(schema.root_, user.root_));
+  Config merged(merge_yaml(schema.root_, user.root_));
+  check_config_ranges(merged);
+  return merged;
 }
 
 std::vector<std::string> Config::diff(const Config& a, const Config& b,

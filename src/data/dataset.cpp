@@ -1,10 +1,12 @@
 #include "omnidist/data/dataset.hpp"
 
 #include <opencv2/imgcodecs.hpp>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <map>
 #include <mutex>
 #include <set>
@@ -34,7 +36,7 @@ std::vector<std::string> split_images(const DatasetConfig& cfg, const std::strin
   auto p = cfg.split_path(split);
   if (fs::is_regular_file(p) && fs::path(p).extension() == ".txt") {
     std::vector<std::string> out;
-    std::ifstream in(p);
+    std::istringstream in(read_file(p));  // read_file drops a UTF-8 BOM
     std::string line;
     while (std::getline(in, line)) {
       while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
@@ -82,6 +84,11 @@ Dataset::Dataset(DatasetConfig cfg, const std::string& split, Diagnostics* diag)
   auto meta = read_meta((fs::path(cfg_.resolve(cfg_.meta)) / (split + ".csv")).string(),
                         diag ? diag : &local);
   refs_.reserve(images.size());
+  // A labels/ folder next to images/ that is missing (a typo, a failed copy)
+  // would silently make every image background: say so once per split.
+  if (!images.empty() && !fs::exists(fs::path(sibling_path(images.front(), "labels")).parent_path()))
+    spdlog::warn("split '{}': no labels folder {} - every image counts as background", split,
+                 fs::path(sibling_path(images.front(), "labels")).parent_path().string());
   for (auto& img : images) {
     SampleRef r;
     r.image = img;

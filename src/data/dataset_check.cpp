@@ -33,6 +33,8 @@ SplitSummary check_split(const DatasetConfig& cfg, const std::string& split, Dia
     return s;
   }
   s.images = ds->size();
+  // Training refuses an empty train/val split; say it here first.
+  if (s.images == 0) diag.warn(cfg.split_path(split), 0, "split '" + split + "' has no images");
   auto meta = read_meta((fs::path(cfg.resolve(cfg.meta)) / (split + ".csv")).string(), nullptr);
   // Two images with one stem share one label file.
   std::map<std::string, std::string> stems;

@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <filesystem>
 #include <set>
 
@@ -78,7 +79,8 @@ DatasetConfig parse_dataset_config(const std::string& text, const std::string& r
     if (c.splits.empty()) throw err("train", "no split given (train/val/test)");
     if (!y["d_max"]) throw err("d_max", "missing (maximum distance in metres)");
     c.d_max = y["d_max"].as<float>();
-    if (!(c.d_max > 0)) throw err("d_max", "must be > 0");
+    // .inf passes `> 0` but turns every normalised distance target into 0.
+    if (!(c.d_max > 0) || !std::isfinite(c.d_max)) throw err("d_max", "must be a finite number > 0");
     if (y["projection"]) c.projection = y["projection"].as<std::string>();
     if (c.projection != "fisheye" && c.projection != "equirect")
       throw err("projection", "must be fisheye or equirect, got '" + c.projection + "'");

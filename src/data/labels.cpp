@@ -23,7 +23,8 @@ bool parse_numbers(const std::string& line, std::vector<double>& out, std::strin
   while (is >> tok) {
     char* end = nullptr;
     double v = std::strtod(tok.c_str(), &end);
-    if (end == tok.c_str() || *end != '\0' || !std::isfinite(v)) {
+    // Values are stored as float32: 1e308 is finite in double but inf there.
+    if (end == tok.c_str() || *end != '\0' || !std::isfinite(v) || !std::isfinite(static_cast<float>(v))) {
       bad = tok;
       return false;
     }

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <sstream>
@@ -90,6 +91,35 @@ class ValidationHook : public HookBase {
 // is rewritten with the wider header (atomically, like every append).
 class CsvHook : public HookBase {
  public:
+  // On resume, rows of epochs the checkpoint does not hold (written before a
+  // kill that came ahead of the checkpoint) are dropped, so no epoch repeats.
+  void before_train(Trainer& t) override {
+    const std::string path = t.run_dir + "/results.csv";
+    if (!t.is_main() || !fs::exists(path)) return;
+    std::istringstream in(read_file(path));
+    std::string line, out, header;
+    size_t dropped = 0;
+    long epoch_col = -1;
+    for (bool first = true; std::getline(in, line); first = false) {
+      auto cells = split(line);
+      if (first) {
+        auto it = std::find(cells.begin(), cells.end(), std::string("epoch"));
+        epoch_col = it == cells.end() ? -1 : long(it - cells.begin());
+        out += line + "\n";
+        continue;
+      }
+      const bool keep = epoch_col >= 0 && size_t(epoch_col) < cells.size() &&
+                        std::atol(cells[size_t(epoch_col)].c_str()) < t.start_epoch;
+      if (keep)
+        out += line + "\n";
+      else
+        ++dropped;
+    }
+    if (dropped) {
+      spdlog::info("results.csv: dropped {} row(s) of epochs after the checkpoint (epoch {})", dropped, t.start_epoch);
+      write_file_atomic(path, out);
+    }
+  }
   void after_epoch(Trainer& t) override {
     if (!t.is_main()) return;
     const std::string path = t.run_dir + "/results.csv";
@@ -152,15 +182,16 @@ class CheckpointHook : public HookBase {
   void after_epoch(Trainer& t) override {
     t.start_epoch = t.epoch + 1;  // what a resume continues with
     if (!t.is_main()) return;
+    // best before last: last.ckpt is the commit point. A kill before its
+    // rename re-runs this epoch on resume, which improves again (bit-exact)
+    // and rewrites best.ckpt; once last is committed, best already is.
+    if (val_->improved_) t.save_checkpoint(t.run_dir + "/best.ckpt");
     t.save_checkpoint(t.run_dir + "/last.ckpt");
-    if (val_->improved_) {  // copy + rename: best.ckpt is never half-written
-      fs::copy_file(t.run_dir + "/last.ckpt", t.run_dir + "/best.ckpt.tmp", fs::copy_options::overwrite_existing);
-      fs::rename(t.run_dir + "/best.ckpt.tmp", t.run_dir + "/best.ckpt");
-    }
     const int period = t.cfg.get<int>("train.save_period");
     if (period > 0 && (t.epoch + 1) % period == 0)
-      fs::copy_file(t.run_dir + "/last.ckpt", t.run_dir + "/epoch_" + std::to_string(t.epoch + 1) + ".ckpt",
-                    fs::copy_options::overwrite_existing);
+      write_atomic_via(t.run_dir + "/epoch_" + std::to_string(t.epoch + 1) + ".ckpt", [&](const std::string& tmp) {
+        fs::copy_file(t.run_dir + "/last.ckpt", tmp, fs::copy_options::overwrite_existing);
+      });
   }
 
  private:

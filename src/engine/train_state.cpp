@@ -35,6 +35,14 @@ void Trainer::save_checkpoint(const std::string& path) {
   c.scalars["epochs_without_improvement"] = epochs_without_improvement;
   c.scalars["best_fitness"] = best_fitness;
   c.tensors["rng_cpu"] = at::detail::getDefaultCPUGenerator().get_state();
+  // > 0 only for the mid-epoch save after SIGINT/SIGTERM: the epoch continues
+  // at this batch with its running sums.
+  c.scalars["epoch_batch"] = resume_batch_;
+  if (resume_batch_ > 0) {
+    c.tensors["epoch_loss_sum"] = epoch_loss_sum.detach().cpu().clone();
+    c.scalars["epoch_steps"] = static_cast<double>(epoch_steps);
+    c.scalars["epoch_images"] = static_cast<double>(epoch_images);
+  }
   model::save_checkpoint(path, c);
 }
 
@@ -54,6 +62,13 @@ void Trainer::load_checkpoint(const std::string& path) {
   best_epoch = static_cast<int>(scalar(c, "best_epoch", path));
   epochs_without_improvement = static_cast<int>(scalar(c, "epochs_without_improvement", path));
   best_fitness = scalar(c, "best_fitness", path);
+  resume_batch_ = c.scalars.count("epoch_batch") ? static_cast<int>(c.scalars.at("epoch_batch")) : 0;
+  if (resume_batch_ > 0) {
+    if (!c.tensors.count("epoch_loss_sum")) throw InputError(path, 0, "mid-epoch checkpoint lacks epoch_loss_sum");
+    epoch_loss_sum = c.tensors.at("epoch_loss_sum").clone();
+    epoch_steps = static_cast<long>(scalar(c, "epoch_steps", path));
+    epoch_images = static_cast<long>(scalar(c, "epoch_images", path));
+  }
   if (c.tensors.count("rng_cpu")) {
     auto gen = at::detail::getDefaultCPUGenerator();
     gen.set_state(c.tensors.at("rng_cpu"));

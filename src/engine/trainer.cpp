@@ -7,9 +7,12 @@
 #include <filesystem>
 
 #include "omnidist/core/atomic_file.hpp"
+#include "omnidist/core/fault.hpp"
+#include "omnidist/core/interrupt.hpp"
 #include "omnidist/core/logging.hpp"
 #include "omnidist/core/progress.hpp"
 #include "omnidist/core/runtime.hpp"
+#include "omnidist/core/run_lock.hpp"
 #include "omnidist/data/dataset.hpp"
 #include "omnidist/data/loader.hpp"
 #include "omnidist/engine/evaluator.hpp"
@@ -69,6 +72,12 @@ model::Yolo Trainer::eval_model() {
 void Trainer::setup(bool resume) {
   run_dir = (fs::path(cfg.get<std::string>("project")) / cfg.get<std::string>("name")).string();
   const std::string last = run_dir + "/last.ckpt";
+  // One training per run folder: the lock comes before any check or write, so
+  // a second run (or a --resume while the first still runs) is refused.
+  if (DistEnv::from_env().rank == 0) {
+    run_lock_ = std::make_unique<RunLock>(run_dir);
+    remove_stale_temp_files(run_dir);
+  }
   if (resume) {
     if (!fs::exists(last)) throw InputError(last, 0, "--resume: no checkpoint to resume from");
   } else if (fs::exists(last)) {
@@ -100,6 +109,12 @@ void Trainer::setup(bool resume) {
     train_ds.truncate(static_cast<size_t>(mi));
     val_ds.truncate(static_cast<size_t>(mi));
   }
+  // An empty split would "train" nothing and save an untrained best.ckpt.
+  for (auto* ds : {&train_ds, &val_ds})
+    if (ds->size() == 0)
+      throw InputError(train_ds.config().split_path(ds->split()), 0,
+                       "split '" + ds->split() + "' has no images (data." + (ds == &train_ds ? "train" : "val") +
+                           "_split); nothing to train or validate on");
   names_ = train_ds.config().names;
   nc_ = cfg.get<int>("model.nc") > 0 ? cfg.get<int>("model.nc") : static_cast<int>(names_.size());
   OD_CHECK(nc_ > 0, "dataset ", ds_path, " has no class names");
@@ -123,7 +138,17 @@ void Trainer::setup(bool resume) {
   const std::string init = cfg.get<std::string>("model.weights");
   if (!init.empty() && !resume) {
     auto rep = model::import_weights(*model, init);
-    spdlog::info("initialised from {}: {}", init, rep.summary());
+    // Missing tensors would train from init unnoticed (yolov7-tiny weights
+    // into yolov7): an error unless asked for.
+    if (!rep.missing.empty() && !cfg.get<bool>("model.weights_partial"))
+      throw ConfigError("model.weights", init + ": " + std::to_string(rep.missing.size()) +
+                                             " model tensors are not in the file (another architecture?); set "
+                                             "model.weights_partial=true to train with them at init. " +
+                                             rep.summary());
+    if (rep.complete() && rep.class_count_change.empty())
+      spdlog::info("initialised from {}: {}", init, rep.summary());
+    else
+      spdlog::warn("initialised PARTIALLY from {}: {}", init, rep.summary());
   }
   model->to(device);
   channels_last_ = cfg.get<bool>("train.channels_last");
@@ -195,6 +220,24 @@ void Trainer::setup(bool resume) {
                val_ds.size(), batches_per_epoch);
 }
 
+void Trainer::remove_stale_temp_files(const std::string& dir) {
+  // Left by a kill during an atomic write (<file>.tmp.<pid>, or .tmp of older
+  // versions). Only called under the run lock: no live writer owns them.
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string n = e.path().filename().string();
+    const auto p = n.rfind(".tmp");
+    if (p == std::string::npos || p == 0) continue;
+    const std::string tail = n.substr(p + 4);
+    const bool ours = tail.empty() || (tail[0] == '.' && tail.size() > 1 &&
+                                       tail.find_first_not_of("0123456789", 1) == std::string::npos);
+    if (!ours || !e.is_regular_file(ec)) continue;
+    spdlog::info("removing {} (left by an interrupted write)", e.path().string());
+    fs::remove(e.path(), ec);
+  }
+}
+
 ValMetrics Trainer::run_validation() { return validator_ ? validator_(*this) : validate_loss(); }
 
 ValMetrics Trainer::validate_loss() {
@@ -226,9 +269,15 @@ ValMetrics Trainer::validate_loss() {
 
 void Trainer::train_one_epoch() {
   model->train();
-  train_loader->start_epoch(epoch);
-  epoch_loss_sum = torch::zeros({5});
-  epoch_steps = epoch_images = 0;
+  // A mid-epoch resume (after SIGINT) continues at resume_batch_ with the
+  // epoch's running sums restored by load_checkpoint.
+  const int first_batch = resume_batch_;
+  resume_batch_ = 0;
+  train_loader->start_epoch(epoch, size_t(first_batch));
+  if (first_batch == 0) {
+    epoch_loss_sum = torch::zeros({5});
+    epoch_steps = epoch_images = 0;
+  }
   const auto t0 = std::chrono::steady_clock::now();
   ProgressBar bar("epoch " + std::to_string(epoch + 1) + "/" + std::to_string(epochs), batches_per_epoch, "it");
   optimizer->zero_grad();
@@ -243,7 +292,8 @@ void Trainer::train_one_epoch() {
     phase_seconds[k] += std::chrono::duration<double>(now - tick).count();
     tick = now;
   };
-  for (int i = 0; i < batches_per_epoch; ++i) {
+  if (first_batch > 0) bar.update(first_batch);
+  for (int i = first_batch; i < batches_per_epoch; ++i) {
     tick = std::chrono::steady_clock::now();
     auto batch = train_loader->next();
     if (!batch) break;
@@ -251,6 +301,7 @@ void Trainer::train_one_epoch() {
     if (device.is_cuda()) batch->images = batch->images.pin_memory();
     lap(0);
     global_iter = i + static_cast<long>(batches_per_epoch) * epoch;
+    fault_point("sigint", "step_" + std::to_string(global_iter));  // test-only (core/fault.hpp)
     for (auto& h : hooks_) h->before_step(*this);
     model::ModelOutput out;
     {  // mixed precision on CUDA only (bf16 autocast); the loss runs in fp32
@@ -262,9 +313,12 @@ void Trainer::train_one_epoch() {
     auto r = (*criterion)(out.levels, batch->targets.to(device), out.height_logit, batch->heights.to(device));
     lap(2);
     if (!std::isfinite(r.total.item<double>())) {
-      ++bad_steps;
-      spdlog::warn("non-finite loss at epoch {} iteration {} (bad step {}/{}): step skipped", epoch, i, bad_steps,
-                   max_bad);
+      ++bad_steps;  // consecutive: a finite step resets it
+      std::string files;
+      for (size_t k = 0; k < batch->info.size() && k < 4; ++k) files += (k ? ", " : "") + batch->info[k].path;
+      if (batch->info.size() > 4) files += ", ...";
+      spdlog::warn("non-finite loss at epoch {} iteration {} (bad step {}/{} in a row): step skipped; batch: {}", epoch,
+                   i, bad_steps, max_bad, files);
       optimizer->zero_grad();
       if (bad_steps > max_bad) {
         save_checkpoint(run_dir + "/last.ckpt");
@@ -274,6 +328,7 @@ void Trainer::train_one_epoch() {
       bar.update(1);
       continue;
     }
+    bad_steps = 0;
     r.total.backward();
     lap(3);
     if (global_iter - last_opt_step >= accumulate) {
@@ -294,6 +349,12 @@ void Trainer::train_one_epoch() {
     std::snprintf(buf, sizeof buf, "box %.4f obj %.4f cls %.4f dist %.4f h %.4f", mean[0].item<double>(),
                   mean[1].item<double>(), mean[2].item<double>(), mean[3].item<double>(), mean[4].item<double>());
     bar.update(1, buf);
+    // SIGINT/SIGTERM: stop at the next optimizer-step boundary (accumulated
+    // gradients are not saved), so the checkpoint resumes exactly.
+    if (interrupt_signal() && last_opt_step == global_iter) {
+      interrupted_at_ = i + 1;
+      break;
+    }
   }
   bar.finish();
   epoch_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -303,9 +364,20 @@ TrainSummary Trainer::train() {
   setup(resume_);
   add_default_hooks(*this, hooks_);
   for (auto& h : hooks_) h->before_train(*this);
+  InterruptGuard on_signal;
   for (epoch = start_epoch; epoch < epochs && !stop; ++epoch) {
     for (auto& h : hooks_) h->before_epoch(*this);
     train_one_epoch();
+    if (interrupted_at_ > 0) {
+      // Mid-epoch state: resume continues at this batch with these sums.
+      start_epoch = epoch;
+      resume_batch_ = interrupted_at_;
+      if (is_main()) save_checkpoint(run_dir + "/last.ckpt");
+      remove_log_files();
+      throw Error("interrupted by signal " + std::to_string(interrupt_signal()) + " at epoch " +
+                  std::to_string(epoch + 1) + " iteration " + std::to_string(interrupted_at_) + ": " + run_dir +
+                  "/last.ckpt saved; continue with --resume");
+    }
     for (auto& h : hooks_) h->after_epoch(*this);
   }
   for (auto& h : hooks_) h->after_train(*this);

@@ -1,5 +1,8 @@
 #include "omnidist/model/checkpoint.hpp"
 
+#include <spdlog/spdlog.h>
+
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <optional>
@@ -35,6 +38,72 @@ StateDict from_ivalue_dict(const c10::IValue& v, const std::string& what, const 
     sd[e.key().toStringRef()] = e.value().toTensor();
   }
   return sd;
+}
+
+// 64-bit content hash of everything a checkpoint holds (names, dtypes,
+// shapes, bytes, extras), in a fixed order. Not cryptographic: it catches
+// corruption (flipped bytes, a torn copy), which the pickle reader does not.
+class ContentHash {
+ public:
+  void bytes(const void* p, size_t n) {
+    const auto* b = static_cast<const unsigned char*>(p);
+    size_t i = 0;
+    for (; i + 8 <= n; i += 8) {
+      uint64_t w;
+      std::memcpy(&w, b + i, 8);
+      mix(w);
+    }
+    uint64_t tail = 0;
+    std::memcpy(&tail, b + i, n - i);
+    mix(tail ^ (uint64_t(n) << 56));
+  }
+  void str(const std::string& s) { bytes(s.data(), s.size()); }
+  void num(double v) { bytes(&v, sizeof v); }
+  void tensor(const torch::Tensor& t) {
+    auto c = t.detach().to(torch::kCPU).contiguous();
+    str(std::string(c10::toString(c.scalar_type())));
+    for (auto d : c.sizes()) num(double(d));
+    bytes(c.data_ptr(), c.numel() * c.element_size());
+  }
+  void dict(const std::map<std::string, torch::Tensor>& sd) {
+    num(double(sd.size()));
+    for (const auto& [k, v] : sd) {
+      str(k);
+      tensor(v);
+    }
+  }
+  std::string hex() const {
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h_));
+    return buf;
+  }
+
+ private:
+  void mix(uint64_t w) {
+    h_ ^= w + 0x9e3779b97f4a7c15ULL + (h_ << 6) + (h_ >> 2);
+    h_ *= 0x100000001b3ULL;
+    h_ ^= h_ >> 29;
+  }
+  uint64_t h_ = 0xcbf29ce484222325ULL;
+};
+
+std::string content_checksum(const Checkpoint& c) {
+  ContentHash h;
+  h.dict(c.model);
+  h.dict(c.ema);
+  h.str(c.optimizer);
+  h.num(double(c.epoch));
+  h.str(c.config_yaml);
+  h.dict(c.tensors);
+  for (const auto& [k, v] : c.strings) {
+    h.str(k);
+    h.str(v);
+  }
+  for (const auto& [k, v] : c.scalars) {
+    h.str(k);
+    h.num(v);
+  }
+  return h.hex();
 }
 
 }  // namespace
@@ -106,6 +175,7 @@ void save_checkpoint(const std::string& path, const Checkpoint& c) {
   c10::Dict<std::string, double> scalars;
   for (const auto& [k, v] : c.scalars) scalars.insert(k, v);
   d.insert("scalars", scalars);
+  d.insert("checksum", content_checksum(c));
   const std::vector<char> bytes = compat::pickle_save(d);
   write_file_atomic(path, std::string(bytes.begin(), bytes.end()));
 }
@@ -117,7 +187,17 @@ bool is_checkpoint(const c10::IValue& v) {
   return it != d.end() && it->value().isString() && it->value().toStringRef() == kCheckpointFormat;
 }
 
+static Checkpoint checkpoint_from_ivalue_impl(const c10::IValue& v, const std::string& src);
+
 Checkpoint checkpoint_from_ivalue(const c10::IValue& v, const std::string& src) {
+  try {
+    return checkpoint_from_ivalue_impl(v, src);
+  } catch (const c10::Error& e) {  // a field of the wrong type (toTensor on a string, ...)
+    throw InputError(src, 0, std::string("malformed checkpoint: ") + e.what_without_backtrace());
+  }
+}
+
+static Checkpoint checkpoint_from_ivalue_impl(const c10::IValue& v, const std::string& src) {
   if (!is_checkpoint(v)) throw InputError(src, 0, std::string("not an OmniDist checkpoint (no format tag '") + kCheckpointFormat + "')");
   auto d = v.toGenericDict();
   auto get = [&](const char* k) -> std::optional<c10::IValue> {
@@ -142,6 +222,14 @@ Checkpoint checkpoint_from_ivalue(const c10::IValue& v, const std::string& src) 
     for (const auto& e : s->toGenericDict()) c.strings[e.key().toStringRef()] = e.value().toStringRef();
   if (auto s = get("scalars"))
     for (const auto& e : s->toGenericDict()) c.scalars[e.key().toStringRef()] = e.value().toDouble();
+  if (auto s = get("checksum")) {
+    const std::string want = s->toStringRef(), got = content_checksum(c);
+    if (want != got)
+      throw InputError(src, 0, "checkpoint is corrupt: content checksum " + got + " does not match the stored " + want +
+                                   " (damaged copy or disk; use another checkpoint)");
+  } else {
+    spdlog::warn("{}: checkpoint has no content checksum (written by an older version); not verified", src);
+  }
   return c;
 }
 
@@ -151,6 +239,10 @@ Checkpoint load_checkpoint(const std::string& path) {
     v = compat::pickle_load(read_bytes(path));
   } catch (const c10::Error& e) {
     throw InputError(path, 0, std::string("cannot unpickle: ") + e.what_without_backtrace());
+  } catch (const omnidist::Error&) {
+    throw;
+  } catch (const std::exception& e) {  // the zip/pickle readers throw more than c10::Error
+    throw InputError(path, 0, std::string("cannot unpickle: ") + e.what());
   }
   return checkpoint_from_ivalue(v, path);
 }

@@ -1,5 +1,7 @@
 #include "omnidist/model/model_spec.hpp"
 
+#include "omnidist/core/atomic_file.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <cstdlib>
@@ -123,7 +125,7 @@ ModelSpec load_model_spec(const std::string& path) {
   if (!in) throw InputError(path, 0, "cannot open model YAML");
   std::stringstream ss;
   ss << in.rdbuf();
-  return parse_model_spec(ss.str(), path);
+  return parse_model_spec(strip_utf8_bom(ss.str()), path);
 }
 
 std::string resolve_model_cfg(const std::string& cfg) {

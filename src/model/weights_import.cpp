@@ -1,5 +1,8 @@
 #include "omnidist/model/weights_import.hpp"
 
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
 #include <regex>
 #include <sstream>
 
@@ -32,6 +35,7 @@ int head_row_dim(const std::string& key, int detect_index) {
 
 std::string ImportReport::summary() const {
   std::ostringstream os;
+  if (!class_count_change.empty()) os << "class count changed (" << class_count_change << "); ";
   os << "loaded " << loaded.size() << ", partially loaded " << partially_loaded.size() << ", missing "
      << missing.size() << ", unexpected " << unexpected.size() << ", mismatched " << mismatched.size();
   for (const auto& k : partially_loaded) os << "\n  partial: " << k << " (shared head rows copied, extras at init)";
@@ -42,7 +46,8 @@ std::string ImportReport::summary() const {
   return os.str();
 }
 
-StateDict read_state_dict_file(const std::string& path) {
+StateDict read_state_dict_file(const std::string& path, int* file_nc) {
+  if (file_nc) *file_nc = -1;
   c10::IValue v;
   try {
     v = compat::pickle_load(read_bytes(path));
@@ -54,6 +59,14 @@ StateDict read_state_dict_file(const std::string& path) {
   }
   if (is_checkpoint(v)) {
     Checkpoint c = checkpoint_from_ivalue(v, path);
+    // Our checkpoints record the class count (the head's row layout).
+    if (file_nc && !c.config_yaml.empty()) {
+      try {
+        YAML::Node n = YAML::Load(c.config_yaml)["model"]["nc"];
+        if (n && n.as<int>() > 0) *file_nc = n.as<int>();
+      } catch (const YAML::Exception&) {
+      }
+    }
     return c.ema.empty() ? c.model : c.ema;
   }
   if (!v.isGenericDict()) throw InputError(path, 0, "expected a dict of tensors, got " + v.tagKind());
@@ -74,13 +87,13 @@ void save_state_dict_file(const std::string& path, const StateDict& sd) {
   write_file_atomic(path, std::string(bytes.begin(), bytes.end()));
 }
 
-ImportReport import_state_dict(YoloImpl& model, const StateDict& sd) {
+ImportReport import_state_dict(YoloImpl& model, const StateDict& sd, int file_nc) {
   ImportReport rep;
   torch::NoGradGuard ng;
   int detect_index = -1;
   for (std::size_t i = 0; i < model.layers().size(); ++i)
     if (model.layers()[i].kind == LayerInfo::kDetect) detect_index = int(i);
-  const int64_t na = model.na(), no_ours = model.no(), no_official = 5 + model.nc();
+  const int64_t na = model.na(), nc = model.nc(), no_ours = model.no();
 
   std::map<std::string, torch::Tensor> ours;
   for (auto& p : model.named_parameters()) ours[p.key()] = p.value();
@@ -93,24 +106,40 @@ ImportReport import_state_dict(YoloImpl& model, const StateDict& sd) {
       continue;
     }
     const torch::Tensor& src = it->second;
-    if (src.sizes() == dst.sizes()) {
-      dst.copy_(src);
-      rep.loaded.push_back(key);
+    const int d = head_row_dim(key, detect_index);
+    if (d < 0) {
+      if (src.sizes() == dst.sizes()) {
+        dst.copy_(src);
+        rep.loaded.push_back(key);
+      } else {
+        rep.mismatched.push_back({key, dst.sizes().vec(), src.sizes().vec()});
+      }
       continue;
     }
-    // Head tensors with our extra rows: [na·no_official] → [na·no_ours] along one dim.
-    const int d = head_row_dim(key, detect_index);
-    bool partial = d >= 0 && src.dim() == dst.dim() && src.size(d) == na * no_official &&
-                   dst.size(d) == na * no_ours && no_official < no_ours;
-    for (int64_t k = 0; partial && k < src.dim(); ++k)
-      if (k != d && src.size(k) != dst.size(k)) partial = false;
-    if (partial) {
-      for (int64_t a = 0; a < na; ++a)
-        dst.narrow(d, a * no_ours, no_official).copy_(src.narrow(d, a * no_official, no_official));
-      rep.partially_loaded.push_back(key);
-    } else {
+    // Head tensor: per anchor, rows box(4) obj(1) classes(nc) extras (distance,
+    // ...). Rows are mapped by meaning, never by position: equal row counts
+    // with another class count (nc=1 + distance vs nc=2) must not copy the
+    // distance row into a class row.
+    bool ok = src.dim() == dst.dim() && src.size(d) % na == 0;
+    for (int64_t k = 0; ok && k < src.dim(); ++k)
+      if (k != d && src.size(k) != dst.size(k)) ok = false;
+    const int64_t rows = ok ? src.size(d) / na : 0;
+    const int64_t their_nc = file_nc >= 0 ? file_nc : rows - 5;  // official dicts: no extras
+    const int64_t their_extras = rows - 5 - their_nc;
+    if (!ok || their_extras < 0) {
       rep.mismatched.push_back({key, dst.sizes().vec(), src.sizes().vec()});
+      continue;
     }
+    if (their_nc != nc) {
+      rep.mismatched.push_back({key, dst.sizes().vec(), src.sizes().vec()});
+      rep.class_count_change = "file has " + std::to_string(their_nc) + " classes, model " + std::to_string(nc) +
+                               ": detection head left at init";
+      continue;
+    }
+    const int64_t extras_ours = no_ours - 5 - nc, shared = 5 + nc + std::min(their_extras, extras_ours);
+    for (int64_t a = 0; a < na; ++a)
+      dst.narrow(d, a * no_ours, shared).copy_(src.narrow(d, a * rows, shared));
+    (their_extras == extras_ours ? rep.loaded : rep.partially_loaded).push_back(key);
   }
   for (const auto& [key, v] : sd)
     if (!ours.count(key)) rep.unexpected.push_back(key);
@@ -118,7 +147,9 @@ ImportReport import_state_dict(YoloImpl& model, const StateDict& sd) {
 }
 
 ImportReport import_weights(YoloImpl& model, const std::string& path) {
-  return import_state_dict(model, read_state_dict_file(path));
+  int file_nc = -1;
+  const StateDict sd = read_state_dict_file(path, &file_nc);
+  return import_state_dict(model, sd, file_nc);
 }
 
 torch::Tensor load_tensor_file(const std::string& path) {

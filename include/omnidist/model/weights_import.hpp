@@ -1,9 +1,9 @@
 #pragma once
 // Import of PyTorch weights saved as a plain dict of tensors with the official
 // YOLOv7 key names (`torch.save(dict(model.state_dict()), f)`, see
-// scripts/convert_yolov7_weights.py). Head tensors that differ only by our
-// extra output rows take the official rows they share; nothing that does not
-// fit is skipped silently: it is listed in the report.
+// scripts/convert_yolov7_weights.py), or our checkpoints. Head tensors are
+// mapped row by row by meaning (box/obj, classes, extras); nothing that does
+// not fit is skipped silently: it is listed in the report.
 //
 //   auto rep = import_weights(*net, "yolov7-tiny.dict.pt");
 //   spdlog::info("{}", rep.summary());
@@ -26,6 +26,7 @@ struct ImportReport {
   std::vector<std::string> missing;           ///< in the model, not in the file (left at init)
   std::vector<std::string> unexpected;        ///< in the file, not in the model
   std::vector<ShapeMismatch> mismatched;      ///< same key, incompatible shapes (left at init)
+  std::string class_count_change;             ///< non-empty: the file's head has another class count
   /// One line of counts, then one line per missing / unexpected / mismatched key.
   std::string summary() const;
   /// Every model tensor got its value from the file (fully or by shared rows).
@@ -34,12 +35,18 @@ struct ImportReport {
 
 /// Reads a file written by torch.save / torch::pickle_save: a plain dict of
 /// tensors, or our checkpoint (its EMA state when present, else its model).
-StateDict read_state_dict_file(const std::string& path);
+/// `file_nc` (optional) gets the class count the file's head was built for
+/// when it says so (our checkpoints), else -1.
+StateDict read_state_dict_file(const std::string& path, int* file_nc = nullptr);
 /// Writes `sd` as a plain dict (torch::pickle_save), atomically.
 void save_state_dict_file(const std::string& path, const StateDict& sd);
 
-/// Copies `sd` into `model` by key (see the header comment for the head rule).
-ImportReport import_state_dict(YoloImpl& model, const StateDict& sd);
+/// Copies `sd` into `model` by key. Detection-head rows are mapped by meaning
+/// (box 4, obj 1, classes nc, extras): `file_nc` is the class count the file's
+/// head was built for (-1: an official dict, 5 + nc rows, no extras). Another
+/// class count leaves the head at init and is named in `class_count_change`;
+/// extras the file lacks stay at init (partially_loaded).
+ImportReport import_state_dict(YoloImpl& model, const StateDict& sd, int file_nc = -1);
 ImportReport import_weights(YoloImpl& model, const std::string& path);
 
 /// A single tensor saved by Python's torch.save(t, f) or torch::pickle_save.

@@ -1,0 +1,67 @@
+#!/usr/bin/env bash
+# Build the libFuzzer targets (clang, ASan + UBSan) and run each for N seconds.
+#   bench/fuzz.sh [SECONDS=60] [TARGET ...]      (default: all targets)
+# Seed corpora come from the synthetic generator (omnidist synth) and the
+# shipped configs; they are rebuilt when missing. Crashes land in
+# build-fuzz/findings/<target>/ and make the script exit non-zero. The exec
+# count of each run is printed ("fuzz_x: N execs in S s").
+#   FUZZ_BUILD=build-fuzz  OMNIDIST=build/omnidist (the binary that renders seeds)
+#   FUZZ_PREPARE=1: only build and make the seeds; FUZZ_NO_BUILD=1: skip the build
+#   (to run several copies of this script at once on one prepared build folder)
+#   FUZZ_NICE=N: run the fuzzers under nice -n N
+set -euo pipefail
+cd "$(dirname "$0")/.."
+SECS="${1:-60}"
+shift || true
+ALL=(fuzz_labels fuzz_dataset_yaml fuzz_config fuzz_predictions fuzz_coco fuzz_checkpoint)
+TARGETS=("$@")
+((${#TARGETS[@]})) || TARGETS=("${ALL[@]}")
+B="${FUZZ_BUILD:-build-fuzz}"
+OMNIDIST="${OMNIDIST:-build/omnidist}"
+
+# -O1 -g: libFuzzer's advice; vptr off (torch's shared library carries no
+# UBSan type info); every UB report aborts so the input is saved.
+FLAGS="-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined,fuzzer-no-link -fno-sanitize=vptr -fno-sanitize-recover=undefined"
+if [[ ! -f "$B/build.ninja" ]]; then
+  CXX=clang++ cmake -S . -B "$B" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DOMNIDIST_BUILD_FUZZ=ON \
+    -DOMNIDIST_BUILD_TESTS=OFF -DCMAKE_CXX_FLAGS="$FLAGS" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="" >/dev/null
+fi
+[[ "${FUZZ_NO_BUILD:-0}" == 1 ]] || cmake --build "$B" -j "${FUZZ_JOBS:-$(nproc)}" --target "${TARGETS[@]}"
+
+# Seed corpora: a small synthetic dataset's labels, polygons, dataset.yaml,
+# calibration.yaml, predictions and COCO made from its labels; shipped configs.
+SEEDS="$B/seeds"
+if [[ ! -f "$SEEDS/.done" ]]; then
+  rm -rf "$SEEDS"
+  mkdir -p "$SEEDS"
+  "$OMNIDIST" synth --preset loaf --n 12 --seed 1 --imgsz 64 --out "$SEEDS/synth" >/dev/null
+  python3 bench/fuzz_seeds.py "$SEEDS/synth" "$SEEDS" configs
+  if [[ -x "$B/fuzz/fuzz_checkpoint" ]]; then
+    mkdir -p "$SEEDS/fuzz_checkpoint"
+    OMNIDIST_FUZZ_WRITE_SEED="$SEEDS/fuzz_checkpoint/tiny.ckpt" "$B/fuzz/fuzz_checkpoint" >/dev/null 2>&1
+  fi
+  touch "$SEEDS/.done"
+fi
+
+[[ "${FUZZ_PREPARE:-0}" == 1 ]] && exit 0
+
+export ASAN_OPTIONS="detect_leaks=0:allocator_may_return_null=1:${ASAN_OPTIONS:-}"
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+status=0
+for t in "${TARGETS[@]}"; do
+  corpus="$B/corpus/$t"
+  findings="$B/findings/$t"
+  mkdir -p "$corpus" "$findings"
+  cp -n "$SEEDS/$t"/* "$corpus/" 2>/dev/null || true
+  log="$B/$t.log"
+  # rss 2 GB: a parser that allocates without bound is a finding too.
+  if ! nice -n "${FUZZ_NICE:-0}" "$B/fuzz/$t" "$corpus" -max_total_time="$SECS" -rss_limit_mb=2048 \
+      -max_len=65536 -timeout=10 -print_final_stats=1 -artifact_prefix="$findings/" >"$log" 2>&1; then
+    echo "$t: FAILED (see $log and $findings/)"
+    tail -30 "$log"
+    status=1
+  fi
+  execs=$(grep -ao 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo "?")
+  echo "$t: $execs execs in $SECS s, corpus $(ls "$corpus" | wc -l) files"
+done
+exit $status

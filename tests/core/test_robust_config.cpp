@@ -1,0 +1,142 @@
+// Hostile configs and files (issue 14): numeric ranges named by key, a scalar
+// where a section belongs, a UTF-8 BOM, the run-folder lock, the signal guard.
+#include <catch2/catch.hpp>
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <functional>
+#include <set>
+
+#include "omnidist/core/atomic_file.hpp"
+#include "omnidist/core/config.hpp"
+#include "omnidist/core/config_ranges.hpp"
+#include "omnidist/core/interrupt.hpp"
+#include "omnidist/core/run_lock.hpp"
+#include "test_support.hpp"
+
+using omnidist::Config;
+
+TEST_CASE("numeric config values out of range are errors naming the key", "[core][config][robust]") {
+  CHECK_THROWS_WITH(Config::defaults({"train.nbs=0"}), Catch::Contains("'train.nbs'") && Catch::Contains(">= 1"));
+  CHECK_THROWS_WITH(Config::defaults({"train.batch=0"}), Catch::Contains("'train.batch'"));
+  CHECK_THROWS_WITH(Config::defaults({"hyp.lr0=-1"}), Catch::Contains("'hyp.lr0'"));
+  CHECK_THROWS_WITH(Config::defaults({"hyp.lr0=.inf"}), Catch::Contains("'hyp.lr0'"));
+  CHECK_THROWS_WITH(Config::defaults({"hyp.momentum=.nan"}), Catch::Contains("'hyp.momentum'"));
+  CHECK_THROWS_WITH(Config::defaults({"train.epochs=2.5"}), Catch::Contains("whole number"));
+  CHECK_THROWS_WITH(Config::defaults({"eval.iou=abc"}), Catch::Contains("'eval.iou'"));
+  CHECK_THROWS_WITH(Config::defaults({"hyp.fliplr=1.5"}), Catch::Contains("'hyp.fliplr'"));
+  // The edges of a range are accepted.
+  CHECK_NOTHROW(Config::defaults({"train.nbs=1", "hyp.fliplr=1", "hyp.dist_fraction=-1", "model.d_max=0"}));
+  // Through a file too, not only overrides.
+  auto d = omnidist::test::temp_dir("cfg_range");
+  omnidist::test::write_text(d / "exp.yaml", "train:\n  nbs: 0\n");
+  CHECK_THROWS_WITH(Config::load((d / "exp.yaml").string()), Catch::Contains("'train.nbs'"));
+}
+
+TEST_CASE("every numeric option of default.yaml has a range, every range an option", "[core][config][robust]") {
+  const Config def = Config::defaults();
+  std::set<std::string> ranged;
+  for (const auto& r : omnidist::config_ranges()) {
+    ranged.insert(r.key);
+    INFO(r.key);
+    CHECK(def.has(r.key));
+  }
+  std::function<void(const YAML::Node&, const std::string&)> walk = [&](const YAML::Node& n, const std::string& p) {
+    if (n.IsMap()) {
+      for (auto it : n) walk(it.second, p.empty() ? it.first.as<std::string>() : p + "." + it.first.as<std::string>());
+      return;
+    }
+    if (!n.IsScalar()) return;
+    const std::string& s = n.Scalar();
+    char* end = nullptr;
+    std::strtod(s.c_str(), &end);
+    const bool numeric = !s.empty() && *end == '\0';
+    INFO(p << " = " << s);
+    if (numeric) CHECK(ranged.count(p) == 1);
+  };
+  walk(def.root(), "");
+}
+
+TEST_CASE("a scalar where a section belongs is an error, not a silent replacement", "[core][config][robust]") {
+  auto d = omnidist::test::temp_dir("cfg_shape");
+  omnidist::test::write_text(d / "base.yaml", "train:\n  optimizer: adam\n");
+  omnidist::test::write_text(d / "exp.yaml", "base: base.yaml\ntrain: 5\n");
+  CHECK_THROWS_WITH(Config::load((d / "exp.yaml").string()),
+                    Catch::Contains("'train'") && Catch::Contains("must be a mapping") && Catch::Contains("exp.yaml"));
+  omnidist::test::write_text(d / "empty.yaml", "base: base.yaml\ntrain:\n");
+  CHECK_THROWS_WITH(Config::load((d / "empty.yaml").string()), Catch::Contains("'train'"));
+  CHECK_THROWS_WITH(Config::defaults({"hyp=3"}), Catch::Contains("'hyp'"));
+  CHECK_THROWS_WITH(Config::defaults({"ablation=3"}), Catch::Contains("'ablation'"));  // free-form, still a mapping
+  CHECK_THROWS_WITH(Config::defaults({"train.epochs={a: 1}"}), Catch::Contains("'train.epochs'"));
+  // The inherited section survives a child that changes one key.
+  omnidist::test::write_text(d / "ok.yaml", "base: base.yaml\ntrain: {epochs: 3}\n");
+  auto c = Config::load((d / "ok.yaml").string());
+  CHECK(c.get<std::string>("train.optimizer") == "adam");
+  CHECK(c.get<int>("train.epochs") == 3);
+}
+
+TEST_CASE("a non-string YAML key or a base that is not a file is named, not a crash", "[core][config][robust]") {
+  auto d = omnidist::test::temp_dir("cfg_odd");
+  omnidist::test::write_text(d / "key.yaml", "? [a, b]\n: 1\n");
+  CHECK_THROWS_AS(Config::load((d / "key.yaml").string()), omnidist::Error);
+  omnidist::test::write_text(d / "base.yaml", "base: /dev/zero\n");
+  CHECK_THROWS_WITH(Config::load((d / "base.yaml").string()), Catch::Contains("not a regular file"));
+  omnidist::test::write_text(d / "basemap.yaml", "base: {x: 1}\n");
+  CHECK_THROWS_AS(Config::load((d / "basemap.yaml").string()), omnidist::Error);
+}
+
+TEST_CASE("a UTF-8 BOM at the start of a text file is ignored", "[core][config][robust]") {
+  auto d = omnidist::test::temp_dir("cfg_bom");
+  omnidist::test::write_text(d / "exp.yaml", "\xEF\xBB\xBFtrain:\n  epochs: 7\n");
+  CHECK(omnidist::read_file((d / "exp.yaml").string()) == "train:\n  epochs: 7\n");
+  CHECK(Config::load((d / "exp.yaml").string()).get<int>("train.epochs") == 7);
+  CHECK(omnidist::strip_utf8_bom("\xEF\xBB") == "\xEF\xBB");  // a prefix of a BOM stays
+}
+
+TEST_CASE("the run-folder lock refuses a second holder and dies with its process", "[core][lock][robust]") {
+  auto d = omnidist::test::temp_dir("run_lock");
+  {
+    omnidist::RunLock a(d.string());
+    CHECK_THROWS_WITH(omnidist::RunLock(d.string()),
+                      Catch::Contains("in use by another training") &&
+                          Catch::Contains("pid " + std::to_string(::getpid())));
+  }
+  CHECK_NOTHROW(omnidist::RunLock(d.string()));  // released by the destructor
+  // A holder killed with SIGKILL leaves the file but not the lock.
+  int ready[2];
+  REQUIRE(::pipe(ready) == 0);
+  pid_t pid = ::fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    omnidist::RunLock held(d.string());
+    (void)!::write(ready[1], "x", 1);
+    ::pause();
+    ::_exit(0);
+  }
+  char c;
+  REQUIRE(::read(ready[0], &c, 1) == 1);
+  CHECK_THROWS_WITH(omnidist::RunLock(d.string()), Catch::Contains("pid " + std::to_string(pid)));
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  CHECK_NOTHROW(omnidist::RunLock(d.string()));
+}
+
+TEST_CASE("first SIGINT is recorded, a second exits at once", "[core][signal][robust]") {
+  pid_t pid = ::fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    omnidist::InterruptGuard g;
+    ::raise(SIGINT);
+    if (omnidist::interrupt_signal() != SIGINT) ::_exit(3);
+    ::raise(SIGTERM);  // does not return
+    ::_exit(4);
+  }
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  REQUIRE(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 128 + SIGTERM);
+}

@@ -1,0 +1,325 @@
+// Kills, signals, full disks and a second run on one folder (issue 14). These
+// drive the real binary (build/omnidist) and stop it at exact moments through
+// the test-only fault points of core/fault.hpp ($OMNIDIST_FAULT).
+#include "catch_torch.hpp"
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "omnidist/core/atomic_file.hpp"
+#include "omnidist/core/config.hpp"
+#include "omnidist/core/runtime.hpp"
+#include "omnidist/data/synth.hpp"
+#include "omnidist/engine/trainer.hpp"
+#include "omnidist/model/checkpoint.hpp"
+#include "omnidist/model/weights_import.hpp"
+#include "test_support.hpp"
+
+namespace fs = std::filesystem;
+using omnidist::Config;
+using omnidist::engine::Trainer;
+
+namespace {
+
+const std::string& dataset() {
+  static std::string path = [] {
+    auto d = omnidist::test::temp_dir("robust_train_ds");
+    omnidist::data::SynthOptions o;
+    o.preset = "loaf";
+    o.n = 16;
+    o.imgsz = 64;
+    o.seed = 5;
+    o.out = d.string();
+    o.progress = false;
+    omnidist::data::generate_synth_dataset(o);
+    return (d / "dataset.yaml").string();
+  }();
+  return path;
+}
+
+std::vector<std::string> overrides(const std::string& name, const fs::path& project, const std::string& ds,
+                                   std::vector<std::string> extra = {}) {
+  std::vector<std::string> ov{"name=" + name, "project=" + project.string(), "data.dataset=" + ds,
+                              "data.imgsz=64", "data.workers=0",
+                              "model.cfg=" + std::string(OMNIDIST_SOURCE_DIR) + "/configs/models/yolov7-tiny.yaml",
+                              "train.batch=2", "train.nbs=2", "train.epochs=3", "train.max_iters=3",
+                              "train.plots=false", "hyp.warmup_epochs=0", "hyp.warmup_min_iters=0", "threads=1"};
+  for (auto& e : extra) ov.push_back(e);
+  return ov;
+}
+
+struct Run {
+  int exit_code = -1;  ///< -1: killed by a signal
+  int signal = 0;
+  std::string log;
+};
+
+// Runs `omnidist train` with `fault` in $OMNIDIST_FAULT; waits for it.
+Run train_bin(const std::vector<std::string>& ov, const std::string& fault = "", bool resume = false) {
+  static int n = 0;
+  const std::string log = (fs::temp_directory_path() / ("omnidist_robust_" + std::to_string(::getpid()) + "_" +
+                                                         std::to_string(n++) + ".log"))
+                              .string();
+  pid_t pid = ::fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    std::vector<std::string> args{(fs::path(OMNIDIST_BINARY_DIR) / "omnidist").string(), "train"};
+    for (auto& o : ov) args.push_back(o);
+    if (resume) args.push_back("--resume");
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    if (fault.empty())
+      ::unsetenv("OMNIDIST_FAULT");
+    else
+      ::setenv("OMNIDIST_FAULT", fault.c_str(), 1);
+    FILE* f = std::freopen(log.c_str(), "w", stdout);
+    (void)f;
+    ::dup2(::fileno(stdout), 2);
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  Run r;
+  if (WIFEXITED(status)) r.exit_code = WEXITSTATUS(status);
+  if (WIFSIGNALED(status)) r.signal = WTERMSIG(status);
+  r.log = omnidist::read_file(log);
+  return r;
+}
+
+std::vector<long> csv_epochs(const fs::path& csv) {
+  std::ifstream f(csv);
+  std::string line;
+  std::getline(f, line);
+  std::vector<long> out;
+  while (std::getline(f, line)) out.push_back(std::stol(line.substr(0, line.find(','))));
+  return out;
+}
+
+std::vector<std::string> temp_files(const fs::path& dir) {
+  std::vector<std::string> out;
+  for (auto& e : fs::directory_iterator(dir))
+    if (e.path().filename().string().find(".tmp") != std::string::npos) out.push_back(e.path().filename().string());
+  return out;
+}
+
+size_t differing_tensors(const omnidist::model::StateDict& a, const omnidist::model::StateDict& b) {
+  size_t n = a.size() == b.size() ? 0 : 1;
+  for (auto& [k, v] : a)
+    if (!b.count(k) || !torch::equal(v, b.at(k))) ++n;
+  return n;
+}
+
+}  // namespace
+
+TEST_CASE("kill -9 right after last.ckpt is renamed still leaves best.ckpt", "[engine][robust][kill]") {
+  auto proj = omnidist::test::temp_dir("robust_kill_last");
+  auto ov = overrides("r", proj, dataset());
+  auto r = train_bin(ov, "after_rename:last.ckpt:1");
+  INFO(r.log);
+  REQUIRE(r.signal == SIGKILL);
+  // The first epoch is the best so far: best.ckpt is committed before last.
+  CHECK(fs::exists(proj / "r" / "best.ckpt"));
+  auto res = train_bin(ov, "", /*resume=*/true);
+  INFO(res.log);
+  REQUIRE(res.exit_code == 0);
+  CHECK(fs::exists(proj / "r" / "best.ckpt"));
+  CHECK(omnidist::model::load_checkpoint((proj / "r" / "last.ckpt").string()).epoch == 3);
+  CHECK(csv_epochs(proj / "r" / "results.csv") == std::vector<long>{0, 1, 2});
+}
+
+TEST_CASE("kill -9 or a full disk while best.ckpt is written: resume writes it, no temp file stays",
+          "[engine][robust][kill]") {
+  auto proj = omnidist::test::temp_dir("robust_kill_best");
+  SECTION("kill -9 before best.ckpt's rename") {
+    auto ov = overrides("k", proj, dataset());
+    auto r = train_bin(ov, "before_rename:best.ckpt:1");
+    INFO(r.log);
+    REQUIRE(r.signal == SIGKILL);
+    CHECK_FALSE(fs::exists(proj / "k" / "best.ckpt"));
+    CHECK(temp_files(proj / "k").size() == 1);  // the torn write
+    auto res = train_bin(ov, "", true);
+    INFO(res.log);
+    // No last.ckpt was committed: the run starts over (a fresh run, not --resume).
+    CHECK(res.exit_code != 0);
+    CHECK(res.log.find("--resume: no checkpoint") != std::string::npos);
+    auto again = train_bin(ov);
+    INFO(again.log);
+    REQUIRE(again.exit_code == 0);
+    CHECK(fs::exists(proj / "k" / "best.ckpt"));
+    CHECK(temp_files(proj / "k").empty());
+    CHECK(csv_epochs(proj / "k" / "results.csv") == std::vector<long>{0, 1, 2});
+  }
+  SECTION("a full disk while best.ckpt is written") {
+    auto ov = overrides("f", proj, dataset(), {"train.epochs=2"});
+    // The disk fills on the first best.ckpt write (epoch 1, before last.ckpt).
+    auto r = train_bin(ov, "disk_full:best.ckpt:1");
+    INFO(r.log);
+    CHECK(r.exit_code != 0);
+    CHECK(r.log.find("No space left on device") != std::string::npos);
+    CHECK(temp_files(proj / "f").empty());  // the failed write removed its temporary file
+    CHECK_FALSE(fs::exists(proj / "f" / "last.ckpt"));  // best comes first: nothing half-committed
+    auto again = train_bin(ov);
+    INFO(again.log);
+    REQUIRE(again.exit_code == 0);
+    CHECK(fs::exists(proj / "f" / "best.ckpt"));
+  }
+}
+
+TEST_CASE("kill -9 between the results.csv row and the checkpoint: no repeated epoch, no stale temp file",
+          "[engine][robust][kill]") {
+  auto proj = omnidist::test::temp_dir("robust_kill_csv");
+  for (const char* fault : {"after_rename:results.csv:2", "before_rename:last.ckpt:2"}) {
+    const std::string name = std::string(fault).substr(0, 5);
+    auto ov = overrides(name, proj, dataset());
+    auto r = train_bin(ov, fault);
+    INFO(fault << "\n" << r.log);
+    REQUIRE(r.signal == SIGKILL);
+    CHECK(csv_epochs(proj / name / "results.csv") == std::vector<long>{0, 1});  // epoch 1's row, not its checkpoint
+    auto res = train_bin(ov, "", true);
+    INFO(res.log);
+    REQUIRE(res.exit_code == 0);
+    CHECK(csv_epochs(proj / name / "results.csv") == std::vector<long>{0, 1, 2});
+    CHECK(temp_files(proj / name).empty());
+  }
+}
+
+TEST_CASE("a second training on a folder in use is refused, naming the other process", "[engine][robust][lock]") {
+  auto proj = omnidist::test::temp_dir("robust_lock");
+  auto ov = overrides("l", proj, dataset(), {"train.epochs=200"});
+  pid_t first = ::fork();
+  REQUIRE(first >= 0);
+  if (first == 0) {
+    std::vector<std::string> args{(fs::path(OMNIDIST_BINARY_DIR) / "omnidist").string(), "train"};
+    for (auto& o : ov) args.push_back(o);
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    FILE* f = std::freopen("/dev/null", "w", stdout);
+    (void)f;
+    ::dup2(::fileno(stdout), 2);
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  const fs::path lock = proj / "l" / "train.lock";
+  for (int k = 0; k < 600 && !(fs::exists(lock) && fs::file_size(lock) > 0); ++k)
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  REQUIRE(fs::exists(lock));
+  auto second = train_bin(ov);
+  INFO(second.log);
+  CHECK(second.exit_code != 0);
+  CHECK(second.log.find("in use by another training (pid " + std::to_string(first)) != std::string::npos);
+  auto resumed = train_bin(ov, "", true);
+  INFO(resumed.log);
+  CHECK(resumed.exit_code != 0);
+  CHECK(resumed.log.find("in use by another training") != std::string::npos);
+  ::kill(first, SIGKILL);
+  int status = 0;
+  ::waitpid(first, &status, 0);
+  // kill -9 released the lock: the next run gets past it (and stops at the
+  // config check: hyp.lr0 differs from the saved run, or no checkpoint yet).
+  auto ov2 = ov;
+  ov2.push_back("hyp.lr0=0.02");
+  auto after = train_bin(ov2, "", true);
+  CHECK(after.exit_code != 0);
+  CHECK(after.log.find("in use by another training") == std::string::npos);
+}
+
+TEST_CASE("SIGINT finishes the step, saves last.ckpt, exits non-zero and resumes exactly", "[engine][robust][signal]") {
+  auto proj = omnidist::test::temp_dir("robust_sigint");
+  auto straight = train_bin(overrides("straight", proj, dataset()));
+  INFO(straight.log);
+  REQUIRE(straight.exit_code == 0);
+  auto ov = overrides("cut", proj, dataset());
+  auto r = train_bin(ov, "sigint:step_4");  // epoch 2, its second batch
+  INFO(r.log);
+  CHECK(r.exit_code != 0);
+  CHECK(r.signal == 0);
+  CHECK(r.log.find("interrupted by signal 2") != std::string::npos);
+  auto mid = omnidist::model::load_checkpoint((proj / "cut" / "last.ckpt").string());
+  CHECK(mid.epoch == 1);
+  CHECK(mid.scalars.at("epoch_batch") == 2);
+  auto res = train_bin(ov, "", true);
+  INFO(res.log);
+  REQUIRE(res.exit_code == 0);
+  auto a = omnidist::model::load_checkpoint((proj / "straight" / "last.ckpt").string());
+  auto b = omnidist::model::load_checkpoint((proj / "cut" / "last.ckpt").string());
+  CHECK(b.epoch == 3);
+  CHECK(differing_tensors(a.model, b.model) == 0);
+  CHECK(differing_tensors(a.ema, b.ema) == 0);
+  CHECK(a.scalars.at("best_fitness") == b.scalars.at("best_fitness"));
+  CHECK(csv_epochs(proj / "cut" / "results.csv") == std::vector<long>{0, 1, 2});
+}
+
+TEST_CASE("empty train or val split is an error before training", "[engine][robust]") {
+  omnidist::setup_threads(0);
+  auto src = fs::path(dataset()).parent_path();
+  for (const char* split : {"train", "val"}) {
+    auto d = omnidist::test::temp_dir(std::string("robust_empty_") + split);
+    fs::copy(src, d, fs::copy_options::recursive);
+    for (auto& e : fs::directory_iterator(d / "images" / split)) fs::remove(e.path());
+    auto proj = omnidist::test::temp_dir(std::string("robust_empty_run_") + split);
+    Trainer t(Config::defaults(overrides("e", proj, (d / "dataset.yaml").string())));
+    CHECK_THROWS_WITH(t.train(), Catch::Contains("split '" + std::string(split) + "' has no images"));
+    CHECK_FALSE(fs::exists(proj / "e" / "best.ckpt"));
+  }
+}
+
+TEST_CASE("weights missing tensors are an error unless model.weights_partial", "[engine][robust]") {
+  omnidist::setup_threads(0);
+  auto proj = omnidist::test::temp_dir("robust_weights");
+  omnidist::model::Yolo src(omnidist::model::YoloOptions(std::string(OMNIDIST_SOURCE_DIR) +
+                                                         "/configs/models/yolov7-tiny.yaml")
+                                .nc(1)
+                                .distance(false));
+  auto sd = omnidist::model::state_dict(*src);
+  sd.erase("model.0.conv.weight");
+  sd.erase("model.1.conv.weight");
+  const std::string w = (proj / "partial.pt").string();
+  omnidist::model::save_state_dict_file(w, sd);
+  Trainer bad(Config::defaults(overrides("w", proj, dataset(), {"model.weights=" + w})));
+  CHECK_THROWS_WITH(bad.train(), Catch::Contains("'model.weights'") && Catch::Contains("2 model tensors") &&
+                                     Catch::Contains("weights_partial"));
+  Trainer ok(Config::defaults(
+      overrides("w2", proj, dataset(), {"model.weights=" + w, "model.weights_partial=true", "train.epochs=1"})));
+  CHECK(ok.train().epochs_done == 1);
+}
+
+namespace {
+// NaN weights for one step at the given iterations, restored before the next.
+struct PoisonOnce : omnidist::engine::HookBase {
+  std::set<long> at{1, 4};
+  omnidist::model::StateDict saved;
+  void before_step(Trainer& t) override {
+    torch::NoGradGuard ng;
+    if (!saved.empty()) {
+      for (auto& p : t.model->named_parameters()) p.value().copy_(saved.at(p.key()));
+      saved.clear();
+    }
+    if (at.count(t.global_iter)) {
+      for (auto& p : t.model->named_parameters()) saved[p.key()] = p.value().clone();
+      t.model->parameters().front().fill_(std::numeric_limits<float>::quiet_NaN());
+    }
+  }
+};
+}  // namespace
+
+TEST_CASE("isolated non-finite steps do not add up across epochs", "[engine][robust]") {
+  omnidist::setup_threads(0);
+  auto proj = omnidist::test::temp_dir("robust_badsteps");
+  // Two single bad steps in different epochs with max_bad_steps=1: only
+  // consecutive ones count, so the run finishes.
+  Trainer t(Config::defaults(overrides("b", proj, dataset(), {"train.max_bad_steps=1", "train.epochs=2"})));
+  t.register_hook(std::make_shared<PoisonOnce>());
+  CHECK(t.train().epochs_done == 2);
+  CHECK(t.bad_steps == 0);
+}
