@@ -9,9 +9,15 @@
 #include <exception>
 #include <string>
 
+#include <spdlog/spdlog.h>
+
 #include "omnidist/core/error.hpp"
 
 namespace omnidist::fuzz {
+
+// Diagnostics also log each problem: silence them, printing is most of an
+// execution's time otherwise.
+inline const bool kQuiet = (spdlog::set_level(spdlog::level::off), true);
 
 template <typename F>
 int run_guarded(F&& f) {

@@ -10,6 +10,7 @@ PACKAGES=(
   libtorch-dev libgloo-dev libopenblas0-pthread
   libopencv-dev libeigen3-dev libyaml-cpp-dev libspdlog-dev catch2
   python3-torch   # only for the converter script and a cross-check test
+  clang libclang-rt-14-dev   # only for the fuzz targets (bench/fuzz.sh, .ci/run)
 )
 
 if [[ "${OMNIDIST_SKIP_APT:-0}" != "1" ]]; then

@@ -11,6 +11,7 @@
 
 #include "omnidist/core/error.hpp"
 #include "omnidist/core/fault.hpp"
+#include "omnidist/core/text.hpp"
 
 namespace fs = std::filesystem;
 

@@ -186,15 +186,7 @@ void Config::validate_against(const Config& schema, const std::map<std::string, 
   rec(root_, schema.root_, "");
 }
 
-Config Config::defaults(const std::vector<std::string>& overrides) {
-  try {
-    return defaults_unchecked(overrides);
-  } catch (const YAML::Exception& e) {
-    throw InputError("command line", 0, std::string("unusable override: ") + e.msg);
-  }
-}
-
-Config Config::defaults_unchecked(const std::vector<std::string>& overrides) {
+Config Config::defaults(const std::vector<std::string>& overrides) try {
   Config schema = from_string(default_yaml(), "configs/default.yaml");
   Config c(YAML::Clone(schema.root_));
   Config ov;
@@ -205,18 +197,11 @@ Config Config::defaults_unchecked(const std::vector<std::string>& overrides) {
   c.root_ = merge_yaml(c.root_, ov.root_);
   check_config_ranges(c);
   return c;
+} catch (const YAML::Exception& e) {
+  throw InputError("command line", 0, std::string("unusable override: ") + e.msg);
 }
 
-Config Config::load(const std::string& path, const std::vector<std::string>& overrides) {
-  try {
-    return load_unchecked(path, overrides);
-  } catch (const YAML::Exception& e) {
-    // e.g. a non-string key (`[a]: 1`) or `base: {x: 1}`: still name the file.
-    throw InputError(path, e.mark.line + 1, std::string("unusable YAML: ") + e.msg);
-  }
-}
-
-Config Config::load_unchecked(const std::string& path, const std::vector<std::string>& overrides) {
+Config Config::load(const std::string& path, const std::vector<std::string>& overrides) try {
   Config schema = from_string(default_yaml(), "configs/default.yaml");
   std::set<std::string> stack;
   std::map<std::string, std::string> origins;
@@ -229,6 +214,9 @@ Config Config::load_unchecked(const std::string& path, const std::vector<std::st
   Config merged(merge_yaml(schema.root_, user.root_));
   check_config_ranges(merged);
   return merged;
+} catch (const YAML::Exception& e) {
+  // e.g. a non-string key (`[a]: 1`) or `base: {x: 1}`: still name the file.
+  throw InputError(path, e.mark.line + 1, std::string("unusable YAML: ") + e.msg);
 }
 
 std::vector<std::string> Config::diff(const Config& a, const Config& b,

@@ -224,7 +224,7 @@ size_t Loader::batches_per_epoch() const {
   return impl_->opt.drop_last ? n / B : (n + B - 1) / B;
 }
 
-void Loader::start_epoch(int epoch, size_t first_batch) {
+void Loader::start_epoch(int epoch) {
   auto& m = *impl_;
   m.join();
   m.epoch = epoch;
@@ -232,7 +232,7 @@ void Loader::start_epoch(int epoch, size_t first_batch) {
   m.nbatches = batches_per_epoch();
   m.order.resize(std::min(m.order.size(), m.nbatches * size_t(m.opt.batch)));
   m.ready.clear();
-  m.next_task = m.delivered = std::min(first_batch, m.nbatches);
+  m.next_task = m.delivered = 0;
   m.stop = false;
   m.error = nullptr;
   for (int t = 0; t < m.opt.workers; ++t) m.threads.emplace_back([&m] { m.worker(); });

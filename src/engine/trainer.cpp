@@ -273,7 +273,9 @@ void Trainer::train_one_epoch() {
   // epoch's running sums restored by load_checkpoint.
   const int first_batch = resume_batch_;
   resume_batch_ = 0;
-  train_loader->start_epoch(epoch, size_t(first_batch));
+  train_loader->start_epoch(epoch);
+  // Batches are a function of (seed, epoch, index): skipping is exact.
+  for (int k = 0; k < first_batch; ++k) train_loader->next();
   if (first_batch == 0) {
     epoch_loss_sum = torch::zeros({5});
     epoch_steps = epoch_images = 0;

@@ -10,6 +10,7 @@
 
 #include "omnidist/core/atomic_file.hpp"
 #include "omnidist/core/error.hpp"
+#include "omnidist/model/pickle_file.hpp"
 #include "omnidist/model/torch_compat.hpp"
 
 namespace omnidist::model {
@@ -46,7 +47,8 @@ StateDict from_ivalue_dict(const c10::IValue& v, const std::string& what, const 
 class ContentHash {
  public:
   void bytes(const void* p, size_t n) {
-    const auto* b = static_cast<const unsigned char*>(p);
+    static const unsigned char kNone = 0;
+    const auto* b = p ? static_cast<const unsigned char*>(p) : &kNone;
     size_t i = 0;
     for (; i + 8 <= n; i += 8) {
       uint64_t w;
@@ -54,7 +56,7 @@ class ContentHash {
       mix(w);
     }
     uint64_t tail = 0;
-    std::memcpy(&tail, b + i, n - i);
+    if (n > i) std::memcpy(&tail, b + i, n - i);  // (b may be null when n == 0)
     mix(tail ^ (uint64_t(n) << 56));
   }
   void str(const std::string& s) { bytes(s.data(), s.size()); }
@@ -236,7 +238,7 @@ static Checkpoint checkpoint_from_ivalue_impl(const c10::IValue& v, const std::s
 Checkpoint load_checkpoint(const std::string& path) {
   c10::IValue v;
   try {
-    v = compat::pickle_load(read_bytes(path));
+    v = compat::pickle_load(read_pickle_bytes(path));  // sizes checked before LibTorch allocates them
   } catch (const c10::Error& e) {
     throw InputError(path, 0, std::string("cannot unpickle: ") + e.what_without_backtrace());
   } catch (const omnidist::Error&) {

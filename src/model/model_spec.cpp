@@ -1,6 +1,6 @@
 #include "omnidist/model/model_spec.hpp"
 
-#include "omnidist/core/atomic_file.hpp"
+#include "omnidist/core/text.hpp"
 
 #include <yaml-cpp/yaml.h>
 

@@ -8,6 +8,7 @@
 
 #include "omnidist/core/atomic_file.hpp"
 #include "omnidist/core/error.hpp"
+#include "omnidist/model/pickle_file.hpp"
 #include "omnidist/model/torch_compat.hpp"
 
 namespace omnidist::model {
@@ -50,7 +51,7 @@ StateDict read_state_dict_file(const std::string& path, int* file_nc) {
   if (file_nc) *file_nc = -1;
   c10::IValue v;
   try {
-    v = compat::pickle_load(read_bytes(path));
+    v = compat::pickle_load(read_pickle_bytes(path));
   } catch (const c10::Error& e) {
     throw InputError(path, 0,
                      std::string("cannot unpickle (expected a plain dict of tensors saved by torch.save; an official "
@@ -155,7 +156,7 @@ ImportReport import_weights(YoloImpl& model, const std::string& path) {
 torch::Tensor load_tensor_file(const std::string& path) {
   c10::IValue v;
   try {
-    v = compat::pickle_load(read_bytes(path));
+    v = compat::pickle_load(read_pickle_bytes(path));
   } catch (const c10::Error& e) {
     throw InputError(path, 0, std::string("cannot unpickle a tensor: ") + e.what_without_backtrace());
   }

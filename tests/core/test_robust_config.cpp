@@ -15,6 +15,7 @@
 #include "omnidist/core/config_ranges.hpp"
 #include "omnidist/core/interrupt.hpp"
 #include "omnidist/core/run_lock.hpp"
+#include "omnidist/core/text.hpp"
 #include "test_support.hpp"
 
 using omnidist::Config;

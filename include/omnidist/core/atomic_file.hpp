@@ -11,12 +11,8 @@ void write_file_atomic(const std::string& path, const std::string& bytes);
 /// For writers that need a path (e.g. torch::save): `write(tmp_path)` writes
 /// the temporary file, which is then renamed atomically onto `path`.
 void write_atomic_via(const std::string& path, const std::function<void(const std::string&)>& write);
-/// Whole text file into a string, a leading UTF-8 byte-order mark removed
-/// (editors on Windows add one); InputError naming the file if unreadable.
-/// Every text file we read goes through here (binary files: model::read_bytes).
+/// Whole file into a string; InputError naming the file if unreadable.
 std::string read_file(const std::string& path);
-/// `text` without a leading UTF-8 BOM (EF BB BF).
-std::string strip_utf8_bom(std::string text);
 /// mkdir -p
 void make_dirs(const std::string& path);
 

@@ -63,8 +63,6 @@ class Config {
 
  private:
   YAML::Node lookup(const std::string& key) const;
-  static Config load_unchecked(const std::string& path, const std::vector<std::string>& overrides);
-  static Config defaults_unchecked(const std::vector<std::string>& overrides);
   YAML::Node root_;
 };
 

@@ -56,9 +56,7 @@ class Loader {
   Loader& operator=(const Loader&) = delete;
 
   /// Begin (or restart) an epoch; stops the work of the previous one.
-  /// `first_batch` > 0 continues an epoch part-way (a mid-epoch resume):
-  /// batches are a function of (seed, epoch, index), so skipping is exact.
-  void start_epoch(int epoch, size_t first_batch = 0);
+  void start_epoch(int epoch);
   /// The next batch of the epoch in order, or nullopt at its end. Rethrows a
   /// worker's exception (bad input is not one: it is warned about and skipped).
   std::optional<Batch> next();

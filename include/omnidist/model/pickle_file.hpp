@@ -1,0 +1,20 @@
+#pragma once
+// Reading torch.save / torch::pickle_save files safely. LibTorch's reader
+// trusts the sizes a file states (a zip record's length, a pickled string's
+// length) and allocates them before reading: a damaged or hostile 2 KB file
+// can ask for 30 GB. read_pickle_bytes checks, before LibTorch sees the
+// bytes, that every zip record and every length-prefixed pickle argument of
+// data.pkl lies inside the file. Found by fuzz/fuzz_checkpoint.cpp.
+#include <string>
+#include <vector>
+
+namespace omnidist::model {
+
+/// Whole file, validated as above; InputError naming the file otherwise
+/// (also for the legacy non-zip format, which torch.save has not written
+/// since PyTorch 1.6).
+std::vector<char> read_pickle_bytes(const std::string& path);
+/// The same checks on bytes already in memory (`source` names them).
+void check_pickle_bytes(const std::vector<char>& bytes, const std::string& source);
+
+}  // namespace omnidist::model
