@@ -9,6 +9,7 @@
 #include "omnidist/core/error.hpp"
 #include "omnidist/engine/trainer.hpp"
 #include "omnidist/model/checkpoint.hpp"
+#include "run_state.hpp"
 
 namespace omnidist::engine {
 
@@ -37,8 +38,9 @@ void Trainer::save_checkpoint(const std::string& path) {
   c.tensors["rng_cpu"] = at::detail::getDefaultCPUGenerator().get_state();
   // > 0 only for the mid-epoch save after SIGINT/SIGTERM: the epoch continues
   // at this batch with its running sums.
-  c.scalars["epoch_batch"] = resume_batch_;
-  if (resume_batch_ > 0) {
+  const int resume_batch = run_state(*this).resume_batch;
+  c.scalars["epoch_batch"] = resume_batch;
+  if (resume_batch > 0) {
     c.tensors["epoch_loss_sum"] = epoch_loss_sum.detach().cpu().clone();
     c.scalars["epoch_steps"] = static_cast<double>(epoch_steps);
     c.scalars["epoch_images"] = static_cast<double>(epoch_images);
@@ -62,8 +64,9 @@ void Trainer::load_checkpoint(const std::string& path) {
   best_epoch = static_cast<int>(scalar(c, "best_epoch", path));
   epochs_without_improvement = static_cast<int>(scalar(c, "epochs_without_improvement", path));
   best_fitness = scalar(c, "best_fitness", path);
-  resume_batch_ = c.scalars.count("epoch_batch") ? static_cast<int>(c.scalars.at("epoch_batch")) : 0;
-  if (resume_batch_ > 0) {
+  const int resume_batch = c.scalars.count("epoch_batch") ? static_cast<int>(c.scalars.at("epoch_batch")) : 0;
+  run_state(*this).resume_batch = resume_batch;
+  if (resume_batch > 0) {
     if (!c.tensors.count("epoch_loss_sum")) throw InputError(path, 0, "mid-epoch checkpoint lacks epoch_loss_sum");
     epoch_loss_sum = c.tensors.at("epoch_loss_sum").clone();
     epoch_steps = static_cast<long>(scalar(c, "epoch_steps", path));

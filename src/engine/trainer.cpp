@@ -5,6 +5,8 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <map>
+#include <mutex>
 
 #include "omnidist/core/atomic_file.hpp"
 #include "omnidist/core/fault.hpp"
@@ -18,6 +20,7 @@
 #include "omnidist/engine/evaluator.hpp"
 #include "omnidist/engine/optimizer.hpp"
 #include "omnidist/engine/train_hooks.hpp"
+#include "run_state.hpp"
 #include "omnidist/loss/loss_weights.hpp"
 #include "omnidist/model/torch_compat.hpp"
 #include "omnidist/model/weights_import.hpp"
@@ -60,9 +63,12 @@ data::LoaderOptions loader_options(const Config& cfg, bool train, int stride, co
 
 }  // namespace
 
+// Removes temporary files of interrupted writes (defined below).
+void remove_stale_temp_files(const std::string& dir);
+
 // The full evaluator (mAP, P/R, distance errors) validates by default.
 Trainer::Trainer(Config c, bool resume) : cfg(std::move(c)), validator_(metrics_validator()), resume_(resume) {}
-Trainer::~Trainer() = default;
+Trainer::~Trainer() { drop_run_state(*this); }
 
 model::Yolo Trainer::eval_model() {
   if (ema) return model::Yolo(std::dynamic_pointer_cast<model::YoloImpl>(ema->module()));
@@ -75,7 +81,7 @@ void Trainer::setup(bool resume) {
   // One training per run folder: the lock comes before any check or write, so
   // a second run (or a --resume while the first still runs) is refused.
   if (DistEnv::from_env().rank == 0) {
-    run_lock_ = std::make_unique<RunLock>(run_dir);
+    run_state(*this).lock = std::make_unique<RunLock>(run_dir);
     remove_stale_temp_files(run_dir);
   }
   if (resume) {
@@ -220,7 +226,24 @@ void Trainer::setup(bool resume) {
                val_ds.size(), batches_per_epoch);
 }
 
-void Trainer::remove_stale_temp_files(const std::string& dir) {
+namespace {
+std::mutex g_run_state_mu;
+std::map<const Trainer*, std::unique_ptr<RunState>> g_run_state;
+}  // namespace
+
+RunState& run_state(const Trainer& t) {
+  std::lock_guard<std::mutex> lk(g_run_state_mu);
+  auto& p = g_run_state[&t];
+  if (!p) p = std::make_unique<RunState>();
+  return *p;
+}
+
+void drop_run_state(const Trainer& t) {
+  std::lock_guard<std::mutex> lk(g_run_state_mu);
+  g_run_state.erase(&t);
+}
+
+void remove_stale_temp_files(const std::string& dir) {
   // Left by a kill during an atomic write (<file>.tmp.<pid>, or .tmp of older
   // versions). Only called under the run lock: no live writer owns them.
   std::error_code ec;
@@ -269,10 +292,10 @@ ValMetrics Trainer::validate_loss() {
 
 void Trainer::train_one_epoch() {
   model->train();
-  // A mid-epoch resume (after SIGINT) continues at resume_batch_ with the
+  // A mid-epoch resume (after SIGINT) continues at run_state().resume_batch with the
   // epoch's running sums restored by load_checkpoint.
-  const int first_batch = resume_batch_;
-  resume_batch_ = 0;
+  const int first_batch = run_state(*this).resume_batch;
+  run_state(*this).resume_batch = 0;
   train_loader->start_epoch(epoch);
   // Batches are a function of (seed, epoch, index): skipping is exact.
   for (int k = 0; k < first_batch; ++k) train_loader->next();
@@ -354,7 +377,7 @@ void Trainer::train_one_epoch() {
     // SIGINT/SIGTERM: stop at the next optimizer-step boundary (accumulated
     // gradients are not saved), so the checkpoint resumes exactly.
     if (interrupt_signal() && last_opt_step == global_iter) {
-      interrupted_at_ = i + 1;
+      run_state(*this).interrupted_at = i + 1;
       break;
     }
   }
@@ -370,14 +393,14 @@ TrainSummary Trainer::train() {
   for (epoch = start_epoch; epoch < epochs && !stop; ++epoch) {
     for (auto& h : hooks_) h->before_epoch(*this);
     train_one_epoch();
-    if (interrupted_at_ > 0) {
+    if (const int at = run_state(*this).interrupted_at; at > 0) {
       // Mid-epoch state: resume continues at this batch with these sums.
       start_epoch = epoch;
-      resume_batch_ = interrupted_at_;
+      run_state(*this).resume_batch = at;
       if (is_main()) save_checkpoint(run_dir + "/last.ckpt");
       remove_log_files();
       throw Error("interrupted by signal " + std::to_string(interrupt_signal()) + " at epoch " +
-                  std::to_string(epoch + 1) + " iteration " + std::to_string(interrupted_at_) + ": " + run_dir +
+                  std::to_string(epoch + 1) + " iteration " + std::to_string(at) + ": " + run_dir +
                   "/last.ckpt saved; continue with --resume");
     }
     for (auto& h : hooks_) h->after_epoch(*this);

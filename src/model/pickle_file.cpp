@@ -46,7 +46,7 @@ void zip64_sizes(const Bytes& b, uint64_t extra, uint64_t extra_len, uint64_t& u
 }
 
 // Length-prefixed arguments of the pickle opcodes LibTorch's unpickler reads
-// must fit in what is left of data.pkl. Other opcodes are left to LibTorch
+// must fit in what is left of data.pkl, memo indices in its length. Other opcodes are left to LibTorch
 // (it refuses those it does not know).
 void check_pickle_stream(const Bytes& b, const std::string& src) {
   uint64_t i = 0;
@@ -77,6 +77,9 @@ void check_pickle_stream(const Bytes& b, const std::string& src) {
     }
     if (fixed) {
       need(fixed, "an argument");
+      // LibTorch sizes its memo table by the index: LONG_BINPUT 1952673544
+      // asks for 31 GB. A stream of n bytes cannot hold more than n entries.
+      if (op == 'r' && b.le(i, 4) > b.n) throw InputError(src, 0, "damaged pickle: memo index beyond the stream");
       i += fixed;
       continue;
     }

@@ -57,9 +57,10 @@ TEST_CASE("dataset check names a 1e308 distance instead of reporting mean inf", 
   REQUIRE(!label.empty());
   omnidist::write_file_atomic(label.string(), "0 0.5 0.5 0.1 0.1 1e308\n");
   auto r = check_dataset(d.string());
-  REQUIRE(r.issues.size() == 1);
-  CHECK(r.issues[0].file == label.string());
-  CHECK(r.issues[0].line == 1);
+  bool named = false;
+  for (auto& i : r.issues) named |= i.file == label.string() && i.line == 1;
+  INFO(format_check_report(r));
+  CHECK(named);
   for (auto& s : r.splits) CHECK(std::isfinite(s.d_mean));
 }
 

@@ -109,3 +109,15 @@ TEST_CASE("an nc=1 checkpoint into an nc=2 model maps head rows by meaning", "[m
   CHECK_FALSE(rep3.class_count_change.empty());
   CHECK(rep3.mismatched.size() == 9);
 }
+
+TEST_CASE("fuzz finding: a 1.7 KB checkpoint whose memo index asks LibTorch for 31 GB", "[model][checkpoint][robust]") {
+  // fuzz/fuzz_checkpoint.cpp's first crash: LONG_BINPUT 1952673544 inside
+  // data.pkl. The pre-check (model/pickle_file.hpp) refuses it by name.
+  const std::string f = std::string(OMNIDIST_SOURCE_DIR) + "/tests/model/fuzz_regressions/checkpoint_memo_index_31gb.ckpt";
+  CHECK_THROWS_WITH(load_checkpoint(f), Catch::Contains("memo index"));
+  CHECK_THROWS_WITH(read_state_dict_file(f), Catch::Contains("memo index"));
+  // Not a zip at all (the legacy format, or garbage).
+  auto d = omnidist::test::temp_dir("ckpt_notzip");
+  spit((d / "x.ckpt").string(), "\x80\x02}q\x00.");
+  CHECK_THROWS_WITH(load_checkpoint((d / "x.ckpt").string()), Catch::Contains("not a torch.save zip archive"));
+}

@@ -15,7 +15,6 @@
 #include <vector>
 
 #include "omnidist/core/config.hpp"
-#include "omnidist/core/run_lock.hpp"
 #include "omnidist/engine/distributed.hpp"
 #include "omnidist/engine/ema.hpp"
 #include "omnidist/engine/hooks.hpp"
@@ -104,11 +103,6 @@ class Trainer {
   std::vector<std::string> names_;
   bool resume_ = false;
   bool channels_last_ = false;
-  // Robustness (docs/training.md "What a kill can lose").
-  std::unique_ptr<RunLock> run_lock_;  ///< held for the whole run (rank 0)
-  int resume_batch_ = 0;               ///< mid-epoch resume: first batch of the epoch to run
-  int interrupted_at_ = 0;             ///< > 0: a signal stopped the epoch before this batch
-  static void remove_stale_temp_files(const std::string& dir);
 };
 
 /// Build the model a config describes (nc/d_max resolved already).

@@ -1,10 +1,11 @@
 #pragma once
 // Reading torch.save / torch::pickle_save files safely. LibTorch's reader
 // trusts the sizes a file states (a zip record's length, a pickled string's
-// length) and allocates them before reading: a damaged or hostile 2 KB file
-// can ask for 30 GB. read_pickle_bytes checks, before LibTorch sees the
-// bytes, that every zip record and every length-prefixed pickle argument of
-// data.pkl lies inside the file. Found by fuzz/fuzz_checkpoint.cpp.
+// length, a memo index) and allocates them before reading: a damaged 1.7 KB
+// file asked for 31 GB (LONG_BINPUT 1952673544; found by
+// fuzz/fuzz_checkpoint.cpp). read_pickle_bytes checks, before LibTorch sees
+// the bytes, that every zip record and every length-prefixed argument and memo
+// index of data.pkl fits inside the file.
 #include <string>
 #include <vector>
 
