@@ -8,7 +8,7 @@
 #   FUZZ_BUILD=build-fuzz  OMNIDIST=build/omnidist (the binary that renders seeds)
 #   FUZZ_PREPARE=1: only build and make the seeds; FUZZ_NO_BUILD=1: skip the build
 #   (to run several copies of this script at once on one prepared build folder)
-#   FUZZ_NICE=N: run the fuzzers under nice -n N
+#   FUZZ_NICE=N: run the fuzzers under nice -n N; FUZZ_BIN=DIR: take the binaries from DIR
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SECS="${1:-60}"
@@ -55,7 +55,7 @@ for t in "${TARGETS[@]}"; do
   cp -n "$SEEDS/$t"/* "$corpus/" 2>/dev/null || true
   log="$B/$t.log"
   # rss 2 GB: a parser that allocates without bound is a finding too.
-  if ! nice -n "${FUZZ_NICE:-0}" "$B/fuzz/$t" "$corpus" -max_total_time="$SECS" -rss_limit_mb=2048 \
+  if ! nice -n "${FUZZ_NICE:-0}" "${FUZZ_BIN:-$B/fuzz}/$t" "$corpus" -max_total_time="$SECS" -rss_limit_mb=2048 \
       -max_len=65536 -timeout=10 -print_final_stats=1 -artifact_prefix="$findings/" >"$log" 2>&1; then
     echo "$t: FAILED (see $log and $findings/)"
     tail -30 "$log"

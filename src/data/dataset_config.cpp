@@ -78,9 +78,15 @@ DatasetConfig parse_dataset_config(const std::string& text, const std::string& r
       if (y[s] && !y[s].IsNull()) c.splits[s] = y[s].as<std::string>();
     if (c.splits.empty()) throw err("train", "no split given (train/val/test)");
     if (!y["d_max"]) throw err("d_max", "missing (maximum distance in metres)");
-    c.d_max = y["d_max"].as<float>();
+    double d_max = 0;
+    try {
+      d_max = y["d_max"].as<double>();
+    } catch (const YAML::Exception&) {
+      throw err("d_max", "must be a number (metres)");
+    }
     // .inf passes `> 0` but turns every normalised distance target into 0.
-    if (!(c.d_max > 0) || !std::isfinite(c.d_max)) throw err("d_max", "must be a finite number > 0");
+    if (!(d_max > 0) || !std::isfinite(float(d_max))) throw err("d_max", "must be a finite number > 0");
+    c.d_max = float(d_max);
     if (y["projection"]) c.projection = y["projection"].as<std::string>();
     if (c.projection != "fisheye" && c.projection != "equirect")
       throw err("projection", "must be fisheye or equirect, got '" + c.projection + "'");

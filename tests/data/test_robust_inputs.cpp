@@ -17,7 +17,7 @@ namespace fs = std::filesystem;
 using namespace omnidist::data;
 
 namespace {
-fs::path tiny_dataset(const std::string& name, int n = 6) {
+fs::path tiny_dataset(const std::string& name, int n = 12) {
   auto d = omnidist::test::temp_dir(name);
   SynthOptions o;
   o.preset = "loaf";
