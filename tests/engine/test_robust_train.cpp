@@ -62,37 +62,34 @@ struct Run {
   std::string log;
 };
 
-// Runs `omnidist train` with `fault` in $OMNIDIST_FAULT; waits for it.
+std::string quote(const std::string& s) { return "'" + s + "'"; }
+
+std::string command_line(const std::vector<std::string>& ov, bool resume) {
+  std::string cmd = quote((fs::path(OMNIDIST_BINARY_DIR) / "omnidist").string()) + " train";
+  for (auto& o : ov) cmd += " " + quote(o);
+  if (resume) cmd += " --resume";
+  return cmd;
+}
+
+// Runs `omnidist train` through the shell with `fault` in $OMNIDIST_FAULT.
 Run train_bin(const std::vector<std::string>& ov, const std::string& fault = "", bool resume = false) {
   static int n = 0;
   const std::string log = (fs::temp_directory_path() / ("omnidist_robust_" + std::to_string(::getpid()) + "_" +
                                                          std::to_string(n++) + ".log"))
                               .string();
-  pid_t pid = ::fork();
-  REQUIRE(pid >= 0);
-  if (pid == 0) {
-    std::vector<std::string> args{(fs::path(OMNIDIST_BINARY_DIR) / "omnidist").string(), "train"};
-    for (auto& o : ov) args.push_back(o);
-    if (resume) args.push_back("--resume");
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    if (fault.empty())
-      ::unsetenv("OMNIDIST_FAULT");
-    else
-      ::setenv("OMNIDIST_FAULT", fault.c_str(), 1);
-    FILE* f = std::freopen(log.c_str(), "w", stdout);
-    (void)f;
-    ::dup2(::fileno(stdout), 2);
-    ::execv(argv[0], argv.data());
-    ::_exit(127);
-  }
-  int status = 0;
-  ::waitpid(pid, &status, 0);
+  const std::string env = fault.empty() ? "env -u OMNIDIST_FAULT " : "env OMNIDIST_FAULT=" + quote(fault) + " ";
+  // `exec` keeps the shell out, so a SIGKILL shows as the shell's 128 + 9.
+  const int status = std::system(("sh -c " + quote("exec " + env + command_line(ov, resume)) + " > " + quote(log) +
+                                  " 2>&1")
+                                     .c_str());
   Run r;
-  if (WIFEXITED(status)) r.exit_code = WEXITSTATUS(status);
-  if (WIFSIGNALED(status)) r.signal = WTERMSIG(status);
-  r.log = omnidist::read_file(log);
+  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  if (code > 128) {
+    r.signal = code - 128;
+  } else {
+    r.exit_code = code;
+  }
+  r.log = fs::exists(log) ? omnidist::read_file(log) : "";
   return r;
 }
 
@@ -196,20 +193,10 @@ TEST_CASE("kill -9 between the results.csv row and the checkpoint: no repeated e
 TEST_CASE("a second training on a folder in use is refused, naming the other process", "[engine][robust][lock]") {
   auto proj = omnidist::test::temp_dir("robust_lock");
   auto ov = overrides("l", proj, dataset(), {"train.epochs=200"});
-  pid_t first = ::fork();
-  REQUIRE(first >= 0);
-  if (first == 0) {
-    std::vector<std::string> args{(fs::path(OMNIDIST_BINARY_DIR) / "omnidist").string(), "train"};
-    for (auto& o : ov) args.push_back(o);
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    FILE* f = std::freopen("/dev/null", "w", stdout);
-    (void)f;
-    ::dup2(::fileno(stdout), 2);
-    ::execv(argv[0], argv.data());
-    ::_exit(127);
-  }
+  const fs::path pidfile = proj / "first.pid";
+  REQUIRE(std::system((command_line(ov, false) + " > /dev/null 2>&1 & echo $! > " + quote(pidfile.string())).c_str()) ==
+          0);
+  const pid_t first = pid_t(std::stol(omnidist::read_file(pidfile.string())));
   const fs::path lock = proj / "l" / "train.lock";
   for (int k = 0; k < 600 && !(fs::exists(lock) && fs::file_size(lock) > 0); ++k)
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
@@ -223,8 +210,7 @@ TEST_CASE("a second training on a folder in use is refused, naming the other pro
   CHECK(resumed.exit_code != 0);
   CHECK(resumed.log.find("in use by another training") != std::string::npos);
   ::kill(first, SIGKILL);
-  int status = 0;
-  ::waitpid(first, &status, 0);
+  for (int k = 0; k < 100 && ::kill(first, 0) == 0; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(100));
   // kill -9 released the lock: the next run gets past it (and stops at the
   // config check: hyp.lr0 differs from the saved run, or no checkpoint yet).
   auto ov2 = ov;
