@@ -11,6 +11,7 @@ PACKAGES=(
   libopencv-dev libeigen3-dev libyaml-cpp-dev libspdlog-dev catch2
   libonnx-dev libprotobuf-dev   # ONNX export: protobuf classes, checker, shape inference
   python3-torch   # only for the converter script and a cross-check test
+  clang libclang-rt-14-dev   # only for the fuzz targets (bench/fuzz.sh, .ci/run)
 )
 
 if [[ "${OMNIDIST_SKIP_APT:-0}" != "1" ]]; then

@@ -5,11 +5,16 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <map>
+#include <mutex>
 
 #include "omnidist/core/atomic_file.hpp"
+#include "omnidist/core/fault.hpp"
+#include "omnidist/core/interrupt.hpp"
 #include "omnidist/core/logging.hpp"
 #include "omnidist/core/progress.hpp"
 #include "omnidist/core/runtime.hpp"
+#include "omnidist/core/run_lock.hpp"
 #include "omnidist/data/dataset.hpp"
 #include "omnidist/data/loader.hpp"
 #include "omnidist/engine/evaluator.hpp"
@@ -17,6 +22,7 @@
 #include "omnidist/engine/run_outputs.hpp"
 #include "omnidist/engine/run_checkpoint.hpp"
 #include "omnidist/engine/train_hooks.hpp"
+#include "run_state.hpp"
 #include "omnidist/loss/loss_weights.hpp"
 #include "omnidist/model/torch_compat.hpp"
 #include "omnidist/model/weights_import.hpp"
@@ -67,9 +73,12 @@ void freeze_batchnorm(torch::nn::Module& m) {
 
 }  // namespace
 
+// Removes temporary files of interrupted writes (defined below).
+void remove_stale_temp_files(const std::string& dir);
+
 // The full evaluator (mAP, P/R, distance errors) validates by default.
 Trainer::Trainer(Config c, bool resume) : cfg(std::move(c)), validator_(metrics_validator()), resume_(resume) {}
-Trainer::~Trainer() = default;
+Trainer::~Trainer() { drop_run_state(*this); }
 
 model::Yolo Trainer::eval_model() {
   if (ema) return model::Yolo(std::dynamic_pointer_cast<model::YoloImpl>(ema->module()));
@@ -88,6 +97,12 @@ void Trainer::setup(bool resume) {
     }
   }
   const std::string last = run_dir + "/last.ckpt";
+  // One training per run folder: the lock comes before any check or write, so
+  // a second run (or a --resume while the first still runs) is refused.
+  if (DistEnv::from_env().rank == 0) {
+    run_state(*this).lock = std::make_unique<RunLock>(run_dir);
+    remove_stale_temp_files(run_dir);
+  }
   if (resume) {
     if (!fs::exists(last)) throw InputError(last, 0, "--resume: no checkpoint to resume from");
   } else if (fs::exists(last)) {
@@ -120,6 +135,12 @@ void Trainer::setup(bool resume) {
     train_ds.truncate(static_cast<size_t>(mi));
     val_ds.truncate(static_cast<size_t>(mi));
   }
+  // An empty split would "train" nothing and save an untrained best.ckpt.
+  for (auto* ds : {&train_ds, &val_ds})
+    if (ds->size() == 0)
+      throw InputError(train_ds.config().split_path(ds->split()), 0,
+                       "split '" + ds->split() + "' has no images (data." + (ds == &train_ds ? "train" : "val") +
+                           "_split); nothing to train or validate on");
   names_ = train_ds.config().names;
   nc_ = cfg.get<int>("model.nc") > 0 ? cfg.get<int>("model.nc") : static_cast<int>(names_.size());
   OD_CHECK(nc_ > 0, "dataset ", ds_path, " has no class names");
@@ -145,7 +166,17 @@ void Trainer::setup(bool resume) {
   const std::string init = cfg.get<std::string>("model.weights");
   if (!init.empty() && !resume) {
     auto rep = model::import_weights(*model, init);
-    spdlog::info("initialised from {}: {}", init, rep.summary());
+    // Missing tensors would train from init unnoticed (yolov7-tiny weights
+    // into yolov7): an error unless asked for.
+    if (!rep.missing.empty() && !cfg.get<bool>("model.weights_partial"))
+      throw ConfigError("model.weights", init + ": " + std::to_string(rep.missing.size()) +
+                                             " model tensors are not in the file (another architecture?); set "
+                                             "model.weights_partial=true to train with them at init. " +
+                                             rep.summary());
+    if (rep.complete() && rep.class_count_change.empty())
+      spdlog::info("initialised from {}: {}", init, rep.summary());
+    else
+      spdlog::warn("initialised PARTIALLY from {}: {}", init, rep.summary());
   }
   model->to(device);
   channels_last_ = cfg.get<bool>("train.channels_last");
@@ -222,6 +253,41 @@ void Trainer::setup(bool resume) {
                val_ds.size(), batches_per_epoch);
 }
 
+namespace {
+std::mutex g_run_state_mu;
+std::map<const Trainer*, std::unique_ptr<RunState>> g_run_state;
+}  // namespace
+
+RunState& run_state(const Trainer& t) {
+  std::lock_guard<std::mutex> lk(g_run_state_mu);
+  auto& p = g_run_state[&t];
+  if (!p) p = std::make_unique<RunState>();
+  return *p;
+}
+
+void drop_run_state(const Trainer& t) {
+  std::lock_guard<std::mutex> lk(g_run_state_mu);
+  g_run_state.erase(&t);
+}
+
+void remove_stale_temp_files(const std::string& dir) {
+  // Left by a kill during an atomic write (<file>.tmp.<pid>, or .tmp of older
+  // versions). Only called under the run lock: no live writer owns them.
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string n = e.path().filename().string();
+    const auto p = n.rfind(".tmp");
+    if (p == std::string::npos || p == 0) continue;
+    const std::string tail = n.substr(p + 4);
+    const bool ours = tail.empty() || (tail[0] == '.' && tail.size() > 1 &&
+                                       tail.find_first_not_of("0123456789", 1) == std::string::npos);
+    if (!ours || !e.is_regular_file(ec)) continue;
+    spdlog::info("removing {} (left by an interrupted write)", e.path().string());
+    fs::remove(e.path(), ec);
+  }
+}
+
 ValMetrics Trainer::run_validation() { return validator_ ? validator_(*this) : validate_loss(); }
 
 ValMetrics Trainer::validate_loss() {
@@ -254,9 +320,17 @@ ValMetrics Trainer::validate_loss() {
 void Trainer::train_one_epoch() {
   model->train();
   if (cfg.get<bool>("train.freeze_bn")) freeze_batchnorm(*model);
+  // A mid-epoch resume (after SIGINT) continues at run_state().resume_batch with the
+  // epoch's running sums restored by load_checkpoint.
+  const int first_batch = run_state(*this).resume_batch;
+  run_state(*this).resume_batch = 0;
   train_loader->start_epoch(epoch);
-  epoch_loss_sum = torch::zeros({5});
-  epoch_steps = epoch_images = 0;
+  // Batches are a function of (seed, epoch, index): skipping is exact.
+  for (int k = 0; k < first_batch; ++k) train_loader->next();
+  if (first_batch == 0) {
+    epoch_loss_sum = torch::zeros({5});
+    epoch_steps = epoch_images = 0;
+  }
   const auto t0 = std::chrono::steady_clock::now();
   ProgressBar bar("epoch " + std::to_string(epoch + 1) + "/" + std::to_string(epochs), batches_per_epoch, "it");
   optimizer->zero_grad();
@@ -271,7 +345,8 @@ void Trainer::train_one_epoch() {
     phase_seconds[k] += std::chrono::duration<double>(now - tick).count();
     tick = now;
   };
-  for (int i = 0; i < batches_per_epoch; ++i) {
+  if (first_batch > 0) bar.update(first_batch);
+  for (int i = first_batch; i < batches_per_epoch; ++i) {
     tick = std::chrono::steady_clock::now();
     auto batch = train_loader->next();
     if (!batch) break;
@@ -280,6 +355,7 @@ void Trainer::train_one_epoch() {
     lap(0);
     global_iter = i + static_cast<long>(batches_per_epoch) * epoch;
     current_batch = &*batch;
+    fault_point("sigint", "step_" + std::to_string(global_iter));  // test-only (core/fault.hpp)
     for (auto& h : hooks_) h->before_step(*this);
     model::ModelOutput out;
     {  // mixed precision on CUDA only (bf16 autocast); the loss runs in fp32
@@ -291,9 +367,12 @@ void Trainer::train_one_epoch() {
     auto r = (*criterion)(out.levels, batch->targets.to(device), out.height_logit, batch->heights.to(device));
     lap(2);
     if (!std::isfinite(r.total.item<double>())) {
-      ++bad_steps;
-      spdlog::warn("non-finite loss at epoch {} iteration {} (bad step {}/{}): step skipped", epoch, i, bad_steps,
-                   max_bad);
+      ++bad_steps;  // consecutive: a finite step resets it
+      std::string files;
+      for (size_t k = 0; k < batch->info.size() && k < 4; ++k) files += (k ? ", " : "") + batch->info[k].path;
+      if (batch->info.size() > 4) files += ", ...";
+      spdlog::warn("non-finite loss at epoch {} iteration {} (bad step {}/{} in a row): step skipped; batch: {}", epoch,
+                   i, bad_steps, max_bad, files);
       optimizer->zero_grad();
       if (bad_steps > max_bad) {
         save_checkpoint(run_dir + "/last.ckpt");
@@ -304,6 +383,7 @@ void Trainer::train_one_epoch() {
       current_batch = nullptr;
       continue;
     }
+    bad_steps = 0;
     // Gradients are averaged over ranks (average_gradients), and each rank's
     // loss is × its local batch; × world size makes N ranks' step that of one
     // process on the global batch (official YOLOv7: loss *= WORLD_SIZE).
@@ -328,6 +408,12 @@ void Trainer::train_one_epoch() {
     std::snprintf(buf, sizeof buf, "box %.4f obj %.4f cls %.4f dist %.4f h %.4f", mean[0].item<double>(),
                   mean[1].item<double>(), mean[2].item<double>(), mean[3].item<double>(), mean[4].item<double>());
     bar.update(1, buf);
+    // SIGINT/SIGTERM: stop at the next optimizer-step boundary (accumulated
+    // gradients are not saved), so the checkpoint resumes exactly.
+    if (interrupt_signal() && last_opt_step == global_iter) {
+      run_state(*this).interrupted_at = i + 1;
+      break;
+    }
   }
   bar.finish();
   epoch_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -351,9 +437,20 @@ TrainSummary Trainer::train() {
   add_default_hooks(*this, hooks_);
   add_output_hooks(*this, hooks_);
   for (auto& h : hooks_) h->before_train(*this);
+  InterruptGuard on_signal;
   for (epoch = start_epoch; epoch < epochs && !stop; ++epoch) {
     for (auto& h : hooks_) h->before_epoch(*this);
     train_one_epoch();
+    if (const int at = run_state(*this).interrupted_at; at > 0) {
+      // Mid-epoch state: resume continues at this batch with these sums.
+      start_epoch = epoch;
+      run_state(*this).resume_batch = at;
+      if (is_main()) save_checkpoint(run_dir + "/last.ckpt");
+      remove_log_files();
+      throw Error("interrupted by signal " + std::to_string(interrupt_signal()) + " at epoch " +
+                  std::to_string(epoch + 1) + " iteration " + std::to_string(at) + ": " + run_dir +
+                  "/last.ckpt saved; continue with --resume");
+    }
     for (auto& h : hooks_) h->after_epoch(*this);
   }
   for (auto& h : hooks_) h->after_train(*this);
