@@ -8,6 +8,7 @@ project: runs             # parent folder of run folders
 seed: 0                   # seeds torch, the loader and augmentation
 threads: 0                # intra-op threads; 0 = all cores
 device: auto              # auto | cpu | cuda | cuda:N
+precision: auto           # inference (eval, detect, Predictor, ablation speed): auto (bf16 where native, else fp32) | fp32 | bf16 | fp16 (CUDA)
 log_level: info           # trace | debug | info | warn | error
 
 data:
@@ -81,7 +82,7 @@ train:
   ema: true               # exponential moving average of the weights
   ema_decay: 0.9999
   ema_tau: 2000
-  amp: true               # mixed precision (CUDA only; ignored on CPU)
+  precision: auto         # forward/backward: auto (bf16 where the CPU/GPU has native bf16, else fp32) | fp32 | bf16 | fp16 (CUDA, loss-scaled); weights, optimizer, EMA, loss stay fp32
   channels_last: true     # NHWC weights and inputs (oneDNN: ~25% faster training on CPU)
   grad_clip: 10.0         # max gradient norm; 0 = off
   patience: 100           # early stop after this many epochs without better fitness

@@ -17,13 +17,15 @@ int run_ablate(omnidist::cli::Args& a) {
   engine::AblationOptions o;
   o.only = a.get("only");
   o.reeval = a.flag("force");  // redo evaluations and speed tests
+  const auto precision = a.opt("precision");
   a.finish();
   std::vector<std::string> file_ov, train_ov;
   for (const auto& ov : a.overrides()) (ov.rfind("ablation.", 0) == 0 ? file_ov : train_ov).push_back(ov);
   const Config cfg = Config::load(cfg_path, file_ov);
   if (int t = cfg.get<int>("threads"); t >= 0) setup_threads(t);
   seed_everything(static_cast<uint64_t>(cfg.get<int>("seed")));
-  const auto plan = engine::AblationPlan::from_config(cfg, train_ov);
+  auto plan = engine::AblationPlan::from_config(cfg, train_ov);
+  if (precision) plan.speed_precision = *precision;
   const auto res = engine::run_ablation(plan, o);
   spdlog::info("ablation {}: trained {}, already done {}, failed {}; manifest {}", plan.name, res.trained.size(),
                res.skipped.size(), res.failed.size(), res.manifest);
@@ -32,11 +34,12 @@ int run_ablate(omnidist::cli::Args& a) {
   return res.failed.empty() ? 0 : 1;
 }
 
-const char* const kUsage = R"(omnidist ablate --config configs/ablations/<preset>.yaml [--only NAME] [--force] [key=value ...]
+const char* const kUsage = R"(omnidist ablate --config configs/ablations/<preset>.yaml [--only NAME] [--force] [--precision P] [key=value ...]
 Trains what is missing, evaluates everything, scores the baselines, writes
 <out>/ablation.json and then the report (<out>/report). `ablation.*`
 overrides change the ablation file; any other key=value is added to every
-variant's training config (e.g. train.epochs=2).
+variant's training config (e.g. train.epochs=2). --precision (auto | fp32 |
+bf16) is the speed test's (ablation.speed.precision; auto = bf16 where native).
 )";
 }  // namespace
 

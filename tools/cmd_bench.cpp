@@ -5,6 +5,7 @@
 #include "omnidist/core/error.hpp"
 #include "omnidist/eval/nms.hpp"
 #include "omnidist/model/benchmark.hpp"
+#include "omnidist/model/device_precision.hpp"
 
 namespace {
 
@@ -21,6 +22,10 @@ int run_bench(omnidist::cli::Args& a) {
   const bool fuse = a.flag("fuse"), cl = a.flag("channels-last");
   const std::string variants = a.get("variants", "");
   const double conf = a.get_double("conf", 0.25);
+  const std::string precisions = a.get("precision", "fp32");
+  const bool autocast = a.flag("autocast");
+  o.train = a.flag("train");
+  o.profile_dir = a.get("profile", "");
   a.finish();
   if (variants == "all")
     o.variants = {{false, false}, {true, false}, {false, true}, {true, true}};
@@ -28,6 +33,23 @@ int run_bench(omnidist::cli::Args& a) {
     o.variants = {{fuse, cl}};
   else
     throw omnidist::Error("--variants: expected 'all', got '" + variants + "'");
+  // --precision fp32,bf16: every variant in each precision, interleaved.
+  std::vector<BenchVariant> vs;
+  for (auto p : split_precisions(precisions)) {
+    // "bf16-autocast": this precision through autocast on fp32 weights.
+    const std::string suffix = "-autocast";
+    const bool ac = autocast || (p.size() > suffix.size() && p.compare(p.size() - suffix.size(), suffix.size(), suffix) == 0);
+    if (p.size() > suffix.size() && p.compare(p.size() - suffix.size(), suffix.size(), suffix) == 0)
+      p.resize(p.size() - suffix.size());
+    const auto choice = resolve_precision(p, cpu_precision_target());
+    std::printf("precision %s%s\n", choice.reason.c_str(), ac ? " (autocast)" : "");
+    for (auto v : o.variants) {
+      v.precision = choice.precision;
+      v.autocast = ac;
+      vs.push_back(v);
+    }
+  }
+  o.variants = vs;
   const auto nms = omnidist::eval::NmsOptions().conf_thres(conf);
   o.postprocess = [&](const torch::Tensor& d) { omnidist::eval::non_max_suppression(d, o.nc, nms); };
 
@@ -38,7 +60,7 @@ int run_bench(omnidist::cli::Args& a) {
     std::printf("[%s]  GFLOPs/batch %.2f\n", r.variant.name().c_str(), r.gflops);
     std::printf("  forward      %s  FPS %.2f  GFLOP/s %.1f\n", format_timing(r.forward).c_str(),
                 r.forward.fps(o.batch), r.gflop_per_s(r.forward));
-    std::printf("  forward+nms  %s  FPS %.2f  GFLOP/s %.1f\n", format_timing(r.forward_post).c_str(),
+    std::printf("  %-12s %s  FPS %.2f  GFLOP/s %.1f\n", o.train ? "fwd+backward" : "forward+nms", format_timing(r.forward_post).c_str(),
                 r.forward_post.fps(o.batch), r.gflop_per_s(r.forward_post));
   }
   return 0;
@@ -46,9 +68,15 @@ int run_bench(omnidist::cli::Args& a) {
 
 const char* const kUsage = R"(omnidist bench --model CFG [--imgsz 1024] [--batch 1] [--threads T] [--fuse]
                [--channels-last] [--iters N] [--warmup W] [--nc N] [--conf C]
-               [--variants all]
+               [--variants all] [--precision fp32|bf16|bf16-autocast|auto[,...]] [--autocast] [--train] [--profile DIR]
 Median latency and FPS, forward only and forward + NMS, under InferenceMode.
-`--variants all` times unfused/fused × NCHW/channels-last interleaved.
+`--variants all` times unfused/fused × NCHW/channels-last interleaved;
+`--precision fp32,bf16` times each variant in each precision (bf16: the model
+cast to bf16; with --autocast, fp32 weights under CPU autocast instead).
+`--train` times a training step's forward and forward + backward (surrogate
+loss, train mode, unfused) instead; images/s = batch / that time.
+`--profile DIR` writes one profiled forward (+ NMS) per variant as a Chrome
+trace (DIR/<variant>.json); `python3 bench/profile_summary.py DIR/*.json`.
 )";
 }  // namespace
 

@@ -24,12 +24,14 @@ int run_detect(cli::Args& a) {
   const auto distance = a.opt("distance");
   const std::string data_flag = a.get("data");
   const bool no_fuse = a.flag("no-fuse");
+  const auto precision = a.opt("precision");
   a.finish();
 
   std::vector<std::string> overrides = a.overrides();
   if (conf) overrides.push_back("detect.conf=" + *conf);
   if (iou) overrides.push_back("detect.iou=" + *iou);
   if (distance) overrides.push_back("eval.distance=" + *distance);
+  if (precision) overrides.push_back("precision=" + *precision);
   const Config peek = Config::defaults(overrides);
   const bool fuse = !no_fuse && peek.get<bool>("detect.fuse");
   const torch::Device device = engine::device_from_string(peek.get<std::string>("device"));
@@ -62,7 +64,8 @@ int run_detect(cli::Args& a) {
 }
 
 const char* const kUsage = R"(omnidist detect --weights CKPT --source IMG|DIR|VIDEO [--out DIR] [--conf 0.25] [--iou 0.45]
-                [--distance learned|geometric|depth-model] [--data DATASET.yaml] [--no-fuse] [key=value ...]
+                [--distance learned|geometric|depth-model] [--data DATASET.yaml] [--no-fuse]
+                [--precision auto|fp32|bf16|fp16] [key=value ...]
 )";
 }  // namespace
 

@@ -12,6 +12,7 @@
 #include "omnidist/engine/evaluator.hpp"
 #include "omnidist/eval/predictions.hpp"
 #include "omnidist/eval/report.hpp"
+#include "omnidist/model/device_precision.hpp"
 
 namespace {
 
@@ -48,6 +49,7 @@ int run_eval(cli::Args& a) {
   const auto shift = a.opt("shift-pp");
   const auto group_by = a.opt("group-by");
   const bool no_fuse = a.flag("no-fuse");
+  const auto precision = a.opt("precision");
   a.finish();
   if (weights.has_value() == preds_path.has_value())
     throw Error("eval: give exactly one of --weights CKPT or --predictions P.jsonl");
@@ -56,6 +58,7 @@ int run_eval(cli::Args& a) {
   if (distance) overrides.push_back("eval.distance=" + *distance);
   if (shift) overrides.push_back("eval.shift_pp=" + *shift);
   if (group_by) overrides.push_back("eval.group_by=" + *group_by);
+  if (precision) overrides.push_back("precision=" + *precision);
 
   engine::LoadedModel lm;
   Config cfg;
@@ -89,6 +92,7 @@ int run_eval(cli::Args& a) {
   if (weights) {
     settings["weights"] = data::Json(*weights);
     settings["fused"] = data::Json(!no_fuse);
+    settings["precision"] = data::Json(std::string(c10::toString(model::compute_dtype(*lm.model))));
     if (out.empty()) {
       out = (fs::path(*weights).parent_path() / ("eval_" + split + "_" + eo.distance)).string();
       if (eo.shift_pp != 0) out += "_shift" + std::to_string(static_cast<int>(eo.shift_pp));
@@ -110,7 +114,8 @@ int run_eval(cli::Args& a) {
 }
 
 const char* const kUsage = R"(omnidist eval --weights CKPT [--data DATASET.yaml] [--split SPLIT] [--out DIR]
-              [--distance learned|geometric|depth-model] [--shift-pp PX] [--group-by condition] [key=value ...]
+              [--distance learned|geometric|depth-model] [--shift-pp PX] [--group-by condition]
+              [--precision auto|fp32|bf16|fp16] [key=value ...]
 omnidist eval --predictions P.jsonl --data DATASET.yaml [--split SPLIT] [--out DIR] [--config EXP.yaml]
               [--distance ...] [--group-by condition] [key=value ...]
 )";

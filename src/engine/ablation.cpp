@@ -221,6 +221,7 @@ AblationPlan AblationPlan::from_config(const Config& c, const std::vector<std::s
     if (s["imgsz"]) p.speed_imgsz = s["imgsz"].as<int>();
     if (s["iters"]) p.speed_iters = s["iters"].as<int>();
     if (s["warmup"]) p.speed_warmup = s["warmup"].as<int>();
+    if (s["precision"]) p.speed_precision = s["precision"].as<std::string>();
   }
   return p;
 }

@@ -12,6 +12,7 @@
 #include "omnidist/eval/nms.hpp"
 #include "omnidist/eval/report.hpp"
 #include "omnidist/model/benchmark.hpp"
+#include "omnidist/model/device_precision.hpp"
 
 namespace omnidist::engine::ablation_detail {
 
@@ -105,7 +106,8 @@ void time_variant(const AblationPlan& p, const AblationVariant& v, bool reeval) 
   o.imgsz = p.speed_imgsz;
   o.iters = p.speed_iters;
   o.warmup = p.speed_warmup;
-  o.variants = {model::BenchVariant{true, true}};  // fused + channels-last: the deployed form
+  // fused + channels-last (+ bf16 where native under auto): the deployed form
+  o.variants = {model::BenchVariant{true, true, model::choose_precision(p.speed_precision, torch::kCPU, "speed test")}};
   const auto nms = eval::NmsOptions().conf_thres(cfg.get<double>("detect.conf"));
   o.postprocess = [&](const torch::Tensor& d) { eval::non_max_suppression(d, o.nc, nms); };
   spdlog::info("ablation: timing {} at {}x{} ({} iterations)", v.name, o.imgsz, o.imgsz, o.iters);
@@ -117,6 +119,7 @@ void time_variant(const AblationPlan& p, const AblationVariant& v, bool reeval) 
   j["iters"] = Json(o.iters);
   j["warmup"] = Json(o.warmup);
   j["variant"] = Json(r.variant.name());
+  j["precision"] = Json(std::string(model::precision_name(r.variant.precision)));
   j["fps"] = Json(r.forward_post.fps(o.batch));
   j["median_ms"] = Json(r.forward_post.median_ms);
   j["forward_fps"] = Json(r.forward.fps(o.batch));

@@ -13,6 +13,7 @@
 #include "omnidist/data/loader.hpp"
 #include "omnidist/eval/nms.hpp"
 #include "omnidist/model/checkpoint.hpp"
+#include "omnidist/model/device_precision.hpp"
 #include "omnidist/model/torch_compat.hpp"
 
 namespace omnidist::engine {
@@ -102,6 +103,10 @@ LoadedModel load_model_checkpoint(const std::string& path, torch::Device device,
   if (fuse) lm.model->fuse();
   lm.model->to(device);
   model::compat::module_to_channels_last(*lm.model);  // inputs go in channels-last too (DESIGN.md)
+  // Low precision for inference: the fused channels-last model cast to bf16
+  // is faster than autocast on fp32 weights (docs/performance.md).
+  const auto prec = model::choose_precision(lm.cfg.get<std::string>("precision"), device, "inference");
+  if (prec != model::Precision::kFP32) model::set_compute_dtype(*lm.model, model::to_dtype(prec));
   return lm;
 }
 

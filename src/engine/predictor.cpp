@@ -19,6 +19,7 @@
 #include "omnidist/eval/nms.hpp"
 #include "omnidist/eval/plot.hpp"
 #include "omnidist/eval/predictions.hpp"
+#include "omnidist/model/device_precision.hpp"
 #include "omnidist/model/torch_compat.hpp"
 
 namespace fs = std::filesystem;
@@ -40,6 +41,10 @@ Predictor::Predictor(model::Yolo model, PredictOptions opt, std::vector<std::str
                      eval::DistanceEstimator* estimator)
     : model_(std::move(model)), opt_(opt), names_(std::move(names)), device_(device), estimator_(estimator) {
   model_->eval();
+  if (!opt_.precision.empty()) {
+    const auto p = model::choose_precision(opt_.precision, device_, "predictor");
+    if (model::to_dtype(p) != model::compute_dtype(*model_)) model::set_compute_dtype(*model_, model::to_dtype(p));
+  }
 }
 
 std::vector<eval::Detection> Predictor::predict(const cv::Mat& bgr) {

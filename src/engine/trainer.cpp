@@ -13,9 +13,11 @@
 #include "omnidist/data/dataset.hpp"
 #include "omnidist/data/loader.hpp"
 #include "omnidist/engine/evaluator.hpp"
+#include "omnidist/engine/grad_scaler.hpp"
 #include "omnidist/engine/optimizer.hpp"
 #include "omnidist/engine/train_hooks.hpp"
 #include "omnidist/loss/loss_weights.hpp"
+#include "omnidist/model/device_precision.hpp"
 #include "omnidist/model/torch_compat.hpp"
 #include "omnidist/model/weights_import.hpp"
 
@@ -128,6 +130,10 @@ void Trainer::setup(bool resume) {
   model->to(device);
   channels_last_ = cfg.get<bool>("train.channels_last");
   if (channels_last_) model::compat::module_to_channels_last(*model);
+  // The resolved precision replaces `auto` in the live config (config.yaml
+  // on disk keeps what was asked for, so --resume compares like with like).
+  const auto precision = model::choose_precision(cfg.get<std::string>("train.precision"), device, "train");
+  cfg.set("train.precision", YAML::Node(std::string(model::precision_name(precision))));
 
   const int max_stride = static_cast<int>(model->strides().back());
   const int imgsz = cfg.get<int>("data.imgsz");
@@ -233,7 +239,10 @@ void Trainer::train_one_epoch() {
   ProgressBar bar("epoch " + std::to_string(epoch + 1) + "/" + std::to_string(epochs), batches_per_epoch, "it");
   optimizer->zero_grad();
   const int max_bad = cfg.get<int>("train.max_bad_steps");
-  const bool use_amp = device.is_cuda() && cfg.get<bool>("train.amp");
+  const auto precision = model::parse_precision(cfg.get<std::string>("train.precision"));  // resolved in setup
+  const bool low_precision = precision != model::Precision::kFP32;
+  // fp16 only: dynamic loss scaling (per epoch; the scale settles in a few steps).
+  GradScaler grad_scaler(precision == model::Precision::kFP16);
   const double clip = cfg.get<double>("train.grad_clip");
   // Where the time goes (seconds this epoch): data wait, forward, loss, backward, step.
   phase_seconds.assign(5, 0.0);
@@ -253,8 +262,8 @@ void Trainer::train_one_epoch() {
     global_iter = i + static_cast<long>(batches_per_epoch) * epoch;
     for (auto& h : hooks_) h->before_step(*this);
     model::ModelOutput out;
-    {  // mixed precision on CUDA only (bf16 autocast); the loss runs in fp32
-      model::compat::AutocastGuard amp(use_amp);
+    {  // bf16/fp16 forward through autocast on the fp32 weights; the loss runs in fp32
+      model::compat::AutocastGuard amp(low_precision, device.type(), model::to_dtype(precision));
       auto x = batch->images.to(device, /*non_blocking=*/true);
       out = model->forward(channels_last_ ? model::compat::to_channels_last(x) : x);
     }
@@ -274,14 +283,18 @@ void Trainer::train_one_epoch() {
       bar.update(1);
       continue;
     }
-    r.total.backward();
+    grad_scaler.scale(r.total).backward();
     lap(3);
     if (global_iter - last_opt_step >= accumulate) {
       if (pg) average_gradients(*pg, *model);
-      if (clip > 0) torch::nn::utils::clip_grad_norm_(model->parameters(), clip);
-      optimizer->step();
+      const bool grads_ok = grad_scaler.unscale(model->parameters());  // fp16: inf/NaN → skip, scale backs off
+      if (grads_ok) {
+        if (clip > 0) torch::nn::utils::clip_grad_norm_(model->parameters(), clip);
+        optimizer->step();
+        if (ema) ema->update(*model);
+      }
+      grad_scaler.update(grads_ok);
       optimizer->zero_grad();
-      if (ema) ema->update(*model);
       last_opt_step = global_iter;
     }
     lap(4);

@@ -3,10 +3,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <numeric>
+
+#include <torch/csrc/autograd/profiler_legacy.h>
 
 #include "omnidist/core/error.hpp"
 #include "omnidist/model/checkpoint.hpp"
+#include "omnidist/model/device_precision.hpp"
 #include "omnidist/model/torch_compat.hpp"
 #include "omnidist/model/yolo.hpp"
 
@@ -47,7 +51,9 @@ std::string format_timing(const Timing& t) {
 }
 
 std::string BenchVariant::name() const {
-  return std::string(fuse ? "fused" : "unfused") + (channels_last ? "+channels-last" : "");
+  std::string n = std::string(fuse ? "fused" : "unfused") + (channels_last ? "+channels-last" : "");
+  if (precision != Precision::kFP32) n += std::string("+") + precision_name(precision) + (autocast ? "-autocast" : "");
+  return n;
 }
 
 std::vector<BenchResult> run_benchmark(const BenchOptions& o) {
@@ -59,6 +65,8 @@ std::vector<BenchResult> run_benchmark(const BenchOptions& o) {
   struct Run {
     Yolo model;
     torch::Tensor x;
+    bool autocast = false;
+    torch::ScalarType dtype = torch::kFloat;
     std::vector<double> fwd, post;
   };
   std::vector<Run> runs;
@@ -67,21 +75,51 @@ std::vector<BenchResult> run_benchmark(const BenchOptions& o) {
   for (const auto& v : o.variants) {
     Yolo m(opts);
     load_state_dict(*m, weights);
-    m->eval();
-    if (v.fuse) m->fuse();
+    m->train(o.train);
+    if (v.fuse && !o.train) m->fuse();
     auto x = input.clone();
     if (v.channels_last) {
       compat::module_to_channels_last(*m);
       x = compat::to_channels_last(x);
     }
-    runs.push_back({m, x, {}, {}});
+    const auto dtype = v.precision == Precision::kBF16 ? torch::kBFloat16
+                       : v.precision == Precision::kFP16 ? torch::kHalf
+                                                         : torch::kFloat;
+    const bool autocast = v.autocast && dtype != torch::kFloat;
+    if (!autocast && dtype != torch::kFloat) set_compute_dtype(*m, dtype);
+    runs.push_back({m, x, autocast, dtype, {}, {}});
     BenchResult r;
     r.variant = v;
     r.gflops = m->gflops(o.imgsz) * o.batch;
     results.push_back(r);
   }
-  compat::InferenceGuard guard;
-  auto fwd = [&](Run& r) { return r.model->forward(r.x); };
+  c10::optional<compat::InferenceGuard> guard;
+  if (!o.train) guard.emplace();
+  auto fwd = [&](Run& r) {
+    compat::AutocastGuard ac(r.autocast, r.x.device().type(), r.dtype);
+    return r.model->forward(r.x);
+  };
+  if (o.train) {
+    auto step = [&](Run& r) {
+      auto out = fwd(r);
+      auto loss = torch::zeros({});
+      for (const auto& l : out.levels) loss = loss + l.square().mean();
+      loss.backward();
+      for (auto& p : r.model->parameters()) p.mutable_grad() = torch::Tensor();
+    };
+    for (auto& r : runs)
+      for (int i = 0; i < o.warmup; ++i) step(r);
+    for (int it = 0; it < o.iters; ++it)
+      for (auto& r : runs) {
+        r.fwd.push_back(time_once([&] { fwd(r); }));
+        r.post.push_back(time_once([&] { step(r); }));
+      }
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+      results[i].forward = summarize(runs[i].fwd);
+      results[i].forward_post = summarize(runs[i].post);
+    }
+    return results;
+  }
   for (auto& r : runs)
     for (int i = 0; i < o.warmup; ++i) fwd(r);
   for (int it = 0; it < o.iters; ++it) {
@@ -96,6 +134,14 @@ std::vector<BenchResult> run_benchmark(const BenchOptions& o) {
   for (std::size_t i = 0; i < runs.size(); ++i) {
     results[i].forward = summarize(runs[i].fwd);
     results[i].forward_post = summarize(runs[i].post);
+  }
+  if (!o.profile_dir.empty()) {
+    std::filesystem::create_directories(o.profile_dir);
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+      torch::autograd::profiler::RecordProfile prof(o.profile_dir + "/" + o.variants[i].name() + ".json");
+      auto out = fwd(runs[i]);
+      if (o.postprocess) o.postprocess(out.decoded);
+    }
   }
   return results;
 }

@@ -32,6 +32,10 @@ ModelOutput YoloImpl::forward(torch::Tensor x) {
   OD_CHECK(x.dim() == 4 && x.size(1) == 3, "Yolo::forward: expected a B×3×H×W image tensor, got ", x.sizes());
   OD_CHECK(x.size(2) % max_stride == 0 && x.size(3) % max_stride == 0, "Yolo::forward: H and W must be multiples of ",
            max_stride, " (letterbox-pad the image), got ", x.size(2), "×", x.size(3));
+  // A model cast to bf16/fp16 for inference (set_compute_dtype) takes its
+  // input in that dtype; the first layer's weight tells which.
+  if (auto w = model->ptr(0)->parameters(); !w.empty() && w.front().scalar_type() != x.scalar_type())
+    x = x.to(w.front().scalar_type());
   std::vector<torch::Tensor> outs(L);
   const torch::Tensor input = x;
   torch::Tensor cur = x;
@@ -67,6 +71,12 @@ ModelOutput YoloImpl::forward(torch::Tensor x) {
     auto feat = outs[height_source_].mean({2, 3});
     out.height_logit = height_head->forward(feat).squeeze(1);
   }
+  // The loss and the decode run in fp32 whatever the network ran in (autocast
+  // or a bf16 model): logits are small tensors, the cast is cheap.
+  for (auto& l : out.levels)
+    if (l.scalar_type() != torch::kFloat) l = l.to(torch::kFloat);
+  if (out.height_logit.defined() && out.height_logit.scalar_type() != torch::kFloat)
+    out.height_logit = out.height_logit.to(torch::kFloat);
   if (!is_training()) {
     out.decoded = detect()->decode(out.levels);
     if (num_extras() > 0) {

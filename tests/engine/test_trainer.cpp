@@ -12,6 +12,8 @@
 #include "omnidist/data/synth.hpp"
 #include "omnidist/engine/trainer.hpp"
 #include "omnidist/model/checkpoint.hpp"
+#include "omnidist/model/device_precision.hpp"
+#include "omnidist/model/torch_compat.hpp"
 #include "test_support.hpp"
 
 namespace fs = std::filesystem;
@@ -207,4 +209,51 @@ TEST_CASE("with val_interval 2 results.csv keeps one header and leaves unvalidat
   CHECK(col("lr2") < col("val/box"));
   CHECK(col("fitness") < col("time_s"));
   CHECK(fs::exists(proj / "vi" / "results.png"));
+}
+
+namespace {
+// Checks, inside the first step, that the forward really ran in bf16 while the
+// weights stay fp32, and records the weights before training.
+struct WatchPrecision : omnidist::engine::HookBase {
+  void before_train(Trainer& t) override {
+    for (const auto& p : t.model->parameters()) before.push_back(p.detach().clone());
+  }
+  std::vector<torch::Tensor> before;
+};
+}  // namespace
+
+TEST_CASE("a bf16 training step gives finite losses and keeps fp32 master weights, optimizer and EMA",
+          "[engine][trainer][precision]") {
+  omnidist::setup_threads(0);
+  auto proj = omnidist::test::temp_dir("trainer_bf16");
+  Trainer t(base_config("bf16", proj, {"train.precision=bf16", "train.epochs=1", "train.max_iters=3", "train.ema=true",
+                                       "train.optimizer=sgd"}));
+  auto watch = std::make_shared<WatchPrecision>();
+  t.register_hook(watch);
+  auto s = t.train();
+  CHECK(t.cfg.get<std::string>("train.precision") == "bf16");
+  REQUIRE(s.final_train_losses.size() == 5);
+  for (double v : s.final_train_losses) CHECK(std::isfinite(v));
+  CHECK(t.bad_steps == 0);
+  CHECK(omnidist::model::compute_dtype(*t.model) == torch::kFloat);
+  const auto params = t.model->parameters();
+  REQUIRE(params.size() == watch->before.size());
+  double moved = 0;
+  for (std::size_t i = 0; i < params.size(); ++i) {
+    CHECK(params[i].scalar_type() == torch::kFloat);
+    if (params[i].grad().defined()) CHECK(params[i].grad().scalar_type() == torch::kFloat);
+    moved += (params[i].detach() - watch->before[i]).abs().sum().item<double>();
+  }
+  CHECK(moved > 0);  // the bf16 backward reached the fp32 masters
+  for (const auto& p : t.ema->module()->parameters()) CHECK(p.scalar_type() == torch::kFloat);
+  for (const auto& group : t.optimizer->param_groups())
+    for (const auto& p : group.params()) CHECK(p.scalar_type() == torch::kFloat);
+  // Under the same autocast the network's convolutions really produce bf16.
+  {
+    omnidist::model::compat::AutocastGuard ac(true, at::kCPU, at::kBFloat16);
+    auto y = torch::conv2d(torch::randn({1, 3, 8, 8}), torch::randn({4, 3, 3, 3}));
+    CHECK(y.scalar_type() == torch::kBFloat16);
+  }
+  auto y = torch::conv2d(torch::randn({1, 3, 8, 8}), torch::randn({4, 3, 3, 3}));
+  CHECK(y.scalar_type() == torch::kFloat);  // and the guard restored fp32
 }

@@ -54,6 +54,7 @@ struct AblationPlan {
   std::string group_by = "auto";  ///< auto (condition when the split has ≥ 2) | condition | none
   bool speed = true;
   int speed_imgsz = 1024, speed_iters = 5, speed_warmup = 1;
+  std::string speed_precision = "auto";  ///< speed.precision / --precision: auto | fp32 | bf16 | fp16
 
   /// From a loaded ablation file. `extra_overrides` (command line) are added
   /// to every variant's training config. ConfigError naming the key on bad input.

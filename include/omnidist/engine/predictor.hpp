@@ -26,6 +26,10 @@ struct PredictOptions {
   int max_det = 300;
   int imgsz = 512;
   bool multi_label = false;
+  /// "" = run the model as given (load_model_checkpoint already applied the
+  /// config's `precision`); auto | fp32 | bf16 | fp16 = cast the (shared)
+  /// model's weights to it for inference (Yolo::set_compute_dtype).
+  std::string precision;
   /// detect.conf, detect.iou, detect.max_det and data.imgsz.
   static PredictOptions from_config(const Config& cfg);
 };

@@ -10,6 +10,8 @@
 
 #include <torch/torch.h>
 
+#include "omnidist/model/precision.hpp"
+
 namespace omnidist::model {
 
 struct Timing {
@@ -28,6 +30,10 @@ std::string format_timing(const Timing& t);
 struct BenchVariant {
   bool fuse = false;
   bool channels_last = false;
+  Precision precision = Precision::kFP32;
+  /// Low precision through autocast on fp32 weights (as training runs)
+  /// instead of a model cast to `precision` (set_compute_dtype).
+  bool autocast = false;
   std::string name() const;
 };
 
@@ -40,6 +46,14 @@ struct BenchOptions {
   int iters = 10;
   int warmup = 2;
   std::vector<BenchVariant> variants{BenchVariant{}};
+  /// Training-step timing instead: train mode, autograd on; `forward` times the
+  /// forward pass, `forward_post` forward + backward of a surrogate loss
+  /// (mean square of the logits, in fp32). No fuse; the optimizer is not timed.
+  bool train = false;
+  /// When set: after timing, one more forward per variant under the autograd
+  /// profiler, a Chrome trace per variant written to <dir>/<variant>.json
+  /// (bench/profile_summary.py sums it per op).
+  std::string profile_dir;
   /// Post-processing timed with the forward pass (e.g. NMS on out.decoded).
   std::function<void(const torch::Tensor& decoded)> postprocess;
 };

@@ -5,6 +5,7 @@
 #include <torch/torch.h>
 #include <torch/version.h>
 #include <ATen/autocast_mode.h>
+#include <ATen/detail/CUDAHooksInterface.h>
 
 #include <array>
 #include <string>
@@ -25,40 +26,71 @@ using InferenceGuard = c10::InferenceMode;
 inline std::vector<char> pickle_save(const c10::IValue& v) { return torch::pickle_save(v); }
 inline c10::IValue pickle_load(const std::vector<char>& bytes) { return torch::pickle_load(bytes); }
 
-/// Mixed-precision guard for CUDA (no-op when `enabled` is false). The autocast
-/// entry points were renamed in 2.4 (`set_autocast_enabled(device, bool)`).
-/// `dtype`: bfloat16 by default — it needs no loss scaling, and the C++ API
-/// has no GradScaler.
+/// Mixed-precision (autocast) guard for the CPU or CUDA; a no-op when
+/// `enabled` is false. The autocast entry points were renamed in 2.4
+/// (`set_autocast_enabled(device, bool)`); 1.13 has per-device functions
+/// (`set_cpu_enabled`, `set_autocast_cpu_dtype`). The weight-cast cache is
+/// cleared on exit, as Python's `torch.autocast` does.
 class AutocastGuard {
  public:
-  explicit AutocastGuard(bool enabled, at::ScalarType dtype = at::kBFloat16) : enabled_(enabled) {
+  AutocastGuard(bool enabled, at::DeviceType device, at::ScalarType dtype = at::kBFloat16)
+      : enabled_(enabled), device_(device) {
     if (!enabled_) return;
 #if OD_TORCH_AT_LEAST(2, 4)
-    prev_ = at::autocast::is_autocast_enabled(at::kCUDA);
-    at::autocast::set_autocast_dtype(at::kCUDA, dtype);
-    at::autocast::set_autocast_enabled(at::kCUDA, true);
+    prev_ = at::autocast::is_autocast_enabled(device_);
+    prev_dtype_ = at::autocast::get_autocast_dtype(device_);
+    at::autocast::set_autocast_dtype(device_, dtype);
+    at::autocast::set_autocast_enabled(device_, true);
 #else
-    prev_ = at::autocast::is_enabled();
-    at::autocast::set_autocast_gpu_dtype(dtype);
-    at::autocast::set_enabled(true);
+    if (device_ == at::kCPU) {
+      prev_ = at::autocast::is_cpu_enabled();
+      prev_dtype_ = at::autocast::get_autocast_cpu_dtype();
+      at::autocast::set_autocast_cpu_dtype(dtype);
+      at::autocast::set_cpu_enabled(true);
+    } else {
+      prev_ = at::autocast::is_enabled();
+      prev_dtype_ = at::autocast::get_autocast_gpu_dtype();
+      at::autocast::set_autocast_gpu_dtype(dtype);
+      at::autocast::set_enabled(true);
+    }
 #endif
+    at::autocast::increment_nesting();
   }
+  /// CUDA autocast (the original form).
+  explicit AutocastGuard(bool enabled, at::ScalarType dtype = at::kBFloat16)
+      : AutocastGuard(enabled, at::kCUDA, dtype) {}
   ~AutocastGuard() {
     if (!enabled_) return;
 #if OD_TORCH_AT_LEAST(2, 4)
-    at::autocast::set_autocast_enabled(at::kCUDA, prev_);
+    at::autocast::set_autocast_enabled(device_, prev_);
+    at::autocast::set_autocast_dtype(device_, prev_dtype_);
 #else
-    at::autocast::set_enabled(prev_);
+    if (device_ == at::kCPU) {
+      at::autocast::set_cpu_enabled(prev_);
+      at::autocast::set_autocast_cpu_dtype(prev_dtype_);
+    } else {
+      at::autocast::set_enabled(prev_);
+      at::autocast::set_autocast_gpu_dtype(prev_dtype_);
+    }
 #endif
-    at::autocast::clear_cache();
+    if (at::autocast::decrement_nesting() == 0) at::autocast::clear_cache();
   }
   AutocastGuard(const AutocastGuard&) = delete;
   AutocastGuard& operator=(const AutocastGuard&) = delete;
 
  private:
   bool enabled_;
+  at::DeviceType device_;
   bool prev_ = false;
+  at::ScalarType prev_dtype_ = at::kBFloat16;
 };
+
+/// Whether the current CUDA device runs bf16 natively (compute capability
+/// >= 8.0). Asked through ATen's CUDA hooks, which exist in CPU-only builds
+/// too (they answer false there), so no CUDA header is needed.
+inline bool cuda_supports_bf16() {
+  return torch::cuda::is_available() && at::detail::getCUDAHooks().supportsBFloat16ConvolutionWithCuDNNv8();
+}
 
 /// Input tensor in channels-last (NHWC) memory format; no-op for non-4-D.
 inline torch::Tensor to_channels_last(const torch::Tensor& t) {

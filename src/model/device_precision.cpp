@@ -1,0 +1,43 @@
+#include "omnidist/model/device_precision.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <sstream>
+
+#include "omnidist/model/torch_compat.hpp"
+
+namespace omnidist::model {
+
+PrecisionTarget precision_target(const torch::Device& device) {
+  PrecisionTarget t;
+  t.cuda = device.is_cuda();
+  if (t.cuda) t.cuda_bf16 = compat::cuda_supports_bf16();
+  else t.cpu = detect_cpu_bf16();
+  return t;
+}
+
+Precision choose_precision(const std::string& setting, const torch::Device& device, const std::string& what) {
+  const auto c = resolve_precision(setting, precision_target(device));
+  spdlog::info("{}precision on {}: {}", what.empty() ? "" : what + " ", device.str(), c.reason);
+  return c.precision;
+}
+
+torch::Dtype to_dtype(Precision p) {
+  switch (p) {
+    case Precision::kBF16: return torch::kBFloat16;
+    case Precision::kFP16: return torch::kHalf;
+    case Precision::kFP32: break;
+  }
+  return torch::kFloat;
+}
+
+std::vector<std::string> split_precisions(const std::string& list) {
+  if (list == "both") return {"fp32", "bf16"};
+  std::vector<std::string> out;
+  std::stringstream ss(list);
+  for (std::string item; std::getline(ss, item, ',');)
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+}  // namespace omnidist::model

@@ -1,0 +1,155 @@
+// Precision: `auto` resolution (with a simulated CPU without bf16), the bf16
+// model cast and autocast against fp32 on random weights, fp16 loss scaling.
+#include "model_test_util.hpp"
+
+#include <cstdlib>
+
+#include "omnidist/core/runtime.hpp"
+#include "omnidist/model/device_precision.hpp"
+#include "omnidist/model/precision.hpp"
+#include "omnidist/model/torch_compat.hpp"
+#include "omnidist/model/yolo.hpp"
+
+using namespace omnidist::model;
+
+namespace {
+struct EnvVar {  // sets an environment variable for one scope
+  EnvVar(const char* k, const char* v) : key(k) {
+    if (const char* old = std::getenv(k)) prev = old, had = true;
+    setenv(k, v, 1);
+  }
+  ~EnvVar() { had ? setenv(key, prev.c_str(), 1) : unsetenv(key); }
+  const char* key;
+  std::string prev;
+  bool had = false;
+};
+}  // namespace
+
+TEST_CASE("precision names parse and print", "[model][precision]") {
+  CHECK(parse_precision("fp32") == Precision::kFP32);
+  CHECK(parse_precision("bfloat16") == Precision::kBF16);
+  CHECK(parse_precision("fp16") == Precision::kFP16);
+  CHECK(std::string(precision_name(Precision::kBF16)) == "bf16");
+  CHECK_THROWS_WITH(parse_precision("int8"), Catch::Contains("unknown precision"));
+  CHECK(split_precisions("fp32,bf16") == std::vector<std::string>{"fp32", "bf16"});
+  CHECK(split_precisions("both") == std::vector<std::string>{"fp32", "bf16"});
+}
+
+TEST_CASE("auto picks bf16 only where the hardware has it natively", "[model][precision]") {
+  PrecisionTarget cpu;
+  cpu.cpu.avx512_bf16 = true;
+  cpu.cpu.onednn_isa = "avx512_core_bf16";
+  auto c = resolve_precision("auto", cpu);
+  CHECK(c.precision == Precision::kBF16);
+  CHECK_THAT(c.reason, Catch::Contains("AVX512-BF16") && Catch::Contains("avx512_core_bf16"));
+
+  PrecisionTarget old_cpu;  // e.g. AVX2 or AVX512 without BF16
+  old_cpu.cpu.onednn_isa = "avx2";
+  c = resolve_precision("auto", old_cpu);
+  CHECK(c.precision == Precision::kFP32);
+  CHECK_THAT(c.reason, Catch::Contains("no native bf16"));
+  // Asked for explicitly it is honoured, with a warning in the reason.
+  c = resolve_precision("bf16", old_cpu);
+  CHECK(c.precision == Precision::kBF16);
+  CHECK_THAT(c.reason, Catch::Contains("emulated"));
+  CHECK_THROWS_WITH(resolve_precision("fp16", cpu), Catch::Contains("CUDA only"));
+
+  PrecisionTarget gpu;
+  gpu.cuda = true;
+  gpu.cuda_bf16 = true;
+  CHECK(resolve_precision("auto", gpu).precision == Precision::kBF16);
+  gpu.cuda_bf16 = false;
+  CHECK(resolve_precision("auto", gpu).precision == Precision::kFP32);
+  CHECK(resolve_precision("fp16", gpu).precision == Precision::kFP16);
+}
+
+TEST_CASE("OMNIDIST_CPU_BF16=0 simulates a CPU without bf16: auto resolves to fp32", "[model][precision]") {
+  {
+    EnvVar off("OMNIDIST_CPU_BF16", "0");
+    CHECK_FALSE(detect_cpu_bf16().native());
+    CHECK(choose_precision("auto", torch::kCPU) == Precision::kFP32);
+  }
+  {
+    EnvVar on("OMNIDIST_CPU_BF16", "1");
+    CHECK(detect_cpu_bf16().native());
+    CHECK(choose_precision("auto", torch::kCPU) == Precision::kBF16);
+  }
+  // This build's oneDNN is loaded with LibTorch and reports an ISA.
+  CHECK_FALSE(detect_cpu_bf16().onednn_isa.empty());
+}
+
+namespace {
+// Random-weight yolov7-tiny with BN statistics that are not the identity.
+Yolo random_tiny() {
+  torch::manual_seed(0);
+  Yolo m(YoloOptions(omnidist::test::cfg_path("yolov7-tiny.yaml")).nc(2));
+  torch::NoGradGuard ng;
+  for (auto& kv : m->named_buffers())
+    if (kv.key().find("running_var") != std::string::npos) kv.value().uniform_(0.5, 1.5);
+  m->eval();
+  return m;
+}
+double max_abs(const torch::Tensor& t) { return t.abs().max().item<double>(); }
+}  // namespace
+
+TEST_CASE("bf16 inference (model cast, fused, channels-last) stays within tolerance of fp32", "[model][precision]") {
+  omnidist::setup_threads(0);
+  auto ref = random_tiny();
+  ref->fuse();
+  compat::module_to_channels_last(*ref);
+  auto low = ref->clone();
+  auto m = std::dynamic_pointer_cast<YoloImpl>(low);
+  set_compute_dtype(*m, torch::kBFloat16);
+  CHECK(compute_dtype(*m) == torch::kBFloat16);
+  CHECK(m->parameters().front().scalar_type() == torch::kBFloat16);
+  CHECK(m->detect()->anchor_grid.scalar_type() == torch::kFloat);  // anchors stay exact
+  torch::manual_seed(1);
+  auto x = compat::to_channels_last(torch::rand({2, 3, 96, 96}));
+  compat::InferenceGuard g;
+  auto a = ref->forward(x), b = m->forward(x);
+  REQUIRE(b.decoded.scalar_type() == torch::kFloat);
+  REQUIRE(b.levels[0].scalar_type() == torch::kFloat);
+  for (std::size_t l = 0; l < a.levels.size(); ++l) {
+    // Logits: bf16 keeps 8 bits of mantissa (0.4 %); through ~60 layers the
+    // error stays below 3 % of the level's range.
+    const double range = max_abs(a.levels[l]);
+    CHECK(max_abs(a.levels[l] - b.levels[l]) <= 0.03 * range);
+  }
+  // Decoded: box centres within 0.5 px, probabilities within 0.02, distances
+  // within 2 % of d_max.
+  CHECK(max_abs(a.decoded.narrow(-1, 0, 2) - b.decoded.narrow(-1, 0, 2)) < 0.5);
+  CHECK(max_abs(a.decoded.narrow(-1, 4, 3) - b.decoded.narrow(-1, 4, 3)) < 0.02);
+  CHECK(max_abs(a.decoded.narrow(-1, 7, 1) - b.decoded.narrow(-1, 7, 1)) < 0.02 * m->options().d_max());
+}
+
+TEST_CASE("bf16 autocast on fp32 weights (the training path) stays within tolerance of fp32", "[model][precision]") {
+  omnidist::setup_threads(0);
+  auto m = random_tiny();
+  m->train();  // batch statistics, as in a training step
+  torch::manual_seed(2);
+  auto x = torch::rand({2, 3, 64, 64});
+  auto a = m->forward(x);
+  ModelOutput b;
+  {
+    compat::AutocastGuard ac(true, at::kCPU, at::kBFloat16);
+    b = m->forward(x);
+  }
+  CHECK(m->parameters().front().scalar_type() == torch::kFloat);
+  for (std::size_t l = 0; l < a.levels.size(); ++l) {
+    REQUIRE(b.levels[l].scalar_type() == torch::kFloat);
+    CHECK(max_abs(a.levels[l].detach() - b.levels[l].detach()) <= 0.03 * max_abs(a.levels[l].detach()));
+  }
+  // Gradients arrive in fp32 on the fp32 weights and agree with fp32's.
+  auto loss_of = [](const ModelOutput& o) {
+    auto s = torch::zeros({});
+    for (auto& l : o.levels) s = s + l.square().mean();
+    return s;
+  };
+  auto w = m->parameters().front();
+  loss_of(a).backward();
+  auto ga = w.grad().clone();
+  w.mutable_grad() = torch::Tensor();
+  loss_of(b).backward();
+  REQUIRE(w.grad().scalar_type() == torch::kFloat);
+  CHECK(max_abs(ga - w.grad()) <= 0.05 * max_abs(ga));
+}
