@@ -45,7 +45,7 @@ Args::Args(int argc, char** argv, int first) {
   // Flags that never take a value; everything else starting with -- does.
   static const char* kBool[] = {"no-distance", "camera-height", "fuse", "channels-last",
                                 "resume", "quiet", "verbose", "no-fuse",
-                                "force", "polygons", "deploy", "cache", "list"};
+                                "force", "polygons", "deploy", "cache", "list", "train", "autocast"};
   auto is_bool = [](const std::string& n) {
     for (auto* b : kBool)
       if (n == b) return true;
