@@ -17,6 +17,7 @@ int run_ablate(omnidist::cli::Args& a) {
   engine::AblationOptions o;
   o.only = a.get("only");
   o.reeval = a.flag("force");  // redo evaluations and speed tests
+  const auto precision = a.opt("precision");
   a.finish();
   std::vector<std::string> file_ov, train_ov;
   for (const auto& ov : a.overrides()) {
@@ -26,7 +27,8 @@ int run_ablate(omnidist::cli::Args& a) {
   const Config cfg = Config::load(cfg_path, file_ov);
   apply_runtime(cfg);
   seed_everything(static_cast<uint64_t>(cfg.get<int>("seed")));
-  const auto plan = engine::AblationPlan::from_config(cfg, train_ov);
+  auto plan = engine::AblationPlan::from_config(cfg, train_ov);
+  if (precision) plan.speed_precision = *precision;
   const auto res = engine::run_ablation(plan, o);
   spdlog::info("ablation {}: trained {}, already done {}, failed {}; manifest {}", plan.name, res.trained.size(),
                res.skipped.size(), res.failed.size(), res.manifest);
@@ -35,11 +37,12 @@ int run_ablate(omnidist::cli::Args& a) {
   return res.failed.empty() ? 0 : 1;
 }
 
-const char* const kUsage = R"(omnidist ablate --config configs/ablations/<preset>.yaml [--only NAME] [--force] [key=value ...]
+const char* const kUsage = R"(omnidist ablate --config configs/ablations/<preset>.yaml [--only NAME] [--force] [--precision P] [key=value ...]
 Trains what is missing, evaluates everything, scores the baselines, writes
 <out>/ablation.json and then the report (<out>/report). `ablation.*`
 overrides change the ablation file; any other key=value is added to every
-variant's training config (e.g. train.epochs=2).
+variant's training config (e.g. train.epochs=2). --precision (auto | fp32 |
+bf16) is the speed test's (ablation.speed.precision; auto = bf16 where native).
 )";
 }  // namespace
 

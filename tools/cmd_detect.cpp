@@ -51,12 +51,14 @@ int run_detect(cli::Args& a) {
   const auto distance = a.opt("distance");
   const std::string data_flag = a.get("data");
   const bool no_fuse = a.flag("no-fuse");
+  const auto precision = a.opt("precision");
   a.finish();
 
   std::vector<std::string> overrides = a.overrides();
   if (conf) overrides.push_back("detect.conf=" + *conf);
   if (iou) overrides.push_back("detect.iou=" + *iou);
   if (distance) overrides.push_back("eval.distance=" + *distance);
+  if (precision) overrides.push_back("precision=" + *precision);
   const Config peek = Config::defaults(overrides);
   if (fs::path(weights).extension() == ".onnx") return detect_onnx(weights, source, out_flag, data_flag, peek);
   const bool fuse = !no_fuse && peek.get<bool>("detect.fuse");
@@ -88,7 +90,8 @@ int run_detect(cli::Args& a) {
 }
 
 const char* const kUsage = R"(omnidist detect --weights CKPT|MODEL.onnx --source IMG|DIR|VIDEO [--out DIR] [--conf 0.25] [--iou 0.45]
-                [--distance learned|geometric|depth-model] [--data DATASET.yaml] [--no-fuse] [key=value ...]
+                [--distance learned|geometric|depth-model] [--data DATASET.yaml] [--no-fuse]
+                [--precision auto|fp32|bf16|fp16] [key=value ...]
 )";
 }  // namespace
 
