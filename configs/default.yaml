@@ -29,6 +29,9 @@ model:
   d_max: 0                # distance normalisation range (m); 0 = dataset's d_max
   dist_norm: linear       # linear: d/d_max | log: log(d+eps)/log(d_max+eps)
   h_max: 10               # camera-height range (m) of the height head
+  distance_head: learned  # learned (the paper) | geometric_prior: d = d_prior*exp(s*tanh(o)) on the foot-point prior (docs/model.md)
+  prior_log_range: 1.0    # s of geometric_prior: the correction spans x e^-s .. x e^s
+  prior_height: nominal   # geometric_prior's camera height: nominal (calibration.yaml) | predicted (needs camera_height)
   weights: ""             # initialise from our checkpoint or an official dict (.pt)
 
 hyp:                      # YOLOv7 hyp.scratch.p5 defaults plus the distance terms

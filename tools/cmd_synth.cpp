@@ -2,9 +2,17 @@
 #include <cstdio>
 
 #include "cli.hpp"
+#include "omnidist/core/error.hpp"
 #include "omnidist/data/synth.hpp"
 
 namespace {
+
+// "2,5" → {2, 5}.
+std::vector<double> parse_range(const std::string& v) {
+  auto c = v.find(',');
+  if (c == std::string::npos) throw omnidist::Error("synth: --height-range wants LO,HI, got '" + v + "'");
+  return {std::stod(v.substr(0, c)), std::stod(v.substr(c + 1))};
+}
 
 int run_synth(omnidist::cli::Args& a) {
   omnidist::data::SynthOptions o;
@@ -18,6 +26,10 @@ int run_synth(omnidist::cli::Args& a) {
   o.workers = a.get_int("workers", 0);
   o.ext = a.get("format", "png");
   o.progress = !a.flag("quiet");
+  if (auto r = a.opt("height-range")) o.height_range = parse_range(*r);
+  o.tilt_deg = a.get_double("tilt-deg", -1);
+  o.pp_shift_px = a.get_double("pp-shift", -1);
+  o.lens = a.get("lens", "");
   a.finish();
   auto s = omnidist::data::generate_synth_dataset(o);
   std::printf("%d images, %d objects, %.1f s, %.2f images/s -> %s\n", s.images, s.objects,
@@ -27,6 +39,11 @@ int run_synth(omnidist::cli::Args& a) {
 
 const char* const kUsage = R"(omnidist synth --preset loaf|ulm|boat --n N --seed S --out DIR [--imgsz 512]
                [--perturb 1] [--supersample 2] [--workers N] [--format png|jpg]
+               [--height-range LO,HI] [--tilt-deg SD] [--pp-shift PX]
+               [--lens equidistant|equisolid|stereographic]
+  Rig range (generalization study): each option replaces the preset's per-image
+  draw; --height-range also sets calibration.yaml's nominal height to its midpoint,
+  --lens the calibrated lens (same image circle and field of view).
 )";
 }  // namespace
 

@@ -24,6 +24,8 @@ ablation:
     - {name: Y7-D, folder: y7-d, config: configs/experiments/synth-ulm/y7-d.yaml}
     - {name: Y7-D-Eq, folder: y7-d-eq, config: configs/experiments/synth-ulm/y7-d-eq.yaml, equirect: true}
     - {name: Y7-D+C, folder: y7-dc, config: configs/experiments/synth-ulm/y7-dc.yaml}
+    - {name: Y7-D-Geo, folder: y7-d-geo, config: configs/experiments/synth-ulm/y7-d-geo.yaml}
+    - {name: Y7-D-Geo+C, folder: y7-d-geo-c, config: configs/experiments/synth-ulm/y7-d-geo-c.yaml}
   baselines:
     - {name: Y7-Geo, folder: y7-geo, estimator: geometric, boxes_of: Y7-D}
     # Give a TorchScript Depth-Anything-V2 export to score Y7-DA2 (docs/metrics.md):

@@ -79,7 +79,7 @@ SynthSummary generate_synth_dataset(const SynthOptions& o) {
   OD_CHECK(o.ext == "png" || o.ext == "jpg", "synth: image format must be png or jpg, got '",
            o.ext, "'");
   OD_CHECK(o.perturb >= 0, "synth: --perturb must be >= 0, got ", o.perturb);
-  const SynthPreset p = synth_preset(o.preset, o.imgsz);
+  const SynthPreset p = synth_preset(o);
 
   for (const char* sub : {"images", "labels", "polygons"})
     for (const char* split : kSplits) make_dirs(o.out + "/" + sub + "/" + split);

@@ -205,6 +205,24 @@ SynthPreset synth_preset(const std::string& name, int imgsz) {
   return p;
 }
 
+SynthPreset synth_preset(const SynthOptions& o) {
+  SynthPreset p = synth_preset(o.preset, o.imgsz);
+  if (!o.height_range.empty()) {
+    OD_CHECK(o.height_range.size() == 2 && o.height_range[0] > 0 && o.height_range[1] >= o.height_range[0],
+             "synth: height range must be lo,hi with 0 < lo <= hi");
+    p.nominal.camera_height = 0.5 * (o.height_range[0] + o.height_range[1]);
+  }
+  if (!o.lens.empty()) {
+    // Same image circle at the same half field of view as the preset's lens.
+    const double R = kCircleFill * o.imgsz, half = 0.5 * p.fov_deg * kDeg;
+    if (o.lens == "equidistant") p.nominal.lens = Lens::equidistant(R / half);
+    else if (o.lens == "equisolid") p.nominal.lens = Lens::equisolid(R / (2 * std::sin(0.5 * half)));
+    else if (o.lens == "stereographic") p.nominal.lens = Lens::stereographic(R / (2 * std::tan(0.5 * half)));
+    else throw Error("synth: unknown --lens '" + o.lens + "' (expected equidistant, equisolid or stereographic)");
+  }
+  return p;
+}
+
 SynthScene sample_synth_scene(const SynthPreset& p, const SynthOptions& o, int index) {
   uint64_t tag = p.name == "loaf" ? 1 : p.name == "ulm" ? 2 : 3;
   Rng g(mix_seed(o.seed, uint64_t(index), tag));
@@ -241,6 +259,19 @@ SynthScene sample_synth_scene(const SynthPreset& p, const SynthOptions& o, int i
     s.ground = SynthGround::Water;
     s.condition = dynamic ? "dynamic" : "steady";
     s.haze_m = 3000;
+  }
+  {
+    // Rig-range options: a stream of their own, always five draws, so that the
+    // scene's other draws do not move.
+    Rng rig(mix_seed(o.seed, uint64_t(index), tag + 100));
+    const double hu = rig.uniform(), pn = rig.normal(0, 1), rn = rig.normal(0, 1);
+    const double xu = rig.uniform(-1, 1), yu = rig.uniform(-1, 1);
+    if (!o.height_range.empty()) pose.height = o.height_range[0] + hu * (o.height_range[1] - o.height_range[0]);
+    if (o.tilt_deg >= 0) {
+      pose.pitch = std::clamp(pn, -3.0, 3.0) * o.tilt_deg * kDeg;
+      pose.roll = std::clamp(rn, -3.0, 3.0) * o.tilt_deg * kDeg;
+    }
+    if (o.pp_shift_px >= 0) dcx = xu * o.pp_shift_px * px_scale, dcy = yu * o.pp_shift_px * px_scale;
   }
   s.camera = geometry::Camera(p.nominal.lens, p.nominal.cx + dcx, p.nominal.cy + dcy,
                               p.nominal.width, p.nominal.height, pose);

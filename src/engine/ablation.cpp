@@ -91,6 +91,11 @@ void prepare_datasets(const AblationPlan& p) {
     o.seed = p.synth["seed"] ? p.synth["seed"].as<uint64_t>() : 0;
     o.imgsz = p.synth["imgsz"] ? p.synth["imgsz"].as<int>() : 512;
     o.perturb = p.synth["perturb"] ? p.synth["perturb"].as<double>() : 1.0;
+    // Rig range (the generalization study; data/synth.hpp).
+    if (p.synth["height_range"]) o.height_range = p.synth["height_range"].as<std::vector<double>>();
+    if (p.synth["tilt_deg"]) o.tilt_deg = p.synth["tilt_deg"].as<double>();
+    if (p.synth["pp_shift"]) o.pp_shift_px = p.synth["pp_shift"].as<double>();
+    if (p.synth["lens"]) o.lens = p.synth["lens"].as<std::string>();
     o.out = fs::is_directory(p.dataset) || fs::path(p.dataset).extension() != ".yaml" ? p.dataset
                                                                                      : fs::path(p.dataset).parent_path().string();
     o.progress = false;

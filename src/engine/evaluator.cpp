@@ -11,6 +11,7 @@
 #include "omnidist/core/progress.hpp"
 #include "omnidist/data/labels.hpp"
 #include "omnidist/data/loader.hpp"
+#include "omnidist/engine/geo_prior_setup.hpp"
 #include "omnidist/eval/nms.hpp"
 #include "omnidist/model/checkpoint.hpp"
 #include "omnidist/model/torch_compat.hpp"
@@ -175,6 +176,7 @@ eval::MetricsReport Evaluator::run(data::Loader& loader, eval::DistanceEstimator
   OD_CHECK(ds.config().nc() == nc, "model has ", nc, " classes but dataset ", ds.config().root, " has ",
            ds.config().nc());
   const double d_max = ds.config().d_max > 0 ? ds.config().d_max : model_->options().d_max();
+  set_geo_prior_from_dataset(*model_, ds);  // the evaluated rig's nominal calibration, as Y7-Geo
   eval::MetricsEvaluator ev(metrics_options(opt_, ds.config(), d_max));
   const auto nms_opt = eval::NmsOptions()
                            .conf_thres(opt_.conf)

@@ -13,6 +13,7 @@
 #include "omnidist/data/dataset.hpp"
 #include "omnidist/data/loader.hpp"
 #include "omnidist/engine/evaluator.hpp"
+#include "omnidist/engine/geo_prior_setup.hpp"
 #include "omnidist/engine/optimizer.hpp"
 #include "omnidist/engine/train_hooks.hpp"
 #include "omnidist/loss/loss_weights.hpp"
@@ -30,7 +31,10 @@ model::YoloOptions model_options_from_config(const Config& cfg, int nc, double d
       .camera_height(cfg.get<bool>("model.camera_height"))
       .d_max(d_max)
       .dist_norm(cfg.get<std::string>("model.dist_norm"))
-      .h_max(cfg.get<double>("model.h_max"));
+      .h_max(cfg.get<double>("model.h_max"))
+      .distance_head(cfg.get<std::string>("model.distance_head"))
+      .prior_log_range(cfg.get<double>("model.prior_log_range"))
+      .prior_height(cfg.get<std::string>("model.prior_height"));
 }
 
 namespace {
@@ -120,6 +124,7 @@ void Trainer::setup(bool resume) {
   if (!resume && is_main()) write_file_atomic(run_dir + "/config.yaml", cfg.dump());
 
   model = model::Yolo(model_options_from_config(cfg, nc_, d_max_));
+  set_geo_prior_from_dataset(*model, train_ds);
   const std::string init = cfg.get<std::string>("model.weights");
   if (!init.empty() && !resume) {
     auto rep = model::import_weights(*model, init);

@@ -67,6 +67,7 @@ ModelOutput YoloImpl::forward(torch::Tensor x) {
     auto feat = outs[height_source_].mean({2, 3});
     out.height_logit = height_head->forward(feat).squeeze(1);
   }
+  if (!geo_prior.is_empty()) out.levels = apply_prior(out.levels, x.size(2), x.size(3), out.height_logit);
   if (!is_training()) {
     out.decoded = detect()->decode(out.levels);
     if (num_extras() > 0) {

@@ -67,6 +67,7 @@ YoloImpl::YoloImpl(YoloOptions o) : options_(std::move(o)) {
   OD_CHECK(options_.d_max() > 0, "YoloOptions: d_max must be > 0");
   OD_CHECK(options_.dist_norm() == "linear" || options_.dist_norm() == "log",
            "YoloOptions: dist_norm must be 'linear' or 'log', got '", options_.dist_norm(), "'");
+  check_geo_prior_options(options_);
   spec_ = load_model_spec(resolve_model_cfg(options_.cfg()));
   reset();
 }
@@ -216,6 +217,7 @@ void YoloImpl::build() {
                                   nn::Sequential(nn::Linear(c, hid), nn::SiLU(), nn::Linear(hid, 1)));
   }
   detect()->initialize_biases();
+  build_geo_prior();
 }
 
 }  // namespace omnidist::model

@@ -79,8 +79,9 @@ TEST_CASE("ablation plan: parsing and errors", "[ablation]") {
   const auto p = engine::AblationPlan::from_config(c, {"train.epochs=1"});
   CHECK(p.name == "synth-loaf");
   CHECK(p.out == "runs/ablation-synth-loaf");
-  REQUIRE(p.variants.size() == 4);
+  REQUIRE(p.variants.size() == 6);
   CHECK(p.variant("Y7-D-Eq")->equirect);
+  CHECK(p.variant("y7-d-geo")->name == "Y7-D-Geo");
   CHECK(p.variant("y7-dc")->name == "Y7-D+C");
   CHECK(p.train_overrides.back() == "train.epochs=1");
   REQUIRE(p.baselines.size() == 2);

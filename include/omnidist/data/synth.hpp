@@ -42,6 +42,14 @@ struct SynthOptions {
   std::string out;              ///< dataset folder
   std::string ext = "png";      ///< png | jpg
   bool progress = true;         ///< draw a progress bar
+  // Rig range (the generalization study, docs/reproducing.md): each one set
+  // replaces the preset's per-image draw (drawn from a separate stream, so the
+  // rest of the scene is the same as without it); unset = the preset's.
+  std::vector<double> height_range;  ///< {lo, hi} m, uniform; calibration.yaml's nominal = the midpoint
+  double tilt_deg = -1;              ///< >= 0: pitch, roll ~ N(0, tilt_deg°), clamped to ±3σ
+  double pp_shift_px = -1;           ///< >= 0: principal point offset uniform in ±this (px at 512, scaled)
+  std::string lens;                  ///< "" = the preset's; equidistant | equisolid | stereographic,
+                                     ///< same image circle and field of view (also in calibration.yaml)
 };
 
 /// What a preset is, at a given image size.
@@ -54,6 +62,8 @@ struct SynthPreset {
 };
 /// Throws omnidist::Error for an unknown name or imgsz < 32.
 SynthPreset synth_preset(const std::string& name, int imgsz);
+/// The preset with the rig-range options applied (lens, nominal height).
+SynthPreset synth_preset(const SynthOptions& o);
 
 enum class SynthShape { Cylinder, Sphere, Box };
 enum class SynthGround { Grass, Asphalt, Water, Road };

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "omnidist/model/detect.hpp"
+#include "omnidist/model/geo_prior.hpp"
 #include "omnidist/model/model_spec.hpp"
 
 namespace omnidist::model {
@@ -26,6 +27,12 @@ struct YoloOptions {
   TORCH_ARG(std::string, dist_norm) = "linear";  ///< "linear" or "log"
   TORCH_ARG(double, h_max) = 10.0;      ///< metres; height = sigmoid(logit)·h_max
   TORCH_ARG(int, height_hidden) = 128;  ///< hidden width of the camera-height MLP
+  /// "learned" (the paper) or "geometric_prior" (a correction on the foot-point
+  /// prior, model/geo_prior.hpp; needs set_geo_prior before forward).
+  TORCH_ARG(std::string, distance_head) = "learned";
+  TORCH_ARG(double, prior_log_range) = 1.0;  ///< s: the correction spans ×e^±s
+  /// "nominal" (calibration height) or "predicted" (the height head's, needs camera_height).
+  TORCH_ARG(std::string, prior_height) = "nominal";
 };
 
 struct ModelOutput {
@@ -34,6 +41,9 @@ struct ModelOutput {
   torch::Tensor height_logit;         ///< [B] raw; defined iff camera_height
   torch::Tensor height_m;             ///< eval only: σ(logit)·h_max
 };
+
+/// ConfigError-free check of the distance-head options (omnidist::Error on a bad value).
+void check_geo_prior_options(const YoloOptions& o);
 
 /// y = d/d_max (linear) or log(d+1)/log(d_max+1) (log). `eps` = 1 keeps y(0) = 0.
 double normalize_distance(double d, const YoloOptions& o);
@@ -81,9 +91,15 @@ class YoloImpl : public torch::nn::Cloneable<YoloImpl> {
 
   torch::nn::ModuleList model{nullptr};          ///< names model.<i>.*, as official
   torch::nn::Sequential height_head{nullptr};    ///< defined iff camera_height
+  GeoPrior geo_prior{nullptr};                   ///< defined iff distance_head == geometric_prior
+  /// Give the geometric prior its calibration (engine/geo_prior_setup.hpp builds the table).
+  void set_geo_prior(const GeoPriorTable& t);
 
  private:
   void build();
+  void build_geo_prior();  // model/yolo_geo_prior.cpp
+  std::vector<torch::Tensor> apply_prior(const std::vector<torch::Tensor>& levels, int64_t in_h, int64_t in_w,
+                                         const torch::Tensor& height_logit) const;
   YoloOptions options_;
   ModelSpec spec_;
   std::vector<LayerInfo> layers_;

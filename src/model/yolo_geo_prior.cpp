@@ -1,0 +1,55 @@
+// The model's side of the geometric-prior distance head (model/geo_prior.hpp):
+// building it and applying it to the Detect levels in forward().
+#include "omnidist/core/error.hpp"
+#include "omnidist/model/yolo.hpp"
+
+namespace omnidist::model {
+
+void check_geo_prior_options(const YoloOptions& o) {
+  const auto& h = o.distance_head();
+  OD_CHECK(h == "learned" || h == "geometric_prior",
+           "YoloOptions: distance_head must be 'learned' or 'geometric_prior', got '", h, "'");
+  OD_CHECK(o.prior_height() == "nominal" || o.prior_height() == "predicted",
+           "YoloOptions: prior_height must be 'nominal' or 'predicted', got '", o.prior_height(), "'");
+  if (h != "geometric_prior") return;
+  OD_CHECK(o.distance(), "YoloOptions: distance_head 'geometric_prior' needs the distance output");
+  OD_CHECK(o.prior_log_range() > 0, "YoloOptions: prior_log_range must be > 0, got ", o.prior_log_range());
+  OD_CHECK(o.prior_height() == "nominal" || o.camera_height(),
+           "YoloOptions: prior_height 'predicted' needs the camera-height head");
+}
+
+void YoloImpl::build_geo_prior() {
+  if (options_.distance_head() != "geometric_prior") return;
+  geo_prior = register_module("geo_prior", GeoPrior());
+  // o = 0 at step 0: the hybrid starts as Y7-Geo where the prior exists.
+  auto d = detect();
+  for (int64_t i = 0; i < d->nl(); ++i)
+    zero_distance_rows(*d->m[i]->as<torch::nn::Conv2dImpl>(), d->na(), d->no(), 5 + nc());
+}
+
+void YoloImpl::set_geo_prior(const GeoPriorTable& t) {
+  OD_CHECK(!geo_prior.is_empty(), "set_geo_prior: the model's distance_head is '", options_.distance_head(), "'");
+  geo_prior->set(t);
+}
+
+std::vector<torch::Tensor> YoloImpl::apply_prior(const std::vector<torch::Tensor>& levels, int64_t in_h, int64_t in_w,
+                                                 const torch::Tensor& height_logit) const {
+  GeoPriorHeadOptions o;
+  o.channel = 5 + nc();
+  o.log_range = options_.prior_log_range();
+  o.d_max = options_.d_max();
+  o.log_norm = options_.dist_norm() == "log";
+  torch::Tensor height;
+  if (options_.prior_height() == "predicted") {
+    OD_CHECK(height_logit.defined(), "geo prior: prior_height 'predicted' without a height head output");
+    height = height_logit.to(torch::kFloat).sigmoid() * options_.h_max();
+  }
+  torch::Tensor decoded;
+  {
+    torch::NoGradGuard ng;
+    decoded = detect()->decode(levels);
+  }
+  return apply_geo_prior(levels, decoded, *geo_prior, o, in_h, in_w, height);
+}
+
+}  // namespace omnidist::model
