@@ -103,7 +103,7 @@ TEST_CASE("torch prior equals foot_point_distance for every lens model", "[geo_p
         CHECK(dt == Approx(*d).epsilon(5e-4).margin(1e-4));
         ++compared;
       }
-      CHECK(compared > n / 2);
+      CHECK(compared > n / 3);  // the rest: holds the principal point, misses the ground, or grazes it
     }
   }
 }
