@@ -23,8 +23,10 @@ namespace omnidist::model {
 
 /// The calibration as the prior needs it; torch-free.
 struct GeoPriorTable {
-  std::vector<double> theta;  ///< θ (rad) at r_k = k·r_step (calibration px), k = 0..kGeoPriorLutSize-1
-  double r_step = 0;          ///< px of the calibration image per table step
+  /// θ (rad) at r_k = r_end·u(2 − u), u = k/(kGeoPriorLutSize − 1) (calibration px;
+  /// denser towards the rim, engine::geo_prior_table), r_end = r_step·(kGeoPriorLutSize − 1)
+  std::vector<double> theta;
+  double r_step = 0;          ///< r_end / (kGeoPriorLutSize − 1), calibration px
   double cx = 0, cy = 0;      ///< principal point (calibration px)
   int width = 0, height = 0;  ///< calibration image size
   double camera_height = 1;   ///< nominal height (m)
@@ -52,7 +54,7 @@ class GeoPriorImpl : public torch::nn::Module {
   std::pair<torch::Tensor, torch::Tensor> unit_distance(const torch::Tensor& boxes_xywh, int64_t in_h,
                                                         int64_t in_w) const;
 
-  torch::Tensor lut;     ///< [kGeoPriorLutSize] θ in rad
+  torch::Tensor lut;     ///< [kGeoPriorLutSize] θ in rad at the nodes of GeoPriorTable::theta
   torch::Tensor params;  ///< [8]: cx, cy, width, height, r_step, camera_height, ready, unused
   torch::Tensor rot;     ///< [3, 3]
 };
