@@ -7,6 +7,13 @@
 
 namespace {
 
+// "2,5" → {2, 5}.
+std::vector<double> parse_range(const std::string& v) {
+  auto c = v.find(',');
+  if (c == std::string::npos) throw omnidist::Error("synth: --height-range wants LO,HI, got '" + v + "'");
+  return {std::stod(v.substr(0, c)), std::stod(v.substr(c + 1))};
+}
+
 int run_synth(omnidist::cli::Args& a) {
   omnidist::data::SynthOptions o;
   o.preset = a.require("preset");
@@ -19,6 +26,10 @@ int run_synth(omnidist::cli::Args& a) {
   o.workers = a.get_int("workers", 0);
   o.ext = a.get("format", "png");
   o.progress = !a.flag("quiet");
+  if (auto r = a.opt("height-range")) o.height_range = parse_range(*r);
+  o.tilt_deg = a.get_double("tilt-deg", -1);
+  o.pp_shift_px = a.get_double("pp-shift", -1);
+  o.lens = a.get("lens", "");
   a.finish();
   // synth reads no config: a stray positional or key=value would be silently ignored.
   if (!a.positionals().empty() || !a.overrides().empty())
@@ -33,6 +44,11 @@ int run_synth(omnidist::cli::Args& a) {
 
 const char* const kUsage = R"(omnidist synth --preset loaf|ulm|boat --n N --seed S --out DIR [--imgsz 512]
                [--perturb 1] [--supersample 2] [--workers N] [--format png|jpg]
+               [--height-range LO,HI] [--tilt-deg SD] [--pp-shift PX]
+               [--lens equidistant|equisolid|stereographic]
+  Rig range (generalization study): each option replaces the preset's per-image
+  draw; --height-range also sets calibration.yaml's nominal height to its midpoint,
+  --lens the calibrated lens (same image circle and field of view).
 )";
 }  // namespace
 

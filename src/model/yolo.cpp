@@ -77,6 +77,7 @@ ModelOutput YoloImpl::forward(torch::Tensor x) {
     if (l.scalar_type() != torch::kFloat) l = l.to(torch::kFloat);
   if (out.height_logit.defined() && out.height_logit.scalar_type() != torch::kFloat)
     out.height_logit = out.height_logit.to(torch::kFloat);
+  if (!geo_prior.is_empty()) out.levels = apply_prior(out.levels, x.size(2), x.size(3), out.height_logit);
   if (!is_training()) {
     out.decoded = detect()->decode(out.levels);
     if (num_extras() > 0) {
