@@ -12,6 +12,7 @@ PACKAGES=(
   libonnx-dev libprotobuf-dev   # ONNX export: protobuf classes, checker, shape inference
   python3-torch   # only for the converter script and a cross-check test
   clang libclang-rt-14-dev   # only for the fuzz targets (bench/fuzz.sh, .ci/run)
+  texlive-latex-base texlive-latex-recommended   # only for the tables.tex pdflatex test (~50 MB)
 )
 
 if [[ "${OMNIDIST_SKIP_APT:-0}" != "1" ]]; then
