@@ -27,6 +27,13 @@ class Args {
   const std::vector<std::string>& overrides() const { return overrides_; }
   /// `threads=N` / `log_level=L` from --threads / --log-level (also in overrides()).
   const std::vector<std::string>& runtime_overrides() const { return runtime_overrides_; }
+  /// The key=value arguments the user typed (overrides() without the runtime ones).
+  std::vector<std::string> user_overrides() const {
+    std::vector<std::string> v;
+    for (const auto& o : overrides_)
+      if (!is_runtime_override(o)) v.push_back(o);
+    return v;
+  }
   static bool is_runtime_override(const std::string& ov) {
     return ov.rfind("threads=", 0) == 0 || ov.rfind("log_level=", 0) == 0;
   }

@@ -28,9 +28,9 @@ int run_bench(omnidist::cli::Args& a) {
   o.profile_dir = a.get("profile", "");
   a.finish();
   // bench reads no config: a stray positional or key=value would be silently ignored.
-  if (!a.positionals().empty() || !a.overrides().empty())
+  if (!a.positionals().empty() || !a.user_overrides().empty())
     throw omnidist::Error("bench: unexpected argument '" +
-                          (a.positionals().empty() ? a.overrides()[0] : a.positionals()[0]) +
+                          (a.positionals().empty() ? a.user_overrides()[0] : a.positionals()[0]) +
                           "' (bench takes only --flags; see omnidist bench --help)");
   if (variants == "all")
     o.variants = {{false, false}, {true, false}, {false, true}, {true, true}};

@@ -14,7 +14,7 @@ int run_report(omnidist::cli::Args& a) {
   o.out = a.get("out");
   a.finish();
   if (a.positionals().size() != 1) throw Error("report: give exactly one RUNS_DIR (e.g. runs/ablation-synth-loaf)");
-  if (!a.overrides().empty()) throw Error("report: takes no key=value overrides");
+  if (!a.user_overrides().empty()) throw Error("report: takes no key=value overrides");
   for (const auto& f : report::write_ablation_report(a.positionals()[0], o)) std::printf("%s\n", f.c_str());
   return 0;
 }

@@ -32,9 +32,9 @@ int run_synth(omnidist::cli::Args& a) {
   o.lens = a.get("lens", "");
   a.finish();
   // synth reads no config: a stray positional or key=value would be silently ignored.
-  if (!a.positionals().empty() || !a.overrides().empty())
+  if (!a.positionals().empty() || !a.user_overrides().empty())
     throw omnidist::Error("synth: unexpected argument '" +
-                          (a.positionals().empty() ? a.overrides()[0] : a.positionals()[0]) +
+                          (a.positionals().empty() ? a.user_overrides()[0] : a.positionals()[0]) +
                           "' (synth takes only --flags; see omnidist synth --help)");
   auto s = omnidist::data::generate_synth_dataset(o);
   std::printf("%d images, %d objects, %.1f s, %.2f images/s -> %s\n", s.images, s.objects,

@@ -125,7 +125,10 @@ ImportReport import_state_dict(YoloImpl& model, const StateDict& sd, int file_nc
     for (int64_t k = 0; ok && k < src.dim(); ++k)
       if (k != d && src.size(k) != dst.size(k)) ok = false;
     const int64_t rows = ok ? src.size(d) / na : 0;
-    const int64_t their_nc = file_nc >= 0 ? file_nc : rows - 5;  // official dicts: no extras
+    // A file without a recorded class count: a dict whose head has exactly our
+    // rows was saved from a model of this layout (raw/state_dict round trips);
+    // any other row count is read as an official dict (no extras).
+    const int64_t their_nc = file_nc >= 0 ? file_nc : rows == no_ours ? nc : rows - 5;
     const int64_t their_extras = rows - 5 - their_nc;
     if (!ok || their_extras < 0) {
       rep.mismatched.push_back({key, dst.sizes().vec(), src.sizes().vec()});

@@ -51,7 +51,9 @@ std::vector<std::string> overrides(const std::string& name, const fs::path& proj
                               "data.imgsz=64", "data.workers=0",
                               "model.cfg=" + std::string(OMNIDIST_SOURCE_DIR) + "/configs/models/yolov7-tiny.yaml",
                               "train.batch=2", "train.nbs=2", "train.epochs=3", "train.max_iters=3",
-                              "train.plots=false", "hyp.warmup_epochs=0", "hyp.warmup_min_iters=0", "threads=1"};
+                              "train.plots=false", "hyp.warmup_epochs=0", "hyp.warmup_min_iters=0", "threads=1",
+                              // the same folder again, not name2 (these tests restart and lock *that* folder)
+                              "train.exist_ok=true"};
   for (auto& e : extra) ov.push_back(e);
   return ov;
 }
