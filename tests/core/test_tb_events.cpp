@@ -14,7 +14,7 @@ using namespace omnidist;
 TEST_CASE("crc32c matches the published check value and the bitwise form", "[tb]") {
   const std::string s = "123456789";
   CHECK(crc32c(s.data(), s.size()) == 0xE3069283u);  // RFC 3720 / iSCSI check value
-  for (const std::string t : {std::string(), std::string("a"), std::string(1000, '\xff'), std::string("brain.Event:2")})
+  for (const std::string& t : {std::string(), std::string("a"), std::string(1000, '\xff'), std::string("brain.Event:2")})
     CHECK(crc32c(t.data(), t.size()) == tbtest::crc32c_bitwise(t));
 }
 
