@@ -18,6 +18,7 @@
 #include "omnidist/engine/predictor.hpp"
 #include "omnidist/eval/predictions.hpp"
 #include "omnidist/eval/report.hpp"
+#include "engine_test_util.hpp"
 #include "test_support.hpp"
 
 namespace fs = std::filesystem;
@@ -26,19 +27,7 @@ using namespace omnidist;
 namespace {
 
 const std::string& dataset() {
-  static std::string path = [] {
-    auto d = test::temp_dir("evaluator_ds");
-    data::SynthOptions o;
-    o.preset = "ulm";
-    o.n = 30;
-    o.imgsz = 64;
-    o.seed = 5;
-    o.supersample = 1;
-    o.out = d.string();
-    o.progress = false;
-    data::generate_synth_dataset(o);
-    return (d / "dataset.yaml").string();
-  }();
+  static const std::string path = omnidist::test::make_synth_dataset("evaluator_ds", "ulm", 30, 64, 5, 1);
   return path;
 }
 

@@ -21,6 +21,7 @@
 #include "omnidist/engine/trainer.hpp"
 #include "omnidist/model/checkpoint.hpp"
 #include "omnidist/model/weights_import.hpp"
+#include "engine_test_util.hpp"
 #include "test_support.hpp"
 
 namespace fs = std::filesystem;
@@ -30,18 +31,7 @@ using omnidist::engine::Trainer;
 namespace {
 
 const std::string& dataset() {
-  static std::string path = [] {
-    auto d = omnidist::test::temp_dir("robust_train_ds");
-    omnidist::data::SynthOptions o;
-    o.preset = "loaf";
-    o.n = 16;
-    o.imgsz = 64;
-    o.seed = 5;
-    o.out = d.string();
-    o.progress = false;
-    omnidist::data::generate_synth_dataset(o);
-    return (d / "dataset.yaml").string();
-  }();
+  static const std::string path = omnidist::test::make_synth_dataset("robust_train_ds", "loaf", 16, 64, 5);
   return path;
 }
 

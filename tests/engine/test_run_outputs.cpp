@@ -17,6 +17,7 @@
 #include "omnidist/data/synth.hpp"
 #include "omnidist/engine/run_outputs.hpp"
 #include "omnidist/engine/trainer.hpp"
+#include "engine_test_util.hpp"
 #include "test_support.hpp"
 
 namespace fs = std::filesystem;
@@ -26,18 +27,7 @@ using omnidist::engine::Trainer;
 namespace {
 
 const std::string& micro_dataset() {
-  static std::string path = [] {
-    auto d = omnidist::test::temp_dir("run_outputs_ds");
-    omnidist::data::SynthOptions o;  // as configs/ablations/micro.yaml
-    o.preset = "boat";
-    o.n = 30;
-    o.seed = 1;
-    o.imgsz = 64;
-    o.out = d.string();
-    o.progress = false;
-    omnidist::data::generate_synth_dataset(o);
-    return (d / "dataset.yaml").string();
-  }();
+  static const std::string path = omnidist::test::make_synth_dataset("run_outputs_ds", "boat", 30, 64, 1);
   return path;
 }
 

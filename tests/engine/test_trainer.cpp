@@ -14,6 +14,7 @@
 #include "omnidist/model/checkpoint.hpp"
 #include "omnidist/model/device_precision.hpp"
 #include "omnidist/model/torch_compat.hpp"
+#include "engine_test_util.hpp"
 #include "test_support.hpp"
 
 namespace fs = std::filesystem;
@@ -23,18 +24,7 @@ using omnidist::engine::Trainer;
 namespace {
 
 const std::string& dataset() {
-  static std::string path = [] {
-    auto d = omnidist::test::temp_dir("trainer_ds");
-    omnidist::data::SynthOptions o;
-    o.preset = "ulm";  // two classes: the class term is active
-    o.n = 60;
-    o.imgsz = 128;
-    o.seed = 3;
-    o.out = d.string();
-    o.progress = false;
-    omnidist::data::generate_synth_dataset(o);
-    return (d / "dataset.yaml").string();
-  }();
+  static const std::string path = omnidist::test::make_synth_dataset("trainer_ds", "ulm", 60, 128, 3);  // two classes: the class term is active
   return path;
 }
 
