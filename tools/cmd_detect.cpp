@@ -7,7 +7,8 @@
 #include "omnidist/core/config.hpp"
 #include "omnidist/core/runtime.hpp"
 #include "omnidist/data/dataset.hpp"
-#include "omnidist/engine/evaluator.hpp"
+#include "omnidist/engine/checkpoint_loading.hpp"
+#include "omnidist/engine/device.hpp"
 #include "omnidist/engine/predictor.hpp"
 #include "omnidist/export/onnx_runner.hpp"
 

@@ -2,23 +2,14 @@
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
-#include <filesystem>
-#include <set>
 
 #include "cli.hpp"
-#include "omnidist/core/config.hpp"
-#include "omnidist/core/runtime.hpp"
-#include "omnidist/data/dataset.hpp"
-#include "omnidist/engine/evaluator.hpp"
+#include "omnidist/engine/eval_command.hpp"
 #include "omnidist/eval/console_table.hpp"
-#include "omnidist/eval/predictions.hpp"
-#include "omnidist/eval/report.hpp"
-#include "omnidist/model/device_precision.hpp"
 
 namespace {
 
 using namespace omnidist;
-namespace fs = std::filesystem;
 
 void print_summary(const eval::MetricsReport& r) {
   const auto& m = r.overall;
@@ -53,66 +44,23 @@ int run_eval(cli::Args& a) {
   const bool no_fuse = a.flag("no-fuse");
   const auto precision = a.opt("precision");
   a.finish();
-  if (weights.has_value() == preds_path.has_value())
-    throw Error("eval: give exactly one of --weights CKPT or --predictions P.jsonl");
 
-  std::vector<std::string> overrides = a.overrides();
-  if (distance) overrides.push_back("eval.distance=" + *distance);
-  if (shift) overrides.push_back("eval.shift_pp=" + *shift);
-  if (group_by) overrides.push_back("eval.group_by=" + *group_by);
-  if (precision) overrides.push_back("precision=" + *precision);
-
-  engine::LoadedModel lm;
-  Config cfg;
-  if (weights) {
-    if (!cfg_path.empty()) throw Error("eval: --config is for --predictions; a checkpoint carries its config");
-    const Config peek = Config::defaults(overrides);
-    lm = engine::load_model_checkpoint(*weights, engine::device_from_string(peek.get<std::string>("device")), !no_fuse,
-                                       overrides);
-    cfg = lm.cfg;
-  } else {
-    cfg = cfg_path.empty() ? Config::defaults(overrides) : Config::load(cfg_path, overrides);
-  }
-  apply_runtime(cfg);
-  const std::string data_path = data_flag.empty() ? cfg.get<std::string>("data.dataset") : data_flag;
-  if (data_path.empty()) throw Error("eval: --data DATASET.yaml is required");
-  const std::string split = !split_flag.empty() ? split_flag : weights ? cfg.get<std::string>("data.val_split") : "val";
-  auto ds = data::Dataset::open(data_path, split);
-  if (int n = cfg.get<int>("data.max_images"); n > 0) ds.truncate(n);
-
-  engine::EvalOptions eo = engine::EvalOptions::from_config(cfg);
-  const double d_max = ds.config().d_max > 0 ? ds.config().d_max : lm.d_max;
-  std::unique_ptr<eval::DistanceEstimator> est;
-  const bool keep_own = eo.distance == "learned";
-  if (!keep_own) est = eval::make_distance_estimator(eo.distance, cfg, ds, d_max);
-
-  eval::MetricsReport report;
-  data::Json settings = engine::settings_json(eo);
-  settings["data"] = data::Json(data_path);
-  settings["split"] = data::Json(split);
-  std::string out = out_flag;
-  if (weights) {
-    settings["weights"] = data::Json(*weights);
-    settings["fused"] = data::Json(!no_fuse);
-    settings["precision"] = data::Json(std::string(c10::toString(model::compute_dtype(*lm.model))));
-    if (out.empty()) {
-      out = (fs::path(*weights).parent_path() / ("eval_" + split + "_" + eo.distance)).string();
-      if (eo.shift_pp != 0) out += "_shift" + std::to_string(static_cast<int>(eo.shift_pp));
-    }
-    engine::Evaluator ev(lm.model, eo, engine::device_from_string(cfg.get<std::string>("device")));
-    report = ev.run(ds, est.get());
-  } else {
-    std::set<std::string> stems;
-    for (const auto& r : ds.refs()) stems.insert(r.stem);
-    const auto preds = eval::read_predictions(*preds_path, stems, ds.config().nc());
-    settings["predictions"] = data::Json(*preds_path);
-    if (out.empty()) out = (fs::path(*preds_path).parent_path() / ("eval_" + split)).string();
-    report = engine::evaluate_predictions(ds, preds, eo, est.get());
-  }
-  settings["threads"] = data::Json(static_cast<int64_t>(at::get_num_threads()));  // what the run used
-  const std::string path = eval::write_report(out, report, settings, true);
-  print_summary(report);
-  spdlog::info("wrote {} (+ per_image.csv and plots)", path);
+  engine::EvalRequest r;
+  r.weights = weights;
+  r.predictions = preds_path;
+  r.data = data_flag;
+  r.split = split_flag;
+  r.out = out_flag;
+  r.config = cfg_path;
+  r.fuse = !no_fuse;
+  r.overrides = a.overrides();
+  if (distance) r.overrides.push_back("eval.distance=" + *distance);
+  if (shift) r.overrides.push_back("eval.shift_pp=" + *shift);
+  if (group_by) r.overrides.push_back("eval.group_by=" + *group_by);
+  if (precision) r.overrides.push_back("precision=" + *precision);
+  const engine::EvalOutcome o = engine::run_eval(r);
+  print_summary(o.report);
+  spdlog::info("wrote {} (+ per_image.csv and plots)", o.metrics_path);
   return 0;
 }
 

@@ -5,7 +5,7 @@
 
 #include "cli.hpp"
 #include "omnidist/core/error.hpp"
-#include "omnidist/engine/evaluator.hpp"
+#include "omnidist/engine/checkpoint_loading.hpp"
 #include "omnidist/export/onnx_export.hpp"
 #include "omnidist/model/checkpoint_slim.hpp"
 

@@ -12,10 +12,25 @@
 #include <set>
 #include <thread>
 
+#include "omnidist/core/config.hpp"
 #include "omnidist/core/error.hpp"
 #include "omnidist/core/runtime.hpp"
 
 namespace omnidist::data {
+
+LoaderOptions LoaderOptions::from_config(const Config& cfg, bool train) {
+  LoaderOptions o;
+  o.imgsz = cfg.get<int>("data.imgsz");
+  o.batch = train ? cfg.get<int>("train.batch") : cfg.get<int>("eval.batch");
+  o.workers = cfg.get<int>("data.workers");
+  o.prefetch = cfg.get<int>("data.prefetch");
+  o.shuffle = train;
+  o.seed = cfg.get<uint64_t>("seed");
+  o.cache = cfg.get<bool>("data.cache");
+  o.augment = train ? TransformOptions::from_config(cfg) : TransformOptions::none();
+  o.drop_last = false;
+  return o;
+}
 
 namespace {
 constexpr uint64_t kShuffleStream = 0x5348554646ull;  // "SHUFF"
@@ -30,6 +45,7 @@ struct Loader::Impl {
   mutable std::mutex cache_mu;
   mutable std::vector<std::shared_ptr<const Sample>> cache;
   mutable std::vector<LetterboxInfo> resize_info;
+  mutable std::vector<std::vector<Object>> original_objects;  // with the cache: labels in original pixels
   mutable std::set<size_t> bad;
 
   // Epoch state.
@@ -45,13 +61,15 @@ struct Loader::Impl {
   std::exception_ptr error;
   size_t reported_bad = 0;
 
-  // Decode + resize to imgsz on the long side (YOLOv7 load_image).
-  std::shared_ptr<const Sample> base(size_t i, LetterboxInfo& rinfo) const {
+  // Decode + resize to imgsz on the long side (YOLOv7 load_image). `original`
+  // (when given) receives the objects in original pixels.
+  std::shared_ptr<const Sample> base(size_t i, LetterboxInfo& rinfo, std::vector<Object>* original = nullptr) const {
     {
       std::lock_guard<std::mutex> lk(cache_mu);
       if (bad.count(i)) return nullptr;
       if (opt.cache && cache[i]) {
         rinfo = resize_info[i];
+        if (original) *original = original_objects[i];
         return cache[i];
       }
     }
@@ -66,6 +84,8 @@ struct Loader::Impl {
     rinfo = letterbox_geometry(s->image.size(), lo);
     rinfo.output = rinfo.resized;
     rinfo.pad_x = rinfo.pad_y = 0;
+    std::vector<Object> orig;
+    if (original || opt.cache) orig = s->objects;
     if (rinfo.resized != s->image.size()) {
       cv::Mat r;
       cv::resize(s->image, r, rinfo.resized, 0, 0,
@@ -78,13 +98,16 @@ struct Loader::Impl {
       std::lock_guard<std::mutex> lk(cache_mu);
       cache[i] = ptr;
       resize_info[i] = rinfo;
+      original_objects[i] = orig;
     }
+    if (original) *original = std::move(orig);
     return ptr;
   }
 
   std::optional<BatchItem> item(size_t i, int ep) const {
     LetterboxInfo rinfo;
-    auto b = base(i, rinfo);
+    std::vector<Object> original;
+    auto b = base(i, rinfo, &original);
     if (!b) return std::nullopt;
     Rng rng(mix_seed(opt.seed, uint64_t(ep), i));
     const auto& aug = opt.augment;
@@ -96,6 +119,7 @@ struct Loader::Impl {
     info.camera_height = b->camera_height;
     info.condition = b->condition;
     info.index = i;
+    info.original_objects = std::move(original);
     const cv::Point2f pp0 = opt.principal_point ? *opt.principal_point
                                                 : ds.principal_point(rinfo.original);
     Sample s;
@@ -192,6 +216,7 @@ Loader::Loader(Dataset dataset, LoaderOptions opt) : impl_(new Impl) {
   impl_->opt = std::move(opt);
   impl_->cache.resize(impl_->ds.size());
   impl_->resize_info.resize(impl_->ds.size());
+  impl_->original_objects.resize(impl_->ds.size());
 }
 
 Loader::~Loader() { impl_->join(); }

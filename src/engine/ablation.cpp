@@ -255,6 +255,35 @@ Json machine_info() {
   return Json(m);
 }
 
+// ablation.json. The manifest describes what is on disk, so that an --only
+// run or a killed run still yields a complete, honest report.
+std::string write_manifest(const AblationPlan& p, std::map<std::string, std::string>& status) {
+  Json::Object man;
+  man["name"] = Json(p.name);
+  man["dataset"] = Json(p.dataset_yaml(false));
+  if (!p.equirect_dataset.empty()) man["equirect_dataset"] = Json(p.dataset_yaml(true));
+  man["split"] = Json(p.split);
+  Json::Array shifts, tov, models;
+  for (double s : shifts_for(p, false)) shifts.push_back(Json(s));
+  for (const auto& t : p.train_overrides) tov.push_back(Json(t));
+  man["shift_pp"] = Json(shifts);
+  man["train_overrides"] = Json(tov);
+  man["machine"] = machine_info();
+  for (const auto& v : p.variants)
+    models.push_back(model_entry(p, v.name, v.folder, "variant", shifts_for(p, v.equirect), status[v.name], ""));
+  for (const auto& b : p.baselines) {
+    std::string st = status[b.name];
+    const YAML::Node path = b.depth_model ? b.depth_model["path"] : YAML::Node();
+    if (st.empty() && b.estimator == "depth-model" && (!path || path.as<std::string>().empty()))
+      st = "not run: no depth model given";
+    models.push_back(model_entry(p, b.name, b.folder, "baseline", shifts_for(p, false), st, b.boxes_of));
+  }
+  man["models"] = Json(models);
+  const std::string path = join(p.out, "ablation.json");
+  write_file_atomic(path, eval::pretty_json(Json(man)));
+  return path;
+}
+
 AblationOutcome run_ablation(const AblationPlan& p, const AblationOptions& o) {
   AblationOutcome res;
   res.out = p.out;
@@ -300,31 +329,7 @@ AblationOutcome run_ablation(const AblationPlan& p, const AblationOptions& o) {
       status[b.name] = std::string("failed: ") + e.what();
     }
   }
-  // The manifest describes what is on disk, so that an --only run or a
-  // killed run still yields a complete, honest report.
-  Json::Object man;
-  man["name"] = Json(p.name);
-  man["dataset"] = Json(p.dataset_yaml(false));
-  if (!p.equirect_dataset.empty()) man["equirect_dataset"] = Json(p.dataset_yaml(true));
-  man["split"] = Json(p.split);
-  Json::Array shifts, tov, models;
-  for (double s : shifts_for(p, false)) shifts.push_back(Json(s));
-  for (const auto& t : p.train_overrides) tov.push_back(Json(t));
-  man["shift_pp"] = Json(shifts);
-  man["train_overrides"] = Json(tov);
-  man["machine"] = machine_info();
-  for (const auto& v : p.variants)
-    models.push_back(model_entry(p, v.name, v.folder, "variant", shifts_for(p, v.equirect), status[v.name], ""));
-  for (const auto& b : p.baselines) {
-    std::string st = status[b.name];
-    const YAML::Node path = b.depth_model ? b.depth_model["path"] : YAML::Node();
-    if (st.empty() && b.estimator == "depth-model" && (!path || path.as<std::string>().empty()))
-      st = "not run: no depth model given";
-    models.push_back(model_entry(p, b.name, b.folder, "baseline", shifts_for(p, false), st, b.boxes_of));
-  }
-  man["models"] = Json(models);
-  res.manifest = join(p.out, "ablation.json");
-  write_file_atomic(res.manifest, eval::pretty_json(Json(man)));
+  res.manifest = write_manifest(p, status);
   return res;
 }
 

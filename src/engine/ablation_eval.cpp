@@ -7,6 +7,8 @@
 #include "ablation_internal.hpp"
 #include "omnidist/core/atomic_file.hpp"
 #include "omnidist/data/dataset.hpp"
+#include "omnidist/engine/checkpoint_loading.hpp"
+#include "omnidist/engine/device.hpp"
 #include "omnidist/engine/evaluator.hpp"
 #include "omnidist/eval/distance_estimator.hpp"
 #include "omnidist/eval/nms.hpp"
@@ -63,7 +65,7 @@ void evaluate_at_shifts(const AblationPlan& p, const EvalJob& job, const LoadedM
 void evaluate_variant(const AblationPlan& p, const AblationVariant& v, bool reeval) {
   const std::string run = join(p.out, v.folder);
   const std::string weights = join(run, "best.ckpt");
-  const auto lm = load_model_checkpoint(weights, device_from_string(Config::defaults().get<std::string>("device")), true);
+  const auto lm = load_model_checkpoint(weights, device_from_overrides({}), true);
   // The trainer wrote config.yaml (the resolved config) into the run folder.
   EvalJob job{p.dataset_yaml(v.equirect), v.folder, "learned", weights};
   evaluate_at_shifts(p, job, lm, lm.cfg, shifts_for(p, v.equirect), reeval);
@@ -82,7 +84,7 @@ std::string evaluate_baseline(const AblationPlan& p, const AblationBaseline& b, 
   const std::string weights = join(join(p.out, v->folder), "best.ckpt");
   if (!fs::exists(weights)) return "not run: " + v->name + " is not trained";
   std::vector<std::string> ov{"eval.distance=" + b.estimator};
-  auto lm = load_model_checkpoint(weights, device_from_string(Config::defaults().get<std::string>("device")), true, ov);
+  auto lm = load_model_checkpoint(weights, device_from_overrides({}), true, ov);
   Config cfg = lm.cfg;
   if (b.depth_model) cfg.set("eval.depth_model", b.depth_model);
   const std::string dir = join(p.out, b.folder);

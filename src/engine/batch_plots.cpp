@@ -99,6 +99,51 @@ cv::Mat batch_mosaic(const data::Batch& b, const std::vector<std::string>& names
   return mosaic;
 }
 
+namespace {
+
+eval::PlotOptions label_plot_options() {
+  eval::PlotOptions base;
+  base.width = 800, base.height = 600, base.font_scale = 1.15;
+  return base;
+}
+
+cv::Mat class_count_tile(const data::Dataset& ds, const std::vector<double>& counts, size_t n_labels) {
+  const int nc = ds.config().nc();
+  eval::PlotSeries bars{eval::PlotKind::Bar, "", {}, {}, {180, 119, 31, 0}, 2};
+  eval::PlotOptions o = label_plot_options();
+  for (int c = 0; c < nc; ++c) {
+    bars.x.push_back(c);
+    bars.y.push_back(counts[size_t(c)]);
+    o.x_labels.push_back(c < int(ds.config().names.size()) ? ds.config().names[size_t(c)] : std::to_string(c));
+  }
+  o.title = "Labels per class (" + std::to_string(n_labels) + " in " + std::to_string(ds.size()) + " images)";
+  o.xlabel = "class";
+  o.ylabel = "labels";
+  o.y_min = 0;
+  return eval::render_plot({bars}, o);
+}
+
+// 25 bins over [0, hi] drawn as a step outline (bars would need categorical x).
+cv::Mat histogram_tile(const std::vector<double>& v, double hi, const std::string& title, const std::string& xl,
+                       cv::Scalar col) {
+  std::vector<double> c, k;
+  eval::histogram(v, 0, hi, 25, c, k);
+  eval::PlotOptions o = label_plot_options();
+  o.title = title;
+  o.xlabel = xl;
+  o.ylabel = "labels";
+  o.x_min = 0, o.x_max = hi, o.y_min = 0;
+  eval::PlotSeries st{eval::PlotKind::Line, "", {}, {}, col, 2};
+  const double w = hi / 25;
+  for (size_t i = 0; i < c.size(); ++i) {
+    st.x.insert(st.x.end(), {c[i] - w / 2, c[i] - w / 2, c[i] + w / 2, c[i] + w / 2});
+    st.y.insert(st.y.end(), {0, k[i], k[i], 0});
+  }
+  return eval::render_plot({st}, o);
+}
+
+}  // namespace
+
 cv::Mat label_statistics(const data::Dataset& ds, double d_max) {
   const int nc = ds.config().nc();
   std::vector<double> counts(size_t(std::max(nc, 1)), 0.0), ws, hs, ds_m;
@@ -113,50 +158,16 @@ cv::Mat label_statistics(const data::Dataset& ds, double d_max) {
       if (o.distance >= 0) ds_m.push_back(o.distance);
     }
   }
-  eval::PlotOptions base;
-  base.width = 800, base.height = 600, base.font_scale = 1.15;
-  std::vector<cv::Mat> tiles;
-  {
-    eval::PlotSeries bars{eval::PlotKind::Bar, "", {}, {}, {180, 119, 31, 0}, 2};
-    eval::PlotOptions o = base;
-    for (int c = 0; c < nc; ++c) {
-      bars.x.push_back(c);
-      bars.y.push_back(counts[size_t(c)]);
-      o.x_labels.push_back(c < int(ds.config().names.size()) ? ds.config().names[size_t(c)] : std::to_string(c));
-    }
-    o.title = "Labels per class (" + std::to_string(ws.size()) + " in " + std::to_string(ds.size()) + " images)";
-    o.xlabel = "class";
-    o.ylabel = "labels";
-    o.y_min = 0;
-    tiles.push_back(eval::render_plot({bars}, o));
-  }
-  auto hist = [&](const std::vector<double>& v, double hi, const std::string& title, const std::string& xl,
-                  cv::Scalar col) {
-    std::vector<double> c, k;
-    eval::histogram(v, 0, hi, 25, c, k);
-    eval::PlotOptions o = base;
-    o.title = title;
-    o.xlabel = xl;
-    o.ylabel = "labels";
-    o.x_min = 0, o.x_max = hi, o.y_min = 0;
-    // Step outline of the bins (bars would need categorical x).
-    eval::PlotSeries st{eval::PlotKind::Line, "", {}, {}, col, 2};
-    const double w = hi / 25;
-    for (size_t i = 0; i < c.size(); ++i) {
-      st.x.insert(st.x.end(), {c[i] - w / 2, c[i] - w / 2, c[i] + w / 2, c[i] + w / 2});
-      st.y.insert(st.y.end(), {0, k[i], k[i], 0});
-    }
-    return eval::render_plot({st}, o);
-  };
+  std::vector<cv::Mat> tiles{class_count_tile(ds, counts, ws.size())};
   double wmax = 0.05;
   for (double v : ws) wmax = std::max(wmax, v);
   for (double v : hs) wmax = std::max(wmax, v);
-  tiles.push_back(hist(ws, wmax, "Box width", "width (fraction of image width)", {180, 119, 31}));
-  tiles.push_back(hist(hs, wmax, "Box height", "height (fraction of image height)", {14, 127, 255}));
+  tiles.push_back(histogram_tile(ws, wmax, "Box width", "width (fraction of image width)", {180, 119, 31}));
+  tiles.push_back(histogram_tile(hs, wmax, "Box height", "height (fraction of image height)", {14, 127, 255}));
   double dm = d_max > 0 ? d_max : 1;
   for (double v : ds_m) dm = std::max(dm, v);
-  tiles.push_back(hist(ds_m, dm, "Distance (" + std::to_string(ds_m.size()) + " labels with a distance)", "distance (m)",
-                       {44, 160, 44}));
+  tiles.push_back(histogram_tile(ds_m, dm, "Distance (" + std::to_string(ds_m.size()) + " labels with a distance)",
+                                 "distance (m)", {44, 160, 44}));
   cv::Mat r0, r1, grid;
   cv::hconcat(std::vector<cv::Mat>{tiles[0], tiles[1]}, r0);
   cv::hconcat(std::vector<cv::Mat>{tiles[2], tiles[3]}, r1);

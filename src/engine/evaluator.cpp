@@ -4,24 +4,17 @@
 
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "omnidist/core/error.hpp"
 #include "omnidist/core/progress.hpp"
-#include "omnidist/data/labels.hpp"
 #include "omnidist/data/loader.hpp"
 #include "omnidist/engine/geo_prior_setup.hpp"
 #include "omnidist/eval/nms.hpp"
-#include "omnidist/engine/run_checkpoint.hpp"
-#include "omnidist/model/checkpoint.hpp"
-#include "omnidist/model/checkpoint_slim.hpp"
-#include "omnidist/model/device_precision.hpp"
 #include "omnidist/model/torch_compat.hpp"
 
 namespace omnidist::engine {
-namespace fs = std::filesystem;
 
 EvalOptions EvalOptions::from_config(const Config& cfg) {
   EvalOptions o;
@@ -34,9 +27,10 @@ EvalOptions EvalOptions::from_config(const Config& cfg) {
   o.shift_pp = cfg.get<double>("eval.shift_pp");
   o.group_by = cfg.get<std::string>("eval.group_by");
   o.distance = cfg.get<std::string>("eval.distance");
-  o.batch = cfg.get<int>("eval.batch");
-  o.imgsz = cfg.get<int>("data.imgsz");
-  o.workers = cfg.get<int>("data.workers");
+  const auto lo = data::LoaderOptions::from_config(cfg, /*train=*/false);
+  o.batch = lo.batch;
+  o.imgsz = lo.imgsz;
+  o.workers = lo.workers;
   if (!(o.conf >= 0 && o.conf < 1)) throw ConfigError("eval.conf", "must be in [0, 1)");
   if (!(o.iou > 0 && o.iou <= 1)) throw ConfigError("eval.iou", "must be in (0, 1]");
   if (o.max_det < 1) throw ConfigError("eval.max_det", "must be >= 1");
@@ -78,49 +72,6 @@ data::Json settings_json(const EvalOptions& o) {
 
 std::string group_of(const std::string& group_by, const std::string& condition) {
   return group_by.empty() ? std::string() : condition;
-}
-
-torch::Device device_from_string(const std::string& want) {
-  if (want == "cpu") return torch::kCPU;
-  if (want == "auto") return torch::cuda::is_available() ? torch::Device(torch::kCUDA) : torch::Device(torch::kCPU);
-  if (want.rfind("cuda", 0) == 0) {
-    if (!torch::cuda::is_available()) throw ConfigError("device", "CUDA requested but this LibTorch/machine has none");
-    return torch::Device(want);
-  }
-  throw ConfigError("device", "unknown device '" + want + "' (auto|cpu|cuda|cuda:N)");
-}
-
-LoadedModel load_model_checkpoint(const std::string& path, torch::Device device, bool fuse,
-                                  const std::vector<std::string>& overrides) {
-  const model::Checkpoint c = model::load_checkpoint(path);
-  if (c.config_yaml.empty()) throw InputError(path, 0, "checkpoint holds no config (not an omnidist training checkpoint)");
-  LoadedModel lm;
-  // Defaults first, so that a checkpoint written before a new option existed still loads.
-  lm.cfg = Config(merge_yaml(Config::defaults().root(), Config::from_string(c.config_yaml, path).root()));
-  // Machine settings belong to this machine, not to the run that trained it.
-  const Config here = Config::defaults();
-  for (const char* k : {"threads", "log_level"}) lm.cfg.set(k, YAML::Clone(here.root()[k]));
-  for (const auto& o : overrides) lm.cfg.apply_override(o);
-  // Older runs saved paths relative to where training ran: try the working
-  // directory, then the checkpoint's folder and its parents (<root>/runs/<name>/).
-  const fs::path dir = fs::absolute(path).parent_path();
-  absolutize_paths(lm.cfg, {"", dir.string(), dir.parent_path().string(), dir.parent_path().parent_path().string()});
-  lm.names = model::checkpoint_names(c);
-  lm.nc = lm.cfg.get<int>("model.nc");
-  lm.d_max = lm.cfg.get<double>("model.d_max");
-  if (lm.nc <= 0 || !(lm.d_max > 0))
-    throw InputError(path, 0, "checkpoint config lacks the resolved model.nc / model.d_max");
-  lm.model = model::Yolo(model_options_from_config(lm.cfg, lm.nc, lm.d_max));
-  model::load_model_state(*lm.model, c, /*use_ema=*/!c.ema.empty());
-  lm.model->eval();
-  if (fuse) lm.model->fuse();
-  lm.model->to(device);
-  model::compat::module_to_channels_last(*lm.model);  // inputs go in channels-last too (DESIGN.md)
-  // Low precision for inference: the fused channels-last model cast to bf16
-  // is faster than autocast on fp32 weights (docs/performance.md).
-  const auto prec = model::choose_precision(lm.cfg.get<std::string>("precision"), device, "inference");
-  if (prec != model::Precision::kFP32) model::set_compute_dtype(*lm.model, model::to_dtype(prec));
-  return lm;
 }
 
 std::vector<eval::Detection> detections_from_nms(const torch::Tensor& dets_in, const data::LetterboxInfo& lb) {
@@ -203,7 +154,6 @@ eval::MetricsReport Evaluator::run(data::Loader& loader, eval::DistanceEstimator
   const bool was_training = model_->is_training();
   model_->eval();
   torch::NoGradGuard no_grad;
-  data::Diagnostics diag;
   std::unique_ptr<ProgressBar> bar;
   if (opt_.progress) bar = std::make_unique<ProgressBar>("eval " + ds.split(), loader.batches_per_epoch(), "batch");
   loader.start_epoch(0);
@@ -236,9 +186,7 @@ eval::MetricsReport Evaluator::run(data::Loader& loader, eval::DistanceEstimator
       }
       // Back to the unshifted image, where the ground truth lives.
       for (auto& d : rec.detections) d.x1 -= float(opt_.shift_pp), d.x2 -= float(opt_.shift_pp);
-      auto objs = data::read_labels(ds.ref(info.index).labels, info.original, &diag, nc);
-      if (!objs) continue;  // the loader already warned and skipped such samples
-      for (const auto& o : *objs)
+      for (const auto& o : info.original_objects)
         rec.truths.push_back({o.cls, o.box.x, o.box.y, o.box.x + o.box.width, o.box.y + o.box.height, o.distance});
       ev.process(rec);
     }

@@ -49,6 +49,82 @@ std::string describe(int status) {
 }
 }  // namespace
 
+namespace {
+
+// Each rank's environment: ours without the rendezvous variables, plus its own.
+std::vector<std::vector<std::string>> worker_environments(int nproc, int port) {
+  std::vector<std::string> base_env;
+  for (char** e = environ; *e; ++e) {
+    std::string kv = *e;
+    for (auto* k : {"RANK=", "WORLD_SIZE=", "LOCAL_RANK=", "MASTER_ADDR=", "MASTER_PORT="})
+      if (kv.rfind(k, 0) == 0) kv.clear();
+    if (!kv.empty()) base_env.push_back(kv);
+  }
+  std::vector<std::vector<std::string>> envs(nproc, base_env);
+  for (int r = 0; r < nproc; ++r) {
+    envs[r].push_back("RANK=" + std::to_string(r));
+    envs[r].push_back("LOCAL_RANK=" + std::to_string(r));
+    envs[r].push_back("WORLD_SIZE=" + std::to_string(nproc));
+    envs[r].push_back("MASTER_ADDR=127.0.0.1");
+    envs[r].push_back("MASTER_PORT=" + std::to_string(port));
+  }
+  return envs;
+}
+
+int rank_of(const std::vector<pid_t>& pids, pid_t p) {
+  for (size_t r = 0; r < pids.size(); ++r)
+    if (pids[r] == p) return int(r);
+  return -1;
+}
+
+// After the first failure: SIGTERM to the survivors, a grace period, then SIGKILL.
+void end_survivors(std::vector<pid_t>& pids, int& alive, int grace_s) {
+  for (pid_t q : pids)
+    if (q > 0) ::kill(q, SIGTERM);
+  auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(grace_s);
+  while (alive > 0 && std::chrono::steady_clock::now() < deadline) {
+    int status = 0;
+    pid_t q = ::waitpid(-1, &status, WNOHANG);
+    if (q > 0) {
+      int rq = rank_of(pids, q);
+      if (rq >= 0) pids[rq] = -1, --alive;
+    } else {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+  }
+  for (pid_t q : pids)
+    if (q > 0) ::kill(q, SIGKILL);
+}
+
+// Waits for every worker; the first to fail ends the others.
+LaunchResult wait_for_workers(std::vector<pid_t>& pids, int grace_s) {
+  LaunchResult res;
+  int alive = int(pids.size());
+  while (alive > 0) {
+    int status = 0;
+    pid_t p = ::waitpid(-1, &status, 0);
+    if (p < 0) {
+      if (errno == EINTR) continue;
+      break;
+    }
+    int r = rank_of(pids, p);
+    if (r < 0) continue;
+    pids[r] = -1;
+    --alive;
+    const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+    if (!ok && res.failed_rank < 0) {
+      res.failed_rank = r;
+      res.exit_code = 1;
+      res.reason = "rank " + std::to_string(r) + " " + describe(status);
+      spdlog::error("worker {}: ending the run", res.reason);
+      end_survivors(pids, alive, grace_s);
+    }
+  }
+  return res;
+}
+
+}  // namespace
+
 LaunchResult launch_local(const LaunchOptions& o) {
   OD_CHECK(o.nproc >= 1, "--nproc must be >= 1");
   OD_CHECK(!o.argv.empty(), "launcher: no command");
@@ -58,21 +134,9 @@ LaunchResult launch_local(const LaunchOptions& o) {
   std::vector<char*> args;
   for (auto& s : o.argv) args.push_back(const_cast<char*>(s.c_str()));
   args.push_back(nullptr);
-  std::vector<std::string> base_env;
-  for (char** e = environ; *e; ++e) {
-    std::string kv = *e;
-    for (auto* k : {"RANK=", "WORLD_SIZE=", "LOCAL_RANK=", "MASTER_ADDR=", "MASTER_PORT="})
-      if (kv.rfind(k, 0) == 0) kv.clear();
-    if (!kv.empty()) base_env.push_back(kv);
-  }
-  std::vector<std::vector<std::string>> envs(o.nproc, base_env);
+  const auto envs = worker_environments(o.nproc, port);
   std::vector<std::vector<char*>> envp(o.nproc);
   for (int r = 0; r < o.nproc; ++r) {
-    envs[r].push_back("RANK=" + std::to_string(r));
-    envs[r].push_back("LOCAL_RANK=" + std::to_string(r));
-    envs[r].push_back("WORLD_SIZE=" + std::to_string(o.nproc));
-    envs[r].push_back("MASTER_ADDR=127.0.0.1");
-    envs[r].push_back("MASTER_PORT=" + std::to_string(port));
     for (auto& s : envs[r]) envp[r].push_back(const_cast<char*>(s.c_str()));
     envp[r].push_back(nullptr);
   }
@@ -86,48 +150,7 @@ LaunchResult launch_local(const LaunchOptions& o) {
     pids[r] = pid;
   }
   spdlog::info("launched {} workers (rendezvous 127.0.0.1:{})", o.nproc, port);
-  LaunchResult res;
-  int alive = o.nproc;
-  auto rank_of = [&](pid_t p) {
-    for (int r = 0; r < o.nproc; ++r)
-      if (pids[r] == p) return r;
-    return -1;
-  };
-  while (alive > 0) {
-    int status = 0;
-    pid_t p = ::waitpid(-1, &status, 0);
-    if (p < 0) {
-      if (errno == EINTR) continue;
-      break;
-    }
-    int r = rank_of(p);
-    if (r < 0) continue;
-    pids[r] = -1;
-    --alive;
-    const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
-    if (!ok && res.failed_rank < 0) {
-      res.failed_rank = r;
-      res.exit_code = 1;
-      res.reason = "rank " + std::to_string(r) + " " + describe(status);
-      spdlog::error("worker {}: ending the run", res.reason);
-      for (pid_t q : pids)
-        if (q > 0) ::kill(q, SIGTERM);
-      // Survivors get a grace period, then SIGKILL.
-      auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(o.grace_s);
-      while (alive > 0 && std::chrono::steady_clock::now() < deadline) {
-        pid_t q = ::waitpid(-1, &status, WNOHANG);
-        if (q > 0) {
-          int rq = rank_of(q);
-          if (rq >= 0) pids[rq] = -1, --alive;
-        } else {
-          std::this_thread::sleep_for(std::chrono::milliseconds(50));
-        }
-      }
-      for (pid_t q : pids)
-        if (q > 0) ::kill(q, SIGKILL);
-    }
-  }
-  return res;
+  return wait_for_workers(pids, o.grace_s);
 }
 
 }  // namespace omnidist::engine

@@ -2,9 +2,21 @@
 
 #include <set>
 
+#include "omnidist/core/config.hpp"
 #include "omnidist/core/error.hpp"
+#include "omnidist/engine/schedule.hpp"
 
 namespace omnidist::engine {
+
+OptimizerOptions OptimizerOptions::from_config(const Config& cfg, const Schedule& schedule) {
+  const ScheduleOptions& so = schedule.options();
+  OptimizerOptions oo;
+  oo.kind = cfg.get<std::string>("train.optimizer");
+  oo.lr0 = so.lr0;
+  oo.momentum = so.momentum;
+  oo.weight_decay = cfg.get<double>("hyp.weight_decay") * so.batch * schedule.accumulate() / so.nbs;
+  return oo;
+}
 
 std::array<std::vector<torch::Tensor>, 3> parameter_groups(torch::nn::Module& m, GroupCounts* counts) {
   std::set<const void*> bn_params;

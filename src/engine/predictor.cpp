@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -133,6 +134,76 @@ std::string Predictor::label(const eval::Detection& d) const {
   return buf;
 }
 
+namespace {
+
+using RecordFn = std::function<void(const std::string& key, const std::vector<eval::Detection>&)>;
+
+// An image, or a folder of them: one overlay per image; a single image's
+// detections are logged too.
+void detect_images(Predictor& p, const std::string& source, const std::string& out_dir, bool save_overlays,
+                   bool progress, const RecordFn& record) {
+  const bool folder = fs::is_directory(source);
+  const std::vector<std::string> files = folder ? data::list_images(source) : std::vector<std::string>{source};
+  if (files.empty()) throw InputError(source, 0, "--source: the folder holds no images");
+  std::vector<std::string> labels;
+  std::unique_ptr<ProgressBar> bar;
+  if (progress) bar = std::make_unique<ProgressBar>("detect", static_cast<int64_t>(files.size()), "img");
+  for (const auto& f : files) {
+    cv::Mat img = cv::imread(f, cv::IMREAD_COLOR);
+    if (img.empty()) {
+      spdlog::warn("{}: cannot decode image, skipped", f);
+      continue;
+    }
+    const auto dets = p.predict(img);
+    const std::string stem = fs::path(f).stem().string();
+    record(stem, dets);
+    if (!folder)  // one image: its detections on the terminal too (after the bar)
+      for (const auto& d : dets) labels.push_back(stem + ": " + p.label(d));
+    if (save_overlays) write_jpg(out_dir + "/" + stem + ".jpg", p.draw(img, dets));
+    if (bar) bar->update(1, std::to_string(dets.size()) + " objects");
+  }
+  if (bar) bar->finish();
+  for (const auto& l : labels) spdlog::info("{}", l);
+}
+
+// A video: frames keyed <stem>_<frame>, the overlay video renamed into place
+// when complete (whole video or none).
+void detect_video(Predictor& p, const std::string& source, const std::string& out_dir, bool save_overlays,
+                  bool progress, const RecordFn& record) {
+  cv::VideoCapture cap(source);
+  if (!cap.isOpened()) throw InputError(source, 0, "--source: not an image, a folder or a readable video");
+  const auto n = static_cast<int64_t>(cap.get(cv::CAP_PROP_FRAME_COUNT));
+  const double fps = cap.get(cv::CAP_PROP_FPS) > 0 ? cap.get(cv::CAP_PROP_FPS) : 25.0;
+  const std::string stem = fs::path(source).stem().string();
+  const std::string video_out = out_dir + "/" + stem + ".mp4";
+  const std::string tmp_out = out_dir + "/." + stem + ".partial.mp4";
+  cv::VideoWriter writer;
+  std::unique_ptr<ProgressBar> bar;
+  if (progress) bar = std::make_unique<ProgressBar>("detect", std::max<int64_t>(n, 1), "frame");
+  cv::Mat frame;
+  for (long k = 0; cap.read(frame); ++k) {
+    const auto dets = p.predict(frame);
+    char key[32];
+    std::snprintf(key, sizeof key, "_%06ld", k);
+    record(stem + key, dets);
+    if (save_overlays) {
+      if (!writer.isOpened()) {
+        writer.open(tmp_out, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, frame.size());
+        if (!writer.isOpened()) throw Error("cannot write video " + video_out + " (no mp4v encoder)");
+      }
+      writer.write(p.draw(frame, dets));
+    }
+    if (bar) bar->update(1, std::to_string(dets.size()) + " objects");
+  }
+  if (bar) bar->finish();
+  if (writer.isOpened()) {
+    writer.release();
+    fs::rename(tmp_out, video_out);
+  }
+}
+
+}  // namespace
+
 DetectSummary detect_source(Predictor& p, const std::string& source, const std::string& out_dir, bool save_overlays,
                             bool progress) {
   DetectSummary s;
@@ -146,63 +217,12 @@ DetectSummary detect_source(Predictor& p, const std::string& source, const std::
     s.detections += static_cast<long>(dets.size());
     ++s.frames;
   };
-
   const fs::path src(source);
   if (!fs::exists(src)) throw InputError(source, 0, "--source: no such file or folder");
-  if (fs::is_directory(src) || is_image_file(src)) {
-    const std::vector<std::string> files = fs::is_directory(src) ? data::list_images(source) : std::vector<std::string>{source};
-    if (files.empty()) throw InputError(source, 0, "--source: the folder holds no images");
-    std::vector<std::string> labels;
-    std::unique_ptr<ProgressBar> bar;
-    if (progress) bar = std::make_unique<ProgressBar>("detect", static_cast<int64_t>(files.size()), "img");
-    for (const auto& f : files) {
-      cv::Mat img = cv::imread(f, cv::IMREAD_COLOR);
-      if (img.empty()) {
-        spdlog::warn("{}: cannot decode image, skipped", f);
-        continue;
-      }
-      const auto dets = p.predict(img);
-      const std::string stem = fs::path(f).stem().string();
-      record(stem, dets);
-      if (!fs::is_directory(src))  // one image: its detections on the terminal too (after the bar)
-        for (const auto& d : dets) labels.push_back(stem + ": " + p.label(d));
-      if (save_overlays) write_jpg(out_dir + "/" + stem + ".jpg", p.draw(img, dets));
-      if (bar) bar->update(1, std::to_string(dets.size()) + " objects");
-    }
-    if (bar) bar->finish();
-    for (const auto& l : labels) spdlog::info("{}", l);
-  } else {
-    cv::VideoCapture cap(source);
-    if (!cap.isOpened()) throw InputError(source, 0, "--source: not an image, a folder or a readable video");
-    const auto n = static_cast<int64_t>(cap.get(cv::CAP_PROP_FRAME_COUNT));
-    const double fps = cap.get(cv::CAP_PROP_FPS) > 0 ? cap.get(cv::CAP_PROP_FPS) : 25.0;
-    const std::string stem = src.stem().string();
-    const std::string video_out = out_dir + "/" + stem + ".mp4";
-    const std::string tmp_out = out_dir + "/." + stem + ".partial.mp4";
-    cv::VideoWriter writer;
-    std::unique_ptr<ProgressBar> bar;
-    if (progress) bar = std::make_unique<ProgressBar>("detect", std::max<int64_t>(n, 1), "frame");
-    cv::Mat frame;
-    for (long k = 0; cap.read(frame); ++k) {
-      const auto dets = p.predict(frame);
-      char key[32];
-      std::snprintf(key, sizeof key, "_%06ld", k);
-      record(stem + key, dets);
-      if (save_overlays) {
-        if (!writer.isOpened()) {
-          writer.open(tmp_out, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, frame.size());
-          if (!writer.isOpened()) throw Error("cannot write video " + video_out + " (no mp4v encoder)");
-        }
-        writer.write(p.draw(frame, dets));
-      }
-      if (bar) bar->update(1, std::to_string(dets.size()) + " objects");
-    }
-    if (bar) bar->finish();
-    if (writer.isOpened()) {
-      writer.release();
-      fs::rename(tmp_out, video_out);  // whole video or none
-    }
-  }
+  if (fs::is_directory(src) || is_image_file(src))
+    detect_images(p, source, out_dir, save_overlays, progress, record);
+  else
+    detect_video(p, source, out_dir, save_overlays, progress, record);
   write_file_atomic(s.jsonl, lines);
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return s;

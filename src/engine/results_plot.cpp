@@ -39,20 +39,14 @@ std::map<std::string, std::vector<double>> read_columns(const std::string& csv, 
   return cols;
 }
 
-}  // namespace
+// One unit per panel; series named for people, not by their csv keys.
+struct Panel {
+  std::string title, ylabel;
+  std::vector<std::pair<std::string, std::string>> series;  // csv key, legend
+};
 
-bool plot_results(const std::string& csv_path, const std::string& png_path) {
-  std::vector<std::string> order;
-  auto cols = read_columns(csv_path, order);
-  if (!cols.count("epoch") || cols["epoch"].empty()) return false;
-  std::vector<double> x;
-  for (double e : cols["epoch"]) x.push_back(e + 1);
-  // One unit per panel; series named for people, not by their csv keys.
-  struct Panel {
-    std::string title, ylabel;
-    std::vector<std::pair<std::string, std::string>> series;  // csv key, legend
-  };
-  const std::vector<Panel> panels = {
+const std::vector<Panel>& panels() {
+  static const std::vector<Panel> p = {
       {"Training loss", "loss (weighted)",
        {{"train/box", "box"}, {"train/obj", "objectness"}, {"train/cls", "class"}, {"train/dist", "distance"},
         {"train/height", "camera height"}}},
@@ -69,44 +63,57 @@ bool plot_results(const std::string& csv_path, const std::string& png_path) {
        {{"lr0", "BatchNorm weights"}, {"lr1", "weights (decay)"}, {"lr2", "biases"}}},
       {"Throughput", "images / s", {{"images_per_s", "training"}}},
   };
-  std::vector<cv::Mat> tiles;
-  for (const auto& p : panels) {
-    std::vector<eval::PlotSeries> series;
-    for (size_t si = 0; si < p.series.size(); ++si) {
-      const auto& [key, legend] = p.series[si];
-      if (!cols.count(key)) continue;
-      const auto& y = cols[key];
-      bool any = false;
-      for (double v : y) any |= std::isfinite(v);
-      if (!any) continue;
-      eval::PlotSeries s;
-      s.label = legend;
-      s.color = eval::palette_color(static_cast<int>(si));  // a quantity keeps its colour when others are absent
-      // Missing epochs (no validation) stay NaN: the line breaks there instead of bridging.
-      for (size_t i = 0; i < x.size() && i < y.size(); ++i) {
-        s.x.push_back(x[i]);
-        s.y.push_back(y[i]);
-      }
-      series.push_back(s);
+  return p;
+}
+
+cv::Mat render_panel(const Panel& p, std::map<std::string, std::vector<double>>& cols, const std::vector<double>& x) {
+  std::vector<eval::PlotSeries> series;
+  for (size_t si = 0; si < p.series.size(); ++si) {
+    const auto& [key, legend] = p.series[si];
+    if (!cols.count(key)) continue;
+    const auto& y = cols[key];
+    bool any = false;
+    for (double v : y) any |= std::isfinite(v);
+    if (!any) continue;
+    eval::PlotSeries s;
+    s.label = legend;
+    s.color = eval::palette_color(static_cast<int>(si));  // a quantity keeps its colour when others are absent
+    // Missing epochs (no validation) stay NaN: the line breaks there instead of bridging.
+    for (size_t i = 0; i < x.size() && i < y.size(); ++i) {
+      s.x.push_back(x[i]);
+      s.y.push_back(y[i]);
     }
-    eval::PlotOptions o;
-    o.title = p.title;
-    o.xlabel = "epoch";
-    o.ylabel = p.ylabel;
-    o.width = 720;
-    o.height = 480;
-    o.font_scale = 1.1;
-    o.integer_x = true;
-    if (p.title == "Detection") o.y_min = 0, o.y_max = 1.02;  // scores live in [0, 1]
-    if (series.empty()) {  // keep the grid regular: an empty panel says so
-      o.x_min = x.front() - 0.04 * std::max(1.0, x.back() - x.front());  // the same epochs as its neighbours
-      o.x_max = x.back() + 0.04 * std::max(1.0, x.back() - x.front());
-      eval::PlotSeries s;
-      s.label = "(not computed)";
-      series.push_back(s);
-    }
-    tiles.push_back(eval::render_plot(series, o));
+    series.push_back(s);
   }
+  eval::PlotOptions o;
+  o.title = p.title;
+  o.xlabel = "epoch";
+  o.ylabel = p.ylabel;
+  o.width = 720;
+  o.height = 480;
+  o.font_scale = 1.1;
+  o.integer_x = true;
+  if (p.title == "Detection") o.y_min = 0, o.y_max = 1.02;  // scores live in [0, 1]
+  if (series.empty()) {  // keep the grid regular: an empty panel says so
+    o.x_min = x.front() - 0.04 * std::max(1.0, x.back() - x.front());  // the same epochs as its neighbours
+    o.x_max = x.back() + 0.04 * std::max(1.0, x.back() - x.front());
+    eval::PlotSeries s;
+    s.label = "(not computed)";
+    series.push_back(s);
+  }
+  return eval::render_plot(series, o);
+}
+
+}  // namespace
+
+bool plot_results(const std::string& csv_path, const std::string& png_path) {
+  std::vector<std::string> order;
+  auto cols = read_columns(csv_path, order);
+  if (!cols.count("epoch") || cols["epoch"].empty()) return false;
+  std::vector<double> x;
+  for (double e : cols["epoch"]) x.push_back(e + 1);
+  std::vector<cv::Mat> tiles;
+  for (const auto& p : panels()) tiles.push_back(render_panel(p, cols, x));
   cv::Mat row0, row1, grid;
   cv::hconcat(std::vector<cv::Mat>{tiles[0], tiles[1], tiles[2], tiles[3]}, row0);
   cv::hconcat(std::vector<cv::Mat>{tiles[4], tiles[5], tiles[6], tiles[7]}, row1);

@@ -47,8 +47,8 @@ void save_inference_checkpoint(Trainer& t, const std::string& path) {
   c.model = model::state_dict(*t.eval_model());  // the EMA when on: what was validated
   c.epoch = t.epoch + 1;
   c.config_yaml = t.cfg.dump();
-  c.scalars["best_fitness"] = t.best_fitness;
-  c.scalars["best_epoch"] = t.best_epoch;
+  c.scalars["best_fitness"] = t.best.fitness();
+  c.scalars["best_epoch"] = t.best.epoch();
   add_run_info(c, t.cfg, t.class_names(), /*training=*/false);
   const std::string prec = t.cfg.get<std::string>("train.best_precision");
   if (prec != "fp32" && prec != "fp16") throw ConfigError("train.best_precision", "must be fp32 or fp16, not '" + prec + "'");

@@ -19,6 +19,24 @@ namespace fs = std::filesystem;
 
 namespace omnidist::engine {
 
+void remove_stale_temp_files(const std::string& dir) {
+  // Left by a kill during an atomic write (<file>.tmp.<pid>, or .tmp of older
+  // versions). Only called under the run lock: no live writer owns them.
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string n = e.path().filename().string();
+    const auto p = n.rfind(".tmp");
+    if (p == std::string::npos || p == 0) continue;
+    const std::string tail = n.substr(p + 4);
+    const bool ours = tail.empty() || (tail[0] == '.' && tail.size() > 1 &&
+                                       tail.find_first_not_of("0123456789", 1) == std::string::npos);
+    if (!ours || !e.is_regular_file(ec)) continue;
+    spdlog::info("removing {} (left by an interrupted write)", e.path().string());
+    fs::remove(e.path(), ec);
+  }
+}
+
 std::string resolve_run_dir(const std::string& project, std::string& name, bool exist_ok, bool resume) {
   auto busy = [](const fs::path& p) { return fs::exists(p) && !(fs::is_directory(p) && fs::is_empty(p)); };
   fs::path dir = fs::path(project) / name;
@@ -43,7 +61,7 @@ class TensorBoardHook : public HookBase {
   }
   void after_epoch(Trainer& t) override {
     if (!tb_) return;
-    for (const auto& [k, v] : t.row)
+    for (const auto& [k, v] : t.metrics.values())
       if (k != "epoch") tb_->scalar(k, v, t.epoch);
     for (const char* name : {"val_batch0_labels.jpg", "val_batch0_pred.jpg", "train_batch0.jpg", "labels.jpg"})
       image(t, name);
@@ -104,8 +122,8 @@ class FinalOutputsHook : public HookBase {
     }
     const std::string best = t.run_dir + "/best.ckpt";
     const std::string msg = fmt::format("training finished: {} epoch(s), best epoch {} (fitness {:.4f}){}", t.epoch,
-                      t.best_epoch >= 0 ? std::to_string(t.best_epoch + 1) : std::string("\xE2\x80\x93"),
-                      t.best_fitness > -1e300 ? t.best_fitness : 0.0, t.early_stopped ? ", stopped early" : "");
+                      t.best.epoch() >= 0 ? std::to_string(t.best.epoch() + 1) : std::string("\xE2\x80\x93"),
+                      t.best.fitness() > BestFitness::kNone ? t.best.fitness() : 0.0, t.early_stopped ? ", stopped early" : "");
     spdlog::info("{}", msg);
     if (t.last_val.report) spdlog::info("final validation:\n{}", eval::class_table(t.last_val.report->overall));
     auto line = [&](const char* what, const std::string& path) {

@@ -3,9 +3,26 @@
 #include <algorithm>
 #include <cmath>
 
+#include "omnidist/core/config.hpp"
 #include "omnidist/core/error.hpp"
 
 namespace omnidist::engine {
+
+ScheduleOptions ScheduleOptions::from_config(const Config& cfg) {
+  ScheduleOptions so;
+  so.lr0 = cfg.get<double>("hyp.lr0");
+  so.lrf = cfg.get<double>("hyp.lrf");
+  so.momentum = cfg.get<double>("hyp.momentum");
+  so.warmup_epochs = cfg.get<double>("hyp.warmup_epochs");
+  so.warmup_min_iters = cfg.get<int>("hyp.warmup_min_iters");
+  so.warmup_momentum = cfg.get<double>("hyp.warmup_momentum");
+  so.warmup_bias_lr = cfg.get<double>("hyp.warmup_bias_lr");
+  so.epochs = cfg.get<int>("train.epochs");
+  so.kind = cfg.get<std::string>("train.scheduler");
+  so.batch = cfg.get<int>("train.batch");
+  so.nbs = cfg.get<int>("train.nbs");
+  return so;
+}
 
 double interp(double x, double x0, double x1, double y0, double y1) {
   if (x <= x0) return y0;

@@ -1,3 +1,8 @@
+// The standard hooks, one job each, in their order of execution at the end
+// of an epoch: train losses → BN sync → validation → timing → best fitness →
+// terminal row → results.csv → checkpoints → results.png → early stop. The
+// metrics hooks put into Trainer::metrics in that order, which is the order
+// of results.csv's columns.
 #include "omnidist/engine/train_hooks.hpp"
 
 #include <spdlog/spdlog.h>
@@ -22,6 +27,8 @@ namespace omnidist::engine {
 
 namespace {
 
+// Sets lr, momentum and gradient accumulation from the schedule at each epoch
+// and step. Reads epoch, global_iter; writes the optimizer's groups, accumulate.
 class ScheduleHook : public HookBase {
  public:
   void before_epoch(Trainer& t) override { apply(t); }
@@ -35,71 +42,103 @@ class ScheduleHook : public HookBase {
   }
 };
 
+// Puts the epoch's training record: epoch, the mean of each loss term over
+// the epoch's steps (averaged over ranks), train/total, and each group's lr.
+// Reads epoch_loss, epoch_steps, the optimizer; writes metrics.
+class TrainLossHook : public HookBase {
+ public:
+  void after_epoch(Trainer& t) override {
+    t.metrics.put("epoch", t.epoch);
+    loss::LossItems mean{t.epoch_steps ? t.epoch_loss.values / double(t.epoch_steps) : t.epoch_loss.values.clone()};
+    if (t.pg) {
+      t.pg->allreduce_sum(mean.values);
+      mean.values /= double(t.dist.world_size);
+    }
+    t.metrics.put(mean.named("train/"));
+    for (int j = 0; j < 3; ++j) t.metrics.put("lr" + std::to_string(j), get_lr(*t.optimizer, j));
+  }
+};
+
+// Under DDP with distributed.sync_bn: averages the BatchNorm running
+// statistics over ranks before rank 0 validates and saves. Reads and writes
+// the model's BN buffers.
+class BatchNormSyncHook : public HookBase {
+ public:
+  void after_epoch(Trainer& t) override {
+    if (t.pg && t.cfg.get<bool>("distributed.sync_bn")) average_bn_stats(*t.pg, *t.model);
+  }
+};
+
+// Runs the validator on validated epochs (every train.val_interval, and the
+// last) on rank 0. Writes last_val, and metrics: its values and fitness
+// (absent on other epochs, so results.csv leaves their cells empty).
 class ValidationHook : public HookBase {
  public:
   void after_epoch(Trainer& t) override {
     const int every = std::max(1, t.cfg.get<int>("train.val_interval"));
     const bool last = t.epoch + 1 == t.epochs;
-    t.row.clear();
-    t.row.emplace_back("epoch", t.epoch);
-    auto mean = t.epoch_steps ? t.epoch_loss_sum / double(t.epoch_steps) : t.epoch_loss_sum.clone();
-    if (t.pg) {
-      t.pg->allreduce_sum(mean);
-      mean /= double(t.dist.world_size);
-    }
-    double total = 0;
-    for (int k = 0; k < 5; ++k) {
-      total += mean[k].item<double>();
-      t.row.emplace_back("train/" + loss::LossResult::names()[k], mean[k].item<double>());
-    }
-    t.row.emplace_back("train/total", total);
-    for (int j = 0; j < 3; ++j) t.row.emplace_back("lr" + std::to_string(j), get_lr(*t.optimizer, j));
-    if (t.pg && t.cfg.get<bool>("distributed.sync_bn")) average_bn_stats(*t.pg, *t.model);
-    if (((t.epoch + 1) % every == 0 || last) && t.is_main()) {
-      t.last_val = t.run_validation();
-      t.last_val.values.emplace_back("fitness", t.last_val.fitness);
-      // Only a validated epoch has val/metrics cells (no stale copies).
-      for (auto& kv : t.last_val.values) t.row.push_back(kv);
-    }
-    t.row.emplace_back("time_s", t.epoch_seconds);
-    static const char* kPhase[] = {"time/data", "time/forward", "time/loss", "time/backward", "time/step"};
-    for (size_t k = 0; k < t.phase_seconds.size() && k < 5; ++k) t.row.emplace_back(kPhase[k], t.phase_seconds[k]);
-    // All ranks together (each rank sees its shard of the global batch).
-    t.row.emplace_back("images_per_s",
-                       t.epoch_seconds > 0 ? double(t.epoch_images) * t.dist.world_size / t.epoch_seconds : 0.0);
-    const bool better = t.last_val.fitness > t.best_fitness;
-    if (better) {
-      t.best_fitness = t.last_val.fitness;
-      t.best_epoch = t.epoch;
-      t.epochs_without_improvement = 0;
-    } else {
-      ++t.epochs_without_improvement;
-    }
-    improved_ = better;
-    // Fixed columns (eval/console_table.hpp); "–" where this epoch computed nothing.
-    spdlog::info("\n{}\n{}", eval::epoch_header(),
-                 eval::epoch_row(t.row, std::to_string(t.epoch + 1) + "/" + std::to_string(t.epochs)));
+    if (!((t.epoch + 1) % every == 0 || last) || !t.is_main()) return;
+    t.last_val = t.run_validation();
+    t.metrics.put(t.last_val.values);
+    t.metrics.put("fitness", t.last_val.fitness);
   }
-  bool improved_ = false;
 };
 
-// results.csv: one row per epoch. Its columns are the union of the rows'
-// keys in first-seen order, so an epoch without validation (val_interval > 1)
-// leaves the val/metrics cells empty; when a row brings a new column the file
-// is rewritten with the wider header (atomically, like every append).
+// Puts the epoch's time, the time of each step phase and the throughput of
+// all ranks together. Reads epoch_seconds, phase_seconds, epoch_images; writes metrics.
+class ThroughputHook : public HookBase {
+ public:
+  void after_epoch(Trainer& t) override {
+    t.metrics.put("time_s", t.epoch_seconds);
+    for (size_t k = 0; k < t.phase_seconds.size() && k < size_t(kPhaseCount); ++k)
+      t.metrics.put(kPhaseNames[k], t.phase_seconds[k]);
+    // Each rank sees its shard of the global batch.
+    t.metrics.put("images_per_s",
+                  t.epoch_seconds > 0 ? double(t.epoch_images) * t.dist.world_size / t.epoch_seconds : 0.0);
+  }
+};
+
+// Updates the best-fitness tracker with this epoch's fitness (the latest
+// validation's). Reads last_val; writes best.
+class BestFitnessHook : public HookBase {
+ public:
+  void after_epoch(Trainer& t) override { t.best.update(t.epoch, t.last_val.fitness); }
+};
+
+// Logs the epoch's fixed-column row (eval/console_table.hpp; "–" where this
+// epoch computed nothing). Reads metrics.
+class EpochTableHook : public HookBase {
+ public:
+  void after_epoch(Trainer& t) override {
+    spdlog::info("\n{}\n{}", eval::epoch_header(),
+                 eval::epoch_row(t.metrics.values(), std::to_string(t.epoch + 1) + "/" + std::to_string(t.epochs)));
+  }
+};
+
+std::vector<std::string> split_csv_line(const std::string& line) {
+  std::vector<std::string> out(1);
+  for (char c : line) c == ',' ? (void)out.emplace_back() : out.back().push_back(c);
+  return out;
+}
+
+// Appends metrics as a row of results.csv (rank 0). Its columns are the union
+// of the rows' keys in first-seen order, so an epoch without validation
+// (val_interval > 1) leaves the val/metrics cells empty; when a row brings a
+// new column the file is rewritten with the wider header (atomically, like
+// every append). On resume it first drops the rows of epochs the checkpoint
+// does not hold (written before a kill that came ahead of the checkpoint), so
+// no epoch repeats. Reads metrics, start_epoch; writes results.csv.
 class CsvHook : public HookBase {
  public:
-  // On resume, rows of epochs the checkpoint does not hold (written before a
-  // kill that came ahead of the checkpoint) are dropped, so no epoch repeats.
   void before_train(Trainer& t) override {
     const std::string path = t.run_dir + "/results.csv";
     if (!t.is_main() || !fs::exists(path)) return;
     std::istringstream in(read_file(path));
-    std::string line, out, header;
+    std::string line, out;
     size_t dropped = 0;
     long epoch_col = -1;
     for (bool first = true; std::getline(in, line); first = false) {
-      auto cells = split(line);
+      auto cells = split_csv_line(line);
       if (first) {
         auto it = std::find(cells.begin(), cells.end(), std::string("epoch"));
         epoch_col = it == cells.end() ? -1 : long(it - cells.begin());
@@ -126,35 +165,32 @@ class CsvHook : public HookBase {
     if (fs::exists(path)) {
       std::istringstream in(read_file(path));
       std::string line;
-      for (bool first = true; std::getline(in, line); first = false) {
-        auto cells = split(line);
-        (first ? header : rows.emplace_back()) = std::move(cells);
-      }
+      for (bool first = true; std::getline(in, line); first = false)
+        (first ? header : rows.emplace_back()) = split_csv_line(line);
     }
     const std::vector<std::string> old_header = header;
     size_t pos = 0;  // insert new keys after the row's previous key
-    for (auto& kv : t.row) {
+    for (auto& kv : t.metrics.values()) {
       auto it = std::find(header.begin(), header.end(), kv.first);
       if (it == header.end()) it = header.insert(header.begin() + long(pos), kv.first);
       pos = size_t(it - header.begin()) + 1;
     }
     std::ostringstream os;
-    auto write_row = [&](const std::map<std::string, std::string>& cell) {
-      for (size_t k = 0; k < header.size(); ++k) {
-        auto c = cell.find(header[k]);
-        os << (k ? "," : "") << (c == cell.end() ? "" : c->second);
-      }
-      os << "\n";
-    };
     for (size_t k = 0; k < header.size(); ++k) os << (k ? "," : "") << header[k];
     os << "\n";
     for (auto& r : rows) {
       std::map<std::string, std::string> cell;
       for (size_t k = 0; k < r.size() && k < old_header.size(); ++k) cell[old_header[k]] = r[k];
-      write_row(cell);
+      write_row(os, header, cell);
     }
+    write_row(os, header, cells_of(t.metrics));
+    write_file_atomic(path, os.str());
+  }
+
+ private:
+  static std::map<std::string, std::string> cells_of(const EpochMetrics& m) {
     std::map<std::string, std::string> cell;
-    for (auto& kv : t.row) {
+    for (auto& kv : m.values()) {
       std::ostringstream v;
       if (kv.first == "epoch")
         v << static_cast<long>(kv.second);
@@ -162,30 +198,31 @@ class CsvHook : public HookBase {
         v << kv.second;
       cell[kv.first] = v.str();
     }
-    write_row(cell);
-    write_file_atomic(path, os.str());
+    return cell;
   }
-
- private:
-  static std::vector<std::string> split(const std::string& line) {
-    std::vector<std::string> out(1);
-    for (char c : line) c == ',' ? (void)out.emplace_back() : out.back().push_back(c);
-    return out;
+  static void write_row(std::ostringstream& os, const std::vector<std::string>& header,
+                        const std::map<std::string, std::string>& cell) {
+    for (size_t k = 0; k < header.size(); ++k) {
+      auto c = cell.find(header[k]);
+      os << (k ? "," : "") << (c == cell.end() ? "" : c->second);
+    }
+    os << "\n";
   }
 };
 
+// Saves best.ckpt (inference-only) when the fitness improved, then last.ckpt
+// (the full training state), and epoch_N.ckpt every train.save_period epochs;
+// rank 0 only. Reads best.improved(); writes start_epoch (what a resume
+// continues with) and the checkpoint files.
 class CheckpointHook : public HookBase {
  public:
-  explicit CheckpointHook(std::shared_ptr<ValidationHook> v) : val_(std::move(v)) {}
   void after_epoch(Trainer& t) override {
-    t.start_epoch = t.epoch + 1;  // what a resume continues with
+    t.start_epoch = t.epoch + 1;
     if (!t.is_main()) return;
     // best before last: last.ckpt is the commit point. A kill before its
     // rename re-runs this epoch on resume, which improves again (bit-exact)
     // and rewrites best.ckpt; once last is committed, best already is.
-    // best.ckpt is inference-only (EMA weights, config, names, calibration);
-    // last.ckpt keeps the full training state.
-    if (val_->improved_) save_inference_checkpoint(t, t.run_dir + "/best.ckpt");
+    if (t.best.improved()) save_inference_checkpoint(t, t.run_dir + "/best.ckpt");
     t.save_checkpoint(t.run_dir + "/last.ckpt");
     const int period = t.cfg.get<int>("train.save_period");
     if (period > 0 && (t.epoch + 1) % period == 0)
@@ -193,11 +230,9 @@ class CheckpointHook : public HookBase {
         fs::copy_file(t.run_dir + "/last.ckpt", tmp, fs::copy_options::overwrite_existing);
       });
   }
-
- private:
-  std::shared_ptr<ValidationHook> val_;
 };
 
+// Redraws results.png from results.csv (rank 0, train.plots). Reads results.csv.
 class PlotHook : public HookBase {
  public:
   void after_epoch(Trainer& t) override {
@@ -206,15 +241,18 @@ class PlotHook : public HookBase {
   }
 };
 
+// Stops the run after train.patience epochs without a better fitness; under
+// DDP rank 0 decides (it alone validates) and every rank follows. Reads
+// best; writes stop, early_stopped.
 class EarlyStopHook : public HookBase {
  public:
   void after_epoch(Trainer& t) override {
     const int patience = t.cfg.get<int>("train.patience");
-    if (patience > 0 && t.epochs_without_improvement >= patience) {
-      spdlog::info("early stop: no better fitness for {} epochs (best epoch {})", patience, t.best_epoch + 1);
+    if (patience > 0 && t.best.epochs_without_improvement() >= patience) {
+      spdlog::info("early stop: no better fitness for {} epochs (best epoch {})", patience, t.best.epoch() + 1);
       t.stop = t.early_stopped = true;
     }
-    if (t.pg) {  // rank 0 decides (it alone validates); everyone follows
+    if (t.pg) {
       auto flag = torch::tensor({t.is_main() && t.stop ? 1.0f : 0.0f});
       t.pg->allreduce_sum(flag);
       t.stop = t.early_stopped = flag.item<float>() > 0;
@@ -225,11 +263,12 @@ class EarlyStopHook : public HookBase {
 }  // namespace
 
 void add_default_hooks(Trainer& t, std::vector<std::shared_ptr<HookBase>>& hooks) {
-  auto val = std::make_shared<ValidationHook>();
-  std::vector<std::shared_ptr<HookBase>> std_hooks{std::make_shared<ScheduleHook>(), val, std::make_shared<CsvHook>(),
-                                                   std::make_shared<CheckpointHook>(val), std::make_shared<PlotHook>(),
-                                                   std::make_shared<EarlyStopHook>()};
-  // Standard hooks first, so that user hooks see this epoch's row and checkpoint.
+  std::vector<std::shared_ptr<HookBase>> std_hooks{
+      std::make_shared<ScheduleHook>(),   std::make_shared<TrainLossHook>(),   std::make_shared<BatchNormSyncHook>(),
+      std::make_shared<ValidationHook>(), std::make_shared<ThroughputHook>(),  std::make_shared<BestFitnessHook>(),
+      std::make_shared<EpochTableHook>(), std::make_shared<CsvHook>(),         std::make_shared<CheckpointHook>(),
+      std::make_shared<PlotHook>(),       std::make_shared<EarlyStopHook>()};
+  // Standard hooks first, so that user hooks see this epoch's metrics and checkpoint.
   hooks.insert(hooks.begin(), std_hooks.begin(), std_hooks.end());
 }
 

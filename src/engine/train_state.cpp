@@ -1,6 +1,6 @@
 // Trainer checkpoints: everything needed to continue bit-for-bit at an epoch
 // boundary — model, EMA (and its update count), optimizer state, schedule
-// position, best fitness, patience counter and the torch RNG state. The
+// position, the best-fitness tracker and the torch RNG state. The
 // loader needs no state: its order and augmentation are a function of
 // (seed, epoch, index).
 #include <ATen/CPUGeneratorImpl.h>
@@ -10,7 +10,6 @@
 #include "omnidist/engine/run_checkpoint.hpp"
 #include "omnidist/engine/trainer.hpp"
 #include "omnidist/model/checkpoint.hpp"
-#include "run_state.hpp"
 
 namespace omnidist::engine {
 
@@ -34,17 +33,14 @@ void Trainer::save_checkpoint(const std::string& path) {
   c.scalars["last_opt_step"] = static_cast<double>(last_opt_step);
   c.scalars["ema_updates"] = ema ? static_cast<double>(ema->updates()) : 0.0;
   c.scalars["bad_steps"] = bad_steps;
-  c.scalars["best_epoch"] = best_epoch;
-  c.scalars["epochs_without_improvement"] = epochs_without_improvement;
-  c.scalars["best_fitness"] = best_fitness;
+  best.save(c);
   c.tensors["rng_cpu"] = at::detail::getDefaultCPUGenerator().get_state();
   add_run_info(c, cfg, names_, /*training=*/true);
   // > 0 only for the mid-epoch save after SIGINT/SIGTERM: the epoch continues
   // at this batch with its running sums.
-  const int resume_batch = run_state(*this).resume_batch;
-  c.scalars["epoch_batch"] = resume_batch;
-  if (resume_batch > 0) {
-    c.tensors["epoch_loss_sum"] = epoch_loss_sum.detach().cpu().clone();
+  c.scalars["epoch_batch"] = resume_batch_;
+  if (resume_batch_ > 0) {
+    c.tensors["epoch_loss_sum"] = epoch_loss.values.detach().cpu().clone();
     c.scalars["epoch_steps"] = static_cast<double>(epoch_steps);
     c.scalars["epoch_images"] = static_cast<double>(epoch_images);
   }
@@ -64,14 +60,11 @@ void Trainer::load_checkpoint(const std::string& path) {
   global_iter = static_cast<long>(scalar(c, "global_iter", path));
   last_opt_step = static_cast<long>(scalar(c, "last_opt_step", path));
   bad_steps = static_cast<int>(scalar(c, "bad_steps", path));
-  best_epoch = static_cast<int>(scalar(c, "best_epoch", path));
-  epochs_without_improvement = static_cast<int>(scalar(c, "epochs_without_improvement", path));
-  best_fitness = scalar(c, "best_fitness", path);
-  const int resume_batch = c.scalars.count("epoch_batch") ? static_cast<int>(c.scalars.at("epoch_batch")) : 0;
-  run_state(*this).resume_batch = resume_batch;
-  if (resume_batch > 0) {
+  best.load(c);
+  resume_batch_ = c.scalars.count("epoch_batch") ? static_cast<int>(c.scalars.at("epoch_batch")) : 0;
+  if (resume_batch_ > 0) {
     if (!c.tensors.count("epoch_loss_sum")) throw InputError(path, 0, "mid-epoch checkpoint lacks epoch_loss_sum");
-    epoch_loss_sum = c.tensors.at("epoch_loss_sum").clone();
+    epoch_loss = loss::LossItems{c.tensors.at("epoch_loss_sum").clone()};
     epoch_steps = static_cast<long>(scalar(c, "epoch_steps", path));
     epoch_images = static_cast<long>(scalar(c, "epoch_images", path));
   }

@@ -37,7 +37,7 @@ LossWeights resolve_weights(const WeightInputs& in) {
   return w;
 }
 
-WeightInputs weight_inputs_from_config(const Config& cfg, int nc, int nl, int imgsz) {
+WeightInputs WeightInputs::from_config(const Config& cfg) {
   WeightInputs in;
   in.box = cfg.get<double>("hyp.box");
   in.obj = cfg.get<double>("hyp.obj");
@@ -46,11 +46,6 @@ WeightInputs weight_inputs_from_config(const Config& cfg, int nc, int nl, int im
   in.height = cfg.get<double>("hyp.height");
   in.dist_fraction = cfg.get<double>("hyp.dist_fraction");
   in.height_fraction = cfg.get<double>("hyp.height_fraction");
-  in.nc = nc;
-  in.nl = nl;
-  in.imgsz = imgsz;
-  in.distance = cfg.get<bool>("model.distance");
-  in.camera_height = cfg.get<bool>("model.camera_height");
   return in;
 }
 

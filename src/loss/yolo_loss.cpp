@@ -1,22 +1,31 @@
 #include "omnidist/loss/yolo_loss.hpp"
 
+#include "omnidist/core/config.hpp"
 #include "omnidist/core/error.hpp"
 #include "omnidist/model/box_ops.hpp"
-#include "omnidist/model/yolo.hpp"
 
 namespace omnidist::loss {
 
 using torch::indexing::Slice;
 
-const std::vector<std::string>& LossResult::names() {
-  static const std::vector<std::string> n{"box", "obj", "cls", "dist", "height"};
-  return n;
-}
-
-torch::Tensor normalize_distance(const torch::Tensor& d, double d_max, const std::string& norm) {
-  if (norm != "linear" && norm != "log")
-    throw ConfigError("model.dist_norm", "unknown normalisation '" + norm + "' (linear|log)");
-  return model::normalize_distance(d, model::YoloOptions().d_max(d_max).dist_norm(norm));
+YoloLossOptions YoloLossOptions::from_config(const Config& cfg, const model::YoloOptions& model, int nl, int imgsz) {
+  YoloLossOptions o;
+  WeightInputs in = WeightInputs::from_config(cfg);
+  in.nc = model.nc();
+  in.nl = nl;
+  in.imgsz = imgsz;
+  in.distance = model.distance();
+  in.camera_height = model.camera_height();
+  o.weights = resolve_weights(in);
+  o.model = model;
+  o.ota = cfg.get<int>("hyp.loss_ota") != 0;
+  o.anchor_t = cfg.get<double>("hyp.anchor_t");
+  o.cls_pw = cfg.get<double>("hyp.cls_pw");
+  o.obj_pw = cfg.get<double>("hyp.obj_pw");
+  o.fl_gamma = cfg.get<double>("hyp.fl_gamma");
+  o.label_smoothing = cfg.get<double>("hyp.label_smoothing");
+  o.gr = cfg.get<double>("hyp.gr");
+  return o;
 }
 
 YoloLoss::YoloLoss(YoloLossOptions opt, torch::Tensor anchors_px, std::vector<int64_t> strides)
@@ -52,10 +61,11 @@ LossResult YoloLoss::operator()(const std::vector<torch::Tensor>& levels, const 
                                 const torch::Tensor& height_logit, const torch::Tensor& heights) const {
   OD_CHECK(levels.size() == (size_t)anchors_grid_.size(0), "loss: got ", levels.size(),
            " head levels, expected ", anchors_grid_.size(0));
-  const int nc = opt_.nc;
+  const int nc = opt_.model.nc();
+  const bool distance = opt_.model.distance();
   const int64_t no = levels[0].size(-1);
-  OD_CHECK(no >= 5 + nc + (opt_.distance ? 1 : 0), "loss: head has ", no, " outputs, expected at least ",
-           5 + nc + (opt_.distance ? 1 : 0));
+  OD_CHECK(no >= 5 + nc + (distance ? 1 : 0), "loss: head has ", no, " outputs, expected at least ",
+           5 + nc + (distance ? 1 : 0));
   auto dev = levels[0].device();
   auto fopt = torch::TensorOptions().dtype(torch::kFloat).device(dev);
   auto t = targets.to(fopt);
@@ -85,24 +95,24 @@ LossResult YoloLoss::operator()(const std::vector<torch::Tensor>& levels, const 
         tc.index_put_({torch::arange(n, fopt.dtype(torch::kLong)), la.tcls}, cp);
         lcls = lcls + bce(ps.index({Slice(), Slice(5, 5 + nc)}), tc, opt_.cls_pw);
       }
-      if (opt_.distance) {
+      if (distance) {
         auto known = la.tdist >= 0;
         if (known.any().item<bool>()) {
           auto pd = ps.index({known, 5 + nc}).sigmoid();
           // Targets beyond d_max clip to 1, as the forks (the sigmoid cannot pass it).
-          auto td = normalize_distance(la.tdist.index({known}), opt_.d_max, opt_.dist_norm).clamp(0.0, 1.0);
+          auto td = model::normalize_distance(la.tdist.index({known}), opt_.model).clamp(0.0, 1.0);
           ldist = ldist + (pd - td).abs().mean();
         }
       }
     }
     lobj = lobj + bce(pi.select(-1, 4).to(torch::kFloat), tobj, opt_.obj_pw) * opt_.balance[i];
   }
-  if (opt_.camera_height && height_logit.defined() && heights.defined()) {
+  if (opt_.model.camera_height() && height_logit.defined() && heights.defined()) {
     auto h = heights.to(fopt).view(-1);
     auto known = h >= 0;
     if (known.any().item<bool>()) {
       auto ph = height_logit.to(torch::kFloat).view(-1).index({known}).sigmoid();
-      lheight = (ph - h.index({known}) / opt_.h_max).abs().mean();
+      lheight = (ph - h.index({known}) / opt_.model.h_max()).abs().mean();
     }
   }
   const auto& w = opt_.weights;

@@ -242,3 +242,24 @@ TEST_CASE("loader: mosaic and perspective terms stay deterministic and in the im
     for (auto& inf : batch.info) CHECK(inf.augmented);
   }
 }
+
+TEST_CASE("every item carries its label file's objects in original pixels (cached or not)", "[data][loader]") {
+  TempDir tmp("loader_original_objects");
+  auto ds = Dataset::open(make_dataset(tmp, 6), "train");
+  for (bool cache : {false, true}) {
+    LoaderOptions o = opts(0);
+    o.cache = cache;
+    Loader l(ds, o);
+    for (int e = 0; e < 2; ++e)  // the second epoch of a cached loader reads the cache
+      for (const auto& b : epoch(l, e))
+        for (const auto& info : b.info) {
+          const auto want = ds.load(info.index)->objects;
+          REQUIRE(info.original_objects.size() == want.size());
+          for (size_t k = 0; k < want.size(); ++k) {
+            CHECK(info.original_objects[k].cls == want[k].cls);
+            CHECK(info.original_objects[k].box == want[k].box);
+            CHECK(info.original_objects[k].distance == want[k].distance);
+          }
+        }
+  }
+}

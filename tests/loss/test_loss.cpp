@@ -89,9 +89,9 @@ TEST_CASE("loss terms equal hand-computed values", "[loss]") {
                                 1.0f, 0.0f, 2.5f / 8, 5.5f / 8, 0.25f, 0.25f, -1.0f})
                      .view({2, 7});
   YoloLossOptions o;
-  o.nc = 1;
+  o.model.nc(1);
   o.ota = false;
-  o.d_max = 10;
+  o.model.d_max(10);
   o.weights = {0.05, 0.7, 0.3, 0.2, 0.0};
   YoloLoss loss(o, anchors_grid() * 8, {8});
   auto r = loss({level(2, 7)}, targets);
@@ -104,15 +104,15 @@ TEST_CASE("loss terms equal hand-computed values", "[loss]") {
   CHECK(r.total.item<float>() == Approx(2 * (0.7 * 4.0 * std::log(2.0) + 0.04)).epsilon(1e-5));
 
   // Class term with nc = 2: BCE(0, onehot) = log 2 per element.
-  o.nc = 2;
+  o.model.nc(2);
   YoloLoss loss2(o, anchors_grid() * 8, {8});
   auto r2 = loss2({level(2, 8)}, targets);
   CHECK(r2.items[2].item<float>() == Approx(0.3 * std::log(2.0)).epsilon(1e-5));
   CHECK(r2.items[3].item<float>() == Approx(0.2 * std::abs(0.5f - 0.3f)).epsilon(1e-5));  // channel 5+nc
 
   // Camera-height term: |σ(0) − h/h_max|.
-  o.camera_height = true;
-  o.h_max = 8;
+  o.model.camera_height(true);
+  o.model.h_max(8);
   o.weights.height = 0.5;
   YoloLoss loss3(o, anchors_grid() * 8, {8});
   auto r3 = loss3({level(2, 8)}, targets, torch::zeros({2}), torch::tensor({2.0f, -1.0f}));
@@ -122,11 +122,11 @@ TEST_CASE("loss terms equal hand-computed values", "[loss]") {
 TEST_CASE("distance and height gradients match finite differences", "[loss][grad]") {
   auto targets = torch::tensor({0.0f, 0.0f, 2.5f / 8, 5.5f / 8, 0.25f, 0.25f, 3.0f}).view({1, 7});
   YoloLossOptions o;
-  o.nc = 1;
+  o.model.nc(1);
   o.ota = false;
-  o.d_max = 10;
-  o.camera_height = true;
-  o.h_max = 8;
+  o.model.d_max(10);
+  o.model.camera_height(true);
+  o.model.h_max(8);
   o.weights = {0.0, 0.0, 0.0, 1.0, 1.0};  // only the distance and height terms
   YoloLoss loss(o, anchors_grid() * 8, {8});
   auto L = level(1, 7).clone();
@@ -187,7 +187,7 @@ TEST_CASE("fraction weights sum as documented", "[loss][weights]") {
 
 TEST_CASE("objectness balance follows YOLOv7 for every level count; far targets clip to 1", "[loss]") {
   YoloLossOptions o;
-  o.nc = 1;
+  o.model.nc(1);
   o.ota = false;
   auto anchors = [](int nl) { return anchors_grid().repeat({nl, 1, 1}) * 8; };
   for (int nl : {1, 2, 3, 4, 5}) {
@@ -198,9 +198,25 @@ TEST_CASE("objectness balance follows YOLOv7 for every level count; far targets 
     for (int i = 0; i < nl; ++i) CHECK(l.options().balance[i] == want[i]);
   }
   // A distance past d_max: the target is 1 (not 1.5), so |σ(0) − 1| = 0.5.
-  o.d_max = 10;
+  o.model.d_max(10);
   o.weights = {0.05, 0.7, 0.3, 1.0, 0.0};
   YoloLoss loss(o, anchors(1), {8});
   auto t = torch::tensor({0.0f, 0.0f, 2.5f / 8, 5.5f / 8, 0.25f, 0.25f, 15.0f}).view({1, 7});
   CHECK(loss({level(1, 7)}, t).items[3].item<float>() == Approx(0.5).epsilon(1e-5));
+}
+
+TEST_CASE("LossItems names its terms, sums steps and averages them", "[loss][items]") {
+  REQUIRE(LossItems::names().size() == size_t(LossItems::kCount));
+  CHECK(LossItems::names()[3] == "dist");
+  auto sum = LossItems::zeros();
+  sum.add(torch::tensor({1.0f, 2.0f, 0.0f, 4.0f, 0.0f}));
+  sum.add(torch::tensor({3.0f, 0.0f, 0.0f, 0.0f, 1.0f}));
+  const auto v = sum.named("val/", 2);
+  REQUIRE(v.size() == size_t(LossItems::kCount) + 1);
+  CHECK(v[0].first == "val/box");
+  CHECK(v[0].second == 2.0);
+  CHECK(v.back().first == "val/total");
+  CHECK(v.back().second == Approx(5.5));
+  CHECK(LossItems::zeros().named("val/", 0).back().second == 0.0);  // no batches: zeros, not NaN
+  CHECK_THROWS(sum.add(torch::zeros({4})));
 }

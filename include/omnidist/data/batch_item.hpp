@@ -19,6 +19,9 @@ struct ImageInfo {
   float camera_height = -1;
   std::string condition;
   size_t index = 0;  ///< index in the dataset
+  /// The label file's objects in original pixels (before resize, letterbox
+  /// and augmentation): the ground truth evaluation scores against.
+  std::vector<Object> original_objects;
 };
 
 struct BatchItem {

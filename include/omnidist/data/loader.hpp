@@ -46,6 +46,11 @@ struct LoaderOptions {
   /// Principal point in pixels of the original images; default: the
   /// dataset's calibration, else the image centre.
   std::optional<cv::Point2f> principal_point;
+
+  /// The `data.*` loader keys and `seed`; `train`: train.batch (the global
+  /// batch), shuffled, augmented by `hyp.*`; else eval.batch, in order, plain.
+  /// Rank, world size and stride are the caller's to set.
+  static LoaderOptions from_config(const Config& cfg, bool train);
 };
 
 class Loader {

@@ -2,10 +2,10 @@
 // The model-running evaluator: runs a model over a split (letterbox without
 // augmentation, NMS with the eval.* settings), maps boxes back to original
 // pixels, lets a distance estimator fill the distances and feeds the
-// eval::MetricsEvaluator. Also the trainer's validator and the scorer of
-// external predictions files (docs/metrics.md).
+// eval::MetricsEvaluator; and the scorer of external predictions files
+// (docs/metrics.md). The trainer's validator is engine/validator.hpp.
 //
-//   auto lm = load_model_checkpoint("runs/y7-d/best.ckpt", torch::kCPU, /*fuse=*/true);
+//   auto lm = load_model_checkpoint("runs/y7-d/best.ckpt", torch::kCPU, /*fuse=*/true);  // checkpoint_loading.hpp
 //   auto ds = data::Dataset::open("datasets/synth-loaf", "test");
 //   EvalOptions o = EvalOptions::from_config(lm.cfg);
 //   auto report = Evaluator(lm.model, o).run(ds, nullptr);
@@ -20,7 +20,6 @@
 #include "omnidist/data/collate.hpp"
 #include "omnidist/data/dataset.hpp"
 #include "omnidist/data/json.hpp"
-#include "omnidist/engine/trainer.hpp"
 #include "omnidist/eval/distance_estimator.hpp"
 #include "omnidist/eval/metrics.hpp"
 #include "omnidist/eval/predictions.hpp"
@@ -57,20 +56,6 @@ data::Json settings_json(const EvalOptions& o);
 /// Group value of a sample for `group_by` ("" when grouping is off).
 std::string group_of(const std::string& group_by, const std::string& condition);
 
-/// A model rebuilt from our checkpoint: its resolved config (defaults ⊕ the
-/// stored config), the EMA weights when the checkpoint has them.
-struct LoadedModel {
-  model::Yolo model{nullptr};
-  Config cfg;
-  int nc = 0;
-  double d_max = 0;
-  std::vector<std::string> names;  ///< from the checkpoint; empty if it stores none
-};
-LoadedModel load_model_checkpoint(const std::string& path, torch::Device device, bool fuse,
-                                  const std::vector<std::string>& overrides = {});
-/// `device` config value → torch::Device (auto | cpu | cuda | cuda:N).
-torch::Device device_from_string(const std::string& want);
-
 /// Decoded head output of one image after NMS ([n, 6 + E] in network pixels)
 /// → detections in original pixels (letterbox undone, clipped to the image).
 std::vector<eval::Detection> detections_from_nms(const torch::Tensor& dets, const data::LetterboxInfo& lb);
@@ -88,7 +73,8 @@ class Evaluator {
 
   /// Score the model on a split. `estimator` null = the learned head.
   eval::MetricsReport run(const data::Dataset& ds, eval::DistanceEstimator* estimator);
-  /// Same over an existing loader (no augmentation), e.g. the trainer's.
+  /// Same over an existing loader (no augmentation), e.g. the trainer's; the
+  /// ground truth is the loader's (ImageInfo::original_objects).
   eval::MetricsReport run(data::Loader& loader, eval::DistanceEstimator* estimator, const BatchHook& hook = {});
   const EvalOptions& options() const { return opt_; }
 
@@ -102,16 +88,5 @@ class Evaluator {
 /// `estimator` null keeps the file's distances.
 eval::MetricsReport evaluate_predictions(const data::Dataset& ds, const eval::PredictionMap& preds,
                                          const EvalOptions& o, eval::DistanceEstimator* estimator);
-
-/// The trainer's validator: detection metrics and distance errors on the val
-/// loader with the EMA model, plus the validation losses. Values:
-/// val/box ... val/total, metrics/precision, metrics/recall, metrics/map50,
-/// metrics/map50_95, metrics/abs_err, metrics/w_err; fitness =
-/// 0.1·map50 + 0.9·map50_95 + train.fitness_dist_weight·(1 − min(1, abs_err/d_max)).
-ValMetrics validate_metrics(Trainer& t);
-/// `trainer.set_validator(metrics_validator())`.
-Trainer::ValidateFn metrics_validator();
-/// fitness of a report (the formula above).
-double fitness(const eval::Metrics& m, double dist_weight, double d_max);
 
 }  // namespace omnidist::engine

@@ -8,11 +8,21 @@
 #include <memory>
 #include <string>
 
+namespace omnidist {
+class Config;
+}
+
 namespace omnidist::engine {
+
+class Schedule;
 
 struct OptimizerOptions {
   std::string kind = "sgd";  ///< sgd (Nesterov) | adam | adamw
   double lr0 = 0.01, momentum = 0.937, weight_decay = 5e-4;
+
+  /// train.optimizer; lr0 and momentum from the schedule; hyp.weight_decay
+  /// scaled by batch·accumulate/nbs (YOLOv7: the decay per nominal batch).
+  static OptimizerOptions from_config(const Config& cfg, const Schedule& schedule);
 };
 
 struct GroupCounts {

@@ -20,4 +20,8 @@ void add_output_hooks(Trainer& t, std::vector<std::shared_ptr<HookBase>>& hooks)
 /// (YOLO's increment_path). Returns the folder and sets `name` to its name.
 std::string resolve_run_dir(const std::string& project, std::string& name, bool exist_ok, bool resume);
 
+/// Removes the temporary files of interrupted atomic writes in `dir`
+/// (<file>.tmp.<pid>, <file>.tmp); call it only under the run-folder lock.
+void remove_stale_temp_files(const std::string& dir);
+
 }  // namespace omnidist::engine

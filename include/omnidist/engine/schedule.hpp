@@ -8,6 +8,10 @@
 //   numpy/Python round in the reference.
 #include <string>
 
+namespace omnidist {
+class Config;
+}
+
 namespace omnidist::engine {
 
 struct ScheduleOptions {
@@ -17,6 +21,9 @@ struct ScheduleOptions {
   int epochs = 300;
   std::string kind = "cosine";  ///< cosine | linear
   int batch = 16, nbs = 64;
+
+  /// hyp.lr0, lrf, momentum, warmup_*; train.epochs, scheduler, batch, nbs.
+  static ScheduleOptions from_config(const Config& cfg);
 };
 
 /// Parameter groups in YOLOv7 order.

@@ -1,6 +1,9 @@
 #pragma once
-// The trainer's standard hooks: LR/momentum schedule with warmup, validation
-// and fitness, results.csv, checkpoints (last/best, atomic) and early stop.
+// The trainer's standard hooks, one job each (src/engine/train_hooks.cpp
+// says what each reads and writes): LR/momentum schedule with warmup, the
+// epoch's train losses, BN statistics sync (DDP), validation, timing, the
+// best-fitness tracker, the terminal's epoch row, results.csv, checkpoints
+// (best/last, atomic), results.png and early stop.
 #include <memory>
 #include <vector>
 

@@ -6,8 +6,14 @@
 //
 //   Trainer t(Config::load("configs/experiments/quickstart.yaml"));
 //   TrainSummary s = t.train();
+//
+// setup() runs its steps in order: open_run_folder, open_datasets,
+// record_config, build_model, build_loaders, build_optimisation, restore.
+// run_step() is one training step read top to bottom (docs/training.md
+// "The engine").
 #include <torch/torch.h>
 
+#include <chrono>
 #include <functional>
 #include <memory>
 #include <string>
@@ -15,11 +21,16 @@
 #include <vector>
 
 #include "omnidist/core/config.hpp"
+#include "omnidist/core/run_lock.hpp"
+#include "omnidist/engine/best_fitness.hpp"
 #include "omnidist/engine/distributed.hpp"
 #include "omnidist/engine/ema.hpp"
+#include "omnidist/engine/epoch_metrics.hpp"
+#include "omnidist/engine/grad_scaler.hpp"
 #include "omnidist/engine/hooks.hpp"
 #include "omnidist/engine/schedule.hpp"
 #include "omnidist/loss/yolo_loss.hpp"
+#include "omnidist/model/precision.hpp"
 #include "omnidist/model/yolo.hpp"
 
 namespace omnidist::data {
@@ -36,9 +47,9 @@ namespace omnidist::engine {
 struct TrainSummary {
   std::string run_dir, last_ckpt, best_ckpt;
   int epochs_done = 0, best_epoch = -1;
-  double best_fitness = -1e300;
+  double best_fitness = BestFitness::kNone;
   bool early_stopped = false;
-  std::vector<double> final_train_losses;  ///< box, obj, cls, dist, height of the last epoch
+  std::vector<double> final_train_losses;  ///< the last epoch's mean of each loss::LossItems term
 };
 
 /// Metrics a validation pass returns (loss-only until an evaluator is plugged in).
@@ -47,6 +58,12 @@ struct ValMetrics {
   double fitness = 0;
   std::shared_ptr<const eval::MetricsReport> report;  ///< the full evaluation, when the validator made one
 };
+
+/// Where a training step's time goes (Trainer::phase_seconds; results.csv time/*).
+enum class Phase { kData, kForward, kLoss, kBackward, kStep };
+inline constexpr int kPhaseCount = 5;
+inline constexpr const char* kPhaseNames[kPhaseCount] = {"time/data", "time/forward", "time/loss", "time/backward",
+                                                         "time/step"};
 
 class Trainer {
  public:
@@ -75,15 +92,14 @@ class Trainer {
   long last_opt_step = -1;
   int accumulate = 1;
   int bad_steps = 0;
-  double best_fitness = -1e300;
-  int best_epoch = -1, epochs_without_improvement = 0;
+  BestFitness best;           ///< best fitness so far and the patience count (saved in last.ckpt)
   bool stop = false, early_stopped = false;
-  torch::Tensor epoch_loss_sum;  ///< [5] running sum of loss items this epoch
+  loss::LossItems epoch_loss;  ///< running sum of this epoch's loss items
   long epoch_steps = 0, epoch_images = 0;
   double epoch_seconds = 0;
-  std::vector<double> phase_seconds;  ///< this epoch: data wait, forward, loss, backward, optimizer step
-  ValMetrics last_val;
-  std::vector<std::pair<std::string, double>> row;  ///< this epoch's results.csv row
+  std::vector<double> phase_seconds;  ///< this epoch, by Phase
+  ValMetrics last_val;                ///< the latest validation (of this epoch or an earlier one)
+  EpochMetrics metrics;               ///< this epoch's values: hooks put, writers read
   const data::Batch* current_batch = nullptr;  ///< the batch being trained (valid in before/after_step)
   DistEnv dist;                         ///< rank and world size (1 process: rank 0 of 1)
   std::shared_ptr<ProcessGroup> pg;     ///< set when world_size > 1
@@ -101,8 +117,29 @@ class Trainer {
   const std::vector<std::string>& class_names() const { return names_; }
 
  private:
+  struct Splits;
+  // setup, in order
   void setup(bool resume);
+  void open_run_folder(bool resume);
+  void join_processes();
+  Splits open_datasets();
+  void record_config(bool resume);
+  void build_model(const data::Dataset& train_ds, bool resume);
+  void build_loaders(const Splits& splits);
+  void build_optimisation();
+  void restore(const std::string& last);
+  // the loop
   void train_one_epoch();
+  int begin_epoch();
+  bool run_step(const data::Batch& batch, int i);
+  model::ModelOutput forward(const torch::Tensor& images);
+  void optimizer_step();
+  void skip_bad_step(const data::Batch& batch, int i);
+  std::string progress_text() const;
+  void lap(Phase p);
+  [[noreturn]] void stop_interrupted();
+  TrainSummary summary() const;
+
   std::vector<std::shared_ptr<HookBase>> hooks_;
   ValidateFn validator_;
   int nc_ = 1;
@@ -110,9 +147,12 @@ class Trainer {
   std::vector<std::string> names_;
   bool resume_ = false;
   bool channels_last_ = false;
+  model::Precision precision_ = model::Precision::kFP32;  ///< train.precision, resolved
+  GradScaler grad_scaler_;                                ///< fp16 only; new each epoch
+  std::chrono::steady_clock::time_point lap_start_;
+  std::unique_ptr<RunLock> run_lock_;  ///< held for the whole run (rank 0)
+  int resume_batch_ = 0;               ///< mid-epoch resume: first batch of the epoch to run
+  int interrupted_at_ = 0;             ///< > 0: a signal stopped the epoch before this batch
 };
-
-/// Build the model a config describes (nc/d_max resolved already).
-model::YoloOptions model_options_from_config(const Config& cfg, int nc, double d_max);
 
 }  // namespace omnidist::engine

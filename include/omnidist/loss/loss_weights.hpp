@@ -22,6 +22,9 @@ struct WeightInputs {
   double dist_fraction = -1, height_fraction = -1;  // < 0: use absolute gains
   int nc = 1, nl = 3, imgsz = 640;
   bool distance = true, camera_height = false;
+  /// The `hyp.*` gains and fractions; the model's shape (nc, nl, imgsz,
+  /// distance, camera_height) is the caller's to set.
+  static WeightInputs from_config(const Config& cfg);
 };
 
 /// YOLOv7 scaling (box·3/nl, cls·nc/80·3/nl, obj·(imgsz/640)²·3/nl), then, when
@@ -29,8 +32,5 @@ struct WeightInputs {
 /// by (1 − Σf), where S is the sum of the active scaled detector gains; so
 /// λ_dist / Σλ = f exactly and Σλ = S.
 LossWeights resolve_weights(const WeightInputs& in);
-
-/// Read the `hyp.*` gains and fractions from a resolved config.
-WeightInputs weight_inputs_from_config(const Config& cfg, int nc, int nl, int imgsz);
 
 }  // namespace omnidist::loss

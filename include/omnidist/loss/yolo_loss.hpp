@@ -8,13 +8,21 @@
 #include <vector>
 
 #include "omnidist/loss/assigner.hpp"
+#include "omnidist/loss/loss_items.hpp"
 #include "omnidist/loss/loss_weights.hpp"
+#include "omnidist/model/yolo.hpp"
+
+namespace omnidist {
+class Config;
+}
 
 namespace omnidist::loss {
 
 struct YoloLossOptions {
   LossWeights weights;
-  int nc = 1;
+  /// The trained model's options: nc, distance (a distance channel at 5+nc),
+  /// d_max, dist_norm, camera_height, h_max are the loss's too.
+  model::YoloOptions model = model::YoloOptions().nc(1);
   bool ota = true;
   double anchor_t = 4.0;
   double cls_pw = 1.0, obj_pw = 1.0;
@@ -22,18 +30,16 @@ struct YoloLossOptions {
   double label_smoothing = 0.0;
   double gr = 1.0;               ///< objectness target = (1−gr) + gr·IoU
   std::vector<double> balance;   ///< per level; empty = YOLOv7's: {4, 1, 0.4} for 3 levels, else {4, 1, 0.25, 0.06, 0.02}
-  bool distance = true;          ///< the head carries a distance channel at 5+nc
-  double d_max = 100.0;
-  std::string dist_norm = "linear";
-  bool camera_height = false;
-  double h_max = 10.0;
+
+  /// The `hyp.*` loss settings and gains for a model with these options, `nl`
+  /// head levels and `imgsz` input (ConfigError naming the key for bad values).
+  static YoloLossOptions from_config(const Config& cfg, const model::YoloOptions& model, int nl, int imgsz);
 };
 
 struct LossResult {
   torch::Tensor total;  ///< scalar, × batch size (as YOLOv7), with gradient
-  torch::Tensor items;  ///< [5] detached: box, obj, cls, dist, height (weighted, per image)
+  torch::Tensor items;  ///< [LossItems::kCount] detached, in LossItems::names() order (weighted, per image)
   int64_t n_matched = 0;
-  static const std::vector<std::string>& names();
 };
 
 class YoloLoss {
@@ -53,9 +59,5 @@ class YoloLoss {
   torch::Tensor anchors_grid_;
   std::vector<int64_t> strides_;
 };
-
-/// Distance normalisation shared with the head: linear d/d_max or
-/// log(d+1)/log(d_max+1).
-torch::Tensor normalize_distance(const torch::Tensor& d, double d_max, const std::string& norm);
 
 }  // namespace omnidist::loss

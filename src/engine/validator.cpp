@@ -1,9 +1,9 @@
-// The trainer's validator and the scorer of external predictions files.
+#include "omnidist/engine/validator.hpp"
+
 #include <spdlog/spdlog.h>
 
 #include <cmath>
 
-#include "omnidist/core/progress.hpp"
 #include "omnidist/data/loader.hpp"
 #include "omnidist/engine/batch_plots.hpp"
 #include "omnidist/engine/evaluator.hpp"
@@ -25,7 +25,7 @@ ValMetrics validate_metrics(Trainer& t) {
   o.shift_pp = 0;  // validation scores the plain images with the learned head
   o.progress = true;
   Evaluator ev(t.eval_model(), o, t.device);
-  auto sum = torch::zeros({5});
+  auto sum = loss::LossItems::zeros();
   long n = 0;
   // val_batch0..2_labels.jpg / _pred.jpg: ground truth and predictions side by side.
   const bool mosaics = t.is_main() && t.cfg.get<bool>("train.plots") && !t.run_dir.empty();
@@ -42,19 +42,13 @@ ValMetrics validate_metrics(Trainer& t) {
     ++batch_i;
     if (!t.val_criterion) return;
     auto r = (*t.val_criterion)(out.levels, b.targets.to(t.device), out.height_logit, b.heights.to(t.device));
-    sum += r.items.cpu();
+    sum.add(r.items);
     ++n;
   };
   const auto rep = ev.run(*t.val_loader, nullptr, hook);
   const auto& m = rep.overall;
   ValMetrics v;
-  double total = 0;
-  for (int k = 0; k < 5; ++k) {
-    const double x = n ? sum[k].item<double>() / n : 0.0;
-    total += x;
-    v.values.emplace_back("val/" + loss::LossResult::names()[k], x);
-  }
-  v.values.emplace_back("val/total", total);
+  v.values = sum.named("val/", double(n));
   v.values.emplace_back("metrics/precision", m.precision);
   v.values.emplace_back("metrics/recall", m.recall);
   v.values.emplace_back("metrics/map50", m.map50);
@@ -70,36 +64,6 @@ ValMetrics validate_metrics(Trainer& t) {
 
 Trainer::ValidateFn metrics_validator() {
   return [](Trainer& t) { return validate_metrics(t); };
-}
-
-eval::MetricsReport evaluate_predictions(const data::Dataset& ds, const eval::PredictionMap& preds,
-                                         const EvalOptions& o, eval::DistanceEstimator* estimator) {
-  if (o.shift_pp != 0) throw ConfigError("eval.shift_pp", "shifts the image before inference: --weights only");
-  eval::MetricsEvaluator ev(metrics_options(o, ds.config(), ds.config().d_max));
-  data::Diagnostics diag;
-  std::unique_ptr<ProgressBar> bar;
-  if (o.progress) bar = std::make_unique<ProgressBar>("eval " + ds.split(), static_cast<int64_t>(ds.size()), "img");
-  long skipped = 0;
-  for (size_t i = 0; i < ds.size(); ++i) {
-    // Decoding gives the image size (labels are normalised) and the pixels estimators may need.
-    auto s = ds.load(i, &diag);
-    if (bar) bar->update(1);
-    if (!s) {
-      ++skipped;
-      continue;
-    }
-    eval::ImageRecord rec;
-    rec.image = s->stem;
-    rec.group = group_of(o.group_by, s->condition);
-    if (auto it = preds.find(s->stem); it != preds.end()) rec.detections = it->second;
-    if (estimator) estimator->estimate(s->image, s->image.size(), rec.detections);
-    for (const auto& ob : s->objects)
-      rec.truths.push_back({ob.cls, ob.box.x, ob.box.y, ob.box.x + ob.box.width, ob.box.y + ob.box.height, ob.distance});
-    ev.process(rec);
-  }
-  if (bar) bar->finish();
-  if (skipped) spdlog::warn("{} image(s) of split '{}' skipped (bad image or labels; see the warnings above)", skipped, ds.split());
-  return ev.evaluate();
 }
 
 }  // namespace omnidist::engine

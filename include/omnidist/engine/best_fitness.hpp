@@ -1,0 +1,39 @@
+#pragma once
+// The best fitness of a run so far, its epoch and the epochs since it last
+// improved: updated once per epoch (BestFitnessHook), read by checkpointing
+// (best.ckpt when it improved) and early stopping (train.patience), saved in
+// last.ckpt so that a resumed run keeps comparing against the same best.
+#include <string>
+
+namespace omnidist::model {
+struct Checkpoint;
+}
+
+namespace omnidist::engine {
+
+class BestFitness {
+ public:
+  static constexpr double kNone = -1e300;  ///< fitness before any epoch
+
+  /// Records epoch `epoch`'s fitness; a strictly greater value is the new best.
+  void update(int epoch, double fitness);
+  /// The last update beat the best before it.
+  bool improved() const { return improved_; }
+  double fitness() const { return fitness_; }
+  int epoch() const { return epoch_; }  ///< -1 before any improvement
+  int epochs_without_improvement() const { return stale_epochs_; }
+
+  /// Scalars best_fitness, best_epoch, epochs_without_improvement.
+  void save(model::Checkpoint& c) const;
+  /// From a training checkpoint. One that lacks some of the scalars loads
+  /// what it has: no best_fitness = none yet; no patience count = the epochs
+  /// after best_epoch up to the checkpoint's epoch.
+  void load(const model::Checkpoint& c);
+
+ private:
+  double fitness_ = kNone;
+  int epoch_ = -1, stale_epochs_ = 0;
+  bool improved_ = false;
+};
+
+}  // namespace omnidist::engine

@@ -1,0 +1,25 @@
+#include "omnidist/engine/epoch_metrics.hpp"
+
+#include <algorithm>
+
+namespace omnidist::engine {
+
+void EpochMetrics::put(const std::string& key, double value) {
+  auto it = std::find_if(values_.begin(), values_.end(), [&](const auto& kv) { return kv.first == key; });
+  if (it == values_.end())
+    values_.emplace_back(key, value);
+  else
+    it->second = value;
+}
+
+void EpochMetrics::put(const Values& values) {
+  for (const auto& [k, v] : values) put(k, v);
+}
+
+std::optional<double> EpochMetrics::get(const std::string& key) const {
+  for (const auto& [k, v] : values_)
+    if (k == key) return v;
+  return std::nullopt;
+}
+
+}  // namespace omnidist::engine

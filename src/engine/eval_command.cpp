@@ -1,0 +1,87 @@
+#include "omnidist/engine/eval_command.hpp"
+
+#include <filesystem>
+#include <memory>
+#include <set>
+
+#include "omnidist/core/config.hpp"
+#include "omnidist/core/error.hpp"
+#include "omnidist/core/runtime.hpp"
+#include "omnidist/data/dataset.hpp"
+#include "omnidist/engine/checkpoint_loading.hpp"
+#include "omnidist/engine/device.hpp"
+#include "omnidist/engine/evaluator.hpp"
+#include "omnidist/eval/predictions.hpp"
+#include "omnidist/eval/report.hpp"
+#include "omnidist/model/device_precision.hpp"
+
+namespace omnidist::engine {
+namespace fs = std::filesystem;
+
+namespace {
+
+// The folder a checkpoint's evaluation goes to unless --out names one.
+std::string default_out_for_weights(const std::string& weights, const std::string& split, const EvalOptions& eo) {
+  std::string out = (fs::path(weights).parent_path() / ("eval_" + split + "_" + eo.distance)).string();
+  if (eo.shift_pp != 0) out += "_shift" + std::to_string(static_cast<int>(eo.shift_pp));
+  return out;
+}
+
+eval::MetricsReport score_predictions(const std::string& path, const data::Dataset& ds, const EvalOptions& eo,
+                                      eval::DistanceEstimator* est) {
+  std::set<std::string> stems;
+  for (const auto& r : ds.refs()) stems.insert(r.stem);
+  const auto preds = eval::read_predictions(path, stems, ds.config().nc());
+  return evaluate_predictions(ds, preds, eo, est);
+}
+
+}  // namespace
+
+EvalOutcome run_eval(const EvalRequest& r) {
+  const auto& weights = r.weights;
+  if (weights.has_value() == r.predictions.has_value())
+    throw Error("eval: give exactly one of --weights CKPT or --predictions P.jsonl");
+  LoadedModel lm;
+  Config cfg;
+  if (weights) {
+    if (!r.config.empty()) throw Error("eval: --config is for --predictions; a checkpoint carries its config");
+    lm = load_model_checkpoint(*weights, device_from_overrides(r.overrides), r.fuse, r.overrides);
+    cfg = lm.cfg;
+  } else {
+    cfg = r.config.empty() ? Config::defaults(r.overrides) : Config::load(r.config, r.overrides);
+  }
+  apply_runtime(cfg);
+  const std::string data_path = r.data.empty() ? cfg.get<std::string>("data.dataset") : r.data;
+  if (data_path.empty()) throw Error("eval: --data DATASET.yaml is required");
+  const std::string split = !r.split.empty() ? r.split : weights ? cfg.get<std::string>("data.val_split") : "val";
+  auto ds = data::Dataset::open(data_path, split);
+  if (int n = cfg.get<int>("data.max_images"); n > 0) ds.truncate(n);
+
+  EvalOptions eo = EvalOptions::from_config(cfg);
+  const double d_max = ds.config().d_max > 0 ? ds.config().d_max : lm.d_max;
+  std::unique_ptr<eval::DistanceEstimator> est;
+  if (eo.distance != "learned") est = eval::make_distance_estimator(eo.distance, cfg, ds, d_max);
+
+  EvalOutcome outcome;
+  data::Json settings = settings_json(eo);
+  settings["data"] = data::Json(data_path);
+  settings["split"] = data::Json(split);
+  std::string out = r.out;
+  if (weights) {
+    settings["weights"] = data::Json(*weights);
+    settings["fused"] = data::Json(r.fuse);
+    settings["precision"] = data::Json(std::string(c10::toString(model::compute_dtype(*lm.model))));
+    if (out.empty()) out = default_out_for_weights(*weights, split, eo);
+    Evaluator ev(lm.model, eo, device_from_string(cfg.get<std::string>("device")));
+    outcome.report = ev.run(ds, est.get());
+  } else {
+    settings["predictions"] = data::Json(*r.predictions);
+    if (out.empty()) out = (fs::path(*r.predictions).parent_path() / ("eval_" + split)).string();
+    outcome.report = score_predictions(*r.predictions, ds, eo, est.get());
+  }
+  settings["threads"] = data::Json(static_cast<int64_t>(at::get_num_threads()));  // what the run used
+  outcome.metrics_path = eval::write_report(out, outcome.report, settings, true);
+  return outcome;
+}
+
+}  // namespace omnidist::engine

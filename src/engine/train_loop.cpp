@@ -1,0 +1,253 @@
+// The epoch loop and one training step (Detectron2's SimpleTrainer.run_step):
+// the loop calls the hooks at fixed points; everything else a run does
+// (schedule, validation, checkpoints, results.csv, early stop) is a hook.
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "omnidist/core/error.hpp"
+#include "omnidist/core/fault.hpp"
+#include "omnidist/core/interrupt.hpp"
+#include "omnidist/core/logging.hpp"
+#include "omnidist/core/progress.hpp"
+#include "omnidist/data/loader.hpp"
+#include "omnidist/engine/run_outputs.hpp"
+#include "omnidist/engine/train_hooks.hpp"
+#include "omnidist/engine/trainer.hpp"
+#include "omnidist/model/device_precision.hpp"
+#include "omnidist/model/torch_compat.hpp"
+
+namespace fs = std::filesystem;
+
+namespace omnidist::engine {
+
+namespace {
+
+// BatchNorm in eval mode: running statistics frozen and used in the forward,
+// so a step no longer depends on how the batch is split (the affine weights
+// still train). For fine-tuning on small batches, and exact DDP checks.
+void freeze_batchnorm(torch::nn::Module& m) {
+  for (auto& sub : m.modules(/*include_self=*/false))
+    if (dynamic_cast<torch::nn::BatchNorm2dImpl*>(sub.get())) sub->eval();
+}
+
+}  // namespace
+
+TrainSummary Trainer::train() {
+  // A run that fails its checks in setup (dataset, model, weights) leaves no
+  // run folder behind: remove it when this call created it.
+  const fs::path planned = fs::path(cfg.get<std::string>("project")) / cfg.get<std::string>("name");
+  const bool existed = fs::exists(planned);
+  try {
+    setup(resume_);
+  } catch (...) {
+    if (!existed && is_main() && fs::exists(planned)) {
+      remove_log_files();
+      std::error_code ec;
+      fs::remove_all(planned, ec);
+    }
+    throw;
+  }
+  add_default_hooks(*this, hooks_);
+  add_output_hooks(*this, hooks_);
+  for (auto& h : hooks_) h->before_train(*this);
+  InterruptGuard on_signal;
+  for (epoch = start_epoch; epoch < epochs && !stop; ++epoch) {
+    metrics.clear();
+    for (auto& h : hooks_) h->before_epoch(*this);
+    train_one_epoch();
+    if (interrupted_at_ > 0) stop_interrupted();
+    for (auto& h : hooks_) h->after_epoch(*this);
+  }
+  for (auto& h : hooks_) h->after_train(*this);
+  remove_log_files();
+  return summary();
+}
+
+void Trainer::train_one_epoch() {
+  const int first_batch = begin_epoch();
+  const auto t0 = std::chrono::steady_clock::now();
+  ProgressBar bar("epoch " + std::to_string(epoch + 1) + "/" + std::to_string(epochs), batches_per_epoch, "it");
+  if (first_batch > 0) bar.update(first_batch);
+  for (int i = first_batch; i < batches_per_epoch; ++i) {
+    lap_start_ = std::chrono::steady_clock::now();
+    auto batch = train_loader->next();
+    if (!batch) break;
+    // On CUDA, page-locked host memory lets the copy overlap (non_blocking).
+    if (device.is_cuda()) batch->images = batch->images.pin_memory();
+    lap(Phase::kData);
+    global_iter = i + static_cast<long>(batches_per_epoch) * epoch;
+    current_batch = &*batch;
+    fault_point("sigint", "step_" + std::to_string(global_iter));  // test-only (core/fault.hpp)
+    for (auto& h : hooks_) h->before_step(*this);
+    if (!run_step(*batch, i)) {
+      bar.update(1);
+      current_batch = nullptr;
+      continue;
+    }
+    for (auto& h : hooks_) h->after_step(*this);
+    current_batch = nullptr;
+    bar.update(1, progress_text());
+    // SIGINT/SIGTERM: stop at the next optimizer-step boundary (accumulated
+    // gradients are not saved), so the checkpoint resumes exactly.
+    if (interrupt_signal() && last_opt_step == global_iter) {
+      interrupted_at_ = i + 1;
+      break;
+    }
+  }
+  bar.finish();
+  epoch_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Model mode, the loader at the epoch's first batch, fresh sums (or, on a
+// mid-epoch resume, those load_checkpoint restored), the fp16 loss scale.
+// Returns the first batch to train.
+int Trainer::begin_epoch() {
+  model->train();
+  if (cfg.get<bool>("train.freeze_bn")) freeze_batchnorm(*model);
+  const int first_batch = resume_batch_;
+  resume_batch_ = 0;
+  train_loader->start_epoch(epoch);
+  // Batches are a function of (seed, epoch, index): skipping is exact.
+  for (int k = 0; k < first_batch; ++k) train_loader->next();
+  if (first_batch == 0) {
+    epoch_loss = loss::LossItems::zeros();
+    epoch_steps = epoch_images = 0;
+  }
+  optimizer->zero_grad();
+  // Dynamic loss scaling, fp16 only (per epoch; the scale settles in a few steps).
+  grad_scaler_ = GradScaler(precision_ == model::Precision::kFP16);
+  phase_seconds.assign(kPhaseCount, 0.0);
+  return first_batch;
+}
+
+// One step, top to bottom: forward, loss, backward, and every `accumulate`
+// iterations the optimizer step. False: the loss was not finite and the step
+// was skipped.
+bool Trainer::run_step(const data::Batch& batch, int i) {
+  const model::ModelOutput out = forward(batch.images);
+  lap(Phase::kForward);
+  auto r = (*criterion)(out.levels, batch.targets.to(device), out.height_logit, batch.heights.to(device));
+  lap(Phase::kLoss);
+  if (!std::isfinite(r.total.item<double>())) {
+    skip_bad_step(batch, i);
+    return false;
+  }
+  bad_steps = 0;
+  // Gradients are averaged over ranks (average_gradients), and each rank's
+  // loss is × its local batch; × world size makes N ranks' step that of one
+  // process on the global batch (official YOLOv7: loss *= WORLD_SIZE).
+  grad_scaler_.scale(pg ? r.total * static_cast<double>(dist.world_size) : r.total).backward();
+  lap(Phase::kBackward);
+  if (global_iter - last_opt_step >= accumulate) optimizer_step();
+  lap(Phase::kStep);
+  epoch_loss.add(r.items);
+  ++epoch_steps;
+  epoch_images += batch.images.size(0);
+  return true;
+}
+
+// bf16/fp16: the forward runs through autocast on the fp32 weights; the loss runs in fp32.
+model::ModelOutput Trainer::forward(const torch::Tensor& images) {
+  model::compat::AutocastGuard amp(precision_ != model::Precision::kFP32, device.type(), model::to_dtype(precision_));
+  auto x = images.to(device, /*non_blocking=*/true);
+  return model->forward(channels_last_ ? model::compat::to_channels_last(x) : x);
+}
+
+void Trainer::optimizer_step() {
+  if (pg) average_gradients(*pg, *model);
+  const bool grads_ok = grad_scaler_.unscale(model->parameters());  // fp16: inf/NaN → skip, scale backs off
+  if (grads_ok) {
+    if (const double clip = cfg.get<double>("train.grad_clip"); clip > 0)
+      torch::nn::utils::clip_grad_norm_(model->parameters(), clip);
+    optimizer->step();
+    if (ema) ema->update(*model);
+  }
+  grad_scaler_.update(grads_ok);
+  optimizer->zero_grad();
+  last_opt_step = global_iter;
+}
+
+// A non-finite loss: the step is skipped and named; too many in a row stop
+// the run with last.ckpt saved.
+void Trainer::skip_bad_step(const data::Batch& batch, int i) {
+  const int max_bad = cfg.get<int>("train.max_bad_steps");
+  ++bad_steps;  // consecutive: a finite step resets it
+  std::string files;
+  for (size_t k = 0; k < batch.info.size() && k < 4; ++k) files += (k ? ", " : "") + batch.info[k].path;
+  if (batch.info.size() > 4) files += ", ...";
+  spdlog::warn("non-finite loss at epoch {} iteration {} (bad step {}/{} in a row): step skipped; batch: {}", epoch, i,
+               bad_steps, max_bad, files);
+  optimizer->zero_grad();
+  if (bad_steps > max_bad) {
+    save_checkpoint(run_dir + "/last.ckpt");
+    throw Error("training stopped: " + std::to_string(bad_steps) +
+                " non-finite losses (train.max_bad_steps); last.ckpt saved in " + run_dir);
+  }
+}
+
+// The progress bar's running means of this epoch's loss terms.
+std::string Trainer::progress_text() const {
+  const loss::LossItems mean{epoch_loss.values / static_cast<double>(epoch_steps)};
+  return fmt::format("box {:.4f} obj {:.4f} cls {:.4f} dist {:.4f} h {:.4f}", mean[0], mean[1], mean[2], mean[3],
+                     mean[4]);
+}
+
+void Trainer::lap(Phase p) {
+  const auto now = std::chrono::steady_clock::now();
+  phase_seconds[static_cast<size_t>(p)] += std::chrono::duration<double>(now - lap_start_).count();
+  lap_start_ = now;
+}
+
+// A signal stopped the epoch: save the mid-epoch state (resume continues at
+// this batch with these sums) and end the run.
+void Trainer::stop_interrupted() {
+  start_epoch = epoch;
+  resume_batch_ = interrupted_at_;
+  if (is_main()) save_checkpoint(run_dir + "/last.ckpt");
+  remove_log_files();
+  throw Error("interrupted by signal " + std::to_string(interrupt_signal()) + " at epoch " +
+              std::to_string(epoch + 1) + " iteration " + std::to_string(interrupted_at_) + ": " + run_dir +
+              "/last.ckpt saved; continue with --resume");
+}
+
+TrainSummary Trainer::summary() const {
+  TrainSummary s;
+  s.run_dir = run_dir;
+  s.last_ckpt = run_dir + "/last.ckpt";
+  s.best_ckpt = run_dir + "/best.ckpt";
+  s.epochs_done = epoch;
+  s.best_epoch = best.epoch();
+  s.best_fitness = best.fitness();
+  s.early_stopped = early_stopped;
+  if (epoch_loss.values.defined() && epoch_steps > 0) {
+    const loss::LossItems mean{epoch_loss.values / double(epoch_steps)};
+    for (int64_t k = 0; k < loss::LossItems::kCount; ++k) s.final_train_losses.push_back(mean[k]);
+  }
+  return s;
+}
+
+ValMetrics Trainer::run_validation() { return validator_ ? validator_(*this) : validate_loss(); }
+
+ValMetrics Trainer::validate_loss() {
+  auto m = eval_model();
+  const bool was_training = m->is_training();
+  m->eval();
+  torch::NoGradGuard ng;
+  auto sum = loss::LossItems::zeros();
+  long n = 0;
+  val_loader->start_epoch(0);
+  while (auto b = val_loader->next()) {
+    auto out = m->forward(b->images.to(device));
+    sum.add((*val_criterion)(out.levels, b->targets.to(device), out.height_logit, b->heights.to(device)).items);
+    ++n;
+  }
+  m->train(was_training);
+  ValMetrics v;
+  v.values = sum.named("val/", double(n));
+  v.fitness = -v.values.back().second;  // without detection metrics: lower validation loss is better
+  return v;
+}
+
+}  // namespace omnidist::engine
