@@ -9,6 +9,7 @@
 #   FUZZ_PREPARE=1: only build and make the seeds; FUZZ_NO_BUILD=1: skip the build
 #   (to run several copies of this script at once on one prepared build folder)
 #   FUZZ_NICE=N: run the fuzzers under nice -n N; FUZZ_BIN=DIR: take the binaries from DIR
+#   FUZZ_PARALLEL=N: run N targets at a time (default 1)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SECS="${1:-60}"
@@ -47,21 +48,32 @@ fi
 
 export ASAN_OPTIONS="detect_leaks=0:allocator_may_return_null=1:${ASAN_OPTIONS:-}"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
-status=0
-for t in "${TARGETS[@]}"; do
-  corpus="$B/corpus/$t"
-  findings="$B/findings/$t"
+# FUZZ_PARALLEL=N runs N targets at once (CI: one per core); each prints its
+# own result line when it ends.
+run_one() {
+  local t=$1 corpus="$B/corpus/$1" findings="$B/findings/$1" log="$B/$1.log" execs
   mkdir -p "$corpus" "$findings"
   cp -n "$SEEDS/$t"/* "$corpus/" 2>/dev/null || true
-  log="$B/$t.log"
   # rss 2 GB: a parser that allocates without bound is a finding too.
   if ! nice -n "${FUZZ_NICE:-0}" "${FUZZ_BIN:-$B/fuzz}/$t" "$corpus" -max_total_time="$SECS" -rss_limit_mb=2048 \
       -max_len=65536 -timeout=10 -print_final_stats=1 -artifact_prefix="$findings/" >"$log" 2>&1; then
     echo "$t: FAILED (see $log and $findings/)"
     tail -30 "$log"
-    status=1
+    return 1
   fi
   execs=$(grep -ao 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo "?")
   echo "$t: $execs execs in $SECS s, corpus $(ls "$corpus" | wc -l) files"
+}
+status=0
+P=${FUZZ_PARALLEL:-1}
+pids=()
+for t in "${TARGETS[@]}"; do
+  run_one "$t" &
+  pids+=($!)
+  if ((${#pids[@]} >= P)); then
+    wait "${pids[0]}" || status=1
+    pids=("${pids[@]:1}")
+  fi
 done
+for p in "${pids[@]}"; do wait "$p" || status=1; done
 exit $status
