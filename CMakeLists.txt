@@ -26,7 +26,9 @@ find_package(Torch REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d dnn)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
-find_package(spdlog REQUIRED)
+find_package(spdlog REQUIRED)  # brings fmt (Debian's spdlog uses the external libfmt)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)  # header-only; only the CLI (tools/) uses it
 find_package(Threads REQUIRED)
 find_package(ONNX REQUIRED)  # Debian libonnx-dev: protobuf classes, checker, shape inference
 
@@ -56,7 +58,7 @@ if(TARGET yaml-cpp::yaml-cpp)
   set(YAML_TARGET yaml-cpp::yaml-cpp)
 endif()
 
-omnidist_layer(core     DEPS spdlog::spdlog ${YAML_TARGET} ${TORCH_LIBRARIES} Threads::Threads ${OpenCV_LIBS})
+omnidist_layer(core     DEPS spdlog::spdlog nlohmann_json::nlohmann_json ${YAML_TARGET} ${TORCH_LIBRARIES} Threads::Threads ${OpenCV_LIBS})
 # configs/default.yaml is compiled into the core library (one defaults file,
 # found wherever the binary runs).
 file(READ ${PROJECT_SOURCE_DIR}/configs/default.yaml OMNIDIST_DEFAULT_YAML)
@@ -78,7 +80,8 @@ omnidist_layer(eval     DEPS omnidist_geometry omnidist_data omnidist_model)
 omnidist_layer(export   DEPS omnidist_model ${OpenCV_LIBS})
 target_link_libraries(omnidist_export PRIVATE onnx onnx_proto)
 omnidist_layer(engine   DEPS omnidist_loss omnidist_eval omnidist_data omnidist_export)
-omnidist_layer(report   DEPS omnidist_eval)
+# report reads run folders (JSON, via core) and writes tables: it needs no layer above core.
+omnidist_layer(report   DEPS omnidist_core)
 
 add_library(omnidist INTERFACE)
 target_link_libraries(omnidist INTERFACE omnidist_engine omnidist_report)
@@ -87,7 +90,7 @@ target_link_libraries(omnidist INTERFACE omnidist_engine omnidist_report)
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tools/*.cpp)
 add_executable(omnidist_cli ${cli_srcs})
 set_target_properties(omnidist_cli PROPERTIES OUTPUT_NAME omnidist)
-target_link_libraries(omnidist_cli PRIVATE omnidist)
+target_link_libraries(omnidist_cli PRIVATE omnidist CLI11::CLI11)
 target_compile_options(omnidist_cli PRIVATE ${OMNIDIST_WARNINGS})
 
 if(OMNIDIST_BUILD_TESTS)

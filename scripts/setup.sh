@@ -9,6 +9,7 @@ PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config
   libtorch-dev libgloo-dev libopenblas0-pthread
   libopencv-dev libeigen3-dev libyaml-cpp-dev libspdlog-dev catch2
+  nlohmann-json3-dev libcli11-dev   # JSON files; command-line flags (both header-only)
   libonnx-dev libprotobuf-dev   # ONNX export: protobuf classes, checker, shape inference
   python3-torch   # only for the converter script and a cross-check test
   clang libclang-rt-14-dev   # only for the fuzz targets (bench/fuzz.sh, .ci/run)

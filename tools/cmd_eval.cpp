@@ -87,14 +87,14 @@ int run_eval(cli::Args& a) {
   if (!keep_own) est = eval::make_distance_estimator(eo.distance, cfg, ds, d_max);
 
   eval::MetricsReport report;
-  data::Json settings = engine::settings_json(eo);
-  settings["data"] = data::Json(data_path);
-  settings["split"] = data::Json(split);
+  Json settings = engine::settings_json(eo);
+  settings["data"] = Json(data_path);
+  settings["split"] = Json(split);
   std::string out = out_flag;
   if (weights) {
-    settings["weights"] = data::Json(*weights);
-    settings["fused"] = data::Json(!no_fuse);
-    settings["precision"] = data::Json(std::string(c10::toString(model::compute_dtype(*lm.model))));
+    settings["weights"] = Json(*weights);
+    settings["fused"] = Json(!no_fuse);
+    settings["precision"] = Json(std::string(c10::toString(model::compute_dtype(*lm.model))));
     if (out.empty()) {
       out = (fs::path(*weights).parent_path() / ("eval_" + split + "_" + eo.distance)).string();
       if (eo.shift_pp != 0) out += "_shift" + std::to_string(static_cast<int>(eo.shift_pp));
@@ -105,11 +105,11 @@ int run_eval(cli::Args& a) {
     std::set<std::string> stems;
     for (const auto& r : ds.refs()) stems.insert(r.stem);
     const auto preds = eval::read_predictions(*preds_path, stems, ds.config().nc());
-    settings["predictions"] = data::Json(*preds_path);
+    settings["predictions"] = Json(*preds_path);
     if (out.empty()) out = (fs::path(*preds_path).parent_path() / ("eval_" + split)).string();
     report = engine::evaluate_predictions(ds, preds, eo, est.get());
   }
-  settings["threads"] = data::Json(static_cast<int64_t>(at::get_num_threads()));  // what the run used
+  settings["threads"] = Json(static_cast<int64_t>(at::get_num_threads()));  // what the run used
   const std::string path = eval::write_report(out, report, settings, true);
   print_summary(report);
   spdlog::info("wrote {} (+ per_image.csv and plots)", path);

@@ -8,8 +8,8 @@
 
 #include "omnidist/core/atomic_file.hpp"
 #include "omnidist/core/error.hpp"
+#include "omnidist/core/json_io.hpp"
 #include "omnidist/data/dataset.hpp"
-#include "omnidist/data/json.hpp"
 #include "omnidist/data/labels.hpp"
 
 namespace fs = std::filesystem;
@@ -23,16 +23,16 @@ constexpr double kPi = 3.14159265358979323846;
 std::vector<double> numbers(const Json* j) {
   std::vector<double> v;
   if (!j || !j->is_array()) return v;
-  for (const auto& e : j->as_array()) {
+  for (const auto& e : *j) {
     if (!e.is_number()) return {};
-    v.push_back(e.as_number());
+    v.push_back(e.get<double>());
   }
   return v;
 }
 
 std::string id_str(const Json& j) {
-  if (j.is_number()) return std::to_string(int64_t(j.as_number()));
-  if (j.is_string()) return j.as_string();
+  if (j.is_number()) return std::to_string(int64_t(j.get<double>()));
+  if (j.is_string()) return j.get<std::string>();
   return "?";
 }
 
@@ -55,23 +55,23 @@ CocoSet parse_coco(const std::string& text, const std::string& file, const std::
     if (!diag) throw InputError(file, 0, msg);
     diag->warn(file, 0, msg);
   };
-  Json root = Json::parse(text, file);
+  Json root = parse_json(text, file);
   if (!root.is_object()) throw InputError(file, 1, "COCO file must hold a JSON object");
-  const Json* images = root.find("images");
-  const Json* anns = root.find("annotations");
-  const Json* cats = root.find("categories");
+  const Json* images = json_find(root, "images");
+  const Json* anns = json_find(root, "annotations");
+  const Json* cats = json_find(root, "categories");
   if (!images || !images->is_array()) throw InputError(file, 0, "missing `images` array");
   if (!anns || !anns->is_array()) throw InputError(file, 0, "missing `annotations` array");
   if (!cats || !cats->is_array()) throw InputError(file, 0, "missing `categories` array");
 
   CocoSet set;
   std::map<int64_t, std::string> cat_names;
-  for (const auto& c : cats->as_array()) {
-    const Json* id = c.find("id");
+  for (const auto& c : *cats) {
+    const Json* id = json_find(c, "id");
     if (!id || !id->is_number()) throw InputError(file, 0, "category without a numeric id");
-    const Json* nm = c.find("name");
-    cat_names[int64_t(id->as_number())] =
-        nm && nm->is_string() ? nm->as_string() : "class" + id_str(*id);
+    const Json* nm = json_find(c, "name");
+    cat_names[int64_t(id->get<double>())] =
+        nm && nm->is_string() ? nm->get<std::string>() : "class" + id_str(*id);
   }
   std::map<int64_t, int> cat_index;
   for (auto& [id, name] : cat_names) {
@@ -80,56 +80,57 @@ CocoSet parse_coco(const std::string& text, const std::string& file, const std::
   }
 
   std::map<std::string, size_t> by_id;  // image id (as text) -> index
-  for (const auto& im : images->as_array()) {
-    const Json* id = im.find("id");
-    const Json* fn = im.find("file_name");
-    const Json* w = im.find("width");
-    const Json* h = im.find("height");
+  for (const auto& im : *images) {
+    const Json* id = json_find(im, "id");
+    const Json* fn = json_find(im, "file_name");
+    const Json* w = json_find(im, "width");
+    const Json* h = json_find(im, "height");
     if (!id || !fn || !fn->is_string() || !w || !w->is_number() || !h || !h->is_number()) {
       report("image entry " + (id ? id_str(*id) : std::string("?")) +
              " needs id, file_name, width and height");
       continue;
     }
     CocoImage ci;
-    ci.size = cv::Size(int(w->as_number()), int(h->as_number()));
-    ci.sample.path = (fs::path(image_dir) / fn->as_string()).string();
-    ci.sample.stem = fs::path(fn->as_string()).stem().string();
-    if (const Json* ch = im.find("camera_height"); ch && ch->is_number())
-      ci.sample.camera_height = float(ch->as_number());
-    if (const Json* cd = im.find("condition"); cd && cd->is_string())
-      ci.sample.condition = cd->as_string();
+    ci.size = cv::Size(int(w->get<double>()), int(h->get<double>()));
+    ci.sample.path = (fs::path(image_dir) / fn->get<std::string>()).string();
+    ci.sample.stem = fs::path(fn->get<std::string>()).stem().string();
+    if (const Json* ch = json_find(im, "camera_height"); ch && ch->is_number())
+      ci.sample.camera_height = float(ch->get<double>());
+    if (const Json* cd = json_find(im, "condition"); cd && cd->is_string())
+      ci.sample.condition = cd->get<std::string>();
     by_id[id_str(*id)] = set.images.size();
     set.images.push_back(std::move(ci));
   }
 
   std::set<size_t> bad;
-  for (const auto& a : anns->as_array()) {
-    std::string aid = a.find("id") ? id_str(a.at("id")) : "?";
+  for (const auto& a : *anns) {
+    const Json* aj = json_find(a, "id");
+    const std::string aid = aj ? id_str(*aj) : "?";
     auto fail = [&](size_t img, const std::string& msg) {
       report("annotation " + aid + ": " + msg);
       if (img != size_t(-1)) bad.insert(img);
     };
-    const Json* iid = a.find("image_id");
+    const Json* iid = json_find(a, "image_id");
     auto it = iid ? by_id.find(id_str(*iid)) : by_id.end();
     if (it == by_id.end()) {
       fail(size_t(-1), "unknown image_id");
       continue;
     }
     const size_t ii = it->second;
-    if (const Json* crowd = a.find("iscrowd"); crowd && crowd->is_number() && crowd->as_number()) {
+    if (const Json* crowd = json_find(a, "iscrowd"); crowd && crowd->is_number() && crowd->get<double>()) {
       ++set.skipped_crowd;
       continue;
     }
-    const Json* cid = a.find("category_id");
-    if (!cid || !cid->is_number() || !cat_index.count(int64_t(cid->as_number()))) {
+    const Json* cid = json_find(a, "category_id");
+    if (!cid || !cid->is_number() || !cat_index.count(int64_t(cid->get<double>()))) {
       fail(ii, "unknown category_id");
       continue;
     }
     CocoImage& img = set.images[ii];
     Object ob;
-    ob.cls = cat_index[int64_t(cid->as_number())];
-    auto rb = numbers(a.find("rotated_box"));
-    auto bb = numbers(a.find("bbox"));
+    ob.cls = cat_index[int64_t(cid->get<double>())];
+    auto rb = numbers(json_find(a, "rotated_box"));
+    auto bb = numbers(json_find(a, "bbox"));
     if (opt.use_rotated && rb.size() == 5) {
       std::vector<cv::Point2f> corners;
       ob.box = rotated_box_bounds(float(rb[0]), float(rb[1]), float(rb[2]), float(rb[3]),
@@ -147,9 +148,9 @@ CocoSet parse_coco(const std::string& text, const std::string& file, const std::
       continue;
     }
     if (opt.keep_polygons) {
-      if (const Json* seg = a.find("segmentation"); seg && seg->is_array()) {
+      if (const Json* seg = json_find(a, "segmentation"); seg && seg->is_array()) {
         std::vector<cv::Point2f> best;
-        for (const auto& part : seg->as_array()) {
+        for (const auto& part : *seg) {
           auto v = numbers(&part);
           if (v.size() < 6 || v.size() % 2) continue;
           std::vector<cv::Point2f> p;
@@ -172,12 +173,12 @@ CocoSet parse_coco(const std::string& text, const std::string& file, const std::
       p.x = std::clamp(p.x, 0.f, frame.width);
       p.y = std::clamp(p.y, 0.f, frame.height);
     }
-    if (const Json* d = a.find(opt.distance_key); d && !d->is_null()) {
-      if (!d->is_number() || (d->as_number() < 0 && d->as_number() != -1)) {
+    if (const Json* d = json_find(a, opt.distance_key); d && !d->is_null()) {
+      if (!d->is_number() || (d->get<double>() < 0 && d->get<double>() != -1)) {
         fail(ii, "distance '" + opt.distance_key + "' must be a number >= 0 or -1");
         continue;
       }
-      ob.distance = float(d->as_number());
+      ob.distance = float(d->get<double>());
     }
     img.sample.objects.push_back(std::move(ob));
   }

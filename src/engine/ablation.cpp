@@ -1,5 +1,6 @@
 #include "omnidist/engine/ablation.hpp"
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 #include <sys/utsname.h>
 
@@ -22,7 +23,6 @@
 namespace omnidist::engine {
 
 namespace fs = std::filesystem;
-using data::Json;
 using namespace ablation_detail;
 
 namespace ablation_detail {
@@ -31,9 +31,7 @@ std::string join(const std::string& a, const std::string& b) { return (fs::path(
 
 std::string metrics_rel(const std::string& folder, double px) {
   if (px == 0) return folder + "/metrics.json";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", px);
-  return folder + "/shift_" + buf + "/metrics.json";
+  return fmt::format("{}/shift_{:g}/metrics.json", folder, px);
 }
 
 std::vector<double> shifts_for(const AblationPlan& p, bool equirect) {
@@ -137,17 +135,15 @@ void train_variant(const AblationPlan& p, const AblationVariant& v) {
 
 Json model_entry(const AblationPlan& p, const std::string& name, const std::string& folder, const std::string& kind,
                  const std::vector<double>& shifts, const std::string& status, const std::string& boxes_of) {
-  Json::Object e;
+  Json e = Json::object();
   e["name"] = Json(name);
   e["folder"] = Json(folder);
   e["kind"] = Json(kind);
   e["boxes_of"] = Json(boxes_of);
-  Json::Object metrics;
+  Json metrics = Json::object();
   for (double s : shifts) {
     const std::string rel = metrics_rel(folder, s);
-    char key[32];
-    std::snprintf(key, sizeof key, "%g", s);
-    if (fs::exists(join(p.out, rel))) metrics[key] = Json(rel);
+    if (fs::exists(join(p.out, rel))) metrics[fmt::format("{:g}", s)] = Json(rel);
   }
   e["metrics"] = Json(metrics);
   if (fs::exists(join(p.out, folder + "/config.yaml"))) e["config"] = Json(folder + "/config.yaml");
@@ -243,7 +239,7 @@ std::string resolve_group_by(const AblationPlan& p, const std::string& dataset_y
 }
 
 Json machine_info() {
-  Json::Object m;
+  Json m = Json::object();
   struct utsname u {};
   if (uname(&u) == 0)
     m["uname"] = Json(std::string(u.sysname) + " " + u.release + " " + u.version + " " + u.machine);
@@ -302,12 +298,12 @@ AblationOutcome run_ablation(const AblationPlan& p, const AblationOptions& o) {
   }
   // The manifest describes what is on disk, so that an --only run or a
   // killed run still yields a complete, honest report.
-  Json::Object man;
+  Json man = Json::object();
   man["name"] = Json(p.name);
   man["dataset"] = Json(p.dataset_yaml(false));
   if (!p.equirect_dataset.empty()) man["equirect_dataset"] = Json(p.dataset_yaml(true));
   man["split"] = Json(p.split);
-  Json::Array shifts, tov, models;
+  Json shifts = Json::array(), tov = Json::array(), models = Json::array();
   for (double s : shifts_for(p, false)) shifts.push_back(Json(s));
   for (const auto& t : p.train_overrides) tov.push_back(Json(t));
   man["shift_pp"] = Json(shifts);
@@ -324,7 +320,7 @@ AblationOutcome run_ablation(const AblationPlan& p, const AblationOptions& o) {
   }
   man["models"] = Json(models);
   res.manifest = join(p.out, "ablation.json");
-  write_file_atomic(res.manifest, eval::pretty_json(Json(man)));
+  write_json_file(res.manifest, man);
   return res;
 }
 

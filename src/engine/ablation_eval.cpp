@@ -17,7 +17,6 @@
 namespace omnidist::engine::ablation_detail {
 
 namespace fs = std::filesystem;
-using data::Json;
 
 namespace {
 
@@ -113,7 +112,7 @@ void time_variant(const AblationPlan& p, const AblationVariant& v, bool reeval) 
   spdlog::info("ablation: timing {} at {}x{} ({} iterations)", v.name, o.imgsz, o.imgsz, o.iters);
   const auto res = model::run_benchmark(o);
   const auto& r = res.at(0);
-  Json::Object j;
+  Json j = Json::object();
   j["imgsz"] = Json(o.imgsz);
   j["batch"] = Json(o.batch);
   j["iters"] = Json(o.iters);
@@ -129,7 +128,7 @@ void time_variant(const AblationPlan& p, const AblationVariant& v, bool reeval) 
   j["threads"] = Json(at::get_num_threads());
   j["model_cfg"] = Json(o.cfg);
   j["note"] = Json(std::string("forward + NMS under InferenceMode on random input of the variant's architecture"));
-  write_file_atomic(path, eval::pretty_json(Json(j)));
+  write_json_file(path, j);
 }
 
 }  // namespace omnidist::engine::ablation_detail

@@ -63,16 +63,16 @@ eval::MetricsOptions metrics_options(const EvalOptions& o, const data::DatasetCo
   return m;
 }
 
-data::Json settings_json(const EvalOptions& o) {
-  data::Json::Object s;
-  s["conf"] = data::Json(o.conf);
-  s["nms_iou"] = data::Json(o.iou);
-  s["max_det"] = data::Json(o.max_det);
-  s["multi_label"] = data::Json(o.multi_label);
-  s["shift_pp"] = data::Json(o.shift_pp);
-  s["group_by"] = data::Json(o.group_by);
-  s["distance"] = data::Json(o.distance);
-  s["imgsz"] = data::Json(o.imgsz);
+Json settings_json(const EvalOptions& o) {
+  Json s = Json::object();
+  s["conf"] = Json(o.conf);
+  s["nms_iou"] = Json(o.iou);
+  s["max_det"] = Json(o.max_det);
+  s["multi_label"] = Json(o.multi_label);
+  s["shift_pp"] = Json(o.shift_pp);
+  s["group_by"] = Json(o.group_by);
+  s["distance"] = Json(o.distance);
+  s["imgsz"] = Json(o.imgsz);
   return s;
 }
 

@@ -6,19 +6,17 @@
 
 #include "omnidist/core/atomic_file.hpp"
 #include "omnidist/core/error.hpp"
-#include "omnidist/data/json.hpp"
+#include "omnidist/core/json_io.hpp"
 
 namespace omnidist::eval {
-
-using data::Json;
 
 namespace {
 
 double number(const Json& obj, const std::string& key, const std::string& file, long line) {
-  const Json* v = obj.find(key);
+  const Json* v = json_find(obj, key);
   if (!v) throw InputError(file, line, "missing key \"" + key + "\"");
   if (!v->is_number()) throw InputError(file, line, "\"" + key + "\" must be a number");
-  const double x = v->as_number();
+  const double x = v->get<double>();
   if (!std::isfinite(x)) throw InputError(file, line, "\"" + key + "\" is not finite");
   return x;
 }
@@ -50,7 +48,7 @@ PredictionMap parse_predictions(const std::string& text, const std::string& file
     if (line.find_first_not_of(" \t") == std::string::npos) continue;
     Json j;
     try {
-      j = Json::parse(line, "line");
+      j = parse_json(line, "line");
     } catch (const InputError& e) {
       if (has_bare_token(line, "NaN") || has_bare_token(line, "Infinity"))
         throw InputError(file, lineno, "non-finite number (NaN/Infinity is not JSON)");
@@ -60,9 +58,9 @@ PredictionMap parse_predictions(const std::string& text, const std::string& file
     }
     if (!j.is_object()) throw InputError(file, lineno, "not a JSON object");
 
-    const Json* im = j.find("image");
+    const Json* im = json_find(j, "image");
     if (!im || !im->is_string()) throw InputError(file, lineno, "\"image\" must be a string (the image stem)");
-    std::string stem = im->as_string();
+    std::string stem = im->get<std::string>();
     if (!images.empty() && !images.count(stem)) {
       const std::string alt = std::filesystem::path(stem).stem().string();
       if (!images.count(alt)) throw InputError(file, lineno, "unknown image \"" + stem + "\" (not in the split)");
@@ -79,20 +77,20 @@ PredictionMap parse_predictions(const std::string& text, const std::string& file
     d.score = static_cast<float>(number(j, "score", file, lineno));
     if (d.score < 0) throw InputError(file, lineno, "\"score\" must be >= 0");
 
-    const Json* bb = j.find("bbox");
+    const Json* bb = json_find(j, "bbox");
     if (!bb || !bb->is_array() || bb->size() != 4)
       throw InputError(file, lineno, "\"bbox\" must be an array [x1, y1, x2, y2]");
     double b[4];
     for (int k = 0; k < 4; ++k) {
-      const Json& v = bb->as_array()[k];
-      if (!v.is_number() || !std::isfinite(v.as_number()))
+      const Json& v = (*bb)[static_cast<size_t>(k)];
+      if (!v.is_number() || !std::isfinite(v.get<double>()))
         throw InputError(file, lineno, "\"bbox\" values must be finite numbers");
-      b[k] = v.as_number();
+      b[k] = v.get<double>();
     }
     if (b[2] < b[0] || b[3] < b[1]) throw InputError(file, lineno, "\"bbox\" has x2 < x1 or y2 < y1");
     d.x1 = float(b[0]), d.y1 = float(b[1]), d.x2 = float(b[2]), d.y2 = float(b[3]);
 
-    const Json* dist = j.find("distance");
+    const Json* dist = json_find(j, "distance");
     if (dist && !dist->is_null()) {
       const double v = number(j, "distance", file, lineno);
       if (v < 0 && v != -1) throw InputError(file, lineno, "\"distance\" must be >= 0 (or -1 / null for none)");
@@ -108,13 +106,10 @@ PredictionMap read_predictions(const std::string& path, const std::set<std::stri
 }
 
 std::string format_prediction(const std::string& image, const Detection& d) {
-  Json::Object o;
-  o["image"] = Json(image);
-  o["class"] = Json(d.cls);
-  o["score"] = Json(double(d.score));
-  o["bbox"] = Json(Json::Array{Json(double(d.x1)), Json(double(d.y1)), Json(double(d.x2)), Json(double(d.y2))});
-  if (d.distance >= 0) o["distance"] = Json(double(d.distance));
-  return Json(o).dump();
+  Json o = {{"image", image}, {"class", d.cls}, {"score", double(d.score)},
+            {"bbox", {double(d.x1), double(d.y1), double(d.x2), double(d.y2)}}};
+  if (d.distance >= 0) o["distance"] = double(d.distance);
+  return dump_json(o);
 }
 
 }  // namespace omnidist::eval

@@ -1,7 +1,8 @@
 #include "omnidist/eval/report.hpp"
 
+#include <fmt/format.h>
+
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
 #include <sstream>
 
@@ -9,14 +10,12 @@
 
 namespace omnidist::eval {
 
-using data::Json;
-
 namespace {
 
 Json num(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
 
 Json errors_json(const DistanceErrors& e) {
-  Json::Object o;
+  Json o = Json::object();
   o["abs_err"] = num(e.abs_err);
   o["w_err"] = num(e.w_err);
   o["cw_abs_err"] = num(e.cw_abs_err);
@@ -28,54 +27,11 @@ Json errors_json(const DistanceErrors& e) {
   return o;
 }
 
-void merge(Json::Object& into, const Json& from) {
-  for (const auto& [k, v] : from.as_object()) into[k] = v;
+void merge(Json& into, const Json& from) {
+  for (const auto& [k, v] : from.items()) into[k] = v;
 }
 
-void pretty(const Json& j, int indent, int depth, std::string& out) {
-  const std::string pad(static_cast<size_t>(indent * (depth + 1)), ' ');
-  const std::string pad_end(static_cast<size_t>(indent * depth), ' ');
-  if (j.is_array()) {
-    const auto& a = j.as_array();
-    // Arrays of scalars stay on one line (bin edges, thresholds).
-    bool flat = true;
-    for (const auto& e : a) flat = flat && !e.is_array() && !e.is_object();
-    if (a.empty() || flat) {
-      out += j.dump();
-      return;
-    }
-    out += "[\n";
-    for (size_t i = 0; i < a.size(); ++i) {
-      out += pad;
-      pretty(a[i], indent, depth + 1, out);
-      out += i + 1 < a.size() ? ",\n" : "\n";
-    }
-    out += pad_end + "]";
-  } else if (j.is_object()) {
-    const auto& o = j.as_object();
-    if (o.empty()) {
-      out += "{}";
-      return;
-    }
-    out += "{\n";
-    size_t i = 0;
-    for (const auto& [k, v] : o) {
-      out += pad + Json(k).dump() + ": ";
-      pretty(v, indent, depth + 1, out);
-      out += ++i < o.size() ? ",\n" : "\n";
-    }
-    out += pad_end + "}";
-  } else {
-    out += j.dump();
-  }
-}
-
-std::string fmt(double v, int prec = 6) {
-  if (!std::isfinite(v)) return "";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*g", prec, v);
-  return buf;
-}
+std::string num_text(double v, int prec = 6) { return std::isfinite(v) ? fmt::format("{:.{}g}", v, prec) : ""; }
 
 std::string csv_field(const std::string& s) {
   if (s.find_first_of(",\"\n") == std::string::npos) return s;
@@ -87,7 +43,7 @@ std::string csv_field(const std::string& s) {
 }  // namespace
 
 Json to_json(const Metrics& m) {
-  Json::Object o;
+  Json o = Json::object();
   o["precision"] = num(m.precision);
   o["recall"] = num(m.recall);
   o["map50"] = num(m.map50);
@@ -97,9 +53,9 @@ Json to_json(const Metrics& m) {
   o["n_gt"] = Json(static_cast<int64_t>(m.n_gt));
   o["n_pred"] = Json(static_cast<int64_t>(m.n_pred));
   merge(o, errors_json(m.distance));
-  Json::Array classes;
+  Json classes = Json::array();
   for (const auto& c : m.per_class) {
-    Json::Object co;
+    Json co = Json::object();
     co["class"] = Json(c.cls);
     co["name"] = Json(c.name);
     co["n_gt"] = Json(static_cast<int64_t>(c.n_gt));
@@ -112,16 +68,16 @@ Json to_json(const Metrics& m) {
     merge(co, errors_json(c.distance));
     classes.push_back(co);
   }
-  Json::Array bins;
+  Json bins = Json::array();
   for (const auto& b : m.per_bin) {
-    Json::Object bo;
+    Json bo = Json::object();
     bo["lo"] = num(b.lo);
     bo["hi"] = num(b.hi);
     bo["bin"] = Json(b.label);
     merge(bo, errors_json(b.distance));
     bins.push_back(bo);
   }
-  Json::Object out;
+  Json out = Json::object();
   out["overall"] = o;
   out["per_class"] = classes;
   out["per_bin"] = bins;
@@ -130,8 +86,8 @@ Json to_json(const Metrics& m) {
 
 Json to_json(const MetricsReport& r, const Json& settings) {
   Json root = to_json(r.overall);
-  Json::Object s = settings.is_object() ? settings.as_object() : Json::Object{};
-  Json::Array thr, edges, names;
+  Json s = settings.is_object() ? settings : Json::object();
+  Json thr = Json::array(), edges = Json::array(), names = Json::array();
   for (double t : r.options.iou_thresholds) thr.push_back(num(t));
   for (double e : r.options.distance_bins) edges.push_back(num(e));
   for (const auto& n : r.options.names) names.push_back(Json(n));
@@ -140,17 +96,10 @@ Json to_json(const MetricsReport& r, const Json& settings) {
   s["distance_bins"] = edges;
   s["names"] = names;
   root["settings"] = s;
-  Json::Object groups;
+  Json groups = Json::object();
   for (const auto& [k, m] : r.groups) groups[k] = to_json(m);
   root["per_group"] = groups;
   return root;
-}
-
-std::string pretty_json(const Json& j, int indent) {
-  std::string out;
-  pretty(j, indent, 0, out);
-  out += "\n";
-  return out;
 }
 
 std::string per_image_csv(const MetricsReport& r) {
@@ -159,8 +108,8 @@ std::string per_image_csv(const MetricsReport& r) {
   for (const auto& p : r.pairs) {
     const std::string name = p.cls < static_cast<int>(r.options.names.size()) ? r.options.names[p.cls] : "";
     os << csv_field(p.image) << "," << csv_field(p.group) << "," << p.cls << "," << csv_field(name) << ","
-       << fmt(p.score) << "," << fmt(p.iou) << "," << (p.d >= 0 ? fmt(p.d, 8) : "") << ","
-       << (p.d_hat >= 0 ? fmt(p.d_hat, 8) : "") << "\n";
+       << num_text(p.score) << "," << num_text(p.iou) << "," << (p.d >= 0 ? num_text(p.d, 8) : "") << ","
+       << (p.d_hat >= 0 ? num_text(p.d_hat, 8) : "") << "\n";
   }
   return os.str();
 }
@@ -168,15 +117,15 @@ std::string per_image_csv(const MetricsReport& r) {
 std::string write_report(const std::string& dir, const MetricsReport& r, const Json& settings, bool plots) {
   make_dirs(dir);
   const std::string path = dir + "/metrics.json";
-  write_file_atomic(path, pretty_json(to_json(r, settings)));
+  write_json_file(path, to_json(r, settings));
   write_file_atomic(dir + "/per_image.csv", per_image_csv(r));
   if (plots) {
     std::string model;  // titles name what was scored: the weights' run folder, or the predictions file
-    if (const data::Json* w = settings.find("weights"); w && w->is_string()) {
-      const auto p = std::filesystem::path(w->as_string());
+    if (const Json* w = json_find(settings, "weights"); w && w->is_string()) {
+      const auto p = std::filesystem::path(w->get<std::string>());
       model = p.parent_path().filename().string() + "/" + p.filename().string();
-    } else if (const data::Json* q = settings.find("predictions"); q && q->is_string()) {
-      model = std::filesystem::path(q->as_string()).filename().string();
+    } else if (const Json* q = json_find(settings, "predictions"); q && q->is_string()) {
+      model = std::filesystem::path(q->get<std::string>()).filename().string();
     }
     write_report_plots(dir, r, model);
   }

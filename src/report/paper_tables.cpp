@@ -5,8 +5,6 @@
 
 namespace omnidist::report {
 
-using data::Json;
-
 namespace {
 
 Cell name_cell(const ModelResult& m) { return Cell::label(m.name, m.baseline()); }
@@ -30,10 +28,10 @@ int farthest_bin(const AblationResults& r) {
   for (const auto& m : r.models) {
     const MetricsFile* f = m.at_shift(0);
     if (!f) continue;
-    const Json* bins = f->json.find("per_bin");
+    const Json* bins = json_find(f->json, "per_bin");
     if (!bins || !bins->is_array()) continue;
     for (size_t i = 0; i < bins->size(); ++i)
-      if (std::isfinite(metric(bins->as_array()[i], {"abs_err"}))) far = std::max(far, int(i));
+      if (std::isfinite(metric((*bins)[i], {"abs_err"}))) far = std::max(far, int(i));
   }
   return far;
 }
@@ -41,18 +39,21 @@ int farthest_bin(const AblationResults& r) {
 std::vector<std::string> bin_labels(const AblationResults& r) {
   for (const auto& m : r.models)
     if (const MetricsFile* f = m.at_shift(0))
-      if (const Json* bins = f->json.find("per_bin"); bins && bins->is_array() && bins->size()) {
+      if (const Json* bins = json_find(f->json, "per_bin"); bins && bins->is_array() && bins->size()) {
         std::vector<std::string> out;
-        for (const auto& b : bins->as_array()) out.push_back(b.find("bin") ? b.at("bin").as_string() : "?");
+        for (const auto& b : *bins) {
+          const Json* label = json_find(b, "bin");
+          out.push_back(label ? label->get<std::string>() : "?");
+        }
         return out;
       }
   return {};
 }
 
 double bin_value(const Json& metrics, size_t bin, const std::string& key) {
-  const Json* bins = metrics.find("per_bin");
+  const Json* bins = json_find(metrics, "per_bin");
   if (!bins || !bins->is_array() || bin >= bins->size()) return NAN;
-  return metric(bins->as_array()[bin], {key});
+  return metric((*bins)[bin], {key});
 }
 
 }  // namespace
@@ -153,8 +154,8 @@ Table condition_table(const AblationResults& r) {
   std::set<std::string> groups;
   for (const auto& m : r.models)
     if (const MetricsFile* f = m.at_shift(0))
-      if (const Json* g = f->json.find("per_group"); g && g->is_object())
-        for (const auto& kv : g->as_object()) groups.insert(kv.first);
+      if (const Json* g = json_find(f->json, "per_group"); g && g->is_object())
+        for (const auto& kv : g->items()) groups.insert(kv.key());
   std::vector<std::string> header{"Model"};
   for (const auto& g : groups)
     for (const char* k : {" W.Err", " Abs.Err", " mAP@50"}) header.push_back(g + k);
@@ -190,7 +191,7 @@ Table speed_table(const AblationResults& r) {
                             Cell::label(std::isfinite(sz) ? shift_key(sz) + "×" + shift_key(sz) : "–"),
                             Cell::number(j ? metric(*j, {"fps"}) : NAN, 2),
                             Cell::number(j ? metric(*j, {"median_ms"}) : NAN, 1),
-                            Cell::label(j && j->find("device") ? j->at("device").as_string() : "–"),
+                            Cell::label(j && json_find(*j, "device") ? json_find(*j, "device")->get<std::string>() : "–"),
                             Cell::number(j ? metric(*j, {"threads"}) : NAN, 0)};
     t.add_row(std::move(cells), m.speed ? m.speed->path : "");
     rows.push_back(&m);

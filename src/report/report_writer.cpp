@@ -12,7 +12,6 @@
 namespace omnidist::report {
 
 namespace fs = std::filesystem;
-using data::Json;
 
 std::vector<std::string> parse_formats(const std::string& list) {
   std::vector<std::string> out;
@@ -31,23 +30,23 @@ std::vector<std::string> parse_formats(const std::string& list) {
 namespace {
 
 std::string jstr(const Json& j, const std::string& k) {
-  const Json* v = j.find(k);
+  const Json* v = json_find(j, k);
   if (!v) return "?";
-  if (v->is_string()) return v->as_string();
-  if (v->is_number()) return shift_key(v->as_number());
-  return v->dump();
+  if (v->is_string()) return v->get<std::string>();
+  if (v->is_number()) return shift_key(v->get<double>());
+  return dump_json(*v);
 }
 
 std::string title(const AblationResults& r) {
-  const Json* n = r.manifest.find("name");
-  return "Ablation " + (n && n->is_string() ? n->as_string() : fs::path(r.dir).filename().string());
+  const Json* n = json_find(r.manifest, "name");
+  return "Ablation " + (n && n->is_string() ? n->get<std::string>() : fs::path(r.dir).filename().string());
 }
 
 std::string budget_line(const AblationResults& r) {
-  const Json* b = r.manifest.find("train_overrides");
+  const Json* b = json_find(r.manifest, "train_overrides");
   if (!b || !b->is_array() || !b->size()) return "";
   std::string s = "Training overrides of every variant:";
-  for (const auto& v : b->as_array()) s += " `" + v.as_string() + "`";
+  for (const auto& v : *b) s += " `" + v.get<std::string>() + "`";
   return s;
 }
 
@@ -183,7 +182,7 @@ std::string html_report(const AblationResults& r, const std::vector<Table>& tabl
 }  // namespace
 
 std::string machine_line(const AblationResults& r) {
-  const Json* m = r.manifest.find("machine");
+  const Json* m = json_find(r.manifest, "machine");
   if (!m || !m->is_object()) return "Machine: not recorded.";
   return "Machine: " + jstr(*m, "cores") + " cores, " + jstr(*m, "uname") + "; LibTorch " + jstr(*m, "libtorch") +
          ", " + jstr(*m, "threads") + " intra-op threads, device " + jstr(*m, "device") + "; run " +

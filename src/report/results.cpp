@@ -1,8 +1,9 @@
 #include "omnidist/report/results.hpp"
 
 #include <algorithm>
+#include <fmt/format.h>
+
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
 
 #include "omnidist/core/atomic_file.hpp"
@@ -11,7 +12,6 @@
 namespace omnidist::report {
 
 namespace fs = std::filesystem;
-using data::Json;
 
 const MetricsFile* ModelResult::at_shift(double px) const {
   for (const auto& [s, f] : shifts)
@@ -22,29 +22,25 @@ const MetricsFile* ModelResult::at_shift(double px) const {
 double metric(const Json& j, const std::vector<std::string>& path) {
   const Json* cur = &j;
   for (const auto& k : path) {
-    cur = cur->find(k);
+    cur = json_find(*cur, k);
     if (!cur) return NAN;
   }
-  return cur->is_number() ? cur->as_number() : NAN;
+  return cur->is_number() ? cur->get<double>() : NAN;
 }
 
-std::string shift_key(double px) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", px);
-  return buf;
-}
+std::string shift_key(double px) { return fmt::format("{:g}", px); }
 
 namespace {
 
 std::string str(const Json& j, const std::string& key, const std::string& fallback = "") {
-  const Json* v = j.find(key);
-  return v && v->is_string() ? v->as_string() : fallback;
+  const Json* v = json_find(j, key);
+  return v && v->is_string() ? v->get<std::string>() : fallback;
 }
 
 MetricsFile load_metrics(const std::string& dir, const std::string& rel) {
   const std::string full = (fs::path(dir) / rel).string();
   if (!fs::exists(full)) throw InputError(full, 0, "named in ablation.json but missing");
-  return MetricsFile{rel, Json::parse(read_file(full), full)};
+  return MetricsFile{rel, read_json_file(full)};
 }
 
 }  // namespace
@@ -54,12 +50,12 @@ AblationResults load_ablation_results(const std::string& dir) {
   r.dir = dir;
   const std::string mpath = (fs::path(dir) / "ablation.json").string();
   if (!fs::exists(mpath)) throw InputError(mpath, 0, "no ablation manifest (is this a folder written by `omnidist ablate`?)");
-  r.manifest = Json::parse(read_file(mpath), mpath);
-  if (const Json* s = r.manifest.find("shift_pp"); s && s->is_array())
-    for (const auto& v : s->as_array()) r.shift_pp.push_back(v.as_number());
-  const Json* models = r.manifest.find("models");
+  r.manifest = read_json_file(mpath);
+  if (const Json* s = json_find(r.manifest, "shift_pp"); s && s->is_array())
+    for (const auto& v : *s) r.shift_pp.push_back(v.get<double>());
+  const Json* models = json_find(r.manifest, "models");
   if (!models || !models->is_array()) throw InputError(mpath, 0, "'models' must be a list");
-  for (const auto& m : models->as_array()) {
+  for (const auto& m : *models) {
     ModelResult mr;
     mr.name = str(m, "name");
     if (mr.name.empty()) throw InputError(mpath, 0, "a model without 'name'");
@@ -68,8 +64,8 @@ AblationResults load_ablation_results(const std::string& dir) {
     mr.status = str(m, "status", "ok");
     mr.config = str(m, "config");
     mr.boxes_of = str(m, "boxes_of");
-    if (const Json* ms = m.find("metrics"); ms && ms->is_object())
-      for (const auto& [k, v] : ms->as_object()) mr.shifts.emplace_back(std::stod(k), load_metrics(dir, v.as_string()));
+    if (const Json* ms = json_find(m, "metrics"); ms && ms->is_object())
+      for (const auto& [k, v] : ms->items()) mr.shifts.emplace_back(std::stod(k), load_metrics(dir, v.get<std::string>()));
     std::sort(mr.shifts.begin(), mr.shifts.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
     if (const std::string sp = str(m, "speed"); !sp.empty()) mr.speed = load_metrics(dir, sp);
     r.models.push_back(std::move(mr));

@@ -1,7 +1,9 @@
 #include "omnidist/report/table.hpp"
 
+#include <fmt/format.h>
+
 #include <cctype>
-#include <cstdio>
+#include <cmath>
 #include <sstream>
 
 #include "omnidist/core/error.hpp"
@@ -23,9 +25,7 @@ Cell Cell::number(double v, int precision, bool signed_) {
     return c;
   }
   c.value = v;
-  char buf[64];
-  std::snprintf(buf, sizeof buf, signed_ ? "%+.*f" : "%.*f", precision, v);
-  c.text = buf;
+  c.text = signed_ ? fmt::format("{:+.{}f}", v, precision) : fmt::format("{:.{}f}", v, precision);
   return c;
 }
 
@@ -198,9 +198,7 @@ std::string to_csv(const Table& t) {
   for (size_t i = 0; i < t.rows.size(); ++i) {
     for (const auto& c : t.rows[i]) {
       if (c.has_value()) {
-        char buf[64];
-        std::snprintf(buf, sizeof buf, "%.9g", c.value);
-        os << buf << ",";
+        os << fmt::format("{:.9g}", c.value) << ",";
       } else {
         os << csv_field(c.text == "–" ? "" : c.text) << ",";
       }

@@ -12,13 +12,12 @@
 #include <sstream>
 
 #include "omnidist/core/atomic_file.hpp"
-#include "omnidist/data/json.hpp"
+#include "omnidist/core/json_io.hpp"
 #include "omnidist/engine/ablation.hpp"
 #include "test_support.hpp"
 
 namespace fs = std::filesystem;
 using namespace omnidist;
-using data::Json;
 
 namespace {
 
@@ -56,10 +55,10 @@ std::vector<std::vector<std::string>> read_csv(const fs::path& p) {
 double num_at(const Json& j, std::initializer_list<const char*> path) {
   const Json* cur = &j;
   for (const char* k : path) {
-    cur = cur->find(k);
+    cur = json_find(*cur, k);
     if (!cur) return NAN;
   }
-  return cur->is_number() ? cur->as_number() : NAN;
+  return cur->is_number() ? cur->get<double>() : NAN;
 }
 
 void check_cell(const std::string& cell, double expected) {
@@ -123,15 +122,15 @@ TEST_CASE("micro-ablation end to end: tables match their metrics files", "[ablat
   CHECK(fs::exists(out / "y7-geo/config.yaml"));
   CHECK_FALSE(fs::exists(out / "y7-da2/metrics.json"));
 
-  const Json man = Json::parse(read_file((out / "ablation.json").string()));
-  CHECK_FALSE(man.at("machine").at("libtorch").as_string().empty());
-  CHECK(man.at("machine").at("cores").as_number() >= 1);
-  const auto& models = man.at("models").as_array();
+  const Json man = read_json_file((out / "ablation.json").string());
+  CHECK_FALSE(man.at("machine").at("libtorch").get<std::string>().empty());
+  CHECK(man.at("machine").at("cores").get<double>() >= 1);
+  const auto& models = man.at("models");
   REQUIRE(models.size() == 5);
-  CHECK(models[4].at("status").as_string() == "not run: no depth model given");
-  const Json geo_m = Json::parse(read_file((out / "y7-geo/metrics.json").string()));
-  CHECK(geo_m.at("settings").at("distance").as_string() == "geometric");
-  CHECK(geo_m.at("settings").at("group_by").as_string() == "condition");  // boat: steady and dynamic
+  CHECK(models[4].at("status").get<std::string>() == "not run: no depth model given");
+  const Json geo_m = read_json_file((out / "y7-geo/metrics.json").string());
+  CHECK(geo_m.at("settings").at("distance").get<std::string>() == "geometric");
+  CHECK(geo_m.at("settings").at("group_by").get<std::string>() == "condition");  // boat: steady and dynamic
 
   // A second run trains nothing and keeps every file.
   const auto mtime = fs::last_write_time(out / "y7-d/metrics.json");
@@ -160,7 +159,7 @@ TEST_CASE("micro-ablation end to end: tables match their metrics files", "[ablat
       continue;
     }
     const std::string rel = src.substr(0, src.find(' '));
-    const Json m = Json::parse(read_file((out / rel).string()));
+    const Json m = read_json_file((out / rel).string());
     const char* keys[] = {"w_err", "abs_err", "precision", "recall", "map50", "map50_95"};
     for (int k = 0; k < 6; ++k) check_cell(row[1 + k], num_at(m, {"overall", keys[k]}));
     check_cell(row[7], num_at(m, {"overall", "n_matched"}));
@@ -175,18 +174,18 @@ TEST_CASE("micro-ablation end to end: tables match their metrics files", "[ablat
     std::stringstream ss(shift[i].back());
     std::string f0, f1, f5;
     ss >> f0 >> f1 >> f5;
-    const double a0 = num_at(Json::parse(read_file((out / f0).string())), {"overall", "abs_err"});
-    const double a1 = num_at(Json::parse(read_file((out / f1).string())), {"overall", "abs_err"});
+    const double a0 = num_at(read_json_file((out / f0).string()), {"overall", "abs_err"});
+    const double a1 = num_at(read_json_file((out / f1).string()), {"overall", "abs_err"});
     check_cell(shift[i][1], a0);
     check_cell(shift[i][3], a1);
     if (std::isfinite(a0) && std::isfinite(a1)) check_cell(shift[i][4], a1 - a0);
   }
   const auto speed = read_csv(out / "report/speed.csv");
-  const Json sp = Json::parse(read_file((out / "y7-d/speed.json").string()));
+  const Json sp = read_json_file((out / "y7-d/speed.json").string());
   bool found = false;
   for (const auto& row : speed)
     if (row[0] == "Y7-D") {
-      check_cell(row[2], sp.at("fps").as_number());
+      check_cell(row[2], sp.at("fps").get<double>());
       found = true;
     }
   CHECK(found);

@@ -135,7 +135,7 @@ TEST_CASE("Trainer validator, checkpoint evaluation, predictor and detect round 
   CHECK(rs.overall.n_images == r.overall.n_images);
   auto settings = engine::settings_json(eo);
   const auto path = eval::write_report((project / "eval").string(), rs, settings, false);
-  CHECK(data::Json::parse(read_file(path), path).at("settings").at("shift_pp").as_number() == 5);
+  CHECK(read_json_file(path).at("settings").at("shift_pp").get<double>() == 5);
 
   // Predictor + detect on the split's image folder; its JSON lines score like any predictions file.
   engine::PredictOptions po;

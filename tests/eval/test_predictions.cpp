@@ -5,7 +5,7 @@
 
 #include "omnidist/core/atomic_file.hpp"
 #include "omnidist/core/error.hpp"
-#include "omnidist/data/json.hpp"
+#include "omnidist/core/json_io.hpp"
 #include "omnidist/eval/predictions.hpp"
 #include "omnidist/eval/report.hpp"
 #include "test_support.hpp"
@@ -79,19 +79,19 @@ TEST_CASE("Report files: metrics.json, per_image.csv and plots") {
   ev.process({"i1", "dynamic", {{0, 0, 10, 10, .8f, 1, 18}}, {{1, 0, 0, 10, 10, 15}, {0, 30, 30, 40, 40, -1}}});
   auto r = ev.evaluate();
   const auto dir = test::temp_dir("eval_report");
-  data::Json settings = data::Json::Object{{"split", data::Json("val")}};
+  Json settings = {{"split", "val"}};
   const std::string path = write_report(dir.string(), r, settings, true);
-  auto j = data::Json::parse(read_file(path), path);
-  CHECK(j.at("settings").at("split").as_string() == "val");
-  CHECK(j.at("settings").at("match_iou").as_number() == Approx(0.5));
-  CHECK(j.at("overall").at("n_matched").as_number() == 2);
-  CHECK(j.at("overall").at("abs_err").as_number() == Approx(2));
+  auto j = read_json_file(path);
+  CHECK(j.at("settings").at("split").get<std::string>() == "val");
+  CHECK(j.at("settings").at("match_iou").get<double>() == Approx(0.5));
+  CHECK(j.at("overall").at("n_matched").get<double>() == 2);
+  CHECK(j.at("overall").at("abs_err").get<double>() == Approx(2));
   CHECK(j.at("per_class").size() == 2);
-  CHECK(j.at("per_class").as_array()[1].at("name").as_string() == "car");
+  CHECK(j.at("per_class")[1].at("name").get<std::string>() == "car");
   CHECK(j.at("per_bin").size() == 2);
-  CHECK(j.at("per_bin").as_array()[0].at("n_matched").as_number() == 0);
-  CHECK(j.at("per_bin").as_array()[0].at("abs_err").is_null());  // no pair: null, not NaN
-  CHECK(j.at("per_group").at("dynamic").at("overall").at("abs_err").as_number() == Approx(3));
+  CHECK(j.at("per_bin")[0].at("n_matched").get<double>() == 0);
+  CHECK(j.at("per_bin")[0].at("abs_err").is_null());  // no pair: null, not NaN
+  CHECK(j.at("per_group").at("dynamic").at("overall").at("abs_err").get<double>() == Approx(3));
   const std::string csv = read_file((dir / "per_image.csv").string());
   CHECK(csv.rfind("image,group,class,name,score,iou,d,d_hat\n", 0) == 0);
   CHECK(csv.find("i0,steady,0,person,0.9,1,10,11\n") != std::string::npos);

@@ -21,7 +21,7 @@
 #include <vector>
 
 #include "omnidist/core/config.hpp"
-#include "omnidist/data/json.hpp"
+#include "omnidist/core/json_io.hpp"
 
 namespace omnidist::engine {
 
@@ -79,6 +79,6 @@ AblationOutcome run_ablation(const AblationPlan& plan, const AblationOptions& op
 /// Split of `plan` to group by: "condition" or "" (auto: when its meta has ≥ 2 conditions).
 std::string resolve_group_by(const AblationPlan& plan, const std::string& dataset_yaml);
 /// Machine description for the manifest (uname, cores, LibTorch version, threads, device).
-data::Json machine_info();
+Json machine_info();
 
 }  // namespace omnidist::engine

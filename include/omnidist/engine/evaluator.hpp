@@ -19,7 +19,7 @@
 #include "omnidist/core/config.hpp"
 #include "omnidist/data/collate.hpp"
 #include "omnidist/data/dataset.hpp"
-#include "omnidist/data/json.hpp"
+#include "omnidist/core/json_io.hpp"
 #include "omnidist/engine/trainer.hpp"
 #include "omnidist/eval/distance_estimator.hpp"
 #include "omnidist/eval/metrics.hpp"
@@ -53,7 +53,7 @@ struct EvalOptions {
 /// equal bins up to d_max.
 eval::MetricsOptions metrics_options(const EvalOptions& o, const data::DatasetConfig& ds, double d_max);
 /// The `settings` object of metrics.json for these options (callers add data/split/weights).
-data::Json settings_json(const EvalOptions& o);
+Json settings_json(const EvalOptions& o);
 /// Group value of a sample for `group_by` ("" when grouping is off).
 std::string group_of(const std::string& group_by, const std::string& condition);
 

@@ -6,23 +6,21 @@
 //   distance_error_hist.png, distance_bins.png
 #include <string>
 
-#include "omnidist/data/json.hpp"
+#include "omnidist/core/json_io.hpp"
 #include "omnidist/eval/metrics.hpp"
 
 namespace omnidist::eval {
 
 /// The report as JSON; `settings` (an object) is stored under "settings".
-data::Json to_json(const MetricsReport& r, const data::Json& settings = data::Json::Object{});
+Json to_json(const MetricsReport& r, const Json& settings = Json::object());
 /// One stream's metrics (the shape of "overall" plus per_class/per_bin).
-data::Json to_json(const Metrics& m);
-/// Indented JSON text (keys sorted; NaN/inf written as null).
-std::string pretty_json(const data::Json& j, int indent = 2);
+Json to_json(const Metrics& m);
 
 std::string per_image_csv(const MetricsReport& r);
 
 /// Writes metrics.json, per_image.csv and (when `plots`) the PNG plots into
 /// `dir` (created), atomically. Returns the path of metrics.json.
-std::string write_report(const std::string& dir, const MetricsReport& r, const data::Json& settings,
+std::string write_report(const std::string& dir, const MetricsReport& r, const Json& settings,
                          bool plots = true);
 
 /// pr_curve.png, P_curve.png, R_curve.png, F1_curve.png, confusion_matrix.png,

@@ -11,13 +11,13 @@
 #include <utility>
 #include <vector>
 
-#include "omnidist/data/json.hpp"
+#include "omnidist/core/json_io.hpp"
 
 namespace omnidist::report {
 
 struct MetricsFile {
   std::string path;  ///< relative to the ablation folder
-  data::Json json;
+  Json json;
 };
 
 struct ModelResult {
@@ -37,7 +37,7 @@ struct ModelResult {
 
 struct AblationResults {
   std::string dir;
-  data::Json manifest;
+  Json manifest;
   std::vector<ModelResult> models;
   std::vector<double> shift_pp;
 };
@@ -47,7 +47,7 @@ struct AblationResults {
 AblationResults load_ablation_results(const std::string& dir);
 
 /// Number at a key path ({"overall", "abs_err"}); NaN when absent or null.
-double metric(const data::Json& j, const std::vector<std::string>& path);
+double metric(const Json& j, const std::vector<std::string>& path);
 
 /// "1" for 1.0, "0.5" for 0.5 (metrics keys and folder names of shifts).
 std::string shift_key(double px);
