@@ -1,4 +1,4 @@
-// `omnidist ablate`; its usage text (kUsage, below) is what `omnidist ablate --help` prints.
+// `omnidist ablate`; `omnidist ablate --help` lists the flags declared below, then kMore.
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
@@ -13,12 +13,15 @@ namespace {
 
 int run_ablate(omnidist::cli::Args& a) {
   using namespace omnidist;
-  const std::string cfg_path = a.require("config");
+  std::string cfg_path;
+  a.option("--config", cfg_path, "the ablation file (configs/ablations/<preset>.yaml)")->required();
   engine::AblationOptions o;
-  o.only = a.get("only");
-  o.reeval = a.flag("force");  // redo evaluations and speed tests
-  const auto precision = a.opt("precision");
-  a.finish();
+  a.option("--only", o.only, "run only the variant or baseline of this name");
+  a.flag("--force", o.reeval, "redo evaluations and speed tests");
+  std::optional<std::string> precision;
+  a.option("--precision", precision, "the speed test's: auto (bf16 where native) | fp32 | bf16; sets ablation.speed.precision");
+  a.operands("overrides", "ablation.* changes the ablation file; any other key=value every variant's training config");
+  a.parse();
   std::vector<std::string> file_ov, train_ov;
   for (const auto& ov : a.overrides()) {
     if (cli::Args::is_runtime_override(ov)) file_ov.push_back(ov);  // --threads: the ablation and every run
@@ -37,14 +40,13 @@ int run_ablate(omnidist::cli::Args& a) {
   return res.failed.empty() ? 0 : 1;
 }
 
-const char* const kUsage = R"(omnidist ablate --config configs/ablations/<preset>.yaml [--only NAME] [--force] [--precision P] [key=value ...]
+const char* const kMore = R"(
 Trains what is missing, evaluates everything, scores the baselines, writes
 <out>/ablation.json and then the report (<out>/report). `ablation.*`
 overrides change the ablation file; any other key=value is added to every
-variant's training config (e.g. train.epochs=2). --precision (auto | fp32 |
-bf16) is the speed test's (ablation.speed.precision; auto = bf16 where native).
+variant's training config (e.g. train.epochs=2).
 )";
 }  // namespace
 
-OD_COMMAND(ablate, "run the paper's ablation from configs/ablations/<preset>.yaml (train, evaluate, baselines, speed)", kUsage,
+OD_COMMAND(ablate, "run the paper's ablation from configs/ablations/<preset>.yaml (train, evaluate, baselines, speed)", kMore,
            run_ablate);

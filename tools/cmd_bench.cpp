@@ -1,4 +1,4 @@
-// `omnidist bench`; its usage text (kUsage, below) is what `omnidist bench --help` prints.
+// `omnidist bench`; `omnidist bench --help` lists the flags declared below, then kMore.
 #include <cstdio>
 
 #include "cli.hpp"
@@ -11,22 +11,27 @@ namespace {
 
 int run_bench(omnidist::cli::Args& a) {
   using namespace omnidist::model;
-  BenchOptions o;
-  o.cfg = a.require("model");
-  o.nc = a.get_int("nc", 1);
-  o.distance = !a.flag("no-distance");
-  o.imgsz = a.get_int("imgsz", 1024);
-  o.batch = a.get_int("batch", 1);
-  o.iters = a.get_int("iters", 10);
-  o.warmup = a.get_int("warmup", 2);
-  const bool fuse = a.flag("fuse"), cl = a.flag("channels-last");
-  const std::string variants = a.get("variants", "");
-  const double conf = a.get_double("conf", 0.25);
-  const std::string precisions = a.get("precision", "fp32");
-  const bool autocast = a.flag("autocast");
-  o.train = a.flag("train");
-  o.profile_dir = a.get("profile", "");
-  a.finish();
+  BenchOptions o;  // its defaults are the flags' defaults
+  a.option("--model", o.cfg, "model YAML (configs/models/*.yaml)")->required();
+  a.option("--nc", o.nc, "number of classes");
+  bool no_distance = false, fuse = false, cl = false, autocast = false;
+  a.flag("--no-distance", no_distance, "without the distance output");
+  a.option("--imgsz", o.imgsz, "input size (square)");
+  a.option("--batch", o.batch, "images per forward");
+  a.option("--iters", o.iters, "timed iterations");
+  a.option("--warmup", o.warmup, "untimed iterations first");
+  a.flag("--fuse", fuse, "fuse Conv+BN and RepConv first");
+  a.flag("--channels-last", cl, "channels-last memory format");
+  std::string variants, precisions = "fp32";
+  a.option("--variants", variants, "all: unfused/fused x NCHW/channels-last, interleaved");
+  double conf = 0.25;
+  a.option("--conf", conf, "NMS confidence threshold");
+  a.option("--precision", precisions, "fp32 | bf16 | bf16-autocast | auto, or a comma list");
+  a.flag("--autocast", autocast, "bf16 through CPU autocast on fp32 weights");
+  a.flag("--train", o.train, "time a training step (forward, forward + backward) instead");
+  a.option("--profile", o.profile_dir, "write one profiled forward per variant as DIR/<variant>.json");
+  a.parse();
+  o.distance = !no_distance;
   // bench reads no config: a stray positional or key=value would be silently ignored.
   if (!a.positionals().empty() || !a.user_overrides().empty())
     throw omnidist::Error("bench: unexpected argument '" +
@@ -71,9 +76,7 @@ int run_bench(omnidist::cli::Args& a) {
   return 0;
 }
 
-const char* const kUsage = R"(omnidist bench --model CFG [--imgsz 1024] [--batch 1] [--threads T] [--fuse]
-               [--channels-last] [--iters N] [--warmup W] [--nc N] [--conf C]
-               [--variants all] [--precision fp32|bf16|bf16-autocast|auto[,...]] [--autocast] [--train] [--profile DIR]
+const char* const kMore = R"(
 Median latency and FPS, forward only and forward + NMS, under InferenceMode.
 `--variants all` times unfused/fused × NCHW/channels-last interleaved;
 `--precision fp32,bf16` times each variant in each precision (bf16: the model
@@ -85,4 +88,4 @@ trace (DIR/<variant>.json); `python3 bench/profile_summary.py DIR/*.json`.
 )";
 }  // namespace
 
-OD_COMMAND(bench, "time a model's forward pass (and + NMS) at a given size", kUsage, run_bench);
+OD_COMMAND(bench, "time a model's forward pass (and + NMS) at a given size", kMore, run_bench);

@@ -1,4 +1,4 @@
-// `omnidist dataset`; its usage text (kUsage, below) is what `omnidist dataset --help` prints.
+// `omnidist dataset`; `omnidist dataset --help` lists the flags declared below, then kMore.
 #include <spdlog/spdlog.h>
 
 #include <chrono>
@@ -15,28 +15,25 @@ namespace {
 
 using namespace omnidist;
 
-int run_check(cli::Args& a, const std::string& dir) {
-  int threads = a.get_int("threads", 0);
-  long max_issues = a.get_int("max-issues", -1);
-  bool quiet = a.flag("quiet");
-  a.finish();
-  if (threads <= 0) threads = hardware_threads();
+const char* const kCheck = "dataset check", *const kBench = "dataset bench";
+
+int run_check(cli::Args& a, const std::string& dir, long max_issues, bool quiet) {
+  const int threads = a.threads() > 0 ? a.threads() : hardware_threads();
   auto r = data::check_dataset(dir, threads, !quiet);
   std::fputs(data::format_check_report(r, max_issues).c_str(), stdout);
   return r.ok() ? 0 : 1;
 }
 
-int run_bench(cli::Args& a, const std::string& dir) {
+struct BenchFlags {
   data::LoaderOptions o;
-  o.imgsz = a.get_int("imgsz", 512);
-  o.workers = a.get_int("workers", 2);
-  o.batch = a.get_int("batch", 16);
-  o.prefetch = a.get_int("prefetch", 4);
-  o.cache = a.flag("cache");
-  int batches = a.get_int("batches", 30);
-  std::string split = a.get("split", "train");
-  std::string aug = a.get("augment", "fisheye");
-  a.finish();
+  int batches = 30;
+  std::string split = "train", aug = "fisheye";
+};
+
+int run_bench(const std::string& dir, BenchFlags& f) {
+  data::LoaderOptions& o = f.o;
+  const int batches = f.batches;
+  const std::string &split = f.split, &aug = f.aug;
   if (aug == "fisheye") {  // the paper's fisheye training: rotation, flips, colour
     o.augment = data::TransformOptions();
     o.augment.rotate = 180;
@@ -77,18 +74,35 @@ int run_bench(cli::Args& a, const std::string& dir) {
 }
 
 int run_dataset(cli::Args& a) {
+  long max_issues = -1;
+  bool quiet = false;
+  a.option("--max-issues", max_issues, "list at most N problems (-1: all)")->group(kCheck);
+  a.flag("--quiet", quiet, "no progress bar")->group(kCheck);
+  BenchFlags b;
+  b.o.imgsz = 512;  // the other loader defaults are the flags' defaults
+  a.option("--imgsz", b.o.imgsz, "letterbox size")->group(kBench);
+  a.option("--workers", b.o.workers, "loader threads")->group(kBench);
+  a.option("--batch", b.o.batch, "images per batch")->group(kBench);
+  a.option("--prefetch", b.o.prefetch, "batches decoded ahead")->group(kBench);
+  a.flag("--cache", b.o.cache, "keep decoded images in RAM")->group(kBench);
+  a.option("--batches", b.batches, "batches timed")->group(kBench);
+  a.option("--split", b.split, "split to read")->group(kBench);
+  a.option("--augment", b.aug, "fisheye | none | CONFIG.yaml (its augmentation keys)")->group(kBench);
+  a.operands("what", "check DIR | bench DIR");
+  a.parse();
   const auto& pos = a.positionals();
   if (pos.size() != 2 || (pos[0] != "check" && pos[0] != "bench"))
     throw Error("usage: omnidist dataset check DIR [--threads N] [--max-issues N]");
-  return pos[0] == "check" ? run_check(a, pos[1]) : run_bench(a, pos[1]);
+  const bool check = pos[0] == "check";
+  a.reject_group(check ? kBench : kCheck, std::string("is a flag of ") + (check ? kBench : kCheck));
+  return check ? run_check(a, pos[1], max_issues, quiet) : run_bench(pos[1], b);
 }
 
-const char* const kUsage = R"(omnidist dataset check DIR [--threads N] [--max-issues N]
-  validate every split; summary and every problem (file:line); exit 1 on problems.
-omnidist dataset bench DIR [--imgsz 512] [--workers N] [--batch 16] [--batches 30]
-                           [--split train] [--augment fisheye|none|CONFIG.yaml] [--cache]
-  (not listed in the help) loader throughput in images/s.
+const char* const kMore = R"(
+omnidist dataset check DIR: validate every split; summary and every problem
+(file:line); exit 1 on problems (--threads: worker threads).
+omnidist dataset bench DIR: loader throughput in images/s.
 )";
 }  // namespace
 
-OD_COMMAND(dataset, "validate a dataset and summarise it: dataset check DIR", kUsage, run_dataset);
+OD_COMMAND(dataset, "validate a dataset and summarise it: dataset check DIR", kMore, run_dataset);

@@ -1,4 +1,5 @@
-// `omnidist detect`; its usage text (kUsage, below) is what `omnidist detect --help` prints.
+// `omnidist detect`; `omnidist detect --help` lists the flags declared below, then kMore.
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
@@ -43,20 +44,25 @@ int detect_onnx(const std::string& weights, const std::string& source, const std
 }
 
 int run_detect(cli::Args& a) {
-  const std::string weights = a.require("weights");
-  const std::string source = a.require("source");
-  const std::string out_flag = a.get("out");
-  const auto conf = a.opt("conf");
-  const auto iou = a.opt("iou");
-  const auto distance = a.opt("distance");
-  const std::string data_flag = a.get("data");
-  const bool no_fuse = a.flag("no-fuse");
-  const auto precision = a.opt("precision");
-  a.finish();
+  std::string weights, source, out_flag, data_flag;
+  std::optional<double> conf, iou;
+  std::optional<std::string> distance, precision;
+  bool no_fuse = false;
+  a.option("--weights", weights, "checkpoint (.ckpt) or exported model (.onnx)")->required();
+  a.option("--source", source, "an image, a folder of images or a video")->required();
+  a.option("--out", out_flag, "output folder (default: detect/ next to the weights)");
+  a.option("--conf", conf, "confidence threshold (sets detect.conf)");
+  a.option("--iou", iou, "NMS IoU threshold (sets detect.iou)");
+  a.option("--distance", distance, "learned | geometric | depth-model (sets eval.distance)");
+  a.option("--data", data_flag, "DATASET.yaml: class names, and the calibration the estimators need");
+  a.flag("--no-fuse", no_fuse, "keep Conv+BN unfused");
+  a.option("--precision", precision, "auto | fp32 | bf16 | fp16 (sets precision)");
+  a.operands();
+  a.parse();
 
   std::vector<std::string> overrides = a.overrides();
-  if (conf) overrides.push_back("detect.conf=" + *conf);
-  if (iou) overrides.push_back("detect.iou=" + *iou);
+  if (conf) overrides.push_back(fmt::format("detect.conf={}", *conf));
+  if (iou) overrides.push_back(fmt::format("detect.iou={}", *iou));
   if (distance) overrides.push_back("eval.distance=" + *distance);
   if (precision) overrides.push_back("precision=" + *precision);
   const Config peek = Config::defaults(overrides);
@@ -89,10 +95,9 @@ int run_detect(cli::Args& a) {
   return 0;
 }
 
-const char* const kUsage = R"(omnidist detect --weights CKPT|MODEL.onnx --source IMG|DIR|VIDEO [--out DIR] [--conf 0.25] [--iou 0.45]
-                [--distance learned|geometric|depth-model] [--data DATASET.yaml] [--no-fuse]
-                [--precision auto|fp32|bf16|fp16] [key=value ...]
+const char* const kMore = R"(
+Writes the overlays (boxes with metres) and detections.jsonl to --out.
 )";
 }  // namespace
 
-OD_COMMAND(detect, "run a checkpoint on an image, a folder or a video: overlays with metres + detections.jsonl", kUsage, run_detect);
+OD_COMMAND(detect, "run a checkpoint on an image, a folder or a video: overlays with metres + detections.jsonl", kMore, run_detect);

@@ -1,4 +1,5 @@
-// `omnidist eval`; its usage text (kUsage, below) is what `omnidist eval --help` prints.
+// `omnidist eval`; `omnidist eval --help` lists the flags declared below, then kMore.
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
@@ -41,24 +42,29 @@ void print_summary(const eval::MetricsReport& r) {
 }
 
 int run_eval(cli::Args& a) {
-  const auto weights = a.opt("weights");
-  const auto preds_path = a.opt("predictions");
-  const std::string data_flag = a.get("data");
-  const std::string split_flag = a.get("split");
-  const std::string out_flag = a.get("out");
-  const std::string cfg_path = a.get("config");
-  const auto distance = a.opt("distance");
-  const auto shift = a.opt("shift-pp");
-  const auto group_by = a.opt("group-by");
-  const bool no_fuse = a.flag("no-fuse");
-  const auto precision = a.opt("precision");
-  a.finish();
+  std::optional<std::string> weights, preds_path, distance, group_by, precision;
+  std::optional<double> shift;
+  std::string data_flag, split_flag, out_flag, cfg_path;
+  bool no_fuse = false;
+  a.option("--weights", weights, "checkpoint to score (its config, with key=value overrides)");
+  a.option("--predictions", preds_path, "P.jsonl to score instead (docs/metrics.md)");
+  a.option("--data", data_flag, "DATASET.yaml (default: the config's data.dataset)");
+  a.option("--split", split_flag, "split to score (default: data.val_split; val for --predictions)");
+  a.option("--out", out_flag, "output folder (default: next to the weights or the predictions)");
+  a.option("--config", cfg_path, "EXP.yaml for --predictions (a checkpoint carries its config)");
+  a.option("--distance", distance, "learned | geometric | depth-model (sets eval.distance)");
+  a.option("--shift-pp", shift, "shift the calibration's principal point by PX (sets eval.shift_pp)");
+  a.option("--group-by", group_by, "condition: rows per meta/<split>.csv condition (sets eval.group_by)");
+  a.flag("--no-fuse", no_fuse, "keep Conv+BN unfused");
+  a.option("--precision", precision, "auto | fp32 | bf16 | fp16 (sets precision)");
+  a.operands();
+  a.parse();
   if (weights.has_value() == preds_path.has_value())
     throw Error("eval: give exactly one of --weights CKPT or --predictions P.jsonl");
 
   std::vector<std::string> overrides = a.overrides();
   if (distance) overrides.push_back("eval.distance=" + *distance);
-  if (shift) overrides.push_back("eval.shift_pp=" + *shift);
+  if (shift) overrides.push_back(fmt::format("eval.shift_pp={}", *shift));
   if (group_by) overrides.push_back("eval.group_by=" + *group_by);
   if (precision) overrides.push_back("precision=" + *precision);
 
@@ -116,19 +122,16 @@ int run_eval(cli::Args& a) {
   return 0;
 }
 
-const char* const kUsage = R"(omnidist eval --weights CKPT [--data DATASET.yaml] [--split SPLIT] [--out DIR]
-              [--distance learned|geometric|depth-model] [--shift-pp PX] [--group-by condition]
-              [--precision auto|fp32|bf16|fp16] [key=value ...]
-omnidist eval --predictions P.jsonl --data DATASET.yaml [--split SPLIT] [--out DIR] [--config EXP.yaml]
-              [--distance ...] [--group-by condition] [key=value ...]
+const char* const kMore = R"(
+omnidist eval --weights CKPT ...             score a checkpoint
+omnidist eval --predictions P.jsonl --data DATASET.yaml ...   score a predictions file
 omnidist val ...   the same command under the name YOLO users know
-Flags that set config keys: --distance = eval.distance, --shift-pp = eval.shift_pp,
---group-by = eval.group_by (key=value works too, e.g. eval.conf=0.25 eval.iou=0.6).
+Any config key can be set as key=value too, e.g. eval.conf=0.25 eval.iou=0.6.
 Prints the overall, per-group, per-bin and per-class rows; writes metrics.json,
 per_image.csv and the plots (PR, P/R/F1-confidence, confusion matrix, distance
 scatter / error histogram / bins) to --out (default: next to the weights).
 )";
 }  // namespace
 
-OD_COMMAND(eval, "score a checkpoint (--weights) or a predictions file (--predictions) on a dataset split", kUsage, run_eval);
-OD_COMMAND(val, "alias of eval (as in YOLOv5/v8)", kUsage, run_eval);
+OD_COMMAND(eval, "score a checkpoint (--weights) or a predictions file (--predictions) on a dataset split", kMore, run_eval);
+OD_COMMAND(val, "alias of eval (as in YOLOv5/v8)", kMore, run_eval);

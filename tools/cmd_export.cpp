@@ -1,4 +1,5 @@
-// `omnidist export`; its usage text (kUsage, below) is what `omnidist export --help` prints.
+// `omnidist export`; `omnidist export --help` lists the flags declared below, then kMore.
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
@@ -24,24 +25,26 @@ std::pair<int, int> parse_imgsz(const std::string& s) {
   }
 }
 
-std::string size_mb(const std::string& path) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.1f MB", double(fs::file_size(path)) / 1e6);
-  return b;
-}
+std::string size_mb(const std::string& path) { return fmt::format("{:.1f} MB", double(fs::file_size(path)) / 1e6); }
 
 int run_export(cli::Args& a) {
-  const std::string weights = a.require("weights");
-  const std::string format = a.get("format", "onnx");
-  const std::string out = a.require("out");
-  const auto imgsz = a.opt("imgsz");
-  const std::string precision = a.get("precision", "fp32");
-  a.flag("fuse");  // the exported graph is always fused (see docs/deploy.md)
-  const bool dynamic_batch = a.flag("dynamic-batch");
-  const bool with_nms = a.flag("with-nms");
-  const double iou = a.get_double("iou", 0.45), conf = a.get_double("conf", 0.25);
-  const int max_det = a.get_int("max-det", 300);
-  a.finish();
+  std::string weights, out, format = "onnx", precision = "fp32";
+  std::optional<std::string> imgsz;
+  bool fuse = false, dynamic_batch = false, with_nms = false;
+  double iou = 0.45, conf = 0.25;
+  int max_det = 300;
+  a.option("--weights", weights, "checkpoint to export")->required();
+  a.option("--out", out, "file to write")->required();
+  a.option("--format", format, "onnx | ckpt");
+  a.option("--imgsz", imgsz, "N or H,W (onnx; default: the checkpoint's data.imgsz)");
+  a.option("--precision", precision, "fp32 | fp16");
+  a.flag("--fuse", fuse, "accepted; the exported graph is always fused (docs/deploy.md)");
+  a.flag("--dynamic-batch", dynamic_batch, "onnx: a dynamic batch dimension");
+  a.flag("--with-nms", with_nms, "onnx: NMS inside the graph");
+  a.option("--iou", iou, "--with-nms: IoU threshold");
+  a.option("--conf", conf, "--with-nms: confidence threshold");
+  a.option("--max-det", max_det, "--with-nms: detections per image");
+  a.parse();
   if (precision != "fp32" && precision != "fp16") throw Error("export: --precision must be fp32 or fp16, not '" + precision + "'");
 
   const model::Checkpoint ckpt = model::load_checkpoint(weights);  // refuses files of another format
@@ -79,8 +82,7 @@ int run_export(cli::Args& a) {
   return 0;
 }
 
-const char* const kUsage = R"(omnidist export --weights CKPT --out FILE [--format onnx|ckpt] [--imgsz N|H,W] [--fuse]
-                [--precision fp32|fp16] [--dynamic-batch] [--with-nms [--iou 0.45] [--conf 0.25] [--max-det 300]]
+const char* const kMore = R"(
   --format onnx  the fused graph with the decode (boxes px, scores, distance m, camera height),
                  class names / d_max / strides / calibration as metadata (docs/deploy.md);
                  --imgsz defaults to the checkpoint's data.imgsz
@@ -88,4 +90,4 @@ const char* const kUsage = R"(omnidist export --weights CKPT --out FILE [--forma
 )";
 }  // namespace
 
-OD_COMMAND(export, "export a checkpoint: ONNX (OpenCV DNN, TensorRT, ONNX Runtime) or an inference-only checkpoint", kUsage, run_export);
+OD_COMMAND(export, "export a checkpoint: ONNX (OpenCV DNN, TensorRT, ONNX Runtime) or an inference-only checkpoint", kMore, run_export);

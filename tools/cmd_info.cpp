@@ -1,4 +1,4 @@
-// `omnidist info`; its usage text (kUsage, below) is what `omnidist info --help` prints.
+// `omnidist info`; `omnidist info --help` lists the flags declared below.
 #include <cstdio>
 
 #include "cli.hpp"
@@ -9,10 +9,12 @@ namespace {
 
 int run_info(omnidist::cli::Args& a) {
   using namespace omnidist::model;
-  auto opts = omnidist::cli::model_options_from_flags(a);
-  const bool fuse = a.flag("fuse");
-  a.finish();
-  Yolo m(opts);
+  omnidist::cli::ModelFlags mf;
+  mf.declare(a);
+  bool fuse = false;
+  a.flag("--fuse", fuse, "fuse Conv+BN and RepConv first");
+  a.parse();
+  Yolo m(mf.options());
   if (fuse) m->fuse();
   std::printf("%s", m->summary().c_str());
   std::printf("parameters: %lld\n", static_cast<long long>(m->num_parameters()));
@@ -20,8 +22,7 @@ int run_info(omnidist::cli::Args& a) {
   return 0;
 }
 
-const char* const kUsage = R"(omnidist info --model CFG --nc N [--no-distance] [--camera-height] [--fuse]
-)";
+const char* const kMore = "";
 }  // namespace
 
-OD_COMMAND(info, "print a model's layer table, parameter count and GFLOPs at 640", kUsage, run_info);
+OD_COMMAND(info, "print a model's layer table, parameter count and GFLOPs at 640", kMore, run_info);

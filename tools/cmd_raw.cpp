@@ -1,4 +1,4 @@
-// `omnidist raw`; its usage text (kUsage, below) is what `omnidist raw --help` prints.
+// `omnidist raw`; `omnidist raw --help` lists the flags declared below, then kMore.
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
@@ -13,10 +13,16 @@ namespace {
 
 int run_raw(omnidist::cli::Args& a) {
   using namespace omnidist::model;
-  auto opts = omnidist::cli::model_options_from_flags(a);
-  const std::string weights = a.require("weights"), input = a.require("input"), out = a.require("out");
-  const bool fuse = a.flag("fuse");
-  a.finish();
+  omnidist::cli::ModelFlags mf;
+  mf.declare(a);
+  std::string weights, input, out;
+  bool fuse = false;
+  a.option("--weights", weights, "state dict of official YOLOv7 names (torch.save(dict(state_dict), f))")->required();
+  a.option("--input", input, "B x 3 x H x W tensor (torch.save)")->required();
+  a.option("--out", out, "where the decoded head output goes")->required();
+  a.flag("--fuse", fuse, "fuse Conv+BN and RepConv first");
+  a.parse();
+  const YoloOptions opts = mf.options();
 
   Yolo m(opts);
   const ImportReport rep = import_weights(*m, weights);
@@ -41,12 +47,11 @@ int run_raw(omnidist::cli::Args& a) {
   return 0;
 }
 
-const char* const kUsage = R"(omnidist raw --model CFG --nc N [--no-distance] [--camera-height] --weights FILE
-             --input X.pt --out Y.pt [--fuse]
+const char* const kMore = R"(
 Writes the decoded, concatenated head output [B, A, 5 + nc + E] (before NMS)
 with torch::pickle_save: the check of converted weights against PyTorch.
 )";
 }  // namespace
 
-OD_COMMAND(raw, "run a model on a saved tensor and write the decoded head output (check converted weights)", kUsage,
+OD_COMMAND(raw, "run a model on a saved tensor and write the decoded head output (check converted weights)", kMore,
            run_raw);

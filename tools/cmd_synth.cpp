@@ -1,4 +1,4 @@
-// `omnidist synth`; its usage text (kUsage, below) is what `omnidist synth --help` prints.
+// `omnidist synth`; `omnidist synth --help` lists the flags declared below, then kMore.
 #include <cstdio>
 
 #include "cli.hpp"
@@ -15,22 +15,26 @@ std::vector<double> parse_range(const std::string& v) {
 }
 
 int run_synth(omnidist::cli::Args& a) {
-  omnidist::data::SynthOptions o;
-  o.preset = a.require("preset");
-  o.n = a.get_int("n", 100);
-  o.seed = uint64_t(a.get_int("seed", 0));
-  o.out = a.require("out");
-  o.imgsz = a.get_int("imgsz", 512);
-  o.perturb = a.get_double("perturb", 1.0);
-  o.supersample = a.get_int("supersample", 2);
-  o.workers = a.get_int("workers", 0);
-  o.ext = a.get("format", "png");
-  o.progress = !a.flag("quiet");
-  if (auto r = a.opt("height-range")) o.height_range = parse_range(*r);
-  o.tilt_deg = a.get_double("tilt-deg", -1);
-  o.pp_shift_px = a.get_double("pp-shift", -1);
-  o.lens = a.get("lens", "");
-  a.finish();
+  omnidist::data::SynthOptions o;  // its defaults are the flags' defaults
+  std::optional<std::string> range;
+  bool quiet = false;
+  a.option("--preset", o.preset, "loaf | ulm | boat")->required();
+  a.option("--n", o.n, "images");
+  a.option("--seed", o.seed, "seed (the same seed gives the same dataset)");
+  a.option("--out", o.out, "dataset folder to write")->required();
+  a.option("--imgsz", o.imgsz, "image size (square)");
+  a.option("--perturb", o.perturb, "scale of the per-image rig variation (0: none)");
+  a.option("--supersample", o.supersample, "rays per pixel side (2 = 2x2)");
+  a.option("--workers", o.workers, "render threads (0: cores + 1)");
+  a.option("--format", o.ext, "png | jpg");
+  a.flag("--quiet", quiet, "no progress bar");
+  a.option("--height-range", range, "LO,HI: camera height uniform in [LO, HI] m");
+  a.option("--tilt-deg", o.tilt_deg, "pitch and roll ~ N(0, SD degrees) (-1: the preset's)");
+  a.option("--pp-shift", o.pp_shift_px, "principal point offset uniform in +-PX at 512 px (-1: the preset's)");
+  a.option("--lens", o.lens, "equidistant | equisolid | stereographic (default: the preset's)");
+  a.parse();
+  o.progress = !quiet;
+  if (range) o.height_range = parse_range(*range);
   // synth reads no config: a stray positional or key=value would be silently ignored.
   if (!a.positionals().empty() || !a.user_overrides().empty())
     throw omnidist::Error("synth: unexpected argument '" +
@@ -42,15 +46,12 @@ int run_synth(omnidist::cli::Args& a) {
   return 0;
 }
 
-const char* const kUsage = R"(omnidist synth --preset loaf|ulm|boat --n N --seed S --out DIR [--imgsz 512]
-               [--perturb 1] [--supersample 2] [--workers N] [--format png|jpg]
-               [--height-range LO,HI] [--tilt-deg SD] [--pp-shift PX]
-               [--lens equidistant|equisolid|stereographic]
+const char* const kMore = R"(
   Rig range (generalization study): each option replaces the preset's per-image
   draw; --height-range also sets calibration.yaml's nominal height to its midpoint,
   --lens the calibrated lens (same image circle and field of view).
 )";
 }  // namespace
 
-OD_COMMAND(synth, "render a synthetic 360-degree fisheye dataset (--preset loaf|ulm|boat)", kUsage,
+OD_COMMAND(synth, "render a synthetic 360-degree fisheye dataset (--preset loaf|ulm|boat)", kMore,
            run_synth);

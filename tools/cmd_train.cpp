@@ -1,4 +1,5 @@
-// `omnidist train`; its usage text (kUsage, below) is what `omnidist train --help` prints.
+// `omnidist train`; `omnidist train --help` lists the flags declared below, then kMore.
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <cstdlib>
@@ -15,12 +16,16 @@ namespace {
 
 int run_train(omnidist::cli::Args& a) {
   using namespace omnidist;
-  const std::string cfg_path = a.get("config");
-  const bool resume = a.flag("resume");
-  const auto nproc_flag = a.opt("nproc");
-  a.finish();
+  std::string cfg_path;
+  bool resume = false;
+  std::optional<int> nproc_flag;
+  a.option("--config", cfg_path, "experiment file (without it: configs/default.yaml alone)");
+  a.flag("--resume", resume, "continue <project>/<name>/ from last.ckpt, exactly where it stopped");
+  a.option("--nproc", nproc_flag, "data-parallel on N local processes (sets distributed.nproc; train.batch is the global batch)");
+  a.operands();
+  a.parse();
   std::vector<std::string> ov = a.overrides();
-  if (nproc_flag) ov.push_back("distributed.nproc=" + *nproc_flag);  // --nproc is that key's override
+  if (nproc_flag) ov.push_back(fmt::format("distributed.nproc={}", *nproc_flag));  // --nproc is that key's override
   Config cfg = cfg_path.empty() ? Config::defaults(ov) : Config::load(cfg_path, ov);
   const int nproc = cfg.get<int>("distributed.nproc");
   if (nproc < 1) throw ConfigError("distributed.nproc", "must be >= 1, got " + std::to_string(nproc));
@@ -39,7 +44,7 @@ int run_train(omnidist::cli::Args& a) {
   return 0;
 }
 
-const char* const kUsage = R"(omnidist train --config EXP.yaml [key=value ...] [--resume] [--nproc N]
+const char* const kMore = R"(
 Trains the model an experiment file describes. key=value overrides any config
 key (configs/default.yaml lists every key), e.g. train.epochs=50 data.imgsz=640.
 Writes <project>/<name>/ (a taken name becomes name2, name3, ... unless
@@ -47,10 +52,7 @@ train.exist_ok=true): last.ckpt, best.ckpt, results.csv, results.png,
 train.log, config.yaml (the resolved config), events.out.tfevents.*
 (TensorBoard), labels.jpg, train_batchN.jpg, val_batchN_labels/pred.jpg,
 confusion_matrix.png, P/R/F1/PR curves and distance plots.
-  --resume    continue <project>/<name>/ from last.ckpt, exactly where it stopped
-  --nproc N   data-parallel on N local processes (sets distributed.nproc; train.batch
-              is the global batch)
 )";
 }  // namespace
 
-OD_COMMAND(train, "train a model from a YAML experiment config (key=value overrides)", kUsage, run_train);
+OD_COMMAND(train, "train a model from a YAML experiment config (key=value overrides)", kMore, run_train);

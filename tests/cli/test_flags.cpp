@@ -1,0 +1,67 @@
+// Flag parsing (tools/cli.hpp, CLI11) through the real binary: a bad command
+// line fails before any work and names the flag; --help comes from the
+// declarations; key=value words stay config overrides.
+#include <catch2/catch.hpp>
+
+#include <string>
+
+#include "cli_test_util.hpp"
+
+namespace {
+std::string exe() { return std::string(OMNIDIST_BINARY_DIR) + "/omnidist"; }
+std::string model_cfg() { return std::string(OMNIDIST_SOURCE_DIR) + "/configs/models/yolov7-tiny.yaml"; }
+}  // namespace
+
+TEST_CASE("an unknown flag is an error naming it", "[cli][flags]") {
+  auto [rc, out] = omnidist::test::run_capture(exe() + " info --model " + model_cfg() + " --no-such-flag");
+  CHECK(rc == 1);
+  CHECK(out.find("omnidist info: error: ") != std::string::npos);
+  CHECK(out.find("--no-such-flag") != std::string::npos);
+  CHECK(out.find("parameters:") == std::string::npos);  // nothing ran
+  // A flag of another mode of the same command is refused too, naming it.
+  auto [rc2, out2] = omnidist::test::run_capture(exe() + " dataset check /nonexistent --batches 3");
+  CHECK(rc2 == 1);
+  CHECK(out2.find("--batches is a flag of dataset bench") != std::string::npos);
+}
+
+TEST_CASE("a flag without its value is an error naming it", "[cli][flags]") {
+  for (const std::string tail : {" --nc", " --nc --fuse"}) {
+    INFO(tail);
+    auto [rc, out] = omnidist::test::run_capture(exe() + " info --model " + model_cfg() + tail);
+    CHECK(rc == 1);
+    CHECK(out.find("--nc") != std::string::npos);
+    CHECK(out.find("parameters:") == std::string::npos);
+  }
+  // A value of the wrong type, and a required flag left out, name the flag as well.
+  auto [rc, out] = omnidist::test::run_capture(exe() + " info --model " + model_cfg() + " --nc many");
+  CHECK(rc == 1);
+  CHECK(out.find("--nc") != std::string::npos);
+  auto [rc2, out2] = omnidist::test::run_capture(exe() + " info --nc 3");
+  CHECK(rc2 == 1);
+  CHECK(out2.find("--model") != std::string::npos);
+}
+
+TEST_CASE("--help lists the declared flags with their help and defaults", "[cli][flags]") {
+  auto [rc, out] = omnidist::test::run_capture(exe() + " synth --help");
+  CHECK(rc == 0);
+  CHECK(out.find("--supersample") != std::string::npos);
+  CHECK(out.find("rays per pixel side") != std::string::npos);  // the declaration's help text
+  CHECK(out.find("--log-level") != std::string::npos);          // the common flags
+  CHECK(out.find("Rig range") != std::string::npos);            // the command's own paragraph
+  auto [rc2, out2] = omnidist::test::run_capture(exe() + " train --help");
+  CHECK(rc2 == 0);
+  CHECK(out2.find("--resume") != std::string::npos);
+  CHECK(out2.find("overrides") != std::string::npos);  // the key=value words
+}
+
+TEST_CASE("key=value words are overrides and --flag=value is a flag's value", "[cli][flags]") {
+  // log_level=warn is an override: the info lines of the run are gone.
+  auto [rc, out] = omnidist::test::run_capture(exe() + " info --model=" + model_cfg() + " --nc=2 --log-level=warn");
+  CHECK(rc == 0);
+  CHECK(out.find("parameters:") != std::string::npos);
+  CHECK(out.find("runtime:") == std::string::npos);
+  // The value is checked where the config key is applied.
+  auto [rc2, out2] = omnidist::test::run_capture(exe() + " info --model " + model_cfg() + " --log-level loud");
+  CHECK(rc2 == 1);
+  CHECK(out2.find("unknown log level 'loud'") != std::string::npos);
+}

@@ -1,0 +1,72 @@
+// cli::Args: CLI11 with the project's conventions (see cli.hpp).
+#include "cli.hpp"
+
+#include <fmt/format.h>
+
+#include <cctype>
+#include <cstdio>
+
+#include "omnidist/core/config.hpp"
+#include "omnidist/core/error.hpp"
+#include "omnidist/core/runtime.hpp"
+
+namespace omnidist::cli {
+namespace {
+
+// key.sub=value: a dotted identifier before the first '='.
+bool is_override(const std::string& a) {
+  auto eq = a.find('=');
+  if (eq == std::string::npos || eq == 0) return false;
+  for (size_t k = 0; k < eq; ++k) {
+    char c = a[k];
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.')) return false;
+  }
+  return std::isalpha(static_cast<unsigned char>(a[0])) != 0;
+}
+
+}  // namespace
+
+Args::Args(const std::string& command, const std::string& help, const std::string& more,
+           std::vector<std::string> words)
+    : app_(help, "omnidist " + command), command_(command), words_(std::move(words)) {
+  app_.footer(more);
+  app_.get_formatter()->column_width(34);
+  // A flag given twice keeps its last value, as it always has.
+  app_.option_defaults()->always_capture_default()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+  option("--threads", threads_, "intra-op threads (the config key threads; 0 = all cores)")->group("Common flags");
+  option("--log-level", log_level_, "trace | debug | info | warn | error (the config key log_level)")
+      ->group("Common flags");
+}
+
+void Args::operands(const std::string& name, const std::string& help) {
+  app_.add_option(name, bare_, help)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  operands_declared_ = true;
+}
+
+void Args::parse() {
+  if (!operands_declared_) app_.add_option("words", bare_)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)->group("");
+  try {
+    std::vector<std::string> reversed(words_.rbegin(), words_.rend());  // CLI11 consumes from the back
+    app_.parse(reversed);
+  } catch (const CLI::CallForHelp&) {
+    std::fputs(app_.help().c_str(), stdout);
+    throw HelpShown{};
+  } catch (const CLI::ParseError& e) {
+    throw Error(fmt::format("{} (omnidist {} --help lists the flags)", e.what(), command_));
+  }
+  for (const auto& w : bare_) (is_override(w) ? overrides_ : positional_).push_back(w);
+  // The common flags are overrides of the config keys they name, so every
+  // command (and every config a command loads) sees the same value.
+  if (threads_) runtime_overrides_.push_back(fmt::format("threads={}", *threads_));
+  if (log_level_) runtime_overrides_.push_back("log_level=" + *log_level_);
+  overrides_.insert(overrides_.end(), runtime_overrides_.begin(), runtime_overrides_.end());
+  // Commands that load a config apply it again (apply_runtime) once loaded.
+  apply_runtime(Config::defaults(runtime_overrides_));
+}
+
+void Args::reject_group(const std::string& group, const std::string& why) const {
+  for (const CLI::Option* o : app_.get_options())
+    if (o->get_group() == group && o->count() > 0) throw Error(o->get_name() + " " + why);
+}
+
+}  // namespace omnidist::cli
