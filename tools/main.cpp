@@ -11,6 +11,7 @@
 #include "omnidist/core/error.hpp"
 #include "omnidist/core/version.hpp"
 #include "omnidist/core/logging.hpp"
+#include "omnidist/core/runtime.hpp"
 #include "omnidist/engine/launcher.hpp"
 
 namespace omnidist::cli {

@@ -1,8 +1,9 @@
 #include "omnidist/eval/console_table.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <sstream>
 
 namespace omnidist::eval {
@@ -23,9 +24,7 @@ std::string pad(const std::string& s, int w, bool left = false) {
 
 std::string cell(double v, int prec) {
   if (!std::isfinite(v)) return kDash;
-  char b[48];
-  std::snprintf(b, sizeof b, "%.*f", prec, v);
-  return b;
+  return fmt::format("{:.{}f}", v, prec);
 }
 
 std::string class_table(const Metrics& m) {

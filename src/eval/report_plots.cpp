@@ -2,9 +2,10 @@
 // matrix, predicted vs true distance per class, distance-error histogram and
 // error per bin. Drawn at 1.5x the default size so they stay readable when
 // shrunk to a paper column.
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <map>
 
 #include "omnidist/eval/plot.hpp"
@@ -15,10 +16,7 @@ namespace omnidist::eval {
 namespace {
 
 std::string f3(double v) {
-  if (!std::isfinite(v)) return "n/a";
-  char b[32];
-  std::snprintf(b, sizeof b, "%.3f", v);
-  return b;
+  return std::isfinite(v) ? fmt::format("{:.3f}", v) : "n/a";
 }
 
 
