@@ -29,7 +29,10 @@ bool is_override(const std::string& a) {
 Args::Args(const std::string& command, const std::string& help, const std::string& more,
            std::vector<std::string> words)
     : app_(help, "omnidist " + command), command_(command), words_(std::move(words)) {
-  app_.footer(more);
+  std::string footer = more;  // the raw-string paragraphs, without their outer blank lines
+  while (!footer.empty() && footer.front() == '\n') footer.erase(0, 1);
+  while (!footer.empty() && footer.back() == '\n') footer.pop_back();
+  app_.footer(footer);
   app_.get_formatter()->column_width(34);
   // A flag given twice keeps its last value, as it always has.
   app_.option_defaults()->always_capture_default()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
@@ -39,7 +42,7 @@ Args::Args(const std::string& command, const std::string& help, const std::strin
 }
 
 void Args::operands(const std::string& name, const std::string& help) {
-  app_.add_option(name, bare_, help)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  app_.add_option(name, bare_, help)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)->default_str("");
   operands_declared_ = true;
 }
 
