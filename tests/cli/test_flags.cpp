@@ -24,6 +24,18 @@ TEST_CASE("an unknown flag is an error naming it", "[cli][flags]") {
   CHECK(out2.find("--batches is a flag of dataset bench") != std::string::npos);
 }
 
+TEST_CASE("a flag takes its value whatever another command's flag of that name is", "[cli][flags]") {
+  // `bench --train` takes no value; `convert --train ANN.json` does (the old global
+  // list of value-less flags read ANN.json as an operand here).
+  const auto d = omnidist::test::temp_dir("flags_coco");
+  auto [rc, out] = omnidist::test::run_capture(exe() + " convert --from coco " + (d / "out").string() +
+                                               " --d-max 10 --train " + (d / "none.json").string() + " --train-images " +
+                                               d.string());
+  CHECK(rc == 1);
+  CHECK(out.find("none.json") != std::string::npos);  // it got as far as reading the file
+  CHECK(out.find("usage:") == std::string::npos);
+}
+
 TEST_CASE("a flag without its value is an error naming it", "[cli][flags]") {
   for (const std::string tail : {" --nc", " --nc --fuse"}) {
     INFO(tail);
