@@ -63,23 +63,23 @@ EvalOutcome run_eval(const EvalRequest& r) {
   if (eo.distance != "learned") est = eval::make_distance_estimator(eo.distance, cfg, ds, d_max);
 
   EvalOutcome outcome;
-  data::Json settings = settings_json(eo);
-  settings["data"] = data::Json(data_path);
-  settings["split"] = data::Json(split);
+  Json settings = settings_json(eo);
+  settings["data"] = Json(data_path);
+  settings["split"] = Json(split);
   std::string out = r.out;
   if (weights) {
-    settings["weights"] = data::Json(*weights);
-    settings["fused"] = data::Json(r.fuse);
-    settings["precision"] = data::Json(std::string(c10::toString(model::compute_dtype(*lm.model))));
+    settings["weights"] = Json(*weights);
+    settings["fused"] = Json(r.fuse);
+    settings["precision"] = Json(std::string(c10::toString(model::compute_dtype(*lm.model))));
     if (out.empty()) out = default_out_for_weights(*weights, split, eo);
     Evaluator ev(lm.model, eo, device_from_string(cfg.get<std::string>("device")));
     outcome.report = ev.run(ds, est.get());
   } else {
-    settings["predictions"] = data::Json(*r.predictions);
+    settings["predictions"] = Json(*r.predictions);
     if (out.empty()) out = (fs::path(*r.predictions).parent_path() / ("eval_" + split)).string();
     outcome.report = score_predictions(*r.predictions, ds, eo, est.get());
   }
-  settings["threads"] = data::Json(static_cast<int64_t>(at::get_num_threads()));  // what the run used
+  settings["threads"] = Json(static_cast<int64_t>(at::get_num_threads()));  // what the run used
   outcome.metrics_path = eval::write_report(out, outcome.report, settings, true);
   return outcome;
 }
