@@ -19,6 +19,7 @@
 #include "omnidist/data/loader.hpp"
 #include "omnidist/engine/evaluator.hpp"
 #include "omnidist/engine/grad_scaler.hpp"
+#include "omnidist/engine/low_precision_copy.hpp"
 #include "omnidist/engine/geo_prior_setup.hpp"
 #include "omnidist/engine/optimizer.hpp"
 #include "omnidist/engine/run_outputs.hpp"
@@ -348,6 +349,9 @@ void Trainer::train_one_epoch() {
   const int max_bad = cfg.get<int>("train.max_bad_steps");
   const auto precision = model::parse_precision(cfg.get<std::string>("train.precision"));  // resolved in setup
   const bool low_precision = precision != model::Precision::kFP32;
+  // bf16 on the CPU: forward/backward on a bf16 copy of the fp32 masters (engine/low_precision_copy.hpp).
+  auto lp_copy = make_low_precision_copy(cfg, model, device, /*announce=*/epoch == start_epoch);
+  model::Yolo net = lp_copy ? lp_copy->working() : model;
   // fp16 only: dynamic loss scaling (per epoch; the scale settles in a few steps).
   GradScaler grad_scaler(precision == model::Precision::kFP16);
   const double clip = cfg.get<double>("train.grad_clip");
@@ -372,10 +376,10 @@ void Trainer::train_one_epoch() {
     fault_point("sigint", "step_" + std::to_string(global_iter));  // test-only (core/fault.hpp)
     for (auto& h : hooks_) h->before_step(*this);
     model::ModelOutput out;
-    {  // bf16/fp16 forward through autocast on the fp32 weights; the loss runs in fp32
-      model::compat::AutocastGuard amp(low_precision, device.type(), model::to_dtype(precision));
+    {  // bf16/fp16: on the copy, or through autocast on the fp32 weights; the loss runs in fp32
+      model::compat::AutocastGuard amp(low_precision && !lp_copy, device.type(), model::to_dtype(precision));
       auto x = batch->images.to(device, /*non_blocking=*/true);
-      out = model->forward(channels_last_ ? model::compat::to_channels_last(x) : x);
+      out = net->forward(channels_last_ ? model::compat::to_channels_last(x) : x);
     }
     lap(1);
     auto r = (*criterion)(out.levels, batch->targets.to(device), out.height_logit, batch->heights.to(device));
@@ -402,6 +406,7 @@ void Trainer::train_one_epoch() {
     // loss is × its local batch; × world size makes N ranks' step that of one
     // process on the global batch (official YOLOv7: loss *= WORLD_SIZE).
     grad_scaler.scale(pg ? r.total * static_cast<double>(dist.world_size) : r.total).backward();
+    if (lp_copy) lp_copy->accumulate_grads();  // onto the fp32 masters, before DDP averaging and clipping
     lap(3);
     if (global_iter - last_opt_step >= accumulate) {
       if (pg) average_gradients(*pg, *model);
@@ -409,6 +414,7 @@ void Trainer::train_one_epoch() {
       if (grads_ok) {
         if (clip > 0) torch::nn::utils::clip_grad_norm_(model->parameters(), clip);
         optimizer->step();
+        if (lp_copy) lp_copy->pull_weights();
         if (ema) ema->update(*model);
       }
       grad_scaler.update(grads_ok);

@@ -1,0 +1,85 @@
+#pragma once
+// Low-precision training on a working copy of the model, fp32 masters kept
+// (`train.precision: bf16` with `train.precision_mode: copy`, the CPU default).
+//
+// Why: CPU autocast re-casts every fp32 weight to bf16 on every forward and
+// casts the gradients back in the backward, and runs everything that is not a
+// convolution or a matrix product (LeakyReLU, concat, maxpool: a third of the
+// step) in fp32: on yolov7-tiny 320 px batch 8 it made a step only ~1.1×
+// faster than fp32. A model cast to bf16 runs the whole network in bf16
+// (~1.9× for forward + backward). This class gives training that speed while
+// everything that must be exact stays fp32:
+//
+//   master (fp32) ── pull_weights() ──▶ working copy (bf16): forward + backward
+//       ▲                                          │
+//       └──────── accumulate_grads() ◀─────────────┘ (gradients cast to fp32)
+//
+// The optimizer, the EMA, gradient clipping, DDP averaging, the GradScaler
+// and the checkpoint only ever see the masters; the copy is a function of
+// them (re-derived when a run resumes), so resume stays bit-exact. The loss
+// and the target assignment run in fp32: Yolo::forward casts the head's
+// outputs to fp32 whatever the network computed in.
+//
+// BatchNorm stays fp32 in the copy (weights, biases, and the running
+// statistics, which are shared with the masters: the copy's forward updates
+// the masters' statistics in place). bf16 running statistics would round
+// away the 3 % momentum update (bf16 keeps 8 significant bits, ~0.4 %) and
+// drift; the measurement against an all-bf16 copy is in docs/performance.md
+// ("bf16 (precision)"): fp32 BN costs no measurable speed with LibTorch
+// 1.13's mixed-type CPU batch norm (bf16 input, fp32 parameters).
+#include <torch/torch.h>
+
+#include <memory>
+#include <utility>
+#include <vector>
+
+#include "omnidist/core/config.hpp"
+#include "omnidist/model/yolo.hpp"
+
+namespace omnidist::engine {
+
+struct LowPrecisionCopyOptions {
+  torch::Dtype dtype = torch::kBFloat16;  ///< bf16 (CPU, CUDA) or fp16 (CUDA, with the GradScaler)
+  /// BatchNorm parameters and running statistics in fp32 (statistics shared
+  /// with the masters). false: BN in `dtype` too, statistics copied back to
+  /// the masters after each backward (the measured alternative).
+  bool batchnorm_fp32 = true;
+};
+
+class LowPrecisionCopy {
+ public:
+  /// Clones `master` (which must already be on its device, in its memory
+  /// format and train/eval modes) and casts the clone to `o.dtype`.
+  explicit LowPrecisionCopy(model::Yolo master, LowPrecisionCopyOptions o = {});
+
+  /// The model to run forward and backward on.
+  model::Yolo& working() { return copy_; }
+  const LowPrecisionCopyOptions& options() const { return o_; }
+
+  /// After each backward: the copy's gradients, cast to fp32, are added to
+  /// the masters' .grad (so gradient accumulation over micro-batches sums in
+  /// fp32), and the copy's are cleared. Without BN in fp32, the copy's BN
+  /// statistics are also written back to the masters here.
+  void accumulate_grads();
+  /// After each optimizer step: the masters' weights, rounded to the copy's
+  /// dtype, into the copy.
+  void pull_weights();
+  /// Train/eval flags of every submodule as the masters' (train.freeze_bn).
+  void sync_modes();
+
+ private:
+  model::Yolo master_{nullptr}, copy_{nullptr};
+  LowPrecisionCopyOptions o_;
+  std::vector<std::pair<torch::Tensor, torch::Tensor>> params_;      ///< (master, copy)
+  std::vector<std::pair<torch::Tensor, torch::Tensor>> bn_buffers_;  ///< (master, copy), unshared only
+};
+
+/// The trainer's entry point: `train.precision` (already resolved: fp32,
+/// bf16, fp16) and `train.precision_mode` (auto | copy | autocast; auto =
+/// copy on the CPU, autocast on CUDA) → a copy of `master`, or nullptr when
+/// the step runs on the masters (fp32, or autocast). Throws ConfigError on an
+/// unknown mode; `announce` logs the choice at info level (else debug).
+std::unique_ptr<LowPrecisionCopy> make_low_precision_copy(const Config& cfg, model::Yolo master,
+                                                          const torch::Device& device, bool announce = false);
+
+}  // namespace omnidist::engine
