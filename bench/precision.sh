@@ -7,11 +7,13 @@
 #     loaded machine;
 #  2. training images/s (loader included: the epoch's wall time) of yolov7-tiny
 #     on a synthetic ULM set, quickstart recipe, 320 px batch 8 and 512 px
-#     batch 16, train.precision fp32 then bf16; the second epoch is reported
-#     (the first includes oneDNN's kernel creation).
+#     batch 16: fp32, bf16 (train.precision_mode=copy: a bf16 working copy of
+#     the fp32 masters, the CPU default) and bf16 under autocast
+#     (precision_mode=autocast); the second epoch is reported (the first
+#     includes oneDNN's kernel creation).
 #   bench/precision.sh [threads=2] [rounds=1]
 # Environment: ITERS_TINY (5), ITERS_Y7 (3), TRAIN_ITERS (10 batches per epoch),
-# BENCH_DIR (/tmp/omnidist-precision), SKIP_TRAIN=1, SKIP_INFER=1. About 8
+# BENCH_DIR (/tmp/omnidist-precision), SKIP_TRAIN=1, SKIP_INFER=1. About 10
 # minutes on an idle 2-core AVX512-BF16 machine.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -63,13 +65,14 @@ if [[ -z ${SKIP_TRAIN:-} ]]; then
   for r in $(seq "$ROUNDS"); do
     for cfg in "320 8" "512 16"; do
       set -- $cfg
-      for prec in fp32 bf16; do
+      for prec in fp32 bf16 bf16-autocast; do
+        mode=copy; [[ $prec == bf16-autocast ]] && mode=autocast
         name="train-$1-$2-$prec-$r"
         rm -rf "$OUT/runs/$name"
         "$BIN" train --config configs/experiments/quickstart.yaml name="$name" project="$OUT/runs" \
           data.dataset="$DATA/dataset.yaml" data.imgsz="$1" train.batch="$2" train.nbs="$2" train.epochs=2 \
           train.max_iters="$TRAIN_ITERS" train.plots=false data.max_images=$(( $2 * TRAIN_ITERS )) \
-          train.precision="$prec" threads="$THREADS" log_level=warn > "$OUT/$name.log" 2>&1
+          train.precision="${prec%-autocast}" train.precision_mode="$mode" threads="$THREADS" log_level=warn > "$OUT/$name.log" 2>&1
         python3 -c "
 import csv,sys; r=list(csv.DictReader(open('$OUT/runs/$name/results.csv')))[-1]
 print('$1\t$2\t$prec\t' + r['images_per_s'] + '\t' + r['time/forward'] + '\t' + r['time/backward'] + '\t' + r['time/data'])" >> "$OUT/train.tsv"
@@ -83,13 +86,13 @@ for line in open(sys.argv[1]):
     s, b, p, ips, fw, bw, dw = line.split()
     d[(s, b, p)].append((float(ips), float(fw), float(bw), float(dw)))
 print("\nTraining yolov7-tiny (quickstart recipe, loader included), second epoch, images/s (median of rounds):\n")
-print("| imgsz | batch | fp32 img/s | bf16 img/s | speed-up | fp32 fwd/bwd s | bf16 fwd/bwd s |")
-print("|---|---|---|---|---|---|---|")
+print("| imgsz | batch | fp32 img/s | bf16 copy img/s | bf16 autocast img/s | fp32 / copy / autocast fwd+bwd s |")
+print("|---|---|---|---|---|---|")
 med = lambda v: sorted(v)[len(v) // 2]
 for (s, b) in sorted({(k[0], k[1]) for k in d}, key=lambda k: int(k[0])):
-    f, g = d[(s, b, "fp32")], d[(s, b, "bf16")]
-    fi, gi = med([x[0] for x in f]), med([x[0] for x in g])
-    print(f"| {s} | {b} | {fi:.2f} | {gi:.2f} | {gi / fi:.2f}x | {med([x[1] for x in f]):.1f} / {med([x[2] for x in f]):.1f} "
-          f"| {med([x[1] for x in g]):.1f} / {med([x[2] for x in g]):.1f} |")
+    f, g, a = d[(s, b, "fp32")], d[(s, b, "bf16")], d[(s, b, "bf16-autocast")]
+    fi, gi, ai = (med([x[0] for x in v]) for v in (f, g, a))
+    fb = lambda v: f"{med([x[1] for x in v]) + med([x[2] for x in v]):.1f}"
+    print(f"| {s} | {b} | {fi:.2f} | {gi:.2f} ({gi / fi:.2f}x) | {ai:.2f} ({ai / fi:.2f}x) | {fb(f)} / {fb(g)} / {fb(a)} |")
 PY
 fi

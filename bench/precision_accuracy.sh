@@ -1,14 +1,18 @@
 #!/usr/bin/env bash
 # Accuracy of bf16 against fp32 on the quickstart (issue 12; docs/performance.md):
 #  1. yolov7-tiny trained with the quickstart recipe, train.precision fp32 and
-#     bf16, two seeds each (the seed-to-seed spread is the yardstick);
+#     bf16 (train.precision_mode $MODE: copy = a bf16 working copy of the fp32
+#     masters, the CPU default; or autocast), two seeds each (the seed-to-seed
+#     spread is the yardstick);
 #  2. every best.ckpt scored on the test split in fp32, and the fp32-trained
 #     ones also in bf16 (the fp32 checkpoint evaluated in bf16).
 #   bench/precision_accuracy.sh [epochs=12] [threads=2] [seeds="0 1"]
 # The dataset is the quickstart's (synthetic ULM, 300 images at 320 px).
+# Environment: MODE (copy), BENCH_DIR (/tmp/omnidist-precision). A finished
+# run (its best.ckpt) is reused, not retrained.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-EPOCHS=${1:-12}; THREADS=${2:-2}; SEEDS=${3:-0 1}
+EPOCHS=${1:-12}; THREADS=${2:-2}; SEEDS=${3:-0 1}; MODE=${MODE:-copy}
 BIN=build/omnidist
 OUT=${BENCH_DIR:-/tmp/omnidist-precision}
 DATA=$OUT/quickstart-ulm
@@ -16,10 +20,11 @@ DATA=$OUT/quickstart-ulm
 : > "$OUT/accuracy.tsv"
 for prec in fp32 bf16; do
   for seed in $SEEDS; do
-    name="acc-$prec-s$seed-e$EPOCHS"
+    tag=$prec; [[ $prec == fp32 ]] || tag="$prec-$MODE"
+    name="acc-$tag-s$seed-e$EPOCHS"
     [[ -f $OUT/runs/$name/best.ckpt ]] || "$BIN" train --config configs/experiments/quickstart.yaml name="$name" \
       project="$OUT/runs" data.dataset="$DATA/dataset.yaml" train.epochs="$EPOCHS" seed="$seed" \
-      train.precision="$prec" train.plots=false threads="$THREADS" log_level=warn > "$OUT/$name.log" 2>&1
+      train.precision="$prec" train.precision_mode="$MODE" train.plots=false threads="$THREADS" log_level=warn > "$OUT/$name.log" 2>&1
     evals="fp32"; [[ $prec == fp32 ]] && evals="fp32 bf16"
     for ep in $evals; do
       line=$("$BIN" eval --weights "$OUT/runs/$name/best.ckpt" --data "$DATA/dataset.yaml" --split test \
