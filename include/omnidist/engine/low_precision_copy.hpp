@@ -24,9 +24,10 @@
 // statistics, which are shared with the masters: the copy's forward updates
 // the masters' statistics in place). bf16 running statistics would round
 // away the 3 % momentum update (bf16 keeps 8 significant bits, ~0.4 %) and
-// drift; the measurement against an all-bf16 copy is in docs/performance.md
-// ("bf16 (precision)"): fp32 BN costs no measurable speed with LibTorch
-// 1.13's mixed-type CPU batch norm (bf16 input, fp32 parameters).
+// drift. Nor is fp32 BN slower: LibTorch 1.13's CPU batch norm takes a bf16
+// input with fp32 parameters (mixed type) and returns bf16, and a whole step
+// with it timed at least as fast as an all-bf16 copy (docs/performance.md,
+// "bf16 (precision)"; `test_engine "[.bench][precision]"`).
 #include <torch/torch.h>
 
 #include <memory>
