@@ -18,8 +18,9 @@ OUT=${BENCH_DIR:-/tmp/omnidist-precision}
 DATA=$OUT/quickstart-ulm
 [[ -f $DATA/dataset.yaml ]] || "$BIN" synth --preset ulm --n 300 --seed 0 --imgsz 320 --perturb 1 --out "$DATA" --quiet
 : > "$OUT/accuracy.tsv"
-for prec in fp32 bf16; do
-  for seed in $SEEDS; do
+# Seed by seed (fp32 then bf16 for each): a run cut short still has pairs.
+for seed in $SEEDS; do
+  for prec in fp32 bf16; do
     tag=$prec; [[ $prec == fp32 ]] || tag="$prec-$MODE"
     name="acc-$tag-s$seed-e$EPOCHS"
     [[ -f $OUT/runs/$name/best.ckpt ]] || "$BIN" train --config configs/experiments/quickstart.yaml name="$name" \
@@ -50,4 +51,15 @@ for (tp, seed, ep), (m50, ae) in res.items():
     if tp == "fp32" and ep == "bf16":
         b50, bae = res[(tp, seed, "fp32")]
         print(f"fp32 checkpoint seed {seed} in bf16: d mAP@50 {m50 - b50:+.4f}, d Abs.Err {100 * (ae - bae) / bae:+.2f} %")
+# Trained in bf16 against the seed-to-seed spread of fp32 (both scored in fp32):
+# within when |mean bf16 − mean fp32| ≤ max − min over the fp32 seeds.
+for k, name in ((0, "mAP@50"), (1, "Abs.Err")):
+    f = [v[k] for (tp, s, ep), v in res.items() if tp == "fp32" and ep == "fp32"]
+    b = [v[k] for (tp, s, ep), v in res.items() if tp == "bf16" and ep == "fp32"]
+    if len(f) < 2 or not b:
+        print(f"{name}: fp32 seeds {f}, bf16 seeds {b}: too few runs for a spread")
+        continue
+    spread, d = max(f) - min(f), sum(b) / len(b) - sum(f) / len(f)
+    print(f"{name}: fp32 seeds {' '.join(f'{x:.4f}' for x in f)} (spread {spread:.4f}), bf16 seeds "
+          f"{' '.join(f'{x:.4f}' for x in b)}: mean difference {d:+.4f} -> {'within' if abs(d) <= spread else 'OUTSIDE'} the fp32 spread")
 PY
