@@ -106,3 +106,41 @@ TEST_CASE("the real trainer: 2 Gloo processes on a global batch step like 1 proc
   CHECK(worst < 1e-5);
   CHECK(moved > 1e-2);  // ~0.7: the 1/N gradient of an unscaled loss would differ by ~0.3
 }
+
+TEST_CASE("bf16 (copy of fp32 masters): 2 Gloo processes step like 1 process, within bf16 rounding",
+          "[distributed][trainer][precision]") {
+  auto d = omnidist::test::temp_dir("ddp_trainer_bf16");
+  const std::string ds = omnidist::test::write_equal_count_dataset(d / "ds", 8);
+  // As the fp32 test above, in train.precision=bf16: the gradients are
+  // averaged on the fp32 masters, but each rank's bf16 backward sums its own
+  // images, so the two runs agree to bf16 rounding, not to fp32's.
+  const std::string common =
+      " train --threads 1 seed=0 data.dataset=" + ds + " model.cfg=" + std::string(OMNIDIST_SOURCE_DIR) +
+      "/configs/models/yolov7-tiny.yaml data.imgsz=64 data.workers=0 train.batch=4 train.nbs=4 train.epochs=2"
+      " train.optimizer=sgd hyp.lr0=0.01 hyp.warmup_bias_lr=0.01 train.ema=false train.grad_clip=0 train.freeze_bn=true hyp.loss_ota=0"
+      " hyp.rotate=0 hyp.fliplr=0 hyp.flipud=0 hyp.hsv_h=0 hyp.hsv_s=0 hyp.hsv_v=0 train.plots=false"
+      " train.precision=bf16 train.precision_mode=copy eval.batch=8 project=" + (d / "runs").string();
+  REQUIRE(run(exe() + common + " name=one 2>" + (d / "one.log").string()) == 0);
+  REQUIRE(run(exe() + common + " name=two --nproc 2 2>" + (d / "two.log").string()) == 0);
+  REQUIRE(run(exe() + common + " name=fp32 train.precision=fp32 2>" + (d / "fp32.log").string()) == 0);
+  auto one = omnidist::model::load_checkpoint((d / "runs/one/last.ckpt").string());
+  auto two = omnidist::model::load_checkpoint((d / "runs/two/last.ckpt").string());
+  auto f32 = omnidist::model::load_checkpoint((d / "runs/fp32/last.ckpt").string());
+  // ||a − b|| / ||a|| over all weights: 1 vs 2 processes in bf16 must be as
+  // close as bf16 vs fp32 on one process (the size of bf16's own rounding);
+  // measured 3.7e-9 against 5.8e-8 (2026-12-15).
+  auto rel = [&](const omnidist::model::Checkpoint& a, const omnidist::model::Checkpoint& b) {
+    double diff2 = 0, norm2 = 0;
+    for (const auto& [k, v] : a.model) {
+      if (!v.is_floating_point()) continue;
+      REQUIRE(v.scalar_type() == torch::kFloat);  // fp32 masters in the checkpoint
+      diff2 += (v - b.model.at(k)).square().sum().item<double>();
+      norm2 += v.square().sum().item<double>();
+    }
+    return std::sqrt(diff2 / norm2);
+  };
+  const double ddp = rel(one, two), precision = rel(one, f32);
+  INFO("relative difference bf16 1 vs 2 processes: " << ddp << "; bf16 vs fp32 (1 process): " << precision);
+  CHECK(ddp < 1e-3);
+  CHECK(ddp <= 2 * precision + 1e-6);
+}
