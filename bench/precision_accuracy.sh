@@ -1,25 +1,31 @@
 #!/usr/bin/env bash
 # Accuracy of bf16 against fp32 on the quickstart (issue 12; docs/performance.md):
 #  1. yolov7-tiny trained with the quickstart recipe, train.precision fp32 and
-#     bf16, two seeds each (the seed-to-seed spread is the yardstick);
+#     bf16 (train.precision_mode $MODE: copy = a bf16 working copy of the fp32
+#     masters, the CPU default; or autocast), two seeds each (the seed-to-seed
+#     spread is the yardstick);
 #  2. every best.ckpt scored on the test split in fp32, and the fp32-trained
 #     ones also in bf16 (the fp32 checkpoint evaluated in bf16).
 #   bench/precision_accuracy.sh [epochs=12] [threads=2] [seeds="0 1"]
 # The dataset is the quickstart's (synthetic ULM, 300 images at 320 px).
+# Environment: MODE (copy), BENCH_DIR (/tmp/omnidist-precision). A finished
+# run (its best.ckpt) is reused, not retrained.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-EPOCHS=${1:-12}; THREADS=${2:-2}; SEEDS=${3:-0 1}
+EPOCHS=${1:-12}; THREADS=${2:-2}; SEEDS=${3:-0 1}; MODE=${MODE:-copy}
 BIN=build/omnidist
 OUT=${BENCH_DIR:-/tmp/omnidist-precision}
 DATA=$OUT/quickstart-ulm
 [[ -f $DATA/dataset.yaml ]] || "$BIN" synth --preset ulm --n 300 --seed 0 --imgsz 320 --perturb 1 --out "$DATA" --quiet
 : > "$OUT/accuracy.tsv"
-for prec in fp32 bf16; do
-  for seed in $SEEDS; do
-    name="acc-$prec-s$seed-e$EPOCHS"
+# Seed by seed (fp32 then bf16 for each): a run cut short still has pairs.
+for seed in $SEEDS; do
+  for prec in fp32 bf16; do
+    tag=$prec; [[ $prec == fp32 ]] || tag="$prec-$MODE"
+    name="acc-$tag-s$seed-e$EPOCHS"
     [[ -f $OUT/runs/$name/best.ckpt ]] || "$BIN" train --config configs/experiments/quickstart.yaml name="$name" \
       project="$OUT/runs" data.dataset="$DATA/dataset.yaml" train.epochs="$EPOCHS" seed="$seed" \
-      train.precision="$prec" train.plots=false threads="$THREADS" log_level=warn > "$OUT/$name.log" 2>&1
+      train.precision="$prec" train.precision_mode="$MODE" train.plots=false threads="$THREADS" log_level=warn > "$OUT/$name.log" 2>&1
     evals="fp32"; [[ $prec == fp32 ]] && evals="fp32 bf16"
     for ep in $evals; do
       line=$("$BIN" eval --weights "$OUT/runs/$name/best.ckpt" --data "$DATA/dataset.yaml" --split test \
@@ -45,4 +51,15 @@ for (tp, seed, ep), (m50, ae) in res.items():
     if tp == "fp32" and ep == "bf16":
         b50, bae = res[(tp, seed, "fp32")]
         print(f"fp32 checkpoint seed {seed} in bf16: d mAP@50 {m50 - b50:+.4f}, d Abs.Err {100 * (ae - bae) / bae:+.2f} %")
+# Trained in bf16 against the seed-to-seed spread of fp32 (both scored in fp32):
+# within when |mean bf16 − mean fp32| ≤ max − min over the fp32 seeds.
+for k, name in ((0, "mAP@50"), (1, "Abs.Err")):
+    f = [v[k] for (tp, s, ep), v in res.items() if tp == "fp32" and ep == "fp32"]
+    b = [v[k] for (tp, s, ep), v in res.items() if tp == "bf16" and ep == "fp32"]
+    if len(f) < 2 or not b:
+        print(f"{name}: fp32 seeds {f}, bf16 seeds {b}: too few runs for a spread")
+        continue
+    spread, d = max(f) - min(f), sum(b) / len(b) - sum(f) / len(f)
+    print(f"{name}: fp32 seeds {' '.join(f'{x:.4f}' for x in f)} (spread {spread:.4f}), bf16 seeds "
+          f"{' '.join(f'{x:.4f}' for x in b)}: mean difference {d:+.4f} -> {'within' if abs(d) <= spread else 'OUTSIDE'} the fp32 spread")
 PY

@@ -118,6 +118,9 @@ int Trainer::begin_epoch() {
   optimizer->zero_grad();
   // Dynamic loss scaling, fp16 only (per epoch; the scale settles in a few steps).
   grad_scaler_ = GradScaler(precision_ == model::Precision::kFP16);
+  // bf16 on the CPU: forward/backward on a bf16 copy of the fp32 masters, made
+  // after the modes above are set (engine/low_precision_copy.hpp).
+  lp_copy_ = make_low_precision_copy(cfg, model, device, /*announce=*/epoch == start_epoch);
   phase_seconds.assign(kPhaseCount, 0.0);
   return first_batch;
 }
@@ -139,6 +142,7 @@ bool Trainer::run_step(const data::Batch& batch, int i) {
   // loss is × its local batch; × world size makes N ranks' step that of one
   // process on the global batch (official YOLOv7: loss *= WORLD_SIZE).
   grad_scaler_.scale(pg ? r.total * static_cast<double>(dist.world_size) : r.total).backward();
+  if (lp_copy_) lp_copy_->accumulate_grads();  // onto the fp32 masters, before DDP averaging and clipping
   lap(Phase::kBackward);
   if (global_iter - last_opt_step >= accumulate) optimizer_step();
   lap(Phase::kStep);
@@ -148,11 +152,14 @@ bool Trainer::run_step(const data::Batch& batch, int i) {
   return true;
 }
 
-// bf16/fp16: the forward runs through autocast on the fp32 weights; the loss runs in fp32.
+// bf16/fp16: the forward runs on the low-precision copy, or through autocast
+// on the fp32 weights; the loss runs in fp32 (the head casts its outputs).
 model::ModelOutput Trainer::forward(const torch::Tensor& images) {
-  model::compat::AutocastGuard amp(precision_ != model::Precision::kFP32, device.type(), model::to_dtype(precision_));
+  model::compat::AutocastGuard amp(precision_ != model::Precision::kFP32 && !lp_copy_, device.type(),
+                                   model::to_dtype(precision_));
   auto x = images.to(device, /*non_blocking=*/true);
-  return model->forward(channels_last_ ? model::compat::to_channels_last(x) : x);
+  model::Yolo& net = lp_copy_ ? lp_copy_->working() : model;
+  return net->forward(channels_last_ ? model::compat::to_channels_last(x) : x);
 }
 
 void Trainer::optimizer_step() {
@@ -162,6 +169,7 @@ void Trainer::optimizer_step() {
     if (const double clip = cfg.get<double>("train.grad_clip"); clip > 0)
       torch::nn::utils::clip_grad_norm_(model->parameters(), clip);
     optimizer->step();
+    if (lp_copy_) lp_copy_->pull_weights();
     if (ema) ema->update(*model);
   }
   grad_scaler_.update(grads_ok);

@@ -30,6 +30,7 @@
 #include "omnidist/engine/hooks.hpp"
 #include "omnidist/engine/schedule.hpp"
 #include "omnidist/loss/yolo_loss.hpp"
+#include "omnidist/engine/low_precision_copy.hpp"
 #include "omnidist/model/precision.hpp"
 #include "omnidist/model/yolo.hpp"
 
@@ -149,6 +150,7 @@ class Trainer {
   bool channels_last_ = false;
   model::Precision precision_ = model::Precision::kFP32;  ///< train.precision, resolved
   GradScaler grad_scaler_;                                ///< fp16 only; new each epoch
+  std::unique_ptr<LowPrecisionCopy> lp_copy_;  ///< bf16 copy of the model (train.precision_mode); new each epoch
   std::chrono::steady_clock::time_point lap_start_;
   std::unique_ptr<RunLock> run_lock_;  ///< held for the whole run (rank 0)
   int resume_batch_ = 0;               ///< mid-epoch resume: first batch of the epoch to run
