@@ -36,7 +36,7 @@ find_package(ONNX REQUIRED)  # Debian libonnx-dev: protobuf classes, checker, sh
 # only on targets that link torch.
 set(OMNIDIST_WARNINGS -Wall -Wextra -Wno-unused-parameter -Wno-sign-compare)
 
-# One static library per layer (DESIGN.md). A layer may only link the layers
+# One static library per layer (docs/architecture.md). A layer may only link the layers
 # below it, so an include of a higher layer fails to link/compile early.
 function(omnidist_layer name)
   cmake_parse_arguments(L "" "" "DEPS" ${ARGN})
@@ -120,6 +120,13 @@ if(OMNIDIST_BUILD_TESTS)
         PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
     endif()
   endforeach()
+  # The engine's rule (docs/architecture.md): no function in src/engine/ over 60 lines.
+  find_package(Python3 COMPONENTS Interpreter)
+  if(Python3_Interpreter_FOUND)
+    add_test(NAME "engine: no function over 60 lines"
+      COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_function_length.py --max 60
+              ${PROJECT_SOURCE_DIR}/src/engine)
+  endif()
 endif()
 
 if(OMNIDIST_BUILD_FUZZ)

@@ -38,7 +38,7 @@ LoadedModel load_model_checkpoint(const std::string& path, c10::Device device, b
   lm.model->eval();
   if (fuse) lm.model->fuse();
   lm.model->to(device);
-  model::compat::module_to_channels_last(*lm.model);  // inputs go in channels-last too (DESIGN.md)
+  model::compat::module_to_channels_last(*lm.model);  // inputs go in channels-last too (docs/architecture.md, conventions)
   // Low precision for inference: the fused channels-last model cast to bf16
   // is faster than autocast on fp32 weights (docs/performance.md).
   const auto prec = model::choose_precision(lm.cfg.get<std::string>("precision"), device, "inference");

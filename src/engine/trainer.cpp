@@ -8,6 +8,7 @@
 #include <filesystem>
 
 #include "omnidist/core/atomic_file.hpp"
+#include "omnidist/core/config_resume.hpp"
 #include "omnidist/core/error.hpp"
 #include "omnidist/core/logging.hpp"
 #include "omnidist/core/runtime.hpp"
@@ -143,7 +144,7 @@ void Trainer::record_config(bool resume) {
   }
   Config saved = Config::from_string(read_file(run_dir + "/config.yaml"), run_dir + "/config.yaml");
   absolutize_paths(saved, {""});  // runs saved before paths were stored absolute
-  auto d = Config::diff(saved, cfg, {"train.epochs", "threads", "log_level", "data.workers", "train.patience",
+  auto d = resume_config_diff(saved, cfg, {"train.epochs", "threads", "log_level", "data.workers", "train.patience",
                                         "distributed.nproc"});
   if (!d.empty()) {
     std::string keys;

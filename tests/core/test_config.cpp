@@ -5,6 +5,7 @@
 
 #include "omnidist/core/atomic_file.hpp"
 #include "omnidist/core/config.hpp"
+#include "omnidist/core/config_resume.hpp"
 
 namespace fs = std::filesystem;
 using omnidist::Config;
@@ -81,6 +82,23 @@ TEST_CASE("typed getters, diff and dump round trip", "[config]") {
   CHECK(Config::diff(a, b, {"train."}).size() == 1);
   b.apply_override("data.names=[a, b]");
   CHECK(b.get<std::vector<std::string>>("data.names").size() == 2);
+}
+
+TEST_CASE("resume_config_diff: a key added to default.yaml after a run was saved is no difference at its default",
+          "[config]") {
+  Config live = Config::defaults({"train.epochs=5"});
+  YAML::Node old_root = YAML::Clone(live.root());
+  old_root["train"].remove("precision_mode");  // a run saved before the key existed
+  old_root["hyp"].remove("lr0");
+  const Config saved = Config::from_string(YAML::Dump(old_root));
+  REQUIRE(Config::diff(saved, live).size() == 2);  // plain diff sees both as absent
+  CHECK(resume_config_diff(saved, live).empty());  // both are at their defaults now
+  live.apply_override("hyp.lr0=0.1");  // absent from the saved run and not the default: a difference
+  auto d = resume_config_diff(saved, live);
+  REQUIRE(d.size() == 1);
+  CHECK(d[0] == "hyp.lr0");
+  live.apply_override("train.epochs=9");  // present in both: differs as before
+  CHECK(resume_config_diff(saved, live).size() == 2);
 }
 
 TEST_CASE("atomic write replaces whole files and leaves no temp", "[core]") {

@@ -1,5 +1,5 @@
 #pragma once
-// dataset.yaml: what a dataset folder holds (DESIGN.md "Dataset folder").
+// dataset.yaml: what a dataset folder holds (docs/architecture.md "Contracts", docs/datasets.md).
 //
 //   names: [person]              # class names; `nc`, when present, must match
 //   train: images/train          # split -> image folder (or a .txt list of images),

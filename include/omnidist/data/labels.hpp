@@ -1,5 +1,5 @@
 #pragma once
-// Label and polygon files of the dataset folder (DESIGN.md).
+// Label and polygon files of the dataset folder (docs/architecture.md "Contracts").
 //
 //   labels/<split>/<stem>.txt    one object a line: `class cx cy w h distance`
 //                                box normalised to [0,1], distance metres, -1 unknown

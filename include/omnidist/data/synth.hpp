@@ -137,7 +137,7 @@ int synth_split(int index);
 /// File stem of image `index` ("000042").
 std::string synth_stem(int index);
 
-/// Render and write the dataset folder (DESIGN.md): dataset.yaml,
+/// Render and write the dataset folder (docs/architecture.md "Contracts"): dataset.yaml,
 /// calibration.yaml, images/, labels/, polygons/, meta/. Files depend only on
 /// the options (not on the thread count).
 SynthSummary generate_synth_dataset(const SynthOptions& o);

@@ -1,5 +1,5 @@
 #pragma once
-// External predictions (DESIGN.md "Predictions file"): JSON lines, one
+// External predictions (docs/architecture.md "Contracts"): JSON lines, one
 // detection a line,
 //   {"image": "<stem>", "class": 0, "score": 0.91, "bbox": [x1, y1, x2, y2], "distance": 12.3}
 // bbox in pixels of the original image; "distance" (metres) may be absent or

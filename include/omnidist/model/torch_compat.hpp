@@ -1,6 +1,6 @@
 #pragma once
-// The one place where LibTorch version differences live (DESIGN.md:
-// Portability). Debian ships 1.13 (CPU); CUDA builds use 2.x. Everything
+// The one place where LibTorch version differences live (docs/architecture.md,
+// "Conventions"). Debian ships 1.13 (CPU); CUDA builds use 2.x. Everything
 // else in the project calls these helpers instead of version-specific APIs.
 #include <torch/torch.h>
 #include <torch/version.h>
