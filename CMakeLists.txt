@@ -123,7 +123,7 @@ if(OMNIDIST_BUILD_TESTS)
   # The engine's rule (docs/architecture.md): no function in src/engine/ over 60 lines.
   find_package(Python3 COMPONENTS Interpreter)
   if(Python3_Interpreter_FOUND)
-    add_test(NAME "engine: no function over 60 lines"
+    add_test(NAME engine_function_length_max_60
       COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_function_length.py --max 60
               ${PROJECT_SOURCE_DIR}/src/engine)
   endif()
