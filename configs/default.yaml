@@ -86,7 +86,7 @@ train:
   ema_decay: 0.9999
   ema_tau: 2000
   precision: fp32         # forward/backward: fp32 | auto (bf16 where the CPU/GPU has native bf16, else fp32) | bf16 | fp16 (CUDA, loss-scaled); weights, optimizer, EMA, loss stay fp32
-  precision_mode: auto    # how bf16/fp16 runs: copy (a bf16 copy of the fp32 master weights does forward+backward; ~1.9x fp32 on AVX512-BF16) | autocast (fp32 weights under autocast; ~1.1x on the CPU) | auto (copy on the CPU, autocast on CUDA)
+  precision_mode: auto    # how bf16/fp16 runs: copy (a bf16 copy of the fp32 master weights does forward+backward; 1.46x fp32 at 320 px batch 8 on AVX512-BF16) | autocast (fp32 weights under autocast; 1.26x there) | auto (copy on the CPU, autocast on CUDA)
   channels_last: true     # NHWC weights and inputs (oneDNN: ~25% faster training on CPU)
   grad_clip: 10.0         # max gradient norm; 0 = off (official YOLOv7 and the distance forks: off)
   freeze_bn: false        # BatchNorm in eval mode while training (frozen running statistics)
