@@ -29,7 +29,7 @@ for seed in $SEEDS; do
     evals="fp32"; [[ $prec == fp32 ]] && evals="fp32 bf16"
     for ep in $evals; do
       line=$("$BIN" eval --weights "$OUT/runs/$name/best.ckpt" --data "$DATA/dataset.yaml" --split test \
-        --out "$OUT/runs/$name/eval_test_$ep" --precision "$ep" threads="$THREADS" log_level=warn 2>/dev/null | awk '$1 == "all"')
+        --out "$OUT/runs/$name/eval_test_$ep" --precision "$ep" threads="$THREADS" log_level=warn 2>/dev/null | awk '$1 == "all"' | head -1)
       echo -e "$prec\t$seed\t$ep\t$line" >> "$OUT/accuracy.tsv"
     done
   done

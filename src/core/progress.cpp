@@ -1,5 +1,7 @@
 #include "omnidist/core/progress.hpp"
 
+#include <fmt/format.h>
+
 #include <unistd.h>
 
 #include <cmath>
@@ -28,12 +30,8 @@ double ProgressBar::rate() const {
 std::string ProgressBar::format_duration(double s) {
   if (!std::isfinite(s) || s < 0) return "--:--";
   long t = std::lround(s);
-  char buf[32];
-  if (t >= 3600)
-    std::snprintf(buf, sizeof buf, "%ld:%02ld:%02ld", t / 3600, (t / 60) % 60, t % 60);
-  else
-    std::snprintf(buf, sizeof buf, "%02ld:%02ld", t / 60, t % 60);
-  return buf;
+  if (t >= 3600) return fmt::format("{}:{:02}:{:02}", t / 3600, (t / 60) % 60, t % 60);
+  return fmt::format("{:02}:{:02}", t / 60, t % 60);
 }
 
 std::string ProgressBar::render(int width) const {
@@ -43,11 +41,9 @@ std::string ProgressBar::render(int width) const {
   bar += std::string(width - fill, '.');
   double r = rate();
   double eta = (r > 0 && total_ > 0) ? (total_ - done_) / r : NAN;
-  char buf[256];
-  std::snprintf(buf, sizeof buf, "%s [%s] %lld/%lld %.2f %s/s ETA %s (%s)", label_.c_str(), bar.c_str(),
-                (long long)done_, (long long)total_, r, unit_.c_str(), format_duration(eta).c_str(),
-                format_duration(elapsed_s()).c_str());
-  std::string line = buf;
+  std::string line = fmt::format("{} [{}] {}/{} {:.2f} {}/s ETA {} ({})", label_, bar, static_cast<long long>(done_),
+                                 static_cast<long long>(total_), r, unit_, format_duration(eta),
+                                 format_duration(elapsed_s()));
   if (!suffix_.empty()) line += "  " + suffix_;
   return line;
 }

@@ -1,5 +1,7 @@
 #include "omnidist/data/convert.hpp"
 
+#include <fmt/format.h>
+
 #include <opencv2/imgproc.hpp>
 
 #include <atomic>
@@ -134,11 +136,7 @@ DatasetConfig convert_to_equirect(const std::string& src, const std::string& dst
     const auto& m = *tables.begin()->second->mapper;
     out.info["equirect_width"] = std::to_string(m.width());
     out.info["equirect_height"] = std::to_string(m.height());
-    auto num = [](double v) {
-      char b[32];
-      std::snprintf(b, sizeof b, "%.6g", v);
-      return std::string(b);
-    };
+    auto num = [](double v) { return fmt::format("{:.6g}", v); };
     out.info["theta_min_deg"] = num(opt.theta_min_deg);
     out.info["theta_max_deg"] =
         num(opt.theta_max_deg > 0 ? opt.theta_max_deg : calib.lens.max_theta() / kDeg);

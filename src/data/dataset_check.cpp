@@ -1,5 +1,7 @@
 #include "omnidist/data/dataset_check.hpp"
 
+#include <fmt/format.h>
+
 #include <atomic>
 #include <cstdio>
 #include <filesystem>
@@ -132,43 +134,28 @@ CheckReport check_dataset(const std::string& path, int threads, bool progress) {
 
 std::string format_check_report(const CheckReport& r, long max_issues) {
   std::string out;
-  char buf[256];
   const auto& c = r.config;
-  std::snprintf(buf, sizeof buf, "dataset %s: %d class(es), d_max %g m, projection %s%s\n",
-                c.root.c_str(), c.nc(), c.d_max, c.projection.c_str(),
-                c.calibration.empty() ? "" : (", calibration " + c.calibration).c_str());
-  out += buf;
+  out += fmt::format("dataset {}: {} class(es), d_max {:g} m, projection {}{}\n", c.root, c.nc(), c.d_max,
+                     c.projection, c.calibration.empty() ? "" : ", calibration " + c.calibration);
   for (const auto& s : r.splits) {
-    std::snprintf(buf, sizeof buf,
-                  "\n[%s] %zu images, %zu usable (%zu without objects), %zu objects, "
-                  "%zu with polygons, %zu with meta\n",
-                  s.split.c_str(), s.images, s.usable, s.background, s.objects, s.with_polygons,
-                  s.with_meta);
-    out += buf;
+    out += fmt::format("\n[{}] {} images, {} usable ({} without objects), {} objects, {} with polygons, {} with meta\n",
+                       s.split, s.images, s.usable, s.background, s.objects, s.with_polygons, s.with_meta);
     size_t cmax = 0;
     for (auto n : s.classes) cmax = std::max(cmax, n);
     out += "  classes:\n";
     for (size_t k = 0; k < s.classes.size(); ++k) {
-      std::snprintf(buf, sizeof buf, "    %2zu %-14s %7zu %s\n", k, c.names[k].c_str(),
-                    s.classes[k], bar(s.classes[k], cmax).c_str());
-      out += buf;
+      out += fmt::format("    {:>2} {:<14} {:>7} {}\n", k, c.names[k], s.classes[k], bar(s.classes[k], cmax));
     }
-    std::snprintf(buf, sizeof buf,
-                  "  distances (m): min %.2f  mean %.2f  max %.2f  unknown %zu  > d_max %zu\n",
-                  s.d_min, s.d_mean, s.d_max_seen, s.unknown_distance, s.beyond_d_max);
-    out += buf;
+    out += fmt::format("  distances (m): min {:.2f}  mean {:.2f}  max {:.2f}  unknown {}  > d_max {}\n", s.d_min,
+                       s.d_mean, s.d_max_seen, s.unknown_distance, s.beyond_d_max);
     size_t dmax = 0;
     for (auto n : s.distance_bins) dmax = std::max(dmax, n);
     for (size_t b = 0; b < s.distance_bins.size(); ++b) {
-      std::snprintf(buf, sizeof buf, "    %7.1f-%-7.1f %7zu %s\n", c.d_max * b / 10.0,
-                    c.d_max * (b + 1) / 10.0, s.distance_bins[b],
-                    bar(s.distance_bins[b], dmax).c_str());
-      out += buf;
+      out += fmt::format("    {:>7.1f}-{:<7.1f} {:>7} {}\n", c.d_max * b / 10.0, c.d_max * (b + 1) / 10.0,
+                         s.distance_bins[b], bar(s.distance_bins[b], dmax));
     }
   }
-  std::snprintf(buf, sizeof buf, "\n%zu problem(s)%s\n", r.issues.size(),
-                r.issues.empty() ? "" : ":");
-  out += buf;
+  out += fmt::format("\n{} problem(s){}\n", r.issues.size(), r.issues.empty() ? "" : ":");
   long shown = 0;
   for (const auto& i : r.issues) {
     if (max_issues >= 0 && shown >= max_issues) {

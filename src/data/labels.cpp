@@ -1,5 +1,7 @@
 #include "omnidist/data/labels.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -43,11 +45,7 @@ void report(Diagnostics* diag, const std::string& file, long line, const std::st
   diag->warn(file, line, msg);
 }
 
-std::string fmt(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
+std::string num(double v) { return fmt::format("{:.6g}", v); }
 
 // Walks the lines of a label-style file: `row(numbers, fail)` for each line
 // (numbers empty for a blank line); a line that is not all numbers is
@@ -98,19 +96,19 @@ std::optional<std::vector<Object>> parse_labels(const std::string& text, const s
     if (v.size() != 5 && v.size() != 6)
       return fail("expected `class cx cy w h distance`, got " + std::to_string(v.size()) + " values");
     if (v[0] < 0 || v[0] != std::floor(v[0]))
-      return fail("class must be a non-negative integer, got " + fmt(v[0]));
+      return fail("class must be a non-negative integer, got " + num(v[0]));
     if (num_classes > 0 && v[0] >= num_classes)
-      return fail("class " + fmt(v[0]) + " beyond the " + std::to_string(num_classes) +
+      return fail("class " + num(v[0]) + " beyond the " + std::to_string(num_classes) +
                   " class names of the dataset");
     double cx = v[1], cy = v[2], w = v[3], h = v[4];
     double d = v.size() == 6 ? v[5] : kUnknownDistance;
-    if (w <= 0 || h <= 0) return fail("box width and height must be > 0, got " + fmt(w) + " x " + fmt(h));
+    if (w <= 0 || h <= 0) return fail("box width and height must be > 0, got " + num(w) + " x " + num(h));
     double x0 = cx - w / 2, y0 = cy - h / 2, x1 = cx + w / 2, y1 = cy + h / 2;
     const double t = kBoxTolerance;
     if (x0 < -t || y0 < -t || x1 > 1 + t || y1 > 1 + t)
-      return fail("box outside the image: cx " + fmt(cx) + " cy " + fmt(cy) + " w " + fmt(w) + " h " +
-                  fmt(h) + " (normalised)");
-    if (d < 0 && d != kUnknownDistance) return fail("negative distance " + fmt(d) + " (use -1 for unknown)");
+      return fail("box outside the image: cx " + num(cx) + " cy " + num(cy) + " w " + num(w) + " h " +
+                  num(h) + " (normalised)");
+    if (d < 0 && d != kUnknownDistance) return fail("negative distance " + num(d) + " (use -1 for unknown)");
     x0 = std::max(0.0, x0), y0 = std::max(0.0, y0);
     x1 = std::min(1.0, x1), y1 = std::min(1.0, y1);
     Object o;
@@ -138,8 +136,8 @@ std::string format_labels(const std::vector<Object>& objects, cv::Size size) {
     double x0 = std::clamp(double(o.box.x), 0.0, W), y0 = std::clamp(double(o.box.y), 0.0, H);
     double x1 = std::clamp(double(o.box.x) + o.box.width, 0.0, W);
     double y1 = std::clamp(double(o.box.y) + o.box.height, 0.0, H);
-    out += std::to_string(o.cls) + " " + fmt((x0 + x1) / 2 / W) + " " + fmt((y0 + y1) / 2 / H) +
-           " " + fmt((x1 - x0) / W) + " " + fmt((y1 - y0) / H) + " " + fmt(o.distance) + "\n";
+    out += std::to_string(o.cls) + " " + num((x0 + x1) / 2 / W) + " " + num((y0 + y1) / 2 / H) +
+           " " + num((x1 - x0) / W) + " " + num((y1 - y0) / H) + " " + num(o.distance) + "\n";
   }
   return out;
 }
@@ -159,7 +157,7 @@ bool parse_polygons(const std::string& text, const std::string& file, cv::Size s
       return fail("a polygon needs an even number (>= 6) of coordinates, got " + std::to_string(v.size()));
     for (size_t i = 0; i < v.size(); i += 2) {
       if (v[i] < -t || v[i] > 1 + t || v[i + 1] < -t || v[i + 1] > 1 + t)
-        return fail("polygon point outside the image: " + fmt(v[i]) + " " + fmt(v[i + 1]));
+        return fail("polygon point outside the image: " + num(v[i]) + " " + num(v[i + 1]));
       double x = std::clamp(v[i], 0.0, 1.0), y = std::clamp(v[i + 1], 0.0, 1.0);
       p.emplace_back(float(x * size.width), float(y * size.height));
     }
@@ -194,8 +192,8 @@ std::string format_polygons(const std::vector<Object>& objects, cv::Size size) {
     }
     for (size_t i = 0; i < o.polygon.size(); ++i) {
       if (i) out += ' ';
-      out += fmt(o.polygon[i].x / double(size.width)) + " " +
-             fmt(o.polygon[i].y / double(size.height));
+      out += num(o.polygon[i].x / double(size.width)) + " " +
+             num(o.polygon[i].y / double(size.height));
     }
     out += '\n';
   }

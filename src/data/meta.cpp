@@ -1,5 +1,7 @@
 #include "omnidist/data/meta.hpp"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -104,9 +106,7 @@ std::map<std::string, MetaRow> read_meta(const std::string& path, Diagnostics* d
 std::string format_meta(const std::vector<MetaRow>& rows) {
   std::string out = "image,camera_height,condition\n";
   for (const auto& r : rows) {
-    char h[32];
-    std::snprintf(h, sizeof h, "%.6g", r.camera_height);
-    out += r.image + "," + h + "," + r.condition + "\n";
+    out += fmt::format("{},{:.6g},{}\n", r.image, r.camera_height, r.condition);
   }
   return out;
 }

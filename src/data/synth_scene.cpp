@@ -1,6 +1,8 @@
 // Synthetic presets and scene sampling (what is where); rendering is in
 // synth_render.cpp, dataset writing in synth_dataset.cpp.
 #include <algorithm>
+
+#include <fmt/format.h>
 #include <cmath>
 
 #include "omnidist/core/error.hpp"
@@ -350,9 +352,7 @@ int synth_split(int index) {
 }
 
 std::string synth_stem(int index) {
-  char buf[16];
-  std::snprintf(buf, sizeof buf, "%06d", index);
-  return buf;
+  return fmt::format("{:06d}", index);
 }
 
 }  // namespace omnidist::data

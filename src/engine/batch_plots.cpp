@@ -1,5 +1,7 @@
 #include "omnidist/engine/batch_plots.hpp"
 
+#include <fmt/format.h>
+
 #include <torch/torch.h>
 
 #include <algorithm>
@@ -35,15 +37,8 @@ void labelled_box(cv::Mat& img, cv::Rect2d r, const std::string& text, const cv:
 
 std::string label_text(const std::vector<std::string>& names, int c, double score, double d) {
   std::string s = c >= 0 && c < int(names.size()) ? names[size_t(c)] : std::to_string(c);
-  char b[48];
-  if (score >= 0) {
-    std::snprintf(b, sizeof b, " %.2f", score);
-    s += b;
-  }
-  if (d >= 0) {
-    std::snprintf(b, sizeof b, " %.1fm", d);
-    s += b;
-  }
+  if (score >= 0) s += fmt::format(" {:.2f}", score);
+  if (d >= 0) s += fmt::format(" {:.1f}m", d);
   return s;
 }
 

@@ -1,5 +1,7 @@
 #include "omnidist/engine/predictor.hpp"
 
+#include <fmt/format.h>
+
 #include <spdlog/spdlog.h>
 
 #include <chrono>
@@ -125,13 +127,9 @@ void write_jpg(const std::string& path, const cv::Mat& img) {
 }  // namespace
 
 std::string Predictor::label(const eval::Detection& d) const {
-  char buf[160];
   const std::string name = d.cls < static_cast<int>(names_.size()) ? names_[d.cls] : std::to_string(d.cls);
-  if (d.distance >= 0)
-    std::snprintf(buf, sizeof buf, "%s %.2f %.1f m", name.c_str(), d.score, d.distance);
-  else
-    std::snprintf(buf, sizeof buf, "%s %.2f", name.c_str(), d.score);
-  return buf;
+  if (d.distance >= 0) return fmt::format("{} {:.2f} {:.1f} m", name, d.score, d.distance);
+  return fmt::format("{} {:.2f}", name, d.score);
 }
 
 namespace {
@@ -183,9 +181,7 @@ void detect_video(Predictor& p, const std::string& source, const std::string& ou
   cv::Mat frame;
   for (long k = 0; cap.read(frame); ++k) {
     const auto dets = p.predict(frame);
-    char key[32];
-    std::snprintf(key, sizeof key, "_%06ld", k);
-    record(stem + key, dets);
+    record(fmt::format("{}_{:06d}", stem, k), dets);
     if (save_overlays) {
       if (!writer.isOpened()) {
         writer.open(tmp_out, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, frame.size());

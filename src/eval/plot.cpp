@@ -1,5 +1,7 @@
 #include "omnidist/eval/plot.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -38,9 +40,7 @@ cv::Scalar palette_color(int i) {
 namespace {
 
 std::string tick_text(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", std::fabs(v) < 1e-12 ? 0.0 : v);
-  return buf;
+  return fmt::format("{:g}", std::fabs(v) < 1e-12 ? 0.0 : v);
 }
 
 void range_of(const std::vector<PlotSeries>& s, bool xaxis, double& lo, double& hi) {
@@ -256,8 +256,7 @@ cv::Mat render_heatmap(const std::vector<std::vector<double>>& cells, const std:
       cv::rectangle(img, cell, col, -1);
       cv::rectangle(img, cell, cv::Scalar(220, 220, 220), 1);
       if (v > 0) {
-        char b[16];
-        std::snprintf(b, sizeof b, v >= 10 ? "%.0f" : "%.2f", v);
+        const std::string b = v >= 10 ? fmt::format("{:.0f}", v) : fmt::format("{:.2f}", v);
         auto sz = cv::getTextSize(b, font, 0.5 * fs, 1, &base);
         if (sz.width < cell.width - 2)
           cv::putText(img, b, {cell.x + (cell.width - sz.width) / 2, cell.y + (cell.height + sz.height) / 2}, font,

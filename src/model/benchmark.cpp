@@ -1,5 +1,7 @@
 #include "omnidist/model/benchmark.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -44,10 +46,7 @@ Timing time_runs(const std::function<void()>& fn, int warmup, int iters) {
 }
 
 std::string format_timing(const Timing& t) {
-  char buf[160];
-  std::snprintf(buf, sizeof buf, "median %.2f ms (min %.2f, max %.2f, n %zu)", t.median_ms, t.min_ms, t.max_ms,
-                t.ms.size());
-  return buf;
+  return fmt::format("median {:.2f} ms (min {:.2f}, max {:.2f}, n {})", t.median_ms, t.min_ms, t.max_ms, t.ms.size());
 }
 
 std::string BenchVariant::name() const {

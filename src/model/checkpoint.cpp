@@ -1,5 +1,7 @@
 #include "omnidist/model/checkpoint.hpp"
 
+#include <fmt/format.h>
+
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
@@ -85,9 +87,7 @@ class ContentHash {
     }
   }
   std::string hex() const {
-    char buf[17];
-    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h_));
-    return buf;
+    return fmt::format("{:016x}", static_cast<unsigned long long>(h_));
   }
 
  private:

@@ -1,5 +1,7 @@
 #include "omnidist/model/precision.hpp"
 
+#include <fmt/format.h>
+
 #include <dlfcn.h>
 
 #include <cstdlib>
@@ -38,11 +40,7 @@ std::string onednn_isa_name(int isa) {
     case 0x67: return "avx512_core_vnni";
     case 0xe7: return "avx512_core_bf16";
     case 0x3e7: return "avx512_core_amx";
-    default: return "isa 0x" + [&] {
-      char b[16];
-      std::snprintf(b, sizeof b, "%x", isa);
-      return std::string(b);
-    }();
+    default: return fmt::format("isa 0x{:x}", isa);
   }
 }
 

@@ -1,5 +1,7 @@
 // Layer table and analytic FLOP count of a Yolo.
 #include <cstdio>
+
+#include <fmt/format.h>
 #include <sstream>
 
 #include "omnidist/model/yolo.hpp"
@@ -15,9 +17,7 @@ static int64_t count(const nn::Module& m) {
 
 std::string YoloImpl::summary() const {
   std::ostringstream os;
-  char buf[512];
-  std::snprintf(buf, sizeof buf, "%4s %18s %3s %10s  %-12s %s\n", "", "from", "n", "params", "module", "arguments");
-  os << buf;
+  os << fmt::format("{:>4} {:>18} {:>3} {:>10}  {:<12} {}\n", "", "from", "n", "params", "module", "arguments");
   for (std::size_t i = 0; i < layers_.size(); ++i) {
     const auto& L = layers_[i];
     std::string from;
@@ -29,15 +29,13 @@ std::string YoloImpl::summary() const {
       for (std::size_t k = 0; k < raw.size(); ++k) from += (k ? ", " : "") + std::to_string(raw[k]);
       from += "]";
     }
-    std::snprintf(buf, sizeof buf, "%4zu %18s %3d %10lld  %-12s %s\n", i, from.c_str(), L.number,
-                  static_cast<long long>(count(*model->ptr(i))), L.module.c_str(), L.args.c_str());
-    os << buf;
+    os << fmt::format("{:>4} {:>18} {:>3} {:>10}  {:<12} {}\n", i, from, L.number,
+                      static_cast<long long>(count(*model->ptr(i))), L.module, L.args);
   }
   if (!height_head.is_empty()) {
-    std::snprintf(buf, sizeof buf, "%4s %18d %3d %10lld  %-12s %s\n", "h", height_source_, 1,
-                  static_cast<long long>(count(*height_head)), "HeightHead",
-                  ("[GAP, " + std::to_string(options_.height_hidden()) + ", 1]").c_str());
-    os << buf;
+    os << fmt::format("{:>4} {:>18} {:>3} {:>10}  {:<12} {}\n", "h", height_source_, 1,
+                      static_cast<long long>(count(*height_head)), "HeightHead",
+                      "[GAP, " + std::to_string(options_.height_hidden()) + ", 1]");
   }
   return os.str();
 }
