@@ -65,6 +65,16 @@ TEST_CASE("a rendezvous nobody joins times out with a clear error", "[distribute
 }
 
 
+// The training both trainer DDP tests run: frozen BatchNorm (the only
+// batch-dependent layer), no augmentation, SGD, one step per global batch of
+// 4, 3-positive, no EMA or clipping.
+static std::string ddp_train_args(const std::string& ds) {
+  return " train --threads 1 seed=0 data.dataset=" + ds + " model.cfg=" + std::string(OMNIDIST_SOURCE_DIR) +
+         "/configs/models/yolov7-tiny.yaml data.imgsz=64 data.workers=0 train.batch=4 train.nbs=4 train.epochs=2"
+         " train.optimizer=sgd hyp.lr0=0.01 hyp.warmup_bias_lr=0.01 train.ema=false train.grad_clip=0 train.freeze_bn=true"
+         " hyp.loss_ota=0 hyp.rotate=0 hyp.fliplr=0 hyp.flipud=0 hyp.hsv_h=0 hyp.hsv_s=0 hyp.hsv_v=0 train.plots=false";
+}
+
 TEST_CASE("the real trainer: 2 Gloo processes on a global batch step like 1 process on it", "[distributed][trainer]") {
   namespace fs = std::filesystem;
   auto d = omnidist::test::temp_dir("ddp_trainer");
@@ -72,12 +82,7 @@ TEST_CASE("the real trainer: 2 Gloo processes on a global batch step like 1 proc
   // Frozen BatchNorm (the only batch-dependent layer), no augmentation, SGD,
   // one optimizer step per global batch of 4, 3-positive assignment, no EMA or
   // clipping: after 4 steps the weights must agree whatever the split.
-  const std::string common =
-      " train --threads 1 seed=0 data.dataset=" + ds + " model.cfg=" + std::string(OMNIDIST_SOURCE_DIR) +
-      "/configs/models/yolov7-tiny.yaml data.imgsz=64 data.workers=0 train.batch=4 train.nbs=4 train.epochs=2"
-      " train.optimizer=sgd hyp.lr0=0.01 hyp.warmup_bias_lr=0.01 train.ema=false train.grad_clip=0 train.freeze_bn=true hyp.loss_ota=0"
-      " hyp.rotate=0 hyp.fliplr=0 hyp.flipud=0 hyp.hsv_h=0 hyp.hsv_s=0 hyp.hsv_v=0 train.plots=false"
-      " train.save_period=1 eval.batch=8 project=" + (d / "runs").string();
+  const std::string common = ddp_train_args(ds) + " train.save_period=1 eval.batch=8 project=" + (d / "runs").string();
   REQUIRE(run(exe() + common + " name=one 2>" + (d / "one.log").string()) == 0);
   REQUIRE(run(exe() + common + " name=two --nproc 2 2>" + (d / "two.log").string()) == 0);
   auto one = omnidist::model::load_checkpoint((d / "runs/one/last.ckpt").string());
@@ -114,12 +119,8 @@ TEST_CASE("bf16 (copy of fp32 masters): 2 Gloo processes step like 1 process, wi
   // As the fp32 test above, in train.precision=bf16: the gradients are
   // averaged on the fp32 masters, but each rank's bf16 backward sums its own
   // images, so the two runs agree to bf16 rounding, not to fp32's.
-  const std::string common =
-      " train --threads 1 seed=0 data.dataset=" + ds + " model.cfg=" + std::string(OMNIDIST_SOURCE_DIR) +
-      "/configs/models/yolov7-tiny.yaml data.imgsz=64 data.workers=0 train.batch=4 train.nbs=4 train.epochs=2"
-      " train.optimizer=sgd hyp.lr0=0.01 hyp.warmup_bias_lr=0.01 train.ema=false train.grad_clip=0 train.freeze_bn=true hyp.loss_ota=0"
-      " hyp.rotate=0 hyp.fliplr=0 hyp.flipud=0 hyp.hsv_h=0 hyp.hsv_s=0 hyp.hsv_v=0 train.plots=false"
-      " train.precision=bf16 train.precision_mode=copy eval.batch=8 project=" + (d / "runs").string();
+  const std::string common = ddp_train_args(ds) + " train.precision=bf16 train.precision_mode=copy eval.batch=8 project=" +
+                             (d / "runs").string();
   REQUIRE(run(exe() + common + " name=one 2>" + (d / "one.log").string()) == 0);
   REQUIRE(run(exe() + common + " name=two --nproc 2 2>" + (d / "two.log").string()) == 0);
   REQUIRE(run(exe() + common + " name=fp32 train.precision=fp32 2>" + (d / "fp32.log").string()) == 0);
