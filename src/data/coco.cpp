@@ -1,5 +1,6 @@
 #include "omnidist/data/coco.hpp"
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <cmath>
@@ -30,8 +31,14 @@ std::vector<double> numbers(const Json* j) {
   return v;
 }
 
+// Ids are integers well inside int64; anything else must not reach the cast (UB).
+bool integral_id(double v) { return std::abs(v) < 9e15 && v == std::floor(v); }
+
 std::string id_str(const Json& j) {
-  if (j.is_number()) return std::to_string(int64_t(j.get<double>()));
+  if (j.is_number()) {
+    const double v = j.get<double>();
+    return integral_id(v) ? std::to_string(int64_t(v)) : fmt::format("{:g}", v);
+  }
   if (j.is_string()) return j.get<std::string>();
   return "?";
 }
@@ -68,7 +75,8 @@ CocoSet parse_coco(const std::string& text, const std::string& file, const std::
   std::map<int64_t, std::string> cat_names;
   for (const auto& c : *cats) {
     const Json* id = json_find(c, "id");
-    if (!id || !id->is_number()) throw InputError(file, 0, "category without a numeric id");
+    if (!id || !id->is_number() || !integral_id(id->get<double>()))
+      throw InputError(file, 0, "category " + (id ? id_str(*id) : std::string("?")) + " without an integer id");
     const Json* nm = json_find(c, "name");
     cat_names[int64_t(id->get<double>())] =
         nm && nm->is_string() ? nm->get<std::string>() : "class" + id_str(*id);
@@ -90,8 +98,15 @@ CocoSet parse_coco(const std::string& text, const std::string& file, const std::
              " needs id, file_name, width and height");
       continue;
     }
+    // Checked as doubles before the cast to int (a width of 6e117 was UB).
+    const double wd = w->get<double>(), hd = h->get<double>();
+    auto side_ok = [](double v) { return v >= 1 && v <= 65536 && v == std::floor(v); };
+    if (!side_ok(wd) || !side_ok(hd)) {
+      report("image entry " + id_str(*id) + ": width and height must be integers in [1, 65536]");
+      continue;
+    }
     CocoImage ci;
-    ci.size = cv::Size(int(w->get<double>()), int(h->get<double>()));
+    ci.size = cv::Size(int(wd), int(hd));
     ci.sample.path = (fs::path(image_dir) / fn->get<std::string>()).string();
     ci.sample.stem = fs::path(fn->get<std::string>()).stem().string();
     if (const Json* ch = json_find(im, "camera_height"); ch && ch->is_number())
@@ -122,13 +137,15 @@ CocoSet parse_coco(const std::string& text, const std::string& file, const std::
       continue;
     }
     const Json* cid = json_find(a, "category_id");
-    if (!cid || !cid->is_number() || !cat_index.count(int64_t(cid->get<double>()))) {
+    // Range-checked as a double before the cast (a category_id of 1.6e126 was UB).
+    const double cv = cid && cid->is_number() ? cid->get<double>() : -1.0;
+    if (!integral_id(cv) || !cat_index.count(int64_t(cv))) {
       fail(ii, "unknown category_id");
       continue;
     }
     CocoImage& img = set.images[ii];
     Object ob;
-    ob.cls = cat_index[int64_t(cid->get<double>())];
+    ob.cls = cat_index[int64_t(cv)];
     auto rb = numbers(json_find(a, "rotated_box"));
     auto bb = numbers(json_find(a, "bbox"));
     if (opt.use_rotated && rb.size() == 5) {

@@ -95,8 +95,9 @@ std::optional<std::vector<Object>> parse_labels(const std::string& text, const s
     if (v.empty()) return;
     if (v.size() != 5 && v.size() != 6)
       return fail("expected `class cx cy w h distance`, got " + std::to_string(v.size()) + " values");
-    if (v[0] < 0 || v[0] != std::floor(v[0]))
-      return fail("class must be a non-negative integer, got " + num(v[0]));
+    // Also within int: a class id of 5e9 must not reach the cast below (UB).
+    if (v[0] < 0 || v[0] != std::floor(v[0]) || v[0] > kMaxClassId)
+      return fail("class must be an integer in [0, " + std::to_string(kMaxClassId) + "], got " + num(v[0]));
     if (num_classes > 0 && v[0] >= num_classes)
       return fail("class " + num(v[0]) + " beyond the " + std::to_string(num_classes) +
                   " class names of the dataset");

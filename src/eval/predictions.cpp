@@ -4,6 +4,8 @@
 #include <filesystem>
 #include <sstream>
 
+#include <fmt/format.h>
+
 #include "omnidist/core/atomic_file.hpp"
 #include "omnidist/core/error.hpp"
 #include "omnidist/core/json_io.hpp"
@@ -70,9 +72,10 @@ PredictionMap parse_predictions(const std::string& text, const std::string& file
     Detection d;
     const double cls = number(j, "class", file, lineno);
     if (cls != std::floor(cls)) throw InputError(file, lineno, "\"class\" must be an integer");
-    if (cls < 0 || (nc > 0 && cls >= nc))
-      throw InputError(file, lineno,
-                       "class " + std::to_string(static_cast<long>(cls)) + " out of range [0, " + std::to_string(nc) + ")");
+    // Checked as a double: a class of 7e111 must not reach an integer cast (UB).
+    const double hi = nc > 0 ? double(nc) : 1e6 + 1;
+    if (!(cls >= 0 && cls < hi))
+      throw InputError(file, lineno, fmt::format("class {:g} out of range [0, {:g})", cls, hi));
     d.cls = static_cast<int>(cls);
     d.score = static_cast<float>(number(j, "score", file, lineno));
     if (d.score < 0) throw InputError(file, lineno, "\"score\" must be >= 0");

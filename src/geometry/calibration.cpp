@@ -13,6 +13,9 @@
 namespace omnidist::geometry {
 namespace {
 
+// Image sides beyond this are a typo, not a camera (and must stay an int).
+constexpr int kMaxImageSide = 1 << 16;
+
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 struct Reader {
@@ -119,8 +122,8 @@ static Calibration parse_calibration_impl(const std::string& text, const std::st
   Calibration c;
   auto size = rd.numbers(rd.need(root, "image_size", "image_size"), "image_size", 2);
   for (double s : size)
-    if (!(s >= 1 && s == std::floor(s)))
-      rd.fail(root["image_size"], "image_size", "expected two positive integers");
+    if (!(s >= 1 && s <= kMaxImageSide && s == std::floor(s)))  // an int, not 1e60 (UB in the cast)
+      rd.fail(root["image_size"], "image_size", "expected two positive integers up to " + std::to_string(kMaxImageSide));
   c.width = int(size[0]);
   c.height = int(size[1]);
   auto pp = rd.numbers(rd.need(root, "principal_point", "principal_point"), "principal_point", 2);

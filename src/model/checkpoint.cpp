@@ -66,13 +66,18 @@ class ContentHash {
   void tensor(const torch::Tensor& t) {
     // A damaged file can describe a view larger than its storage; reading it
     // (or making it contiguous) would run past the buffer (fuzz finding).
+    // Exact, in 128 bits: the lowest and highest element the view touches
+    // (negative strides lower the first; huge sizes or strides must not wrap).
     if (t.defined() && t.numel() > 0 && t.has_storage()) {
-      int64_t last = t.storage_offset();
-      for (int64_t d = 0; d < t.dim(); ++d) last += (t.size(d) - 1) * t.stride(d);
-      const auto need = static_cast<uint64_t>(last + 1) * t.element_size();
-      if (t.storage_offset() < 0 || need > t.storage().nbytes())
-        throw Error("checkpoint tensor of shape " + c10::str(t.sizes()) + " needs " + std::to_string(need) +
-                    " bytes but its storage holds " + std::to_string(t.storage().nbytes()) + " (corrupt file)");
+      __int128 lo = t.storage_offset(), hi = t.storage_offset();
+      for (int64_t d = 0; d < t.dim(); ++d) {
+        const __int128 span = __int128(t.size(d) - 1) * t.stride(d);
+        (span < 0 ? lo : hi) += span;
+      }
+      const __int128 need = (hi + 1) * t.element_size();
+      if (lo < 0 || need > __int128(t.storage().nbytes()))
+        throw Error("checkpoint tensor of shape " + c10::str(t.sizes()) + " and strides " + c10::str(t.strides()) +
+                    " runs outside its storage of " + std::to_string(t.storage().nbytes()) + " bytes (corrupt file)");
     }
     auto c = t.detach().to(torch::kCPU).contiguous();
     str(std::string(c10::toString(c.scalar_type())));

@@ -1,9 +1,12 @@
 #include "omnidist/model/pickle_file.hpp"
 
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <map>
+#include <memory>
 
 #include "omnidist/core/error.hpp"
 
@@ -45,14 +48,103 @@ void zip64_sizes(const Bytes& b, uint64_t extra, uint64_t extra_len, uint64_t& u
   }
 }
 
+// What a persistent id ('storage', torch.XStorage, key, location, numel)
+// declares: LibTorch sizes the storage by numel but fills it from the record
+// data/<key>, whatever that record's length (a 4-byte record declared as one
+// long was read as 8 bytes; fuzz finding).
+struct StorageRef {
+  std::string key, type;
+  int64_t numel = 0;
+};
+
+int64_t storage_element_size(const std::string& type) {  // 0: unknown (LibTorch decides)
+  static const std::pair<const char*, int64_t> kSizes[] = {
+      {"torch FloatStorage", 4}, {"torch DoubleStorage", 8}, {"torch HalfStorage", 2},
+      {"torch BFloat16Storage", 2}, {"torch LongStorage", 8}, {"torch IntStorage", 4},
+      {"torch ShortStorage", 2}, {"torch CharStorage", 1}, {"torch ByteStorage", 1},
+      {"torch BoolStorage", 1}, {"torch ComplexFloatStorage", 8}, {"torch ComplexDoubleStorage", 16},
+      {"torch QInt8Storage", 1}, {"torch QUInt8Storage", 1}, {"torch QInt32Storage", 4}};
+  for (const auto& [name, size] : kSizes)
+    if (type == name) return size;
+  return 0;
+}
+
+// Just enough of a pickle machine to see the persistent ids: strings, ints,
+// globals, marks, tuples and the memo; every other value is opaque.
+struct PickleValue {
+  enum Kind { kOther, kMark, kStr, kInt, kGlobal, kTuple } kind = kOther;
+  std::string s;
+  int64_t i = 0;
+  std::shared_ptr<const std::vector<PickleValue>> items;
+};
+
+class StorageScan {
+ public:
+  void push(PickleValue v) { stack_.push_back(std::move(v)); }
+  void other() { push({}); }
+  PickleValue pop() {
+    if (stack_.empty()) return {};
+    auto v = std::move(stack_.back());
+    stack_.pop_back();
+    return v;
+  }
+  std::vector<PickleValue> pop_to_mark() {
+    std::vector<PickleValue> out;
+    while (!stack_.empty() && stack_.back().kind != PickleValue::kMark) out.push_back(pop());
+    if (!stack_.empty()) stack_.pop_back();
+    std::reverse(out.begin(), out.end());
+    return out;
+  }
+  void tuple(std::vector<PickleValue> items) {
+    PickleValue t;
+    t.kind = PickleValue::kTuple;
+    t.items = std::make_shared<const std::vector<PickleValue>>(std::move(items));
+    push(std::move(t));
+  }
+  void tuple_of(int n) {
+    std::vector<PickleValue> items(static_cast<size_t>(n));
+    for (int k = n - 1; k >= 0; --k) items[size_t(k)] = pop();
+    tuple(std::move(items));
+  }
+  void put(uint64_t idx) { memo_[idx] = stack_.empty() ? PickleValue{} : stack_.back(); }
+  void get(uint64_t idx) {
+    auto it = memo_.find(idx);
+    push(it == memo_.end() ? PickleValue{} : it->second);
+  }
+  void persistent_id() {
+    const auto t = pop();
+    other();
+    if (t.kind != PickleValue::kTuple || t.items->size() < 5) return;
+    const auto& v = *t.items;
+    if (v[0].kind == PickleValue::kStr && v[0].s == "storage" && v[1].kind == PickleValue::kGlobal &&
+        v[2].kind == PickleValue::kStr && v[4].kind == PickleValue::kInt)
+      storages.push_back({v[2].s, v[1].s, v[4].i});
+  }
+  std::vector<StorageRef> storages;
+
+ private:
+  std::vector<PickleValue> stack_;
+  std::map<uint64_t, PickleValue> memo_;
+};
+
+int64_t signed_le(const Bytes& b, uint64_t off, uint64_t width) {  // LONG1 / BININT: two's complement
+  if (width == 0) return 0;
+  if (width > 8) return INT64_MAX;  // beyond int64: no storage is that large
+  uint64_t v = b.le(off, int(width));
+  if (width < 8 && (v >> (8 * width - 1)) & 1) v |= ~uint64_t(0) << (8 * width);
+  return int64_t(v);
+}
+
 // Length-prefixed arguments of the pickle opcodes LibTorch's unpickler reads
-// must fit in what is left of data.pkl, memo indices in its length. Other opcodes are left to LibTorch
-// (it refuses those it does not know).
-void check_pickle_stream(const Bytes& b, const std::string& src) {
+// must fit in what is left of data.pkl, memo indices in its length. Other
+// opcodes are left to LibTorch (it refuses those it does not know). Returns
+// the storages the persistent ids declare.
+std::vector<StorageRef> check_pickle_stream(const Bytes& b, const std::string& src) {
   uint64_t i = 0;
   auto need = [&](uint64_t len, const char* what) {
     if (!b.has(i, len)) throw InputError(src, 0, std::string("damaged pickle: ") + what + " runs past data.pkl");
   };
+  StorageScan vm;
   while (i < b.n) {
     const unsigned char op = b.p[i++];
     uint64_t fixed = 0, lenw = 0;  // fixed-size argument, or width of a length prefix
@@ -65,21 +157,41 @@ void check_pickle_stream(const Bytes& b, const std::string& src) {
       case 0x8b: case 'X': case 'T': case 'B': lenw = 4; break;   // LONG4 BINUNICODE BINSTRING BINBYTES
       case 0x8d: case 0x8e: lenw = 8; break;                      // BINUNICODE8 BINBYTES8
       case 'c': {                                                 // GLOBAL module\nname\n
+        std::string name;
         for (int line = 0; line < 2; ++line) {
           const void* nl = b.has(i, 1) ? std::memchr(b.p + i, '\n', size_t(b.n - i)) : nullptr;
           if (!nl) throw InputError(src, 0, "damaged pickle: GLOBAL without its names");
-          i = uint64_t(static_cast<const unsigned char*>(nl) - b.p) + 1;
+          const uint64_t end = uint64_t(static_cast<const unsigned char*>(nl) - b.p);
+          name += (line ? " " : "") + std::string(reinterpret_cast<const char*>(b.p + i), size_t(end - i));
+          i = end + 1;
         }
+        vm.push({PickleValue::kGlobal, name});
         continue;
       }
-      case '.': return;  // STOP
-      default: continue;  // no argument, or unknown (LibTorch decides)
+      case '.': return std::move(vm.storages);  // STOP
+      case '(': vm.push({PickleValue::kMark}); continue;
+      case 't': vm.tuple(vm.pop_to_mark()); continue;
+      case ')': vm.tuple({}); continue;
+      case 0x85: vm.tuple_of(1); continue;
+      case 0x86: vm.tuple_of(2); continue;
+      case 0x87: vm.tuple_of(3); continue;
+      case 'Q': vm.persistent_id(); continue;             // BINPERSID
+      case 'R': vm.pop(); vm.pop(); vm.other(); continue;  // REDUCE
+      case 'b': case 'a': case '0': vm.pop(); continue;    // BUILD APPEND POP
+      case 's': vm.pop(); vm.pop(); continue;              // SETITEM
+      case 'u': case 'e': case '1': vm.pop_to_mark(); continue;  // SETITEMS APPENDS POP_MARK
+      default: vm.other(); continue;  // no argument (a value), or unknown (LibTorch decides)
     }
     if (fixed) {
       need(fixed, "an argument");
       // LibTorch sizes its memo table by the index: LONG_BINPUT 1952673544
       // asks for 31 GB. A stream of n bytes cannot hold more than n entries.
       if (op == 'r' && b.le(i, 4) > b.n) throw InputError(src, 0, "damaged pickle: memo index beyond the stream");
+      if (op == 'q' || op == 'r') vm.put(b.le(i, int(fixed)));
+      else if (op == 'h' || op == 'j') vm.get(b.le(i, int(fixed)));
+      else if (op == 'K' || op == 'M') vm.push({PickleValue::kInt, "", int64_t(b.le(i, int(fixed)))});
+      else if (op == 'J') vm.push({PickleValue::kInt, "", signed_le(b, i, 4)});
+      else if (op == 'G') vm.other();
       i += fixed;
       continue;
     }
@@ -87,8 +199,13 @@ void check_pickle_stream(const Bytes& b, const std::string& src) {
     const uint64_t len = b.le(i, int(lenw));
     i += lenw;
     need(len, "a string or number");
+    if (op == 0x8a) vm.push({PickleValue::kInt, "", signed_le(b, i, len)});
+    else if (op == 'X' || op == 0x8c || op == 0x8d || op == 'T' || op == 'U')
+      vm.push({PickleValue::kStr, std::string(reinterpret_cast<const char*>(b.p + i), size_t(len))});
+    else vm.other();
     i += len;
   }
+  return std::move(vm.storages);
 }
 
 }  // namespace
@@ -108,8 +225,9 @@ void check_pickle_bytes(const std::vector<char>& bytes, const std::string& src) 
   }
   if (eocd == UINT64_MAX) throw InputError(src, 0, "damaged zip archive: no central directory (truncated file?)");
   uint64_t entries = b.le(eocd + 10, 2), cd_size = b.le(eocd + 12, 4), cd_off = b.le(eocd + 16, 4);
-  if ((entries == 0xFFFF || cd_size == 0xFFFFFFFFull || cd_off == 0xFFFFFFFFull) && eocd >= 20 &&
-      b.le(eocd - 20, 4) == 0x07064b50) {  // zip64 locator → zip64 end record
+  // A zip64 locator → the zip64 end record, whose fields LibTorch's miniz then
+  // takes for all three (not only those at 0xFFFF...): check what it will read.
+  if (eocd >= 20 && b.le(eocd - 20, 4) == 0x07064b50) {
     const uint64_t z = b.le(eocd - 20 + 8, 8);
     if (!b.has(z, 56) || b.le(z, 4) != 0x06064b50) throw InputError(src, 0, "damaged zip64 directory");
     entries = b.le(z + 32, 8);
@@ -119,6 +237,9 @@ void check_pickle_bytes(const std::vector<char>& bytes, const std::string& src) 
   if (!b.has(cd_off, cd_size)) throw InputError(src, 0, "damaged zip archive: central directory outside the file");
   uint64_t e = cd_off;
   bool found_pkl = false;
+  std::string pkl_dir;                       // "archive/" of "archive/data.pkl"
+  std::map<std::string, uint64_t> records;   // name → stored length
+  std::vector<StorageRef> storages;
   for (uint64_t k = 0; k < entries; ++k) {
     if (!b.has(e, 46) || b.le(e, 4) != 0x02014b50) throw InputError(src, 0, "damaged zip archive: bad directory entry");
     const uint64_t method = b.le(e + 10, 2), name_len = b.le(e + 28, 2), extra_len = b.le(e + 30, 2),
@@ -135,13 +256,25 @@ void check_pickle_bytes(const std::vector<char>& bytes, const std::string& src) 
       throw InputError(src, 0, "damaged zip archive: record '" + name + "' has no local header");
     const uint64_t data = off + 30 + b.le(off + 26, 2) + b.le(off + 28, 2);
     if (!b.has(data, usize)) throw InputError(src, 0, "damaged zip archive: record '" + name + "' runs past the file");
+    records[name] = usize;
     if (name.size() >= 8 && name.compare(name.size() - 8, 8, "data.pkl") == 0) {
-      check_pickle_stream(Bytes{b.p + data, usize}, src);
+      storages = check_pickle_stream(Bytes{b.p + data, usize}, src);
+      pkl_dir = name.substr(0, name.size() - 8);
       found_pkl = true;
     }
     e += 46 + name_len + extra_len + comment_len;
   }
   if (!found_pkl) throw InputError(src, 0, "zip archive without data.pkl (not written by torch.save)");
+  for (const auto& st : storages) {
+    const int64_t es = storage_element_size(st.type);
+    if (es == 0) continue;
+    auto it = records.find(pkl_dir + "data/" + st.key);
+    if (it == records.end()) throw InputError(src, 0, "damaged checkpoint: storage '" + st.key + "' has no record");
+    if (st.numel < 0 || uint64_t(st.numel) > it->second / uint64_t(es))
+      throw InputError(src, 0, "damaged checkpoint: storage '" + st.key + "' declares " + std::to_string(st.numel) +
+                                   " elements of " + std::to_string(es) + " bytes but its record holds " +
+                                   std::to_string(it->second) + " bytes");
+  }
 }
 
 std::vector<char> read_pickle_bytes(const std::string& path) {

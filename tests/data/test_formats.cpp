@@ -172,6 +172,33 @@ TEST_CASE("rotated box to axis-aligned box", "[data][coco]") {
   (void)c30;
 }
 
+TEST_CASE("COCO image sizes beyond int are named problems (fuzzer finding: the cast was UB)", "[data][coco][robust]") {
+  const std::string json = R"({"images": [{"id": 1, "file_name": "a.jpg", "width": 6.33e117, "height": 64},
+                                          {"id": 2, "file_name": "b.jpg", "width": 64, "height": -3},
+                                          {"id": 3, "file_name": "c.jpg", "width": 64, "height": 64}],
+    "categories": [{"id": 1, "name": "person"}], "annotations": []})";
+  Diagnostics diag;
+  diag.set_quiet(true);
+  auto set = parse_coco(json, "ann.json", "imgs", {}, &diag);
+  REQUIRE(set.images.size() == 1);
+  CHECK(set.images[0].sample.stem == "c");
+  REQUIRE(diag.count() == 2);
+  CHECK(diag.issues()[0].message.find("image entry 1") != std::string::npos);
+  CHECK(diag.issues()[0].message.find("width and height") != std::string::npos);
+  CHECK_THROWS_WITH(parse_coco(json, "ann.json", "imgs"), Catch::Contains("ann.json"));
+  // Ids beyond int64 (category_id 1.6e126 was cast first): named problems too.
+  const std::string ids = R"({"images": [{"id": 1e300, "file_name": "a.jpg", "width": 64, "height": 64}],
+    "categories": [{"id": 1, "name": "person"}],
+    "annotations": [{"id": 5, "image_id": 1e300, "category_id": 1.55e126, "bbox": [1, 1, 4, 4]}]})";
+  Diagnostics d2;
+  d2.set_quiet(true);
+  auto s2 = parse_coco(ids, "ann.json", "imgs", {}, &d2);
+  REQUIRE(d2.count() == 1);
+  CHECK(d2.issues()[0].message.find("unknown category_id") != std::string::npos);
+  CHECK_THROWS_WITH(parse_coco(R"({"images": [], "annotations": [], "categories": [{"id": 1e200}]})", "ann.json", "imgs"),
+                    Catch::Contains("integer id"));
+}
+
 TEST_CASE("COCO import with rotated_box and distance", "[data][coco]") {
   TempDir tmp("coco");
   fs::create_directories(tmp.path / "src/train");

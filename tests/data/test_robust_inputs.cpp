@@ -49,6 +49,13 @@ TEST_CASE("label values that are not finite in float32 are rejected with file an
   CHECK_THROWS_WITH(parse_polygons("0.4 0.4 0.6 0.4 1e300 0.6\n", "p.txt", size, objs), Catch::Contains("p.txt:1"));
 }
 
+TEST_CASE("a class id beyond int is a named problem (fuzzer finding: it was cast first, UB)", "[data][labels][robust]") {
+  const cv::Size size(64, 64);
+  CHECK_THROWS_WITH(parse_labels("0 0.2 0.38 0.04 0.02\n5072050720 0.20315 0.386719 0.046875 0.023\n", "l.txt", size),
+                    Catch::Contains("l.txt:2") && Catch::Contains("class"));
+  CHECK_NOTHROW(parse_labels("1000000 0.5 0.5 0.1 0.1 3\n", "l.txt", size));
+}
+
 TEST_CASE("dataset check names a 1e308 distance instead of reporting mean inf", "[data][check][robust]") {
   auto d = tiny_dataset("robust_inf");
   fs::path label;

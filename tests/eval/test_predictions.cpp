@@ -58,6 +58,9 @@ TEST_CASE("Predictions file: every bad line is named by its number") {
                    "unknown image \"zz\"") == 3);
   CHECK(error_line(R"({"image": "a", "class": 2, "score": 0.5, "bbox": [1, 2, 3, 4]})", "class 2 out of range") == 1);
   CHECK(error_line(R"({"image": "a", "class": -1, "score": 0.5, "bbox": [1, 2, 3, 4]})", "out of range") == 1);
+  // Fuzzer finding: a class beyond every integer type was cast (UB) before the check.
+  CHECK(error_line(R"({"image": "a", "class": 7e111, "score": 0.5, "bbox": [1, 2, 3, 4]})", "out of range") == 1);
+  CHECK(error_line(R"({"image": "a", "class": -7e111, "score": 0.5, "bbox": [1, 2, 3, 4]})", "out of range") == 1);
   CHECK(error_line(kGood + "\n" + R"({"image": "a", "class": 0, "score": NaN, "bbox": [1, 2, 3, 4]})", "NaN") == 2);
   CHECK(error_line(R"({"image": "a", "class": 0, "score": 0.5, "bbox": [1, 2, 3, 4], "distance": NaN})", "NaN") == 1);
   CHECK(error_line(R"({"image": "a", "class": 0.5, "score": 0.5, "bbox": [1, 2, 3, 4]})", "integer") == 1);

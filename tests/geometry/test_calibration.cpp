@@ -60,6 +60,10 @@ TEST_CASE("calibration errors name the key and the file", "[geometry][calibratio
                       Catch::Contains("rig/cal.yaml") && Catch::Contains(what));
   };
   fails_with(ok + "focal: 3\n", "key 'focal'");
+  // Fuzzer finding: an image side beyond int was cast (UB) before any check.
+  fails_with("image_size: [1111111111111111111111111111111111111111111111111111111111128, 64]\n"
+             "principal_point: [256, 256]\ncamera_height: 3\nlens:\n  model: equidistant\n  focal_px: 150\n",
+             "image_size");
   fails_with(ok + "  k: [0, 0, 0, 0]\n", "key 'lens.k'");  // not used by equidistant
   fails_with(ok + "pose: {pitch_deg: 1, tilt: 2}\n", "key 'pose.tilt'");
   fails_with("image_size: [512, 512]\nprincipal_point: [256, 256]\ncamera_height: -3\n"

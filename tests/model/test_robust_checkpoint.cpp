@@ -120,6 +120,15 @@ TEST_CASE("fuzz finding: a 1.7 KB checkpoint whose memo index asks LibTorch for 
   // past the buffer (ASan heap-buffer-overflow). Now an error, not a crash.
   const std::string g = std::string(OMNIDIST_SOURCE_DIR) + "/tests/model/fuzz_regressions/checkpoint_hash_overflow.ckpt";
   CHECK_THROWS(load_checkpoint(g));
+  // The third: a zip64 record whose directory offset (with no 0xFFFFFFFF in
+  // the plain record) ran miniz's read past the buffer (ASan heap-buffer-overflow).
+  const std::string z = std::string(OMNIDIST_SOURCE_DIR) + "/tests/model/fuzz_regressions/checkpoint_zip64_directory.ckpt";
+  CHECK_THROWS_WITH(load_checkpoint(z), Catch::Contains("checkpoint_zip64_directory.ckpt"));
+  // The fourth: a tensor view that the old size check let through (its
+  // element range computed without the strides' signs and overflow); the
+  // hash read past the storage. Now an error naming the shape and strides.
+  const std::string st = std::string(OMNIDIST_SOURCE_DIR) + "/tests/model/fuzz_regressions/checkpoint_hash_strides.ckpt";
+  CHECK_THROWS(load_checkpoint(st));
   // Not a zip at all (the legacy format, or garbage).
   auto d = omnidist::test::temp_dir("ckpt_notzip");
   spit((d / "x.ckpt").string(), "\x80\x02}q\x00.");

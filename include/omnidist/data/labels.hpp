@@ -25,6 +25,8 @@ namespace omnidist::data {
 
 /// How far (normalised) a box edge may leave [0,1] before it is an error.
 constexpr float kBoxTolerance = 0.01f;
+/// The largest class id a label may carry (ids are stored as int).
+constexpr int kMaxClassId = 1000000;
 
 /// Parse label text (the file's content). `file` names it in messages.
 /// `num_classes` > 0 also makes a class id >= num_classes a problem.
