@@ -32,6 +32,7 @@ model:
   distance_head: learned  # learned (the paper) | geometric_prior: d = d_prior*exp(s*tanh(o)) on the foot-point prior (docs/model.md)
   prior_log_range: 1.0    # s of geometric_prior: the correction spans x e^-s .. x e^s
   prior_height: nominal   # geometric_prior's camera height: nominal (calibration.yaml) | predicted (needs camera_height)
+  prior_polar: false      # geometric_prior: feed the foot point's polar position (radius, angle) to the correction
   weights: ""             # initialise from our checkpoint or an official dict (.pt)
   weights_partial: false  # true: train on when model.weights lacks some of the model's tensors (left at init)
 

@@ -22,6 +22,7 @@ void report(const engine::DetectSummary& s) {
   spdlog::info("{} frame(s), {} detection(s) in {:.1f} s ({:.1f} FPS); overlays and {} in {}", s.frames,
                s.detections, s.seconds, s.seconds > 0 ? s.frames / s.seconds : 0.0, fs::path(s.jsonl).filename().string(),
                s.out_dir);
+  for (const auto& w : s.warnings) spdlog::warn("{} warning(s): {}", s.warnings.size(), w);
 }
 
 // An exported model through OpenCV DNN: names, size and d_max from its metadata.

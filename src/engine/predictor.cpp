@@ -167,7 +167,7 @@ void detect_images(Predictor& p, const std::string& source, const std::string& o
 // A video: frames keyed <stem>_<frame>, the overlay video renamed into place
 // when complete (whole video or none).
 void detect_video(Predictor& p, const std::string& source, const std::string& out_dir, bool save_overlays,
-                  bool progress, const RecordFn& record) {
+                  bool progress, const RecordFn& record, std::vector<std::string>& warnings) {
   cv::VideoCapture cap(source);
   if (!cap.isOpened()) throw InputError(source, 0, "--source: not an image, a folder or a readable video");
   const auto n = static_cast<int64_t>(cap.get(cv::CAP_PROP_FRAME_COUNT));
@@ -179,7 +179,8 @@ void detect_video(Predictor& p, const std::string& source, const std::string& ou
   std::unique_ptr<ProgressBar> bar;
   if (progress) bar = std::make_unique<ProgressBar>("detect", std::max<int64_t>(n, 1), "frame");
   cv::Mat frame;
-  for (long k = 0; cap.read(frame); ++k) {
+  long k = 0;
+  for (; cap.read(frame); ++k) {
     const auto dets = p.predict(frame);
     record(fmt::format("{}_{:06d}", stem, k), dets);
     if (save_overlays) {
@@ -192,6 +193,14 @@ void detect_video(Predictor& p, const std::string& source, const std::string& ou
     if (bar) bar->update(1, std::to_string(dets.size()) + " objects");
   }
   if (bar) bar->finish();
+  if (k == 0) throw InputError(source, 0, "the video opened but no frame could be decoded (damaged or empty)");
+  // The container's frame count is a promise the file may not keep: a copy
+  // cut short reads fine up to the cut and then just ends.
+  if (n > 0 && k < n) {
+    warnings.push_back(fmt::format("{}: read {} of the {} frames its header announces (truncated or damaged); "
+                                   "the detections cover the first {}", source, k, n, k));
+    spdlog::warn("{}", warnings.back());
+  }
   if (writer.isOpened()) {
     writer.release();
     fs::rename(tmp_out, video_out);
@@ -218,7 +227,7 @@ DetectSummary detect_source(Predictor& p, const std::string& source, const std::
   if (fs::is_directory(src) || is_image_file(src))
     detect_images(p, source, out_dir, save_overlays, progress, record);
   else
-    detect_video(p, source, out_dir, save_overlays, progress, record);
+    detect_video(p, source, out_dir, save_overlays, progress, record, s.warnings);
   write_file_atomic(s.jsonl, lines);
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return s;

@@ -185,6 +185,12 @@ std::string export_onnx(const model::YoloImpl& net_in, const OnnxExportOptions& 
     throw Error("export: image size " + std::to_string(o.imgsz_h) + "x" + std::to_string(o.imgsz_w) +
                 " must be a positive multiple of " + std::to_string(smax));
   if (o.opset < 12) throw Error("export: opset " + std::to_string(o.opset) + " < 12 (GatherND-12 and Resize-11 are used)");
+  // The hybrid head's distance is the learned correction times a lens-table
+  // prior of the decoded box (model/geo_prior.hpp), which this graph does not
+  // build: exporting the bare logit would give wrong distances silently.
+  if (!net_in.geo_prior.is_empty())
+    throw Error("export: model.distance_head 'geometric_prior' (Y7-D-Geo) cannot be exported to ONNX yet (the prior "
+                "is not in the graph); use --format ckpt, or a model with distance_head 'learned'");
   // A fused float32 copy on the CPU; the caller's model stays as it is.
   auto net = std::dynamic_pointer_cast<model::YoloImpl>(net_in.clone(torch::kCPU));
   net->to(torch::kFloat);

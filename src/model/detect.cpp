@@ -36,10 +36,13 @@ std::vector<torch::Tensor> DetectImpl::forward(const std::vector<torch::Tensor>&
   std::vector<torch::Tensor> out;
   out.reserve(xs.size());
   for (int64_t i = 0; i < nl(); ++i) {
-    torch::Tensor x = xs[i];
+    // A bf16/fp16 model keeps its head in fp32 (set_compute_dtype): the
+    // features are cast up here, so the logits carry 24 bits, not 8.
+    auto* conv = m[i]->as<nn::Conv2dImpl>();
+    torch::Tensor x = xs[i].scalar_type() == conv->weight.scalar_type() ? xs[i] : xs[i].to(conv->weight.scalar_type());
     const bool imp = options.implicit() && !fused_;
     if (imp) x = ia[i]->as<ImplicitAImpl>()->forward(x);
-    x = m[i]->as<nn::Conv2dImpl>()->forward(x);
+    x = conv->forward(x);
     if (imp) x = im[i]->as<ImplicitMImpl>()->forward(x);
     const auto bs = x.size(0), ny = x.size(2), nx = x.size(3);
     out.push_back(x.view({bs, na(), no(), ny, nx}).permute({0, 1, 3, 4, 2}).contiguous());

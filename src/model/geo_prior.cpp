@@ -29,8 +29,7 @@ void GeoPriorImpl::set(const GeoPriorTable& t) {
 
 bool GeoPriorImpl::ready() const { return params[6].item<double>() > 0.5; }
 
-std::pair<torch::Tensor, torch::Tensor> GeoPriorImpl::unit_distance(const torch::Tensor& boxes, int64_t in_h,
-                                                                    int64_t in_w) const {
+GeoPriorImpl::FootOffset GeoPriorImpl::foot_offset(const torch::Tensor& boxes, int64_t in_h, int64_t in_w) const {
   OD_CHECK(boxes.size(-1) == 4, "geo prior: boxes must end in 4 (cx, cy, w, h), got ", boxes.sizes());
   // A handful of scalars: read once on the host (buffers are tiny).
   const auto p = params.to(torch::kCPU, torch::kDouble);
@@ -46,9 +45,26 @@ std::pair<torch::Tensor, torch::Tensor> GeoPriorImpl::unit_distance(const torch:
   auto hw = b.select(-1, 2) * (0.5 / scale), hh = b.select(-1, 3) * (0.5 / scale);
   auto fx = torch::max(torch::min(torch::full_like(bx, cx), bx + hw), bx - hw);
   auto fy = torch::max(torch::min(torch::full_like(by, cy), by + hh), by - hh);
-  auto dx = fx - cx, dy = fy - cy;
+  return {fx - cx, fy - cy, r_step * double(kGeoPriorLutSize - 1)};
+}
+
+torch::Tensor GeoPriorImpl::polar_features(const torch::Tensor& boxes, int64_t in_h, int64_t in_w) const {
+  const auto f = foot_offset(boxes, in_h, in_w);
+  auto r = torch::sqrt(f.dx * f.dx + f.dy * f.dy);
+  auto rho = r / f.r_end;
+  auto at_pp = r < 1e-6;
+  auto rs = torch::where(at_pp, torch::ones_like(r), r);
+  auto c = torch::where(at_pp, torch::ones_like(r), f.dx / rs), s = torch::where(at_pp, torch::zeros_like(r), f.dy / rs);
+  return torch::stack({rho, rho * rho, c, s}, -1).to(torch::kFloat);
+}
+
+std::pair<torch::Tensor, torch::Tensor> GeoPriorImpl::unit_distance(const torch::Tensor& boxes, int64_t in_h,
+                                                                    int64_t in_w) const {
+  const auto f = foot_offset(boxes, in_h, in_w);
+  const auto& dx = f.dx;
+  const auto& dy = f.dy;
   auto r = torch::sqrt(dx * dx + dy * dy);
-  const double r_last = r_step * double(kGeoPriorLutSize - 1);
+  const double r_last = f.r_end;
   auto valid = (r > 1e-6) & (r < r_last);
   // θ(r) by linear interpolation in u on the table's grid r = r_end·u(2 − u)
   // (engine::geo_prior_table): u = 1 − √(1 − r/r_end).
@@ -76,7 +92,7 @@ std::pair<torch::Tensor, torch::Tensor> GeoPriorImpl::unit_distance(const torch:
 
 std::vector<torch::Tensor> apply_geo_prior(const std::vector<torch::Tensor>& levels, const torch::Tensor& decoded,
                                            const GeoPriorImpl& prior, const GeoPriorHeadOptions& o, int64_t in_h,
-                                           int64_t in_w, const torch::Tensor& height) {
+                                           int64_t in_w, const torch::Tensor& height, const torch::Tensor& logit_offset) {
   const int64_t B = decoded.size(0);
   torch::Tensor g, valid;
   {
@@ -97,9 +113,10 @@ std::vector<torch::Tensor> apply_geo_prior(const std::vector<torch::Tensor>& lev
     const int64_t n = na * ny * nx;
     auto dp = d_prior.narrow(1, off, n).reshape({B, na, ny, nx});
     auto v = valid.narrow(1, off, n).reshape({B, na, ny, nx}).to(x.device());
-    off += n;
     auto logit = x.select(-1, o.channel).to(torch::kFloat);
-    auto d = dp * torch::exp(o.log_range * torch::tanh(logit));
+    auto corr = logit_offset.defined() ? logit + logit_offset.narrow(1, off, n).reshape({B, na, ny, nx}) : logit;
+    off += n;
+    auto d = dp * torch::exp(o.log_range * torch::tanh(corr));
     auto y = o.log_norm ? torch::log1p(d) / std::log(o.d_max + 1.0) : d / o.d_max;
     // Clamp the value, not the gradient (straight through), so a prior beyond
     // d_max can still be pulled back.

@@ -69,6 +69,8 @@ ModelOutput YoloImpl::forward(torch::Tensor x) {
   }
   if (!height_head.is_empty()) {
     auto feat = outs[height_source_].mean({2, 3});
+    if (auto w = height_head->parameters(); !w.empty() && w.front().scalar_type() != feat.scalar_type())
+      feat = feat.to(w.front().scalar_type());  // the head stays fp32 in a bf16 model
     out.height_logit = height_head->forward(feat).squeeze(1);
   }
   // The loss and the decode run in fp32 whatever the network ran in (autocast

@@ -11,7 +11,10 @@ void check_geo_prior_options(const YoloOptions& o) {
            "YoloOptions: distance_head must be 'learned' or 'geometric_prior', got '", h, "'");
   OD_CHECK(o.prior_height() == "nominal" || o.prior_height() == "predicted",
            "YoloOptions: prior_height must be 'nominal' or 'predicted', got '", o.prior_height(), "'");
-  if (h != "geometric_prior") return;
+  if (h != "geometric_prior") {
+    OD_CHECK(!o.prior_polar(), "YoloOptions: prior_polar needs distance_head 'geometric_prior'");
+    return;
+  }
   OD_CHECK(o.distance(), "YoloOptions: distance_head 'geometric_prior' needs the distance output");
   OD_CHECK(o.prior_log_range() > 0, "YoloOptions: prior_log_range must be > 0, got ", o.prior_log_range());
   OD_CHECK(o.prior_height() == "nominal" || o.camera_height(),
@@ -25,6 +28,15 @@ void YoloImpl::build_geo_prior() {
   auto d = detect();
   for (int64_t i = 0; i < d->nl(); ++i)
     zero_distance_rows(*d->m[i]->as<torch::nn::Conv2dImpl>(), d->na(), d->no(), 5 + nc());
+  if (!options_.prior_polar()) return;
+  namespace nn = torch::nn;
+  prior_polar_head = register_module(
+      "prior_polar", nn::Sequential(nn::Linear(kGeoPriorPolarFeatures, 16), nn::Tanh(), nn::Linear(16, 1)));
+  // Zero output layer: the polar term starts at 0, so step 0 stays Y7-Geo.
+  torch::NoGradGuard ng;
+  auto* last = prior_polar_head[2]->as<nn::LinearImpl>();
+  last->weight.zero_();
+  last->bias.zero_();
 }
 
 void YoloImpl::set_geo_prior(const GeoPriorTable& t) {
@@ -44,12 +56,20 @@ std::vector<torch::Tensor> YoloImpl::apply_prior(const std::vector<torch::Tensor
     OD_CHECK(height_logit.defined(), "geo prior: prior_height 'predicted' without a height head output");
     height = height_logit.to(torch::kFloat).sigmoid() * options_.h_max();
   }
-  torch::Tensor decoded;
+  torch::Tensor decoded, polar;
   {
-    torch::NoGradGuard ng;
+    torch::NoGradGuard ng;  // boxes and their polar position are inputs, not trained by the distance term
     decoded = detect()->decode(levels);
+    if (!prior_polar_head.is_empty())
+      polar = geo_prior->polar_features(decoded.narrow(-1, 0, 4).to(torch::kFloat), in_h, in_w);
   }
-  return apply_geo_prior(levels, decoded, *geo_prior, o, in_h, in_w, height);
+  torch::Tensor offset;
+  if (polar.defined()) {  // in the head's dtype (a bf16 training copy), back to fp32 for the prior
+    const auto dt = prior_polar_head->parameters().front().scalar_type();
+    torch::nn::Sequential head = prior_polar_head;  // a handle: Sequential::forward is not const
+    offset = head->forward(polar.to(dt)).squeeze(-1).to(torch::kFloat);  // [B, A]
+  }
+  return apply_geo_prior(levels, decoded, *geo_prior, o, in_h, in_w, height, offset);
 }
 
 }  // namespace omnidist::model

@@ -14,7 +14,8 @@ YoloOptions yolo_options_from_config(const Config& cfg, int nc, double d_max) {
       .h_max(cfg.get<double>("model.h_max"))
       .distance_head(cfg.get<std::string>("model.distance_head"))
       .prior_log_range(cfg.get<double>("model.prior_log_range"))
-      .prior_height(cfg.get<std::string>("model.prior_height"));
+      .prior_height(cfg.get<std::string>("model.prior_height"))
+      .prior_polar(cfg.get<bool>("model.prior_polar"));
 }
 
 }  // namespace omnidist::model

@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 #include <set>
@@ -178,4 +180,35 @@ TEST_CASE("Trainer validator, checkpoint evaluation, predictor and detect round 
   CHECK(vs.frames == static_cast<long>(ds.size()));
   auto vp = eval::read_predictions(vs.jsonl, {}, 2);
   for (auto& kv : vp) CHECK(kv.first.rfind("clip_00000", 0) == 0);
+  CHECK(vs.warnings.empty());
+
+  // The same video cut short (a copy that stopped at 80 %): the frames that
+  // remain are detected, and the summary says how many of the announced ones.
+  const std::string cut = (project / "cut.avi").string();
+  {
+    std::ifstream in(video, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    std::ofstream(cut, std::ios::binary) << bytes.substr(0, bytes.size() * 4 / 5);
+  }
+  cv::VideoCapture cp(cut);
+  const auto announced = cp.isOpened() ? static_cast<long>(cp.get(cv::CAP_PROP_FRAME_COUNT)) : 0;
+  if (announced != static_cast<long>(ds.size())) {
+    WARN("this OpenCV build reports " << announced << " frames for a truncated AVI: not testable");
+    return;
+  }
+  auto cs = engine::detect_source(p, cut, (project / "cut").string(), false, false);
+  CHECK(cs.frames > 0);
+  CHECK(cs.frames < announced);
+  REQUIRE(cs.warnings.size() == 1);
+  CHECK_THAT(cs.warnings[0], Catch::Contains("cut.avi") && Catch::Contains("truncated"));
+  // Nothing decodable at all is an error naming the file.
+  const std::string husk = (project / "husk.avi").string();
+  {
+    std::ifstream in(video, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    std::ofstream(husk, std::ios::binary) << bytes.substr(0, 600);
+  }
+  if (cv::VideoCapture(husk).isOpened())
+    CHECK_THROWS_WITH(engine::detect_source(p, husk, (project / "husk").string(), false, false),
+                      Catch::Contains("husk.avi"));
 }

@@ -11,6 +11,7 @@
 #include "omnidist/engine/geo_prior_setup.hpp"
 #include "omnidist/eval/distance_estimator.hpp"
 #include "omnidist/geometry/foot_point.hpp"
+#include "omnidist/model/device_precision.hpp"
 #include "omnidist/model/yolo.hpp"
 
 using namespace omnidist;
@@ -221,6 +222,67 @@ TEST_CASE("the distance term reaches the correction and not the box", "[geo_prio
   }
 }
 
+TEST_CASE("polar inputs: features by hand, zero at init, trained by the distance term alone", "[geo_prior]") {
+  torch::manual_seed(3);
+  std::mt19937 rng(11);
+  auto calib = random_calibration(0, rng);
+  calib.width = calib.height = 64;
+  calib.cx = 30.0, calib.cy = 34.0;
+  calib.pose.reset();
+  model::GeoPrior prior;
+  const auto table = engine::geo_prior_table(calib);
+  prior->set(table);
+  // Foot points by hand: a box right of the principal point (foot on its
+  // left edge, at the pp's height), one below it (foot on its top edge), one
+  // holding it (foot = pp: ρ 0, φ conventionally 0).
+  auto boxes = torch::tensor({{50.f, 34.f, 8.f, 4.f}, {30.f, 50.f, 6.f, 10.f}, {31.f, 33.f, 6.f, 6.f}});
+  auto f = prior->polar_features(boxes, 64, 64);
+  const double r_end = table.r_step * double(model::kGeoPriorLutSize - 1);
+  REQUIRE(f.size(-1) == model::kGeoPriorPolarFeatures);
+  CHECK(f[0][0].item<double>() == Approx(16.0 / r_end).epsilon(1e-5));
+  CHECK(f[0][1].item<double>() == Approx(16.0 * 16.0 / (r_end * r_end)).epsilon(1e-5));
+  CHECK(f[0][2].item<double>() == Approx(1.0));
+  CHECK(f[0][3].item<double>() == Approx(0.0).margin(1e-6));
+  CHECK(f[1][0].item<double>() == Approx(11.0 / r_end).epsilon(1e-5));
+  CHECK(f[1][2].item<double>() == Approx(0.0).margin(1e-6));
+  CHECK(f[1][3].item<double>() == Approx(1.0));
+  CHECK(f[2][0].item<double>() == 0.0);
+  CHECK(f[2][2].item<double>() == 1.0);
+
+  // Same seed, same weights: the polar head is built after everything else.
+  torch::manual_seed(3);
+  model::Yolo net(tiny_options().prior_polar(true));
+  torch::manual_seed(3);
+  model::Yolo plain(tiny_options());
+  net->set_geo_prior(table);
+  plain->set_geo_prior(table);
+  plain->train();
+  REQUIRE(!net->prior_polar_head.is_empty());
+  net->train();
+  auto x = torch::rand({2, 3, 64, 64});
+  auto out = net->forward(x);
+  {  // at init the polar term is 0: the distances equal the model without it
+    torch::NoGradGuard ng;
+    auto ref = plain->forward(x);
+    for (size_t l = 0; l < out.levels.size(); ++l)
+      CHECK(torch::allclose(out.levels[l].select(-1, 6), ref.levels[l].select(-1, 6), 1e-5, 1e-6));
+  }
+  torch::Tensor loss = torch::zeros({});
+  for (auto& l : out.levels) loss = loss + (l.select(-1, 6).sigmoid() - 0.2).abs().mean();
+  loss.backward();
+  double g = 0;
+  for (auto& p : net->prior_polar_head->parameters()) g += p.grad().abs().sum().item<double>();
+  CHECK(g > 0.0);
+  auto det = net->detect();
+  double box_grad = 0;
+  for (int64_t i = 0; i < det->nl(); ++i)
+    box_grad += det->m[i]->as<torch::nn::Conv2dImpl>()->weight.grad().view({det->na(), det->no(), -1})
+                    .narrow(1, 0, 4).abs().sum().item<double>();
+  CHECK(box_grad == 0.0);
+  CHECK_THROWS_WITH(model::Yolo(model::YoloOptions("yolov7-tiny").nc(1).prior_polar(true)),
+                    Catch::Contains("prior_polar"));
+}
+
 TEST_CASE("distance_head options are checked", "[geo_prior]") {
   CHECK_THROWS_WITH(model::Yolo(model::YoloOptions("yolov7-tiny").nc(1).distance_head("prior")),
                     Catch::Contains("distance_head"));
@@ -231,4 +293,48 @@ TEST_CASE("distance_head options are checked", "[geo_prior]") {
   model::Yolo net(tiny_options());
   CHECK_FALSE(net->geo_prior->ready());
   CHECK_THROWS_WITH(net->forward(torch::rand({1, 3, 64, 64})), Catch::Contains("no calibration"));
+}
+
+TEST_CASE("a bf16 hybrid keeps its head and prior in fp32: distances are Y7-Geo's on its own boxes", "[geo_prior][precision]") {
+  torch::manual_seed(0);
+  std::mt19937 rng(5);
+  auto calib = random_calibration(5, rng);
+  calib.width = calib.height = 96;
+  calib.cx = 50.5, calib.cy = 46.0;
+  const auto dtype = GENERATE(torch::kFloat, torch::kBFloat16);
+  model::Yolo net(tiny_options(/*height_head=*/true));
+  net->set_geo_prior(engine::geo_prior_table(calib));
+  net->eval();
+  model::set_compute_dtype(*net, dtype);
+  CHECK(model::compute_dtype(*net) == dtype);
+  for (auto& p : net->detect()->parameters()) CHECK(p.scalar_type() == torch::kFloat);
+  for (auto& p : net->height_head->parameters()) CHECK(p.scalar_type() == torch::kFloat);
+  for (auto& b : net->geo_prior->buffers()) CHECK(b.scalar_type() == torch::kFloat);
+  torch::NoGradGuard ng;
+  auto out = net->forward(torch::rand({1, 3, 96, 96}));
+  REQUIRE(out.decoded.scalar_type() == torch::kFloat);
+  REQUIRE(out.height_logit.scalar_type() == torch::kFloat);
+  // Predicted height: the geometric estimate of every box must use it, so
+  // compare with Y7-Geo through a calibration at the predicted height.
+  auto c = calib;
+  REQUIRE(out.height_m.defined());
+  c.camera_height = out.height_m[0].item<double>();
+  eval::GeometricDistance geo(c, 40.0);
+  int on_prior = 0;
+  const auto dec = out.decoded[0];
+  for (int64_t a = 0; a < dec.size(0); a += 5) {
+    auto r = dec[a];
+    const float cx = r[0].item<float>(), cy = r[1].item<float>(), w = r[2].item<float>(), h = r[3].item<float>();
+    eval::Detection d{cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2, 1.0f, 0};
+    if (d.x1 <= c.cx && c.cx <= d.x2 && d.y1 <= c.cy && c.cy <= d.y2) continue;
+    const geometry::PixelBox pb{d.x1, d.y1, d.x2, d.y2};
+    const auto foot = geometry::foot_point(pb, c.camera());
+    if (!geometry::foot_point_distance(pb, c.camera()) || foot.x() < 0 || foot.x() > 96 || foot.y() < 0 || foot.y() > 96)
+      continue;
+    // At initialisation the correction is exp(0): the distance is the prior,
+    // computed in fp32 on the decoded (fp32) box, so it matches to float rounding.
+    CHECK(r[6].item<double>() == Approx(geo.estimate_box(d, {96, 96})).epsilon(1e-3).margin(1e-3));
+    ++on_prior;
+  }
+  CHECK(on_prior > 50);
 }

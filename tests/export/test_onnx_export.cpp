@@ -148,4 +148,10 @@ TEST_CASE("ONNX export: bad inputs are clear errors", "[export][onnx]") {
   const std::string p = tmp_file("bogus.onnx");
   { std::ofstream(p) << "garbage"; }
   CHECK_THROWS_WITH(exporter::OnnxRunner(p), Catch::Contains("bogus.onnx"));
+  // The hybrid head's distance needs its lens-table prior, which the graph
+  // does not carry: refused by name, never exported with a wrong distance.
+  model::Yolo hybrid(model::YoloOptions(cfg("yolov7-tiny.yaml")).nc(1).distance_head("geometric_prior"));
+  hybrid->eval();
+  exporter::OnnxExportOptions ho;
+  CHECK_THROWS_WITH(exporter::export_onnx(*hybrid, ho), Catch::Contains("geometric_prior"));
 }

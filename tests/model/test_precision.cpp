@@ -103,6 +103,13 @@ TEST_CASE("bf16 inference (model cast, fused, channels-last) stays within tolera
   CHECK(compute_dtype(*m) == torch::kBFloat16);
   CHECK(m->parameters().front().scalar_type() == torch::kBFloat16);
   CHECK(m->detect()->anchor_grid.scalar_type() == torch::kFloat);  // anchors stay exact
+  // So do the output convolutions, bit for bit (never rounded through bf16).
+  const auto rp = ref->detect()->parameters(), lp = m->detect()->parameters();
+  REQUIRE(rp.size() == lp.size());
+  for (size_t i = 0; i < rp.size(); ++i) {
+    CHECK(lp[i].scalar_type() == torch::kFloat);
+    CHECK(torch::equal(rp[i], lp[i]));
+  }
   torch::manual_seed(1);
   auto x = compat::to_channels_last(torch::rand({2, 3, 96, 96}));
   compat::InferenceGuard g;

@@ -69,6 +69,9 @@ class Predictor {
 
 struct DetectSummary {
   long frames = 0, detections = 0;
+  /// Warnings worth a line in the summary (a video that ended before its
+  /// header's frame count: truncated or damaged).
+  std::vector<std::string> warnings;
   double seconds = 0;
   std::string out_dir, jsonl;
 };

@@ -22,7 +22,9 @@ inline PrecisionTarget cpu_precision_target() { return precision_target(torch::k
 Precision choose_precision(const std::string& setting, const torch::Device& device, const std::string& what = "");
 torch::Dtype to_dtype(Precision p);
 /// Low-precision inference: casts parameters and buffers of `m` to `dtype`
-/// (bf16/fp16), except the anchors, which the fp32 decode needs exactly.
+/// (bf16/fp16), except the anchors, which the fp32 decode needs exactly, and
+/// the output layers (Detect convolutions, height head, geometric prior),
+/// which stay fp32 so the logits and distances keep fp32 precision.
 /// forward() then casts its input to `dtype` and still returns levels,
 /// decoded boxes and the height in fp32. Eval use only: training keeps fp32
 /// weights and runs autocast instead.

@@ -35,6 +35,8 @@ struct GeoPriorTable {
 
 /// Entries of the θ(r) table (fixed, so buffers keep their shape across checkpoints).
 constexpr int64_t kGeoPriorLutSize = 4096;
+/// Polar features per box (GeoPriorImpl::polar_features): ρ, ρ², cos φ, sin φ.
+constexpr int64_t kGeoPriorPolarFeatures = 4;
 
 class GeoPriorImpl : public torch::nn::Module {
  public:
@@ -53,10 +55,21 @@ class GeoPriorImpl : public torch::nn::Module {
   /// entries hold 1 (finite, so no NaN reaches a gradient).
   std::pair<torch::Tensor, torch::Tensor> unit_distance(const torch::Tensor& boxes_xywh, int64_t in_h,
                                                         int64_t in_w) const;
+  /// The foot point's polar position about the principal point, [..., 4]:
+  /// ρ = r / r_end (the table's last radius: 1 at the far corner or the image
+  /// circle), ρ², cos φ, sin φ (φ = atan2(dy, dx); 1, 0 at the principal point).
+  torch::Tensor polar_features(const torch::Tensor& boxes_xywh, int64_t in_h, int64_t in_w) const;
 
   torch::Tensor lut;     ///< [kGeoPriorLutSize] θ in rad at the nodes of GeoPriorTable::theta
   torch::Tensor params;  ///< [8]: cx, cy, width, height, r_step, camera_height, ready, unused
   torch::Tensor rot;     ///< [3, 3]
+
+ private:
+  struct FootOffset {
+    torch::Tensor dx, dy;  ///< foot point minus principal point, calibration px
+    double r_end = 0;      ///< the table's last radius
+  };
+  FootOffset foot_offset(const torch::Tensor& boxes_xywh, int64_t in_h, int64_t in_w) const;
 };
 TORCH_MODULE(GeoPrior);
 
@@ -73,10 +86,13 @@ struct GeoPriorHeadOptions {
 /// the learned head); elsewhere the learned logit stays. The boxes are
 /// detached (the distance term does not move them). `decoded`: [B, A, no]
 /// (Detect::decode of the same levels); `height`: [B] metres per image (the
-/// height head, gradient kept) or undefined for the nominal height.
+/// height head, gradient kept) or undefined for the nominal height;
+/// `logit_offset`: [B, A] added to the correction logit where the prior
+/// exists (the polar term, model.prior_polar) or undefined.
 std::vector<torch::Tensor> apply_geo_prior(const std::vector<torch::Tensor>& levels, const torch::Tensor& decoded,
                                            const GeoPriorImpl& prior, const GeoPriorHeadOptions& o,
-                                           int64_t in_h, int64_t in_w, const torch::Tensor& height = {});
+                                           int64_t in_h, int64_t in_w, const torch::Tensor& height = {},
+                                           const torch::Tensor& logit_offset = {});
 
 /// Zero the distance rows (weights and bias) of a 1×1 conv whose output is
 /// [na × no], so that o = 0 at initialisation (d = d_prior at step 0).

@@ -33,6 +33,10 @@ struct YoloOptions {
   TORCH_ARG(double, prior_log_range) = 1.0;  ///< s: the correction spans ×e^±s
   /// "nominal" (calibration height) or "predicted" (the height head's, needs camera_height).
   TORCH_ARG(std::string, prior_height) = "nominal";
+  /// geometric_prior only: a small MLP of the foot point's polar position
+  /// (radius ρ/ρ_max, ρ², cos φ, sin φ about the principal point) adds to the
+  /// correction logit (zero-initialised; docs/model.md "Polar inputs").
+  TORCH_ARG(bool, prior_polar) = false;
 };
 
 struct ModelOutput {
@@ -92,6 +96,7 @@ class YoloImpl : public torch::nn::Cloneable<YoloImpl> {
   torch::nn::ModuleList model{nullptr};          ///< names model.<i>.*, as official
   torch::nn::Sequential height_head{nullptr};    ///< defined iff camera_height
   GeoPrior geo_prior{nullptr};                   ///< defined iff distance_head == geometric_prior
+  torch::nn::Sequential prior_polar_head{nullptr};  ///< defined iff prior_polar: 4 → 16 → 1
   /// Give the geometric prior its calibration (engine/geo_prior_setup.hpp builds the table).
   void set_geo_prior(const GeoPriorTable& t);
 
