@@ -51,6 +51,17 @@ geometry::Calibration random_calibration(int m, std::mt19937& rng) {
   return c;
 }
 
+// A random rig of lens model `m` on a side × side network input with the
+// principal point at (cx, cy); `level`: no pose (a level camera).
+geometry::Calibration square_calibration(int m, unsigned seed, int side, double cx, double cy, bool level) {
+  std::mt19937 rng(seed);
+  auto c = random_calibration(m, rng);
+  c.width = c.height = side;
+  c.cx = cx, c.cy = cy;
+  if (level) c.pose.reset();
+  return c;
+}
+
 model::YoloOptions tiny_options(bool height_head = false) {
   return model::YoloOptions("yolov7-tiny").nc(1).d_max(40.0).distance_head("geometric_prior")
       .camera_height(height_head).prior_height(height_head ? "predicted" : "nominal");
@@ -151,11 +162,7 @@ TEST_CASE("the hybrid head equals Y7-Geo at initialisation and falls back off th
 
 TEST_CASE("the distance term reaches the correction and not the box", "[geo_prior]") {
   torch::manual_seed(1);
-  std::mt19937 rng(9);
-  auto calib = random_calibration(1, rng);
-  calib.width = calib.height = 64;
-  calib.cx = calib.cy = 32.5;
-  calib.pose.reset();
+  const auto calib = square_calibration(1, 9, 64, 32.5, 32.5, /*level=*/true);
 
   SECTION("raw levels") {
     model::GeoPrior prior;
@@ -224,11 +231,7 @@ TEST_CASE("the distance term reaches the correction and not the box", "[geo_prio
 
 TEST_CASE("polar inputs: features by hand, zero at init, trained by the distance term alone", "[geo_prior]") {
   torch::manual_seed(3);
-  std::mt19937 rng(11);
-  auto calib = random_calibration(0, rng);
-  calib.width = calib.height = 64;
-  calib.cx = 30.0, calib.cy = 34.0;
-  calib.pose.reset();
+  const auto calib = square_calibration(0, 11, 64, 30.0, 34.0, /*level=*/true);
   model::GeoPrior prior;
   const auto table = engine::geo_prior_table(calib);
   prior->set(table);
@@ -297,10 +300,7 @@ TEST_CASE("distance_head options are checked", "[geo_prior]") {
 
 TEST_CASE("a bf16 hybrid keeps its head and prior in fp32: distances are Y7-Geo's on its own boxes", "[geo_prior][precision]") {
   torch::manual_seed(0);
-  std::mt19937 rng(5);
-  auto calib = random_calibration(5, rng);
-  calib.width = calib.height = 96;
-  calib.cx = 50.5, calib.cy = 46.0;
+  const auto calib = square_calibration(5, 5, 96, 50.5, 46.0, /*level=*/false);
   const auto dtype = GENERATE(torch::kFloat, torch::kBFloat16);
   model::Yolo net(tiny_options(/*height_head=*/true));
   net->set_geo_prior(engine::geo_prior_table(calib));
