@@ -31,6 +31,12 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)  # header-only; only the CLI (tools/) uses it
 find_package(Threads REQUIRED)
 find_package(ONNX REQUIRED)  # Debian libonnx-dev: protobuf classes, checker, shape inference
+# oneDNN's headers (Debian libdnnl-dev) for the fused conv+activation inference
+# path (src/model/fused_conv.cpp); optional: without them that path is off.
+# Only the library LibTorch itself links is used (Debian: libdnnl.so.2).
+find_path(DNNL_INCLUDE_DIR oneapi/dnnl/dnnl.hpp)
+find_library(DNNL_LIBRARY NAMES dnnl)
+option(OMNIDIST_WITH_ONEDNN "fused conv+activation through oneDNN post-ops when its headers are found" ON)
 
 # Torch's exported flags carry -D_GLIBCXX_USE_CXX11_ABI and friends; keep them
 # only on targets that link torch.
@@ -73,6 +79,14 @@ set_source_files_properties(${PROJECT_SOURCE_DIR}/src/model/model_spec.cpp PROPE
 omnidist_layer(geometry DEPS omnidist_core Eigen3::Eigen ${OpenCV_LIBS})
 omnidist_layer(data     DEPS omnidist_geometry)
 omnidist_layer(model    DEPS omnidist_core ${TORCH_LIBRARIES})
+if(OMNIDIST_WITH_ONEDNN AND DNNL_INCLUDE_DIR AND DNNL_LIBRARY)
+  message(STATUS "oneDNN: ${DNNL_LIBRARY} (fused conv+activation on)")
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/src/model/fused_conv.cpp PROPERTIES COMPILE_DEFINITIONS OMNIDIST_HAVE_ONEDNN)
+  target_include_directories(omnidist_model PRIVATE ${DNNL_INCLUDE_DIR})
+  target_link_libraries(omnidist_model PRIVATE ${DNNL_LIBRARY})
+else()
+  message(STATUS "oneDNN headers not found: fused conv+activation off (install libdnnl-dev)")
+endif()
 omnidist_layer(loss     DEPS omnidist_model)
 omnidist_layer(eval     DEPS omnidist_geometry omnidist_data omnidist_model)
 # ONNX export (model → ONNX graph, checker, OpenCV DNN runner). ONNX's

@@ -9,6 +9,7 @@ seed: 0                   # seeds torch, the loader and augmentation
 threads: 0                # intra-op threads; 0 = all cores
 device: auto              # auto | cpu | cuda | cuda:N
 precision: fp32           # inference (eval, detect, Predictor, ablation speed): fp32 | auto (bf16 where native, else fp32) | bf16 | fp16 (CUDA)
+precision_fp32_stem: 2    # bf16/fp16 inference: the first N layers (the stem, which sees the raw image) stay fp32; 0 = none (docs/performance.md)
 log_level: info           # trace | debug | info | warn | error
 
 data:

@@ -11,6 +11,7 @@ PACKAGES=(
   libopencv-dev libeigen3-dev libyaml-cpp-dev libspdlog-dev catch2
   nlohmann-json3-dev libcli11-dev   # JSON files; command-line flags (both header-only)
   libonnx-dev libprotobuf-dev   # ONNX export: protobuf classes, checker, shape inference
+  libdnnl-dev   # oneDNN headers: fused conv+activation for inference (the libdnnl2 LibTorch links)
   python3-torch   # only for the converter script and a cross-check test
   clang libclang-rt-14-dev   # only for the fuzz targets (bench/fuzz.sh, .ci/run)
   texlive-latex-base texlive-latex-recommended   # only for the tables.tex pdflatex test (~50 MB)

@@ -6,6 +6,7 @@
 #include "omnidist/eval/nms.hpp"
 #include "omnidist/model/benchmark.hpp"
 #include "omnidist/model/device_precision.hpp"
+#include "omnidist/model/fused_conv.hpp"
 
 namespace {
 
@@ -28,7 +29,10 @@ int run_bench(omnidist::cli::Args& a) {
   a.option("--conf", conf, "NMS confidence threshold");
   a.option("--precision", precisions, "fp32 | bf16 | bf16-autocast | auto, or a comma list");
   a.flag("--autocast", autocast, "bf16 through CPU autocast on fp32 weights");
+  a.option("--fp32-stem", o.fp32_stem, "bf16/fp16 model cast: leading layers kept fp32 (precision_fp32_stem)");
   a.flag("--train", o.train, "time a training step (forward, forward + backward) instead");
+  std::string fused_act = "on";
+  a.option("--fused-act", fused_act, "fused models: conv+activation as one oneDNN primitive: on | off | both");
   a.option("--profile", o.profile_dir, "write one profiled forward per variant as DIR/<variant>.json");
   a.parse();
   o.distance = !no_distance;
@@ -60,6 +64,22 @@ int run_bench(omnidist::cli::Args& a) {
     }
   }
   o.variants = vs;
+  if (fused_act == "off" || fused_act == "both") {
+    std::vector<BenchVariant> with_off;
+    for (auto v : o.variants) {
+      if (fused_act == "both") with_off.push_back(v);
+      if (v.fuse) {
+        v.fused_act = false;
+        with_off.push_back(v);
+      } else if (fused_act == "off") {
+        with_off.push_back(v);
+      }
+    }
+    o.variants = with_off;
+  } else if (fused_act != "on") {
+    throw omnidist::Error("--fused-act: expected on, off or both, got '" + fused_act + "'");
+  }
+  std::printf("%s\n", fused_conv_status().c_str());
   const auto nms = omnidist::eval::NmsOptions().conf_thres(conf);
   o.postprocess = [&](const torch::Tensor& d) { omnidist::eval::non_max_suppression(d, o.nc, nms); };
 
@@ -85,6 +105,8 @@ cast to bf16; with --autocast, fp32 weights under CPU autocast instead).
 loss, train mode, unfused) instead; images/s = batch / that time.
 `--profile DIR` writes one profiled forward (+ NMS) per variant as a Chrome
 trace (DIR/<variant>.json); `python3 bench/profile_summary.py DIR/*.json`.
+`--fused-act both` times each fused variant with the conv + activation as one
+oneDNN primitive (the default where built) and as separate LibTorch ops.
 )";
 }  // namespace
 

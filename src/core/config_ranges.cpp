@@ -30,7 +30,7 @@ std::string range_text(const ConfigRange& r) {
 
 const std::vector<ConfigRange>& config_ranges() {
   static const std::vector<ConfigRange> t = {
-      whole("seed", 0), whole("threads", 0),
+      whole("seed", 0), whole("threads", 0), whole("precision_fp32_stem", 0),
       whole("data.imgsz", 32), whole("data.workers", 0), whole("data.prefetch", 1), whole("data.max_images", 0),
       whole("model.nc", 0), closed("model.d_max", 0), open_lo("model.h_max", 0), open_lo("model.prior_log_range", 0),
       open_lo("hyp.lr0", 0), open_lo("hyp.lrf", 0), half_open("hyp.momentum", 0, 1), closed("hyp.weight_decay", 0),

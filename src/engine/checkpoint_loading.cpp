@@ -1,5 +1,7 @@
 #include "omnidist/engine/checkpoint_loading.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <filesystem>
 
 #include "omnidist/core/error.hpp"
@@ -7,6 +9,7 @@
 #include "omnidist/model/checkpoint.hpp"
 #include "omnidist/model/checkpoint_slim.hpp"
 #include "omnidist/model/device_precision.hpp"
+#include "omnidist/model/fused_conv.hpp"
 #include "omnidist/model/torch_compat.hpp"
 #include "omnidist/model/yolo_config.hpp"
 
@@ -42,7 +45,9 @@ LoadedModel load_model_checkpoint(const std::string& path, c10::Device device, b
   // Low precision for inference: the fused channels-last model cast to bf16
   // is faster than autocast on fp32 weights (docs/performance.md).
   const auto prec = model::choose_precision(lm.cfg.get<std::string>("precision"), device, "inference");
-  if (prec != model::Precision::kFP32) model::set_compute_dtype(*lm.model, model::to_dtype(prec));
+  if (prec != model::Precision::kFP32)
+    model::set_compute_dtype(*lm.model, model::to_dtype(prec), lm.cfg.get<int>("precision_fp32_stem"));
+  if (fuse && device.is_cpu()) spdlog::info("{}", model::fused_conv_status());
   return lm;
 }
 

@@ -35,6 +35,7 @@ PredictOptions PredictOptions::from_config(const Config& cfg) {
   o.iou = cfg.get<double>("detect.iou");
   o.max_det = cfg.get<int>("detect.max_det");
   o.imgsz = cfg.get<int>("data.imgsz");
+  o.fp32_stem = cfg.get<int>("precision_fp32_stem");
   if (!(o.conf >= 0 && o.conf < 1)) throw ConfigError("detect.conf", "must be in [0, 1)");
   if (!(o.iou > 0 && o.iou <= 1)) throw ConfigError("detect.iou", "must be in (0, 1]");
   return o;
@@ -46,7 +47,7 @@ Predictor::Predictor(model::Yolo model, PredictOptions opt, std::vector<std::str
   model_->eval();
   if (!opt_.precision.empty()) {
     const auto p = model::choose_precision(opt_.precision, device_, "predictor");
-    if (model::to_dtype(p) != model::compute_dtype(*model_)) model::set_compute_dtype(*model_, model::to_dtype(p));
+    if (model::to_dtype(p) != model::compute_dtype(*model_)) model::set_compute_dtype(*model_, model::to_dtype(p), opt_.fp32_stem);
   }
 }
 

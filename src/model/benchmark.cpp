@@ -13,6 +13,7 @@
 #include "omnidist/core/error.hpp"
 #include "omnidist/model/checkpoint.hpp"
 #include "omnidist/model/device_precision.hpp"
+#include "omnidist/model/fused_conv.hpp"
 #include "omnidist/model/torch_compat.hpp"
 #include "omnidist/model/yolo.hpp"
 
@@ -52,6 +53,7 @@ std::string format_timing(const Timing& t) {
 std::string BenchVariant::name() const {
   std::string n = std::string(fuse ? "fused" : "unfused") + (channels_last ? "+channels-last" : "");
   if (precision != Precision::kFP32) n += std::string("+") + precision_name(precision) + (autocast ? "-autocast" : "");
+  if (fuse && !fused_act) n += "+separate-act";
   return n;
 }
 
@@ -66,6 +68,7 @@ std::vector<BenchResult> run_benchmark(const BenchOptions& o) {
     torch::Tensor x;
     bool autocast = false;
     torch::ScalarType dtype = torch::kFloat;
+    bool fused_act = true;
     std::vector<double> fwd, post;
   };
   std::vector<Run> runs;
@@ -85,8 +88,8 @@ std::vector<BenchResult> run_benchmark(const BenchOptions& o) {
                        : v.precision == Precision::kFP16 ? torch::kHalf
                                                          : torch::kFloat;
     const bool autocast = v.autocast && dtype != torch::kFloat;
-    if (!autocast && dtype != torch::kFloat) set_compute_dtype(*m, dtype);
-    runs.push_back({m, x, autocast, dtype, {}, {}});
+    if (!autocast && dtype != torch::kFloat) set_compute_dtype(*m, dtype, o.fp32_stem);
+    runs.push_back({m, x, autocast, dtype, v.fused_act, {}, {}});
     BenchResult r;
     r.variant = v;
     r.gflops = m->gflops(o.imgsz) * o.batch;
@@ -94,7 +97,9 @@ std::vector<BenchResult> run_benchmark(const BenchOptions& o) {
   }
   c10::optional<compat::InferenceGuard> guard;
   if (!o.train) guard.emplace();
+  const bool fused_conv_was = fused_conv_enabled();
   auto fwd = [&](Run& r) {
+    set_fused_conv_enabled(fused_conv_was && r.fused_act);
     compat::AutocastGuard ac(r.autocast, r.x.device().type(), r.dtype);
     return r.model->forward(r.x);
   };
@@ -117,6 +122,7 @@ std::vector<BenchResult> run_benchmark(const BenchOptions& o) {
       results[i].forward = summarize(runs[i].fwd);
       results[i].forward_post = summarize(runs[i].post);
     }
+    set_fused_conv_enabled(fused_conv_was);
     return results;
   }
   for (auto& r : runs)
@@ -142,6 +148,7 @@ std::vector<BenchResult> run_benchmark(const BenchOptions& o) {
       if (o.postprocess) o.postprocess(out.decoded);
     }
   }
+  set_fused_conv_enabled(fused_conv_was);
   return results;
 }
 

@@ -90,6 +90,10 @@ void ConvImpl::reset() {
 }
 
 torch::Tensor ConvImpl::forward(const torch::Tensor& x) {
+  if (fused_) {
+    auto y = fused_cache_.try_forward(x, *conv, options.act());
+    if (y.defined()) return y;
+  }
   auto y = conv->forward(x);
   if (!fused_) y = bn->forward(y);
   return options.act()(y);
@@ -178,7 +182,10 @@ void RepConvImpl::reset() {
 }
 
 torch::Tensor RepConvImpl::forward(const torch::Tensor& x) {
-  if (fused_) return options.act()(rbr_reparam->forward(x));
+  if (fused_) {
+    auto y = fused_cache_.try_forward(x, *rbr_reparam, options.act());
+    return y.defined() ? y : options.act()(rbr_reparam->forward(x));
+  }
   auto y = rbr_dense->forward(x) + rbr_1x1->forward(x);
   if (!rbr_identity.is_empty()) y = y + rbr_identity->forward(x);
   return options.act()(y);

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "omnidist/core/error.hpp"
+#include "omnidist/model/torch_compat.hpp"
 
 namespace omnidist::model {
 namespace nn = torch::nn;
@@ -26,6 +27,27 @@ torch::Tensor denormalize_distance(const torch::Tensor& y, const YoloOptions& o)
 }
 
 // ------------------------------------------------------------- forward
+namespace {
+/// The dtype a layer computes in (its weights'), Undefined for layers
+/// without weights (Concat, MP, SP, Upsample) and for Detect, which casts
+/// its inputs itself.
+torch::ScalarType layer_dtype(LayerInfo::Kind kind, nn::Module& mod) {
+  switch (kind) {
+    case LayerInfo::kConv: return mod.as<ConvImpl>()->conv->weight.scalar_type();
+    case LayerInfo::kSPPCSPC: return mod.as<SPPCSPCImpl>()->cv1->conv->weight.scalar_type();
+    case LayerInfo::kRepConv: {
+      auto* r = mod.as<RepConvImpl>();
+      return r->fused() ? r->rbr_reparam->weight.scalar_type() : r->rbr_dense->ptr<nn::Conv2dImpl>(0)->weight.scalar_type();
+    }
+    case LayerInfo::kSequential: {
+      auto w = mod.parameters();
+      return w.empty() ? torch::ScalarType::Undefined : w.front().scalar_type();
+    }
+    default: return torch::ScalarType::Undefined;
+  }
+}
+}  // namespace
+
 ModelOutput YoloImpl::forward(torch::Tensor x) {
   const int L = int(layers_.size());
   const auto max_stride = int64_t(std::lround(detect()->options.strides().back()));
@@ -33,7 +55,9 @@ ModelOutput YoloImpl::forward(torch::Tensor x) {
   OD_CHECK(x.size(2) % max_stride == 0 && x.size(3) % max_stride == 0, "Yolo::forward: H and W must be multiples of ",
            max_stride, " (letterbox-pad the image), got ", x.size(2), "×", x.size(3));
   // A model cast to bf16/fp16 for inference (set_compute_dtype) takes its
-  // input in that dtype; the first layer's weight tells which.
+  // input in the first layer's dtype (fp32 where the stem stayed fp32); a
+  // low-precision layer gets fp32 inputs cast down to its dtype (the stem's
+  // end), and a concatenation of mixed inputs runs in the lower precision.
   if (auto w = model->ptr(0)->parameters(); !w.empty() && w.front().scalar_type() != x.scalar_type())
     x = x.to(w.front().scalar_type());
   std::vector<torch::Tensor> outs(L);
@@ -42,8 +66,16 @@ ModelOutput YoloImpl::forward(torch::Tensor x) {
   ModelOutput out;
   for (int i = 0; i < L; ++i) {
     const LayerInfo& info = layers_[i];
-    auto in = [&](int j) -> const torch::Tensor& { return j == i - 1 ? cur : (j < 0 ? input : outs[j]); };
     nn::Module* mod = model->ptr(i).get();
+    const auto want = layer_dtype(info.kind, *mod);
+    torch::Tensor cast;  // an fp32 input converted down to `want` (the stem's end)
+    auto in = [&](int j) -> const torch::Tensor& {
+      const torch::Tensor& t = j == i - 1 ? cur : (j < 0 ? input : outs[j]);
+      // Only down-casts: fp32 weights with bf16 inputs is autocast's business.
+      if (want == torch::ScalarType::Undefined || want == torch::kFloat || t.scalar_type() == want) return t;
+      cast = t.to(want);
+      return cast;
+    };
     switch (info.kind) {
       case LayerInfo::kConv: cur = mod->as<ConvImpl>()->forward(in(info.from[0])); break;
       case LayerInfo::kRepConv: cur = mod->as<RepConvImpl>()->forward(in(info.from[0])); break;
@@ -55,6 +87,13 @@ ModelOutput YoloImpl::forward(torch::Tensor x) {
       case LayerInfo::kConcat: {
         std::vector<torch::Tensor> xs;
         for (int j : info.from) xs.push_back(in(j));
+        if (!compat::any_autocast_enabled()) {  // autocast's own cat policy promotes
+          auto low = xs.front().scalar_type();
+          for (const auto& t : xs)
+            if (t.scalar_type() != torch::kFloat) low = t.scalar_type();
+          for (auto& t : xs)
+            if (t.scalar_type() != low) t = t.to(low);
+        }
         cur = mod->as<ConcatImpl>()->forward(xs);
         break;
       }

@@ -1,4 +1,5 @@
 // set_compute_dtype: the model cast for low-precision inference.
+#include <algorithm>
 #include <set>
 
 #include "omnidist/core/error.hpp"
@@ -6,9 +7,10 @@
 
 namespace omnidist::model {
 
-void set_compute_dtype(YoloImpl& m, torch::Dtype dtype) {
+void set_compute_dtype(YoloImpl& m, torch::Dtype dtype, int fp32_stem_layers) {
   OD_CHECK(dtype == torch::kFloat || dtype == torch::kBFloat16 || dtype == torch::kHalf,
            "set_compute_dtype: fp32, bf16 or fp16 only");
+  OD_CHECK(fp32_stem_layers >= 0, "set_compute_dtype: fp32_stem_layers must be >= 0, got ", fp32_stem_layers);
   torch::NoGradGuard ng;
   // The output layers stay fp32 (never rounded through the low dtype): the
   // Detect 1x1 convolutions and the height head are <1 % of the FLOPs, and in
@@ -25,6 +27,12 @@ void set_compute_dtype(YoloImpl& m, torch::Dtype dtype) {
   if (!m.height_head.is_empty()) keep_all(m.height_head->parameters());
   if (!m.geo_prior.is_empty()) keep_all(m.geo_prior->buffers());
   if (!m.prior_polar_head.is_empty()) keep_all(m.prior_polar_head->parameters());
+  // The stem: the layers that see the raw image (kDefaultFp32StemLayers).
+  const int stem = std::min<int>(fp32_stem_layers, int(m.layers().size()) - 1);
+  for (int i = 0; i < stem; ++i) {
+    keep_all(m.model->ptr(i)->parameters());
+    keep_all(m.model->ptr(i)->buffers());
+  }
   auto cast = [&](torch::Tensor& t) {
     if (!t.is_floating_point()) return;
     const auto want = keep.count(t.unsafeGetTensorImpl()) ? torch::kFloat : dtype;
@@ -37,8 +45,14 @@ void set_compute_dtype(YoloImpl& m, torch::Dtype dtype) {
 }
 
 torch::Dtype compute_dtype(const YoloImpl& m) {
-  auto w = m.model->ptr(0)->parameters();
-  return w.empty() ? torch::kFloat : w.front().scalar_type();
+  // The stem and Detect may stay fp32; the last layer before Detect with
+  // weights is in the body's dtype.
+  const auto& layers = m.layers();
+  for (int i = int(layers.size()) - 1; i >= 0; --i) {
+    if (layers[i].kind == LayerInfo::kDetect) continue;
+    if (auto w = m.model->ptr(i)->parameters(); !w.empty()) return w.front().scalar_type();
+  }
+  return torch::kFloat;
 }
 
 }  // namespace omnidist::model

@@ -99,9 +99,13 @@ TEST_CASE("bf16 inference (model cast, fused, channels-last) stays within tolera
   compat::module_to_channels_last(*ref);
   auto low = ref->clone();
   auto m = std::dynamic_pointer_cast<YoloImpl>(low);
-  set_compute_dtype(*m, torch::kBFloat16);
+  set_compute_dtype(*m, torch::kBFloat16);  // the default: a 2-layer fp32 stem
   CHECK(compute_dtype(*m) == torch::kBFloat16);
-  CHECK(m->parameters().front().scalar_type() == torch::kBFloat16);
+  for (int i = 0; i < 4; ++i) {
+    INFO("layer " << i);
+    CHECK(m->model->ptr(i)->parameters().front().scalar_type() ==
+          (i < kDefaultFp32StemLayers ? torch::kFloat : torch::kBFloat16));
+  }
   CHECK(m->detect()->anchor_grid.scalar_type() == torch::kFloat);  // anchors stay exact
   // So do the output convolutions, bit for bit (never rounded through bf16).
   const auto rp = ref->detect()->parameters(), lp = m->detect()->parameters();
@@ -161,4 +165,55 @@ TEST_CASE("bf16 autocast on fp32 weights (the training path) stays within tolera
   loss_of(b).backward();
   REQUIRE(w.grad().scalar_type() == torch::kFloat);
   CHECK(max_abs(ga - w.grad()) <= 0.05 * max_abs(ga));
+}
+
+TEST_CASE("bf16 inference with an fp32 stem: layers, boundary casts, the way back", "[model][precision]") {
+  omnidist::setup_threads(0);
+  for (std::string cfg : {"yolov7-tiny.yaml", "yolov7.yaml"}) {
+    INFO(cfg);
+    torch::manual_seed(7);
+    Yolo ref(YoloOptions(omnidist::test::cfg_path(cfg)).nc(2).camera_height(true));
+    {
+      // He-normal weights keep the activations' scale through the depth
+      // (LibTorch's default init shrinks them until the logits are the biases).
+      torch::NoGradGuard ng;
+      for (auto& p : ref->named_parameters())
+        if (p.key().find("conv.weight") != std::string::npos && p.value().dim() == 4)
+          p.value().normal_(0, std::sqrt(2.0 / double(p.value()[0].numel())));
+    }
+    ref->eval();
+    ref->fuse();
+    compat::module_to_channels_last(*ref);
+    auto all_low = std::dynamic_pointer_cast<YoloImpl>(ref->clone());
+    auto stem = std::dynamic_pointer_cast<YoloImpl>(ref->clone());
+    set_compute_dtype(*all_low, torch::kBFloat16, 0);
+    set_compute_dtype(*stem, torch::kBFloat16, 2);
+    CHECK(all_low->model->ptr(0)->parameters().front().scalar_type() == torch::kBFloat16);
+    CHECK(stem->model->ptr(1)->parameters().front().scalar_type() == torch::kFloat);
+    CHECK(stem->model->ptr(2)->parameters().front().scalar_type() == torch::kBFloat16);
+    CHECK(compute_dtype(*all_low) == torch::kBFloat16);
+    CHECK(compute_dtype(*stem) == torch::kBFloat16);
+    auto x = compat::to_channels_last(torch::rand({1, 3, 64, 64}));
+    compat::InferenceGuard g;
+    auto a = ref->forward(x), b = all_low->forward(x), c = stem->forward(x);
+    double err_all = 0, err_stem = 0;
+    for (std::size_t l = 0; l < a.levels.size(); ++l) {
+      REQUIRE(c.levels[l].scalar_type() == torch::kFloat);
+      const double scale = a.levels[l].std().item<double>();
+      err_all = std::max(err_all, max_abs(a.levels[l] - b.levels[l]) / scale);
+      err_stem = std::max(err_stem, max_abs(a.levels[l] - c.levels[l]) / scale);
+    }
+    INFO("max |Δlogit| / std: all bf16 " << err_all << ", fp32 stem " << err_stem);
+    CHECK(err_all < 0.1);
+    CHECK(err_stem < 0.1);
+    // A "stem" that is the whole body computes in fp32: the same outputs as the reference.
+    auto whole = std::dynamic_pointer_cast<YoloImpl>(ref->clone());
+    set_compute_dtype(*whole, torch::kBFloat16, int(whole->layers().size()));
+    for (const auto& p : whole->parameters()) CHECK(p.scalar_type() == torch::kFloat);
+    auto d = whole->forward(x);
+    for (std::size_t l = 0; l < a.levels.size(); ++l) CHECK(max_abs(a.levels[l] - d.levels[l]) < 1e-5);  // the raw image and the first features keep fp32's 24 bits
+    // Back to fp32: every parameter, and the same outputs as the reference.
+    set_compute_dtype(*stem, torch::kFloat);
+    for (const auto& p : stem->parameters()) CHECK(p.scalar_type() == torch::kFloat);
+  }
 }

@@ -18,6 +18,7 @@
 #include "omnidist/core/config.hpp"
 #include "omnidist/eval/detection.hpp"
 #include "omnidist/eval/distance_estimator.hpp"
+#include "omnidist/model/device_precision.hpp"
 #include "omnidist/model/yolo.hpp"
 
 namespace omnidist::engine {
@@ -31,7 +32,9 @@ struct PredictOptions {
   /// config's `precision`); auto | fp32 | bf16 | fp16 = cast the (shared)
   /// model's weights to it for inference (Yolo::set_compute_dtype).
   std::string precision;
-  /// detect.conf, detect.iou, detect.max_det and data.imgsz.
+  /// With a low `precision`: leading layers kept fp32 (precision_fp32_stem).
+  int fp32_stem = model::kDefaultFp32StemLayers;
+  /// detect.conf, detect.iou, detect.max_det, data.imgsz and precision_fp32_stem.
   static PredictOptions from_config(const Config& cfg);
 };
 

@@ -10,6 +10,7 @@
 
 #include <torch/torch.h>
 
+#include "omnidist/model/device_precision.hpp"
 #include "omnidist/model/precision.hpp"
 
 namespace omnidist::model {
@@ -34,6 +35,10 @@ struct BenchVariant {
   /// Low precision through autocast on fp32 weights (as training runs)
   /// instead of a model cast to `precision` (set_compute_dtype).
   bool autocast = false;
+  /// Fused models only: conv + activation as one oneDNN primitive
+  /// (model/fused_conv.hpp) where built; false times LibTorch's conv2d and
+  /// the activation as separate ops ("+separate-act").
+  bool fused_act = true;
   std::string name() const;
 };
 
@@ -46,6 +51,8 @@ struct BenchOptions {
   int iters = 10;
   int warmup = 2;
   std::vector<BenchVariant> variants{BenchVariant{}};
+  /// Low-precision variants: leading layers kept fp32 (set_compute_dtype).
+  int fp32_stem = kDefaultFp32StemLayers;
   /// Training-step timing instead: train mode, autograd on; `forward` times the
   /// forward pass, `forward_post` forward + backward of a surrogate loss
   /// (mean square of the logits, in fp32). No fuse; the optimizer is not timed.

@@ -21,15 +21,24 @@ inline PrecisionTarget cpu_precision_target() { return precision_target(torch::k
 /// Resolves `setting` for `device` and logs "<what> precision: <reason>" once.
 Precision choose_precision(const std::string& setting, const torch::Device& device, const std::string& what = "");
 torch::Dtype to_dtype(Precision p);
+/// Leading layers a bf16/fp16 inference model keeps in fp32 by default: the
+/// stem (yolov7-tiny: the two stride-2 convs; yolov7: the full-resolution
+/// conv and the first downsampling). They see the raw image, and rounding it
+/// and the first features to 8 bits moved the mean distance error of fp32
+/// checkpoints by up to 1.7 %; in fp32 the largest change over 10 checkpoints
+/// was 0.95 %, for 6–9 % of the bf16 time (docs/performance.md).
+inline constexpr int kDefaultFp32StemLayers = 2;
+
 /// Low-precision inference: casts parameters and buffers of `m` to `dtype`
-/// (bf16/fp16), except the anchors, which the fp32 decode needs exactly, and
-/// the output layers (Detect convolutions, height head, geometric prior),
-/// which stay fp32 so the logits and distances keep fp32 precision.
-/// forward() then casts its input to `dtype` and still returns levels,
-/// decoded boxes and the height in fp32. Eval use only: training keeps fp32
-/// weights and runs autocast instead.
-void set_compute_dtype(YoloImpl& m, torch::Dtype dtype);
-/// The dtype the model computes in (its first layer's weights).
+/// (bf16/fp16), except the anchors, which the fp32 decode needs exactly, the
+/// output layers (Detect convolutions, height head, geometric prior), which
+/// stay fp32 so the logits and distances keep fp32 precision, and the first
+/// `fp32_stem_layers` layers. forward() casts at each boundary and still
+/// returns levels, decoded boxes and the height in fp32. `dtype` = fp32
+/// casts everything back. Eval use only: training runs a bf16 copy or
+/// autocast instead (engine/low_precision_copy.hpp).
+void set_compute_dtype(YoloImpl& m, torch::Dtype dtype, int fp32_stem_layers = kDefaultFp32StemLayers);
+/// The dtype the model's body computes in (the last layer before Detect).
 torch::Dtype compute_dtype(const YoloImpl& m);
 /// "fp32,bf16" → {"fp32", "bf16"}; "both" → {"fp32", "bf16"}.
 std::vector<std::string> split_precisions(const std::string& list);

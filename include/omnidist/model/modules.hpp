@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "omnidist/model/fused_conv.hpp"
+
 namespace omnidist::model {
 
 /// Activation of a Conv / RepConv, from the YAML's `act` argument.
@@ -65,6 +67,7 @@ class ConvImpl : public torch::nn::Cloneable<ConvImpl> {
 
  private:
   bool fused_ = false;
+  FusedConvCache fused_cache_;  ///< oneDNN conv+act primitives (inference, after fuse())
 };
 TORCH_MODULE(Conv);
 
@@ -179,6 +182,7 @@ class RepConvImpl : public torch::nn::Cloneable<RepConvImpl> {
 
  private:
   bool fused_ = false;
+  FusedConvCache fused_cache_;  ///< oneDNN conv+act primitives (inference, after fuse())
 };
 TORCH_MODULE(RepConv);
 

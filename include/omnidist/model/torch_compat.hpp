@@ -26,6 +26,22 @@ using InferenceGuard = c10::InferenceMode;
 inline std::vector<char> pickle_save(const c10::IValue& v) { return torch::pickle_save(v); }
 inline c10::IValue pickle_load(const std::vector<char>& bytes) { return torch::pickle_load(bytes); }
 
+/// Whether CPU / any autocast is on in this thread (renamed in 2.4, like the guard below).
+inline bool cpu_autocast_enabled() {
+#if OD_TORCH_AT_LEAST(2, 4)
+  return at::autocast::is_autocast_enabled(at::kCPU);
+#else
+  return at::autocast::is_cpu_enabled();
+#endif
+}
+inline bool any_autocast_enabled() {
+#if OD_TORCH_AT_LEAST(2, 4)
+  return cpu_autocast_enabled() || at::autocast::is_autocast_enabled(at::kCUDA);
+#else
+  return cpu_autocast_enabled() || at::autocast::is_enabled();
+#endif
+}
+
 /// Mixed-precision (autocast) guard for the CPU or CUDA; a no-op when
 /// `enabled` is false. The autocast entry points were renamed in 2.4
 /// (`set_autocast_enabled(device, bool)`); 1.13 has per-device functions
@@ -117,6 +133,15 @@ inline std::array<int64_t, 2> conv_padding(const torch::nn::detail::ConvNdOption
 #endif
   if (auto* p = get_if<torch::ExpandingArray<2>>(&o.padding())) return {(**p)[0], (**p)[1]};
   return {0, 0};
+}
+
+/// Whether a conv pads with zeros (padding_mode is a c10::variant in 1.13, std:: in 2.x).
+inline bool conv_pads_zeros(const torch::nn::detail::ConvNdOptions<2>& o) {
+#if OD_TORCH_AT_LEAST(2, 1)
+  return std::holds_alternative<torch::enumtype::kZeros>(o.padding_mode());
+#else
+  return c10::holds_alternative<torch::enumtype::kZeros>(o.padding_mode());
+#endif
 }
 
 /// "1.13.1"-style version string of the LibTorch we were built against.

@@ -1,0 +1,195 @@
+#include "omnidist/model/fused_conv.hpp"
+
+#include <ATen/record_function.h>
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <map>
+#include <mutex>
+#include <tuple>
+
+#include "omnidist/model/modules.hpp"
+#include "omnidist/model/torch_compat.hpp"
+
+#ifdef OMNIDIST_HAVE_ONEDNN
+#include <oneapi/dnnl/dnnl.hpp>
+#endif
+
+namespace omnidist::model {
+
+namespace {
+std::atomic<bool>& enabled_flag() {
+  static std::atomic<bool> on{[] {
+    const char* e = std::getenv("OMNIDIST_FUSED_CONV");
+    return !(e && std::string(e) == "0");
+  }()};
+  return on;
+}
+}  // namespace
+
+bool fused_conv_available() {
+#ifdef OMNIDIST_HAVE_ONEDNN
+  return true;
+#else
+  return false;
+#endif
+}
+
+bool fused_conv_enabled() { return fused_conv_available() && enabled_flag().load(); }
+void set_fused_conv_enabled(bool on) { enabled_flag().store(on); }
+
+#ifndef OMNIDIST_HAVE_ONEDNN
+
+std::string fused_conv_status() { return "fused conv+activation: not built (no oneDNN headers; libdnnl-dev)"; }
+
+struct FusedConvCache::State {};
+torch::Tensor FusedConvCache::try_forward(const torch::Tensor&, const torch::nn::Conv2dImpl&, const Activation&) {
+  return {};
+}
+
+#else  // OMNIDIST_HAVE_ONEDNN
+
+std::string fused_conv_status() {
+  const auto* v = dnnl::version();
+  return fmt::format("fused conv+activation: oneDNN {}.{}.{} post-ops, {}", v->major, v->minor, v->patch,
+                     fused_conv_enabled() ? "on" : "off (OMNIDIST_FUSED_CONV=0)");
+}
+
+namespace {
+
+dnnl::engine& cpu_engine() {
+  static dnnl::engine e(dnnl::engine::kind::cpu, 0);
+  return e;
+}
+
+dnnl::stream& cpu_stream() {
+  thread_local dnnl::stream s(cpu_engine());
+  return s;
+}
+
+dnnl::memory::data_type dnnl_type(at::ScalarType t) {
+  return t == at::kBFloat16 ? dnnl::memory::data_type::bf16 : dnnl::memory::data_type::f32;
+}
+
+}  // namespace
+
+struct FusedConvCache::State {
+  struct Entry {
+    bool usable = false;  ///< false: oneDNN has only a reference kernel here
+    dnnl::convolution_forward prim;
+    dnnl::memory weights;  ///< reordered into the primitive's layout
+    dnnl::memory::desc src_md, dst_md;
+    std::array<int64_t, 4> out_dims{};
+  };
+  std::mutex mu;
+  // What the entries were built from; a change drops them all.
+  const void* weight_ptr = nullptr;
+  int64_t weight_version = -1;
+  at::ScalarType dtype = at::kFloat;
+  Activation::Kind act_kind = Activation::kIdentity;
+  double act_slope = 0;
+  torch::Tensor bias_f32;  ///< fp32 copy (oneDNN adds bias in fp32 for bf16 too)
+  std::map<std::tuple<int64_t, int64_t, int64_t, int64_t>, Entry> entries;
+};
+
+torch::Tensor FusedConvCache::try_forward(const torch::Tensor& x, const torch::nn::Conv2dImpl& conv,
+                                          const Activation& act) {
+  if (!fused_conv_enabled() || at::GradMode::is_enabled() || compat::cpu_autocast_enabled()) return {};
+  const auto& w = conv.weight;
+  const auto dtype = x.scalar_type();
+  if (x.dim() != 4 || !x.device().is_cpu() || !w.device().is_cpu() || w.scalar_type() != dtype ||
+      (dtype != at::kFloat && dtype != at::kBFloat16) || !x.is_contiguous(at::MemoryFormat::ChannelsLast))
+    return {};
+  const auto& o = conv.options;
+  if (o.groups() != 1 || !compat::conv_pads_zeros(o)) return {};
+  const auto k = *o.kernel_size(), s = *o.stride(), d = *o.dilation();
+  const auto pad = compat::conv_padding(o);
+  if (x.size(1) != o.in_channels()) return {};
+
+  if (!state_) state_ = std::make_shared<State>();
+  State& st = *state_;
+  std::lock_guard<std::mutex> lock(st.mu);
+  const int64_t version = w.is_inference() ? 0 : w._version();
+  if (st.weight_ptr != w.data_ptr() || st.weight_version != version || st.dtype != dtype ||
+      st.act_kind != act.kind || st.act_slope != act.slope) {
+    st.entries.clear();
+    st.weight_ptr = w.data_ptr();
+    st.weight_version = version;
+    st.dtype = dtype;
+    st.act_kind = act.kind;
+    st.act_slope = act.slope;
+    st.bias_f32 = conv.bias.defined() ? conv.bias.detach().to(at::kFloat).contiguous() : torch::Tensor();
+  }
+
+  using md = dnnl::memory::desc;
+  using tag = dnnl::memory::format_tag;
+  const int64_t n = x.size(0), c = x.size(1), h = x.size(2), wd = x.size(3);
+  auto key = std::make_tuple(n, c, h, wd);
+  auto it = st.entries.find(key);
+  if (it == st.entries.end()) {
+    State::Entry e;
+    const int64_t oc = o.out_channels();
+    const int64_t oh = (h + 2 * pad[0] - d[0] * (k[0] - 1) - 1) / s[0] + 1;
+    const int64_t ow = (wd + 2 * pad[1] - d[1] * (k[1] - 1) - 1) / s[1] + 1;
+    e.out_dims = {n, oc, oh, ow};
+    const auto dt = dnnl_type(dtype);
+    e.src_md = md({n, c, h, wd}, dt, tag::nhwc);
+    e.dst_md = md({n, oc, oh, ow}, dt, tag::nhwc);
+    const md wei_any({oc, c, k[0], k[1]}, dt, tag::any);
+    const md bias_md = st.bias_f32.defined() ? md({oc}, dnnl::memory::data_type::f32, tag::a) : md();
+    dnnl::post_ops po;
+    switch (act.kind) {
+      case Activation::kIdentity: break;
+      case Activation::kSiLU: po.append_eltwise(1.f, dnnl::algorithm::eltwise_swish, 1.f, 0.f); break;
+      case Activation::kReLU: po.append_eltwise(1.f, dnnl::algorithm::eltwise_relu, 0.f, 0.f); break;
+      case Activation::kLeakyReLU:
+        po.append_eltwise(1.f, dnnl::algorithm::eltwise_relu, static_cast<float>(act.slope), 0.f);
+        break;
+    }
+    dnnl::primitive_attr attr;
+    attr.set_post_ops(po);
+    try {
+      dnnl::convolution_forward::desc desc(dnnl::prop_kind::forward_inference, dnnl::algorithm::convolution_direct,
+                                           e.src_md, wei_any, bias_md, e.dst_md, {s[0], s[1]},
+                                           {d[0] - 1, d[1] - 1}, {pad[0], pad[1]}, {pad[0], pad[1]});
+      dnnl::convolution_forward::primitive_desc pd(desc, attr, cpu_engine());
+      const std::string impl = pd.impl_info_str();
+      e.usable = impl.rfind("ref", 0) != 0;  // oneDNN's reference kernels are far slower than LibTorch's
+      spdlog::debug("fused conv {}x{}x{}x{} -> {} k{}: oneDNN {}{}", n, c, h, wd, oc, k[0], impl,
+                    e.usable ? "" : " (not used)");
+      if (e.usable) {
+        e.prim = dnnl::convolution_forward(pd);
+        auto w_plain = w.detach().contiguous();  // oihw
+        dnnl::memory user_w(md({oc, c, k[0], k[1]}, dt, tag::oihw), cpu_engine(), w_plain.data_ptr());
+        e.weights = dnnl::memory(pd.weights_desc(), cpu_engine());
+        dnnl::reorder(user_w, e.weights).execute(cpu_stream(), user_w, e.weights);
+        cpu_stream().wait();
+      }
+    } catch (const dnnl::error& err) {
+      spdlog::debug("fused conv {}x{}x{}x{} -> {} k{}: oneDNN refused ({})", n, c, h, wd, oc, k[0], err.what());
+      e.usable = false;
+    }
+    if (st.entries.size() >= 16) st.entries.clear();  // bounded: eval sizes vary with rect batches
+    it = st.entries.emplace(key, std::move(e)).first;
+  }
+  const State::Entry& e = it->second;
+  if (!e.usable) return {};
+
+  RECORD_FUNCTION("omnidist::fused_conv", std::vector<c10::IValue>());
+  auto y = at::empty({e.out_dims[0], e.out_dims[1], e.out_dims[2], e.out_dims[3]},
+                     x.options().memory_format(at::MemoryFormat::ChannelsLast));
+  dnnl::memory src(e.src_md, cpu_engine(), x.data_ptr());
+  dnnl::memory dst(e.dst_md, cpu_engine(), y.data_ptr());
+  std::unordered_map<int, dnnl::memory> args{{DNNL_ARG_SRC, src}, {DNNL_ARG_WEIGHTS, e.weights}, {DNNL_ARG_DST, dst}};
+  if (st.bias_f32.defined())
+    args.emplace(DNNL_ARG_BIAS, dnnl::memory(md({o.out_channels()}, dnnl::memory::data_type::f32, tag::a),
+                                             cpu_engine(), st.bias_f32.data_ptr()));
+  e.prim.execute(cpu_stream(), args);
+  cpu_stream().wait();
+  return y;
+}
+
+#endif  // OMNIDIST_HAVE_ONEDNN
+
+}  // namespace omnidist::model
