@@ -121,6 +121,14 @@ void ConvImpl::pretty_print(std::ostream& os) const {
      << ", act=" << options.act().str() << (fused_ ? ", fused" : "") << ")";
 }
 
+// ------------------------------------------------------------- pooling
+torch::Tensor same_max_pool(const torch::Tensor& x, int64_t k) {
+  if (at::GradMode::is_enabled() || k % 2 == 0 || k <= 1 || x.dim() != 4)
+    return torch::max_pool2d(x, {k, k}, {1, 1}, {k / 2, k / 2});
+  auto cols = torch::max_pool2d(x, {k, 1}, {1, 1}, {k / 2, 0});
+  return torch::max_pool2d(cols, {1, k}, {1, 1}, {0, k / 2});
+}
+
 // ------------------------------------------------------------- Upsample
 torch::Tensor UpsampleImpl::forward(const torch::Tensor& x) {
   return torch::upsample_nearest2d(x, {x.size(2) * scale_, x.size(3) * scale_});
@@ -145,7 +153,21 @@ void SPPCSPCImpl::reset() {
 torch::Tensor SPPCSPCImpl::forward(const torch::Tensor& x) {
   auto x1 = cv4(cv3(cv1(x)));
   std::vector<torch::Tensor> parts{x1};
-  for (auto k : options.k()) parts.push_back(torch::max_pool2d(x1, {k, k}, {1, 1}, {k / 2, k / 2}));
+  // Without autograd, pools of increasing odd sizes cascade (as YOLOv5's
+  // SPPF): pool_b(pool_a(x)) = pool_{a+b-1}(x) at stride 1, so 9 = 5∘5 and
+  // 13 = 5∘5∘5, each separable. The values are identical; with autograd the
+  // official parallel pools run (ties could route gradients differently).
+  torch::Tensor prev = x1;  // the largest pool so far, of size prev_k
+  int64_t prev_k = 1;
+  for (auto k : options.k()) {
+    if (!at::GradMode::is_enabled() && k % 2 == 1 && k > prev_k) {
+      prev = same_max_pool(prev, k - prev_k + 1);
+      prev_k = k;
+      parts.push_back(prev);
+    } else {
+      parts.push_back(torch::max_pool2d(x1, {k, k}, {1, 1}, {k / 2, k / 2}));
+    }
+  }
   auto y1 = cv6(cv5(torch::cat(parts, 1)));
   auto y2 = cv2(x);
   return cv7(torch::cat({y1, y2}, 1));

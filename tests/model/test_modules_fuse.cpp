@@ -1,5 +1,6 @@
 // Every module's output shape; fused vs unfused equality; clone().
 #include "model_test_util.hpp"
+#include "omnidist/model/torch_compat.hpp"
 #include "omnidist/model/yolo.hpp"
 
 using namespace omnidist::model;
@@ -131,4 +132,28 @@ TEST_CASE("gflops counts convolutions analytically", "[model][flops]") {
   Yolo tiny(YoloOptions(cfg_path("yolov7-tiny.yaml")).nc(80).distance(false));
   CHECK(tiny->gflops(640) == Approx(13.2).margin(0.6));
   CHECK(tiny->gflops(320) == Approx(tiny->gflops(640) / 4).epsilon(1e-6));
+}
+
+TEST_CASE("separable and cascaded max pools give the official pools' values exactly", "[model][modules]") {
+  torch::manual_seed(8);
+  for (auto dtype : {torch::kFloat, torch::kBFloat16}) {
+    for (int64_t k : {3, 5, 9, 13}) {
+      INFO("k " << k << " dtype " << dtype);
+      auto x = torch::randn({2, 6, 11, 17}).to(dtype);  // smaller than k along one side at k 13
+      auto direct = torch::max_pool2d(x, {k, k}, {1, 1}, {k / 2, k / 2});
+      torch::NoGradGuard ng;
+      CHECK(torch::equal(same_max_pool(x, k), direct));
+      CHECK(torch::equal(same_max_pool(compat::to_channels_last(x), k), direct));
+      CHECK(torch::equal(SP(k)(x), direct));
+    }
+    // SPPCSPC: cascaded 5 → 9 → 13 without autograd, the official parallel pools with it.
+    SPPCSPC m(SPPCSPCOptions(6, 8));
+    randomize_bn(*m);
+    m->eval();
+    m->to(dtype);
+    auto x = torch::randn({1, 6, 13, 15}).to(dtype);
+    auto with_grad = m(x).detach();
+    torch::NoGradGuard ng;
+    CHECK(torch::equal(m(x), with_grad));
+  }
 }

@@ -99,12 +99,19 @@ class MPImpl : public torch::nn::Cloneable<MPImpl> {
 };
 TORCH_MODULE(MP);
 
+/// max_pool2d(x, k, stride 1, padding k/2) for odd k. Without autograd it
+/// runs separably (a k×1 then a 1×k pass: 2k comparisons per output instead
+/// of k²), which gives the same values: a max over a rectangle is the max
+/// of the maxima of its columns, and the padding is −∞ either way.
+torch::Tensor same_max_pool(const torch::Tensor& x, int64_t k);
+
 /// MaxPool(k, stride s, padding k/2): keeps the resolution at s = 1 (official `SP`).
 class SPImpl : public torch::nn::Cloneable<SPImpl> {
  public:
   explicit SPImpl(int64_t k = 3, int64_t s = 1) : k_(k), s_(s) {}
   void reset() override {}
   torch::Tensor forward(const torch::Tensor& x) {
+    if (s_ == 1) return same_max_pool(x, k_);
     return torch::max_pool2d(x, {k_, k_}, {s_, s_}, {k_ / 2, k_ / 2});
   }
   int64_t k() const { return k_; }
