@@ -8,6 +8,7 @@
 #include <map>
 #include <mutex>
 #include <tuple>
+#include <vector>
 
 #include "omnidist/model/modules.hpp"
 #include "omnidist/model/torch_compat.hpp"
@@ -91,6 +92,9 @@ struct FusedConvCache::State {
   double act_slope = 0;
   torch::Tensor bias_f32;  ///< fp32 copy (oneDNN adds bias in fp32 for bf16 too)
   std::map<std::tuple<int64_t, int64_t, int64_t, int64_t>, Entry> entries;
+  /// Reordered weights by layout: input shapes whose primitives want the
+  /// same layout share one copy (eval's rectangular batches vary the shape).
+  std::vector<dnnl::memory> reordered;
 };
 
 torch::Tensor FusedConvCache::try_forward(const torch::Tensor& x, const torch::nn::Conv2dImpl& conv,
@@ -114,6 +118,7 @@ torch::Tensor FusedConvCache::try_forward(const torch::Tensor& x, const torch::n
   if (st.weight_ptr != w.data_ptr() || st.weight_version != version || st.dtype != dtype ||
       st.act_kind != act.kind || st.act_slope != act.slope) {
     st.entries.clear();
+    st.reordered.clear();
     st.weight_ptr = w.data_ptr();
     st.weight_version = version;
     st.dtype = dtype;
@@ -160,17 +165,25 @@ torch::Tensor FusedConvCache::try_forward(const torch::Tensor& x, const torch::n
                     e.usable ? "" : " (not used)");
       if (e.usable) {
         e.prim = dnnl::convolution_forward(pd);
-        auto w_plain = w.detach().contiguous();  // oihw
-        dnnl::memory user_w(md({oc, c, k[0], k[1]}, dt, tag::oihw), cpu_engine(), w_plain.data_ptr());
-        e.weights = dnnl::memory(pd.weights_desc(), cpu_engine());
-        dnnl::reorder(user_w, e.weights).execute(cpu_stream(), user_w, e.weights);
-        cpu_stream().wait();
+        for (const auto& r : st.reordered)
+          if (r.get_desc() == pd.weights_desc()) e.weights = r;
+        if (!e.weights) {
+          auto w_plain = w.detach().contiguous();  // oihw
+          dnnl::memory user_w(md({oc, c, k[0], k[1]}, dt, tag::oihw), cpu_engine(), w_plain.data_ptr());
+          e.weights = dnnl::memory(pd.weights_desc(), cpu_engine());
+          dnnl::reorder(user_w, e.weights).execute(cpu_stream(), user_w, e.weights);
+          cpu_stream().wait();
+          st.reordered.push_back(e.weights);
+        }
       }
     } catch (const dnnl::error& err) {
       spdlog::debug("fused conv {}x{}x{}x{} -> {} k{}: oneDNN refused ({})", n, c, h, wd, oc, k[0], err.what());
       e.usable = false;
     }
-    if (st.entries.size() >= 16) st.entries.clear();  // bounded: eval sizes vary with rect batches
+    if (st.entries.size() >= 16) {  // bounded: eval sizes vary with rect batches
+      st.entries.clear();
+      st.reordered.clear();
+    }
     it = st.entries.emplace(key, std::move(e)).first;
   }
   const State::Entry& e = it->second;
