@@ -45,8 +45,12 @@ LoadedModel load_model_checkpoint(const std::string& path, c10::Device device, b
   // Low precision for inference: the fused channels-last model cast to bf16
   // is faster than autocast on fp32 weights (docs/performance.md).
   const auto prec = model::choose_precision(lm.cfg.get<std::string>("precision"), device, "inference");
-  if (prec != model::Precision::kFP32)
-    model::set_compute_dtype(*lm.model, model::to_dtype(prec), lm.cfg.get<int>("precision_fp32_stem"));
+  if (prec != model::Precision::kFP32) {
+    const int stem = lm.cfg.get<int>("precision_fp32_stem");
+    model::set_compute_dtype(*lm.model, model::to_dtype(prec), stem);
+    spdlog::info("{} inference: the first {} layer(s) (precision_fp32_stem) and the output layers stay fp32",
+                 model::precision_name(prec), stem);
+  }
   if (fuse && device.is_cpu()) spdlog::info("{}", model::fused_conv_status());
   return lm;
 }
