@@ -64,21 +64,17 @@ int run_bench(omnidist::cli::Args& a) {
     }
   }
   o.variants = vs;
-  if (fused_act == "off" || fused_act == "both") {
-    std::vector<BenchVariant> with_off;
-    for (auto v : o.variants) {
-      if (fused_act == "both") with_off.push_back(v);
-      if (v.fuse) {
-        v.fused_act = false;
-        with_off.push_back(v);
-      } else if (fused_act == "off") {
-        with_off.push_back(v);
-      }
-    }
-    o.variants = with_off;
-  } else if (fused_act != "on") {
+  if (fused_act != "on" && fused_act != "off" && fused_act != "both")
     throw omnidist::Error("--fused-act: expected on, off or both, got '" + fused_act + "'");
+  vs.clear();  // each fused variant with the primitive (on), with separate ops (off), or both
+  for (auto v : o.variants) {
+    if (fused_act != "off" || !v.fuse) vs.push_back(v);
+    if (fused_act != "on" && v.fuse) {
+      v.fused_act = false;
+      vs.push_back(v);
+    }
   }
+  o.variants = vs;
   std::printf("%s\n", fused_conv_status().c_str());
   const auto nms = omnidist::eval::NmsOptions().conf_thres(conf);
   o.postprocess = [&](const torch::Tensor& d) { omnidist::eval::non_max_suppression(d, o.nc, nms); };

@@ -85,12 +85,13 @@ struct FusedConvCache::State {
   };
   std::mutex mu;
   // What the entries were built from; a change drops them all.
-  const void* weight_ptr = nullptr;
-  int64_t weight_version = -1;
+  const void *weight_ptr = nullptr, *bias_ptr = nullptr;
+  int64_t weight_version = -1, bias_version = -1;
   at::ScalarType dtype = at::kFloat;
   Activation::Kind act_kind = Activation::kIdentity;
   double act_slope = 0;
   torch::Tensor bias_f32;  ///< fp32 copy (oneDNN adds bias in fp32 for bf16 too)
+  dnnl::memory bias;       ///< bias_f32 as oneDNN memory; empty without a bias
   std::map<std::tuple<int64_t, int64_t, int64_t, int64_t>, Entry> entries;
   /// Reordered weights by layout: input shapes whose primitives want the
   /// same layout share one copy (eval's rectangular batches vary the shape).
@@ -114,35 +115,42 @@ torch::Tensor FusedConvCache::try_forward(const torch::Tensor& x, const torch::n
   if (!state_) state_ = std::make_shared<State>();
   State& st = *state_;
   std::lock_guard<std::mutex> lock(st.mu);
-  const int64_t version = w.is_inference() ? 0 : w._version();
-  if (st.weight_ptr != w.data_ptr() || st.weight_version != version || st.dtype != dtype ||
-      st.act_kind != act.kind || st.act_slope != act.slope) {
+  using md = dnnl::memory::desc;
+  using tag = dnnl::memory::format_tag;
+  const auto& b = conv.bias;
+  auto version_of = [](const torch::Tensor& t) -> int64_t { return !t.defined() || t.is_inference() ? 0 : t._version(); };
+  const void* bias_ptr = b.defined() ? b.data_ptr() : nullptr;
+  if (st.weight_ptr != w.data_ptr() || st.weight_version != version_of(w) || st.bias_ptr != bias_ptr ||
+      st.bias_version != version_of(b) || st.dtype != dtype || st.act_kind != act.kind || st.act_slope != act.slope) {
     st.entries.clear();
     st.reordered.clear();
     st.weight_ptr = w.data_ptr();
-    st.weight_version = version;
+    st.weight_version = version_of(w);
+    st.bias_ptr = bias_ptr;
+    st.bias_version = version_of(b);
     st.dtype = dtype;
     st.act_kind = act.kind;
     st.act_slope = act.slope;
-    st.bias_f32 = conv.bias.defined() ? conv.bias.detach().to(at::kFloat).contiguous() : torch::Tensor();
+    st.bias_f32 = b.defined() ? b.detach().to(at::kFloat).contiguous() : torch::Tensor();
+    st.bias = b.defined() ? dnnl::memory(md({o.out_channels()}, dnnl::memory::data_type::f32, tag::a), cpu_engine(),
+                                         st.bias_f32.data_ptr())
+                          : dnnl::memory();
   }
 
-  using md = dnnl::memory::desc;
-  using tag = dnnl::memory::format_tag;
   const int64_t n = x.size(0), c = x.size(1), h = x.size(2), wd = x.size(3);
   auto key = std::make_tuple(n, c, h, wd);
   auto it = st.entries.find(key);
   if (it == st.entries.end()) {
     State::Entry e;
     const int64_t oc = o.out_channels();
-    const int64_t oh = (h + 2 * pad[0] - d[0] * (k[0] - 1) - 1) / s[0] + 1;
-    const int64_t ow = (wd + 2 * pad[1] - d[1] * (k[1] - 1) - 1) / s[1] + 1;
+    int64_t oh = h, ow = wd;
+    conv2d_flops(conv, oh, ow);  // the output size, as the FLOP count computes it
     e.out_dims = {n, oc, oh, ow};
     const auto dt = dnnl_type(dtype);
     e.src_md = md({n, c, h, wd}, dt, tag::nhwc);
     e.dst_md = md({n, oc, oh, ow}, dt, tag::nhwc);
     const md wei_any({oc, c, k[0], k[1]}, dt, tag::any);
-    const md bias_md = st.bias_f32.defined() ? md({oc}, dnnl::memory::data_type::f32, tag::a) : md();
+    const md bias_md = st.bias ? st.bias.get_desc() : md();
     dnnl::post_ops po;
     switch (act.kind) {
       case Activation::kIdentity: break;
@@ -195,9 +203,7 @@ torch::Tensor FusedConvCache::try_forward(const torch::Tensor& x, const torch::n
   dnnl::memory src(e.src_md, cpu_engine(), x.data_ptr());
   dnnl::memory dst(e.dst_md, cpu_engine(), y.data_ptr());
   std::unordered_map<int, dnnl::memory> args{{DNNL_ARG_SRC, src}, {DNNL_ARG_WEIGHTS, e.weights}, {DNNL_ARG_DST, dst}};
-  if (st.bias_f32.defined())
-    args.emplace(DNNL_ARG_BIAS, dnnl::memory(md({o.out_channels()}, dnnl::memory::data_type::f32, tag::a),
-                                             cpu_engine(), st.bias_f32.data_ptr()));
+  if (st.bias) args.emplace(DNNL_ARG_BIAS, st.bias);
   e.prim.execute(cpu_stream(), args);
   cpu_stream().wait();
   return y;

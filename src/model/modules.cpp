@@ -165,7 +165,7 @@ torch::Tensor SPPCSPCImpl::forward(const torch::Tensor& x) {
       prev_k = k;
       parts.push_back(prev);
     } else {
-      parts.push_back(torch::max_pool2d(x1, {k, k}, {1, 1}, {k / 2, k / 2}));
+      parts.push_back(same_max_pool(x1, k));
     }
   }
   auto y1 = cv6(cv5(torch::cat(parts, 1)));

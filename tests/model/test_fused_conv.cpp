@@ -151,12 +151,16 @@ TEST_CASE("fused conv follows weight updates, input sizes and clones", "[model][
   const auto after = c(x);
   CHECK(max_abs(after - reference(x, *c->conv, act)) < 1e-4);
   CHECK(max_abs(after - before) > 1e-2);
+  c->conv->bias.add_(0.5);  // the bias alone changes: the cached fp32 copy must follow
+  CHECK(max_abs(c(x) - reference(x, *c->conv, act)) < 1e-4);
+  CHECK(max_abs(c(x) - after) > 1e-2);
+  const auto with_bias = c(x);
   // A clone gets its own weights and its own cache.
   auto copy = std::dynamic_pointer_cast<ConvImpl>(c->clone());
   REQUIRE(copy);
   copy->conv->weight.zero_();
   CHECK(max_abs(copy->forward(x) - reference(x, *copy->conv, act)) < 1e-4);
-  CHECK(torch::equal(c(x), after));
+  CHECK(torch::equal(c(x), with_bias));
 }
 
 TEST_CASE("fused Yolo with the oneDNN path equals it without (tiny and full, fp32)", "[model][fused_conv]") {

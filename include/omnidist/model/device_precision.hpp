@@ -23,10 +23,10 @@ Precision choose_precision(const std::string& setting, const torch::Device& devi
 torch::Dtype to_dtype(Precision p);
 /// Leading layers a bf16/fp16 inference model keeps in fp32 by default: the
 /// stem (yolov7-tiny: the two stride-2 convs; yolov7: the full-resolution
-/// conv and the first downsampling). They see the raw image, and rounding it
-/// and the first features to 8 bits moved the mean distance error of fp32
-/// checkpoints by up to 1.7 %; in fp32 the largest change over 10 checkpoints
-/// was 0.95 %, for 6–9 % of the bf16 time (docs/performance.md).
+/// conv and the first downsampling). They see the raw image: with them in
+/// bf16, scoring 12 fp32 checkpoints in bf16 moved Abs.Err by up to 1.73 %;
+/// with them in fp32 by at most 0.95 %, for 6–9 % more bf16 time
+/// (docs/performance.md "The fp32 stem").
 inline constexpr int kDefaultFp32StemLayers = 2;
 
 /// Low-precision inference: casts parameters and buffers of `m` to `dtype`
