@@ -27,4 +27,5 @@ export ASAN_OPTIONS="halt_on_error=1:detect_leaks=${SAN_LEAKS:-1}:${ASAN_OPTIONS
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
 export LSAN_OPTIONS="suppressions=$PWD/scripts/lsan.supp:print_suppressions=0"
 # Only the chosen layers' binaries exist in $B: ctest runs what it finds.
-ctest --test-dir "$B" --output-on-failure -j "$(nproc)" -E 'tune_allocator|NOT_BUILT' "$@"
+source scripts/ctest_tmp.sh
+run_ctest --test-dir "$B" --output-on-failure -j "$(nproc)" -E 'tune_allocator|NOT_BUILT' "$@"

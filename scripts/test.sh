@@ -4,4 +4,5 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 BUILD_DIR="${BUILD_DIR:-build}"
-ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$(nproc)" "$@"
+source scripts/ctest_tmp.sh
+run_ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$(nproc)" "$@"
