@@ -41,6 +41,8 @@ option(OMNIDIST_WITH_ONEDNN "fused conv+activation through oneDNN post-ops when 
 # Torch's exported flags carry -D_GLIBCXX_USE_CXX11_ABI and friends; keep them
 # only on targets that link torch.
 set(OMNIDIST_WARNINGS -Wall -Wextra -Wno-unused-parameter -Wno-sign-compare)
+# Under CI=true scripts/setup.sh fails on any warning in the project's own
+# sources (it reads the build log, so the compile lines, and ccache, stay the same).
 
 # One static library per layer (docs/architecture.md). A layer may only link the layers
 # below it, so an include of a higher layer fails to link/compile early.
@@ -130,10 +132,18 @@ if(OMNIDIST_BUILD_TESTS)
       target_sources(test_${layer} PRIVATE ${PROJECT_BINARY_DIR}/generated/test_paths.cpp)
       target_compile_options(test_${layer} PRIVATE -include ${PROJECT_SOURCE_DIR}/tests/test_paths.hpp)
       target_compile_options(test_${layer} PRIVATE ${OMNIDIST_WARNINGS})
+      # A test that cannot run here says so (tests/test_support.hpp OD_SKIP_*), and
+      # ctest lists it as skipped.
       catch_discover_tests(test_${layer} WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
-        PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
+        PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1" SKIP_REGULAR_EXPRESSION "OMNIDIST-SKIPPED")
     endif()
   endforeach()
+  # The precision and fused-conv tests once more as on a CPU without native bf16
+  # (AVX2 only, as AMD Zen 3): ATen's and oneDNN's kernels limited to AVX2 and
+  # `auto` told there is no bf16. On such a CPU this repeats the run above.
+  add_test(NAME model_precision_as_avx2_cpu COMMAND test_model "[precision],[fused_conv]")
+  set_tests_properties(model_precision_as_avx2_cpu PROPERTIES WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
+    ENVIRONMENT "OMP_NUM_THREADS=1;OMNIDIST_CPU_BF16=0;ATEN_CPU_CAPABILITY=avx2;ONEDNN_MAX_CPU_ISA=AVX2")
   # The engine's rule (docs/architecture.md): no function in src/engine/ over 60 lines.
   find_package(Python3 COMPONENTS Interpreter)
   if(Python3_Interpreter_FOUND)

@@ -8,7 +8,7 @@ project: runs             # parent folder of run folders
 seed: 0                   # seeds torch, the loader and augmentation
 threads: 0                # intra-op threads; 0 = all cores
 device: auto              # auto | cpu | cuda | cuda:N
-precision: fp32           # inference (eval, detect, Predictor, ablation speed): fp32 | auto (bf16 where native, else fp32) | bf16 | fp16 (CUDA)
+precision: auto           # inference (eval, detect, Predictor, ablation speed): auto (bf16 where the CPU/GPU has native bf16, else fp32) | fp32 | bf16 | fp16 (CUDA)
 precision_fp32_stem: 2    # bf16/fp16 inference: the first N layers (the stem, which sees the raw image) stay fp32; 0 = none (docs/performance.md)
 log_level: info           # trace | debug | info | warn | error
 
@@ -87,7 +87,7 @@ train:
   ema: true               # exponential moving average of the weights
   ema_decay: 0.9999
   ema_tau: 2000
-  precision: fp32         # forward/backward: fp32 | auto (bf16 where the CPU/GPU has native bf16, else fp32) | bf16 | fp16 (CUDA, loss-scaled); weights, optimizer, EMA, loss stay fp32
+  precision: auto         # forward/backward: auto (bf16 where the CPU/GPU has native bf16, else fp32) | fp32 | bf16 | fp16 (CUDA, loss-scaled); weights, optimizer, EMA, loss stay fp32
   precision_mode: auto    # how bf16/fp16 runs: copy (a bf16 copy of the fp32 master weights does forward+backward; 1.46x fp32 at 320 px batch 8 on AVX512-BF16) | autocast (fp32 weights under autocast; 1.26x there) | auto (copy on the CPU, autocast on CUDA)
   channels_last: true     # NHWC weights and inputs (oneDNN: ~25% faster training on CPU)
   grad_clip: 10.0         # max gradient norm; 0 = off (official YOLOv7 and the distance forks: off)

@@ -5,7 +5,7 @@
 #   extra arguments go to `omnidist ablate` (e.g. train.epochs=30)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup.sh
+BUILD_TARGETS=omnidist_cli bash scripts/setup.sh   # the command only; scripts/test.sh builds the tests
 BIN=build/omnidist
 "$BIN" ablate --config configs/ablations/quickstart.yaml "$@"
 "$BIN" report runs/ablation-quickstart --format md,tex,csv > /dev/null

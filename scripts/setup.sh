@@ -2,6 +2,8 @@
 # Install every Debian package OmniDist needs (only what is missing) and build.
 # Idempotent: a second run installs nothing and rebuilds only what changed.
 #   BUILD_DIR=build  BUILD_TYPE=Release  OMNIDIST_SKIP_APT=1 (skip the install step)
+#   BUILD_TARGETS="omnidist_cli"  only these targets (default: everything, tests included)
+#   CI=true  compiler warnings in the project's sources are errors
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -38,5 +40,15 @@ BUILD_TYPE="${BUILD_TYPE:-Release}"
 cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE="$BUILD_TYPE" >/dev/null
 # Torch translation units need ~1.1 GB each; cap parallelism by memory too.
 JOBS=$(nproc)
-cmake --build "$BUILD_DIR" -j "$JOBS"
+TARGETS=()
+for t in ${BUILD_TARGETS:-}; do TARGETS+=(--target "$t"); done
+set -o pipefail
+cmake --build "$BUILD_DIR" -j "$JOBS" "${TARGETS[@]}" 2>&1 | tee "$BUILD_DIR/build.log"
+# Warnings in our own sources (ccache replays a cached compile's warnings too).
+OWN_WARNINGS=$(grep -E '^(\.\./)*(src|include|tools|tests|fuzz)/[^:]+:[0-9]+:[0-9]+: warning:' "$BUILD_DIR/build.log" || true)
+if [[ -n "$OWN_WARNINGS" ]]; then
+  echo "[setup] compiler warnings in the project's sources:"
+  echo "$OWN_WARNINGS"
+  [[ "${CI:-}" == "true" ]] && { echo "[setup] CI keeps the sources warning-free"; exit 1; }
+fi
 echo "[setup] built: $BUILD_DIR/omnidist"

@@ -2,6 +2,7 @@
 // Shared helpers for the test binaries (header-only, no torch).
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -22,4 +23,29 @@ inline void write_text(const std::filesystem::path& p, const std::string& s) {
   std::ofstream(p) << s;
 }
 
+/// True under CI (.ci/run sets OMNIDIST_REQUIRE_ALL=1, after setup installed
+/// every dependency): a test that cannot find one fails instead of skipping.
+inline bool require_all_dependencies() {
+  const char* e = std::getenv("OMNIDIST_REQUIRE_ALL");
+  return e && std::string(e) == "1";
+}
+
 }  // namespace omnidist::test
+
+// Visible skips (ctest reports these tests as "Skipped": the line matches the
+// SKIP_REGULAR_EXPRESSION set in CMakeLists.txt). Use inside a TEST_CASE.
+//   OD_SKIP_CPU("no native bf16")          this CPU lacks a feature: a skip everywhere
+//   OD_SKIP_MISSING("pdflatex not found")  a dependency is absent: a skip on a bare
+//                                          developer build, a failure under OMNIDIST_REQUIRE_ALL=1
+#define OD_SKIP_CPU(msg)                     \
+  do {                                       \
+    WARN("OMNIDIST-SKIPPED (this CPU): " << msg); \
+    return;                                  \
+  } while (0)
+#define OD_SKIP_MISSING(msg)                                                              \
+  do {                                                                                    \
+    if (::omnidist::test::require_all_dependencies())                                     \
+      FAIL("missing dependency (OMNIDIST_REQUIRE_ALL=1 requires every one): " << msg);    \
+    WARN("OMNIDIST-SKIPPED (missing dependency): " << msg);                               \
+    return;                                                                               \
+  } while (0)

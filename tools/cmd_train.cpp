@@ -9,6 +9,7 @@
 #include "omnidist/core/config.hpp"
 #include "omnidist/core/logging.hpp"
 #include "omnidist/core/runtime.hpp"
+#include "omnidist/engine/resume.hpp"
 #include "omnidist/engine/run_checkpoint.hpp"
 #include "omnidist/engine/trainer.hpp"
 
@@ -20,22 +21,39 @@ int run_train(omnidist::cli::Args& a) {
   bool resume = false;
   std::optional<int> nproc_flag;
   a.option("--config", cfg_path, "experiment file (without it: configs/default.yaml alone)");
-  a.flag("--resume", resume, "continue <project>/<name>/ from last.ckpt, exactly where it stopped");
+  a.flag("--resume", resume,
+         "continue a run exactly where it stopped: RUN_DIR (or its last.ckpt) as saved, else the newest unfinished "
+         "run of the config's <project>/<name>");
   a.option("--nproc", nproc_flag, "data-parallel on N local processes (sets distributed.nproc; train.batch is the global batch)");
-  a.operands();
+  a.operands("[RUN_DIR] overrides", "with --resume: the run folder to continue; key=value config overrides");
   a.parse();
+  const auto& where = a.positionals();
+  if (where.size() > 1 || (!where.empty() && !resume))
+    throw Error("train: unexpected argument '" + where.back() + "' (a run folder goes with --resume; overrides are key=value)");
   std::vector<std::string> ov = a.overrides();
   if (nproc_flag) ov.push_back(fmt::format("distributed.nproc={}", *nproc_flag));  // --nproc is that key's override
-  Config cfg = cfg_path.empty() ? Config::defaults(ov) : Config::load(cfg_path, ov);
+  Config cfg;
+  if (resume && !where.empty()) {  // that run, from its saved config
+    if (!cfg_path.empty()) throw Error("train: --resume RUN_DIR continues the run's saved config; drop --config");
+    cfg = engine::plan_resume_at(where.front(), a.user_overrides()).cfg;
+    for (const auto& o : a.runtime_overrides()) cfg.apply_override(o);
+  } else {
+    cfg = cfg_path.empty() ? Config::defaults(ov) : Config::load(cfg_path, ov);
+    // Paths in the experiment file are relative to that file (else to the
+    // working directory, as before); the trainer stores them absolute.
+    if (!cfg_path.empty())
+      engine::absolutize_paths(cfg, {std::filesystem::absolute(cfg_path).parent_path().string(), ""}, ov);
+    if (resume) {
+      cfg = engine::plan_resume_latest(cfg, a.user_overrides()).cfg;
+      for (const auto& o : a.runtime_overrides()) cfg.apply_override(o);
+    }
+  }
+  if (nproc_flag) cfg.apply_override(fmt::format("distributed.nproc={}", *nproc_flag));
   const int nproc = cfg.get<int>("distributed.nproc");
   if (nproc < 1) throw ConfigError("distributed.nproc", "must be >= 1, got " + std::to_string(nproc));
   // Workers (or an external launcher's processes) carry WORLD_SIZE already.
   if (nproc > 1 && !std::getenv("WORLD_SIZE"))
     return cli::relaunch_workers(nproc, {"distributed.nproc=" + std::to_string(nproc)});
-  // Paths in the experiment file are relative to that file (else to the
-  // working directory, as before); the trainer stores them absolute.
-  if (!cfg_path.empty())
-    engine::absolutize_paths(cfg, {std::filesystem::absolute(cfg_path).parent_path().string(), ""}, ov);
   apply_runtime(cfg);
   engine::Trainer trainer(cfg, resume);
   auto s = trainer.train();

@@ -41,7 +41,10 @@ int relaunch_workers(int nproc, const std::vector<std::string>& extra_args) {
   }
   lo.argv.insert(lo.argv.end(), extra_args.begin(), extra_args.end());
   auto r = engine::launch_local(lo);
-  if (r.exit_code != 0) std::fprintf(stderr, "omnidist: distributed run failed: %s\n", r.reason.c_str());
+  if (r.exit_code > 128)
+    std::fprintf(stderr, "omnidist: distributed run interrupted: %s\n", r.reason.c_str());
+  else if (r.exit_code != 0)
+    std::fprintf(stderr, "omnidist: distributed run failed: %s\n", r.reason.c_str());
   return r.exit_code;
 }
 
@@ -83,6 +86,9 @@ int main(int argc, char** argv) {
     return it->second.fn(args);  // the command declares its flags and calls args.parse()
   } catch (const cli::HelpShown&) {
     return 0;
+  } catch (const Interrupted& e) {
+    std::fprintf(stderr, "omnidist %s: %s\n", argv[1], e.what());
+    return e.exit_code();
   } catch (const c10::Error& e) {  // LibTorch errors: the message without the C++ backtrace
     std::fprintf(stderr, "omnidist %s: error: %s\n", argv[1], e.what_without_backtrace());
     return 1;

@@ -11,6 +11,7 @@
 #include <set>
 
 #include "ablation_internal.hpp"
+#include "omnidist/core/machine.hpp"
 #include "omnidist/core/atomic_file.hpp"
 #include "omnidist/core/runtime.hpp"
 #include "omnidist/data/convert.hpp"
@@ -244,6 +245,8 @@ Json machine_info() {
   if (uname(&u) == 0)
     m["uname"] = Json(std::string(u.sysname) + " " + u.release + " " + u.version + " " + u.machine);
   m["cores"] = Json(hardware_threads());
+  m["cpu"] = Json(cpu_model_name());
+  m["isa"] = Json(cpu_isa());
   m["libtorch"] = Json(model::compat::torch_version());
   m["threads"] = Json(at::get_num_threads());
   m["device"] = Json(torch::cuda::is_available() ? std::string("cuda") : std::string("cpu"));

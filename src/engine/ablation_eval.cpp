@@ -12,9 +12,9 @@
 #include "omnidist/engine/evaluator.hpp"
 #include "omnidist/eval/distance_estimator.hpp"
 #include "omnidist/eval/nms.hpp"
+#include "omnidist/model/device_precision.hpp"
 #include "omnidist/eval/report.hpp"
 #include "omnidist/model/benchmark.hpp"
-#include "omnidist/model/device_precision.hpp"
 
 namespace omnidist::engine::ablation_detail {
 
@@ -55,6 +55,7 @@ void evaluate_at_shifts(const AblationPlan& p, const EvalJob& job, const LoadedM
     settings["weights"] = Json(job.weights);
     settings["config"] = Json(join(p.out, job.folder + "/config.yaml"));
     settings["fused"] = Json(true);
+    settings["precision"] = Json(std::string(model::dtype_precision_name(model::compute_dtype(*lm.model))));
     eval::write_report(fs::path(path).parent_path().string(), report, settings, /*plots=*/s == 0);
   }
 }

@@ -7,11 +7,9 @@
 #include "omnidist/core/error.hpp"
 #include "omnidist/engine/run_checkpoint.hpp"
 #include "omnidist/model/checkpoint.hpp"
-#include "omnidist/model/checkpoint_slim.hpp"
 #include "omnidist/model/device_precision.hpp"
 #include "omnidist/model/fused_conv.hpp"
 #include "omnidist/model/torch_compat.hpp"
-#include "omnidist/model/yolo_config.hpp"
 
 namespace omnidist::engine {
 namespace fs = std::filesystem;
@@ -19,26 +17,11 @@ namespace fs = std::filesystem;
 LoadedModel load_model_checkpoint(const std::string& path, c10::Device device, bool fuse,
                                   const std::vector<std::string>& overrides) {
   const model::Checkpoint c = model::load_checkpoint(path);
-  if (c.config_yaml.empty()) throw InputError(path, 0, "checkpoint holds no config (not an omnidist training checkpoint)");
-  LoadedModel lm;
-  // Defaults first, so that a checkpoint written before a new option existed still loads.
-  lm.cfg = Config(merge_yaml(Config::defaults().root(), Config::from_string(c.config_yaml, path).root()));
-  // Machine settings belong to this machine, not to the run that trained it.
-  const Config here = Config::defaults();
-  for (const char* k : {"threads", "log_level"}) lm.cfg.set(k, YAML::Clone(here.root()[k]));
-  for (const auto& o : overrides) lm.cfg.apply_override(o);
+  LoadedModel lm = model::rebuild_checkpoint_model(c, path, overrides);
   // Older runs saved paths relative to where training ran: try the working
   // directory, then the checkpoint's folder and its parents (<root>/runs/<name>/).
   const fs::path dir = fs::absolute(path).parent_path();
   absolutize_paths(lm.cfg, {"", dir.string(), dir.parent_path().string(), dir.parent_path().parent_path().string()});
-  lm.names = model::checkpoint_names(c);
-  lm.nc = lm.cfg.get<int>("model.nc");
-  lm.d_max = lm.cfg.get<double>("model.d_max");
-  if (lm.nc <= 0 || !(lm.d_max > 0))
-    throw InputError(path, 0, "checkpoint config lacks the resolved model.nc / model.d_max");
-  lm.model = model::Yolo(model::yolo_options_from_config(lm.cfg, lm.nc, lm.d_max));
-  model::load_model_state(*lm.model, c, /*use_ema=*/!c.ema.empty());
-  lm.model->eval();
   if (fuse) lm.model->fuse();
   lm.model->to(device);
   model::compat::module_to_channels_last(*lm.model);  // inputs go in channels-last too (docs/architecture.md, conventions)

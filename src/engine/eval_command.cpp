@@ -70,7 +70,7 @@ EvalOutcome run_eval(const EvalRequest& r) {
   if (weights) {
     settings["weights"] = Json(*weights);
     settings["fused"] = Json(r.fuse);
-    settings["precision"] = Json(std::string(c10::toString(model::compute_dtype(*lm.model))));
+    settings["precision"] = Json(std::string(model::dtype_precision_name(model::compute_dtype(*lm.model))));
     if (out.empty()) out = default_out_for_weights(*weights, split, eo);
     Evaluator ev(lm.model, eo, device_from_string(cfg.get<std::string>("device")));
     outcome.report = ev.run(ds, est.get());

@@ -2,12 +2,14 @@
 
 #include <netinet/in.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <spdlog/spdlog.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstring>
 #include <thread>
@@ -77,49 +79,99 @@ int rank_of(const std::vector<pid_t>& pids, pid_t p) {
   return -1;
 }
 
-// After the first failure: SIGTERM to the survivors, a grace period, then SIGKILL.
-void end_survivors(std::vector<pid_t>& pids, int& alive, int grace_s) {
-  for (pid_t q : pids)
-    if (q > 0) ::kill(q, SIGTERM);
-  auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(grace_s);
-  while (alive > 0 && std::chrono::steady_clock::now() < deadline) {
-    int status = 0;
-    pid_t q = ::waitpid(-1, &status, WNOHANG);
-    if (q > 0) {
-      int rq = rank_of(pids, q);
-      if (rq >= 0) pids[rq] = -1, --alive;
-    } else {
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
+// SIGINT / SIGTERM sent to the launcher: recorded here, forwarded by the wait
+// loop. The workers run in process groups of their own, so a terminal's
+// Ctrl-C reaches them once, through the launcher, never twice (a second
+// signal would make them exit without saving).
+std::atomic<int> g_forward{0};
+void on_launcher_signal(int sig) { g_forward = sig; }
+
+struct SignalForwarding {
+  struct sigaction old_int {}, old_term {};
+  SignalForwarding() {
+    struct sigaction sa {};
+    sa.sa_handler = on_launcher_signal;
+    sigemptyset(&sa.sa_mask);
+    ::sigaction(SIGTERM, &sa, &old_term);
+    // A launcher started with SIGINT ignored (in the background of a script)
+    // keeps ignoring it, and so do its workers: what the shell asked for.
+    ::sigaction(SIGINT, nullptr, &old_int);
+    if (old_int.sa_handler != SIG_IGN) ::sigaction(SIGINT, &sa, nullptr);
   }
+  ~SignalForwarding() {
+    ::sigaction(SIGTERM, &old_term, nullptr);
+    ::sigaction(SIGINT, &old_int, nullptr);
+    g_forward = 0;
+  }
+};
+
+void signal_all(const std::vector<pid_t>& pids, int sig) {
   for (pid_t q : pids)
-    if (q > 0) ::kill(q, SIGKILL);
+    if (q > 0) ::kill(q, sig);
 }
 
-// Waits for every worker; the first to fail ends the others.
-LaunchResult wait_for_workers(std::vector<pid_t>& pids, int grace_s) {
+// A worker stopped by SIGINT/SIGTERM after its save exits 128 + signal.
+bool is_interrupt_exit(int status) {
+  return WIFEXITED(status) && (WEXITSTATUS(status) == 128 + SIGINT || WEXITSTATUS(status) == 128 + SIGTERM);
+}
+
+// One pass of the wait loop: forwards a pending signal, reaps one worker if
+// one ended (its rank and status), or sleeps briefly.
+std::pair<int, int> poll_workers(std::vector<pid_t>& pids) {
+  if (const int sig = g_forward.exchange(0)) {
+    spdlog::info("launcher: forwarding signal {} to the workers", sig);
+    signal_all(pids, sig);
+  }
+  int status = 0;
+  const pid_t p = ::waitpid(-1, &status, WNOHANG);
+  if (p > 0) {
+    const int r = rank_of(pids, p);
+    if (r >= 0) pids[r] = -1;
+    return {r, status};
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  return {-1, 0};
+}
+
+// Waits up to `seconds` for the remaining workers (forwarding signals), then
+// SIGTERM, a grace period, SIGKILL.
+void end_survivors(std::vector<pid_t>& pids, int& alive, int wait_s, int grace_s) {
+  for (int phase = 0; phase < 2 && alive > 0; ++phase) {
+    if (phase == 1) signal_all(pids, SIGTERM);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(phase == 0 ? wait_s : grace_s);
+    while (alive > 0 && std::chrono::steady_clock::now() < deadline)
+      if (poll_workers(pids).first >= 0) --alive;
+  }
+  signal_all(pids, SIGKILL);
+}
+
+// Waits for every worker. A failure ends the others (SIGTERM, then SIGKILL);
+// an interrupted worker (exit 128 + signal, after rank 0's save) leaves the
+// others time to stop at the same step, never cutting a save short.
+LaunchResult wait_for_workers(std::vector<pid_t>& pids, int grace_s, int save_grace_s) {
   LaunchResult res;
+  std::vector<int> codes(pids.size(), 0);
   int alive = int(pids.size());
   while (alive > 0) {
-    int status = 0;
-    pid_t p = ::waitpid(-1, &status, 0);
-    if (p < 0) {
-      if (errno == EINTR) continue;
-      break;
-    }
-    int r = rank_of(pids, p);
+    const auto [r, status] = poll_workers(pids);
     if (r < 0) continue;
-    pids[r] = -1;
     --alive;
+    codes[r] = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
     const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
-    if (!ok && res.failed_rank < 0) {
-      res.failed_rank = r;
-      res.exit_code = 1;
-      res.reason = "rank " + std::to_string(r) + " " + describe(status);
+    if (ok || res.failed_rank >= 0) continue;
+    res.failed_rank = r;
+    res.exit_code = is_interrupt_exit(status) ? WEXITSTATUS(status) : 1;
+    res.reason = "rank " + std::to_string(r) + " " + describe(status);
+    if (is_interrupt_exit(status)) {
+      end_survivors(pids, alive, save_grace_s, grace_s);
+    } else {
       spdlog::error("worker {}: ending the run", res.reason);
-      end_survivors(pids, alive, grace_s);
+      end_survivors(pids, alive, 0, grace_s);
     }
   }
+  std::string all;
+  for (size_t k = 0; k < codes.size(); ++k) all += (k ? ", " : "") + std::to_string(codes[k]);
+  if (res.failed_rank >= 0) res.reason += " (exit codes by rank: " + all + ")";
   return res;
 }
 
@@ -140,17 +192,20 @@ LaunchResult launch_local(const LaunchOptions& o) {
     for (auto& s : envs[r]) envp[r].push_back(const_cast<char*>(s.c_str()));
     envp[r].push_back(nullptr);
   }
+  SignalForwarding forwarding;  // before the first fork: no signal is lost in between
   for (int r = 0; r < o.nproc; ++r) {
     pid_t pid = ::fork();
     OD_CHECK(pid >= 0, "fork(): ", std::strerror(errno));
     if (pid == 0) {
+      ::setpgid(0, 0);                      // signals reach the workers through the launcher only
+      ::prctl(PR_SET_PDEATHSIG, SIGTERM);   // a launcher killed outright still stops (and saves) its workers
       ::execve(args[0], args.data(), envp[r].data());
       ::_exit(127);
     }
     pids[r] = pid;
   }
   spdlog::info("launched {} workers (rendezvous 127.0.0.1:{})", o.nproc, port);
-  return wait_for_workers(pids, o.grace_s);
+  return wait_for_workers(pids, o.grace_s, o.save_grace_s);
 }
 
 }  // namespace omnidist::engine

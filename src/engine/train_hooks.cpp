@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "omnidist/core/atomic_file.hpp"
+#include "omnidist/core/error.hpp"
 #include "omnidist/engine/distributed.hpp"
 #include "omnidist/engine/optimizer.hpp"
 #include "omnidist/engine/results_plot.hpp"
@@ -50,11 +51,15 @@ class TrainLossHook : public HookBase {
   void after_epoch(Trainer& t) override {
     t.metrics.put("epoch", t.epoch);
     loss::LossItems mean{t.epoch_steps ? t.epoch_loss.values / double(t.epoch_steps) : t.epoch_loss.values.clone()};
-    if (t.pg) {
-      t.pg->allreduce_sum(mean.values);
-      mean.values /= double(t.dist.world_size);
+    if (t.pg) {  // the mean of the ranks' means, over the ranks that trained a step
+      auto both = torch::cat({mean.values.to(torch::kFloat), torch::ones({1}) * (t.epoch_steps > 0 ? 1.0f : 0.0f)});
+      if (t.epoch_steps == 0) both.zero_();
+      t.pg->allreduce_sum(both);
+      const int64_t k = loss::LossItems::kCount;
+      mean.values = both.slice(0, 0, k) / std::max(1.0f, both[k].item<float>());
     }
     t.metrics.put(mean.named("train/"));
+    t.metrics.put_text("precision", t.cfg.get<std::string>("train.precision"));  // resolved: what ran
     for (int j = 0; j < 3; ++j) t.metrics.put("lr" + std::to_string(j), get_lr(*t.optimizer, j));
   }
 };
@@ -67,6 +72,38 @@ class BatchNormSyncHook : public HookBase {
   void after_epoch(Trainer& t) override {
     if (t.pg && t.cfg.get<bool>("distributed.sync_bn")) average_bn_stats(*t.pg, *t.model);
   }
+};
+
+// Under DDP: every rank's parameters must be bit-identical after an epoch
+// (the same averaged gradients, the same optimizer). An exact integer
+// checksum of their bits is compared with rank 0's; a difference is an error
+// naming the ranks, not a silent drift. Reads the model's parameters.
+class RankAgreementHook : public HookBase {
+ public:
+  void after_epoch(Trainer& t) override {
+    if (!t.pg) return;
+    int64_t sum = 0;
+    for (const auto& p : t.model->parameters()) {
+      const auto bits = p.detach().contiguous().cpu();
+      sum += bits.view({-1}).view(torch::kInt32).to(torch::kLong).sum().item<int64_t>();
+    }
+    auto mine = torch::tensor({sum}, torch::kLong), root = mine.clone();
+    t.pg->broadcast({root}, 0);
+    auto differ = torch::tensor({root.item<int64_t>() == sum ? 0.0f : 1.0f});
+    t.pg->allreduce_sum(differ);
+    if (differ.item<float>() > 0)
+      throw Error("data-parallel ranks hold different weights after epoch " + std::to_string(t.epoch + 1) + " (" +
+                  std::to_string(int(differ.item<float>())) + " of " + std::to_string(t.dist.world_size) +
+                  " ranks differ from rank 0)");
+    checked_ = t.epoch + 1;
+  }
+  void after_train(Trainer& t) override {
+    if (t.pg && checked_ > 0)
+      spdlog::info("weights identical on all {} ranks (checked after each of {} epoch(s))", t.dist.world_size, checked_);
+  }
+
+ private:
+  int checked_ = 0;
 };
 
 // Runs the validator on validated epochs (every train.val_interval, and the
@@ -170,9 +207,12 @@ class CsvHook : public HookBase {
     }
     const std::vector<std::string> old_header = header;
     size_t pos = 0;  // insert new keys after the row's previous key
-    for (auto& kv : t.metrics.values()) {
-      auto it = std::find(header.begin(), header.end(), kv.first);
-      if (it == header.end()) it = header.insert(header.begin() + long(pos), kv.first);
+    std::vector<std::string> keys;
+    for (const auto& kv : t.metrics.values()) keys.push_back(kv.first);
+    for (const auto& kv : t.metrics.texts()) keys.push_back(kv.first);
+    for (const auto& key : keys) {
+      auto it = std::find(header.begin(), header.end(), key);
+      if (it == header.end()) it = header.insert(header.begin() + long(pos), key);
       pos = size_t(it - header.begin()) + 1;
     }
     std::ostringstream os;
@@ -198,6 +238,7 @@ class CsvHook : public HookBase {
         v << kv.second;
       cell[kv.first] = v.str();
     }
+    for (const auto& [k, text] : m.texts()) cell[k] = text;
     return cell;
   }
   static void write_row(std::ostringstream& os, const std::vector<std::string>& header,
@@ -265,7 +306,7 @@ class EarlyStopHook : public HookBase {
 void add_default_hooks(Trainer& t, std::vector<std::shared_ptr<HookBase>>& hooks) {
   std::vector<std::shared_ptr<HookBase>> std_hooks{
       std::make_shared<ScheduleHook>(),   std::make_shared<TrainLossHook>(),   std::make_shared<BatchNormSyncHook>(),
-      std::make_shared<ValidationHook>(), std::make_shared<ThroughputHook>(),  std::make_shared<BestFitnessHook>(),
+      std::make_shared<RankAgreementHook>(), std::make_shared<ValidationHook>(), std::make_shared<ThroughputHook>(),  std::make_shared<BestFitnessHook>(),
       std::make_shared<EpochTableHook>(), std::make_shared<CsvHook>(),         std::make_shared<CheckpointHook>(),
       std::make_shared<PlotHook>(),       std::make_shared<EarlyStopHook>()};
   // Standard hooks first, so that user hooks see this epoch's metrics and checkpoint.

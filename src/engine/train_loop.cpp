@@ -3,8 +3,11 @@
 // (schedule, validation, checkpoints, results.csv, early stop) is a hook.
 #include <spdlog/spdlog.h>
 
+#include <signal.h>
+
 #include <cmath>
 #include <filesystem>
+#include <limits>
 
 #include "omnidist/core/error.hpp"
 #include "omnidist/core/fault.hpp"
@@ -12,6 +15,7 @@
 #include "omnidist/core/logging.hpp"
 #include "omnidist/core/progress.hpp"
 #include "omnidist/data/loader.hpp"
+#include "omnidist/engine/resume.hpp"
 #include "omnidist/engine/run_outputs.hpp"
 #include "omnidist/engine/train_hooks.hpp"
 #include "omnidist/engine/trainer.hpp"
@@ -36,21 +40,36 @@ void freeze_batchnorm(torch::nn::Module& m) {
 
 TrainSummary Trainer::train() {
   // A run that fails its checks in setup (dataset, model, weights) leaves no
-  // run folder behind: remove it when this call created it.
-  const fs::path planned = fs::path(cfg.get<std::string>("project")) / cfg.get<std::string>("name");
-  const bool existed = fs::exists(planned);
+  // run folder behind: remove it when this call created it (name2 included).
   try {
     setup(resume_);
   } catch (...) {
-    if (!existed && is_main() && fs::exists(planned)) {
+    if (created_run_dir_ && is_main() && !run_dir.empty() && fs::exists(run_dir)) {
       remove_log_files();
+      run_lock_.reset();
       std::error_code ec;
-      fs::remove_all(planned, ec);
+      fs::remove_all(run_dir, ec);
     }
     throw;
   }
   add_default_hooks(*this, hooks_);
   add_output_hooks(*this, hooks_);
+  set_status("running");
+  try {
+    run_epochs();
+  } catch (const Interrupted&) {
+    set_status("interrupted");
+    throw;
+  } catch (...) {
+    set_status("failed");
+    throw;
+  }
+  set_status("finished");
+  remove_log_files();
+  return summary();
+}
+
+void Trainer::run_epochs() {
   for (auto& h : hooks_) h->before_train(*this);
   InterruptGuard on_signal;
   for (epoch = start_epoch; epoch < epochs && !stop; ++epoch) {
@@ -61,8 +80,16 @@ TrainSummary Trainer::train() {
     for (auto& h : hooks_) h->after_epoch(*this);
   }
   for (auto& h : hooks_) h->after_train(*this);
-  remove_log_files();
-  return summary();
+}
+
+// status.json (engine/resume.hpp): how far the run got, for `--resume`.
+void Trainer::set_status(const std::string& status) const {
+  if (!is_main()) return;
+  try {
+    write_run_status(run_dir, status, status == "running" ? start_epoch : epoch, epochs);
+  } catch (const std::exception& e) {  // the run itself must not fail on it
+    spdlog::warn("status.json not written: {}", e.what());
+  }
 }
 
 void Trainer::train_one_epoch() {
@@ -72,26 +99,22 @@ void Trainer::train_one_epoch() {
   if (first_batch > 0) bar.update(first_batch);
   for (int i = first_batch; i < batches_per_epoch; ++i) {
     lap_start_ = std::chrono::steady_clock::now();
-    auto batch = train_loader->next();
-    if (!batch) break;
+    auto batch = train_loader->next();  // none: this rank's samples ran out (bad ones are left out)
     // On CUDA, page-locked host memory lets the copy overlap (non_blocking).
-    if (device.is_cuda()) batch->images = batch->images.pin_memory();
+    if (batch && device.is_cuda()) batch->images = batch->images.pin_memory();
     lap(Phase::kData);
     global_iter = i + static_cast<long>(batches_per_epoch) * epoch;
-    current_batch = &*batch;
+    current_batch = batch ? &*batch : nullptr;
     fault_point("sigint", "step_" + std::to_string(global_iter));  // test-only (core/fault.hpp)
     for (auto& h : hooks_) h->before_step(*this);
-    if (!run_step(*batch, i)) {
-      bar.update(1);
-      current_batch = nullptr;
-      continue;
-    }
-    for (auto& h : hooks_) h->after_step(*this);
+    const StepResult r = run_step(current_batch, i);
+    if (r == StepResult::kTrained) for (auto& h : hooks_) h->after_step(*this);
     current_batch = nullptr;
-    bar.update(1, progress_text());
-    // SIGINT/SIGTERM: stop at the next optimizer-step boundary (accumulated
-    // gradients are not saved), so the checkpoint resumes exactly.
-    if (interrupt_signal() && last_opt_step == global_iter) {
+    if (r == StepResult::kEnd) break;
+    bar.update(1, r == StepResult::kTrained ? progress_text() : std::string());
+    // SIGINT/SIGTERM on any rank: every rank stops at the same optimizer-step
+    // boundary (accumulated gradients are not saved), so the checkpoint resumes exactly.
+    if (stop_signal_ && last_opt_step == global_iter) {
       interrupted_at_ = i + 1;
       break;
     }
@@ -125,31 +148,62 @@ int Trainer::begin_epoch() {
   return first_batch;
 }
 
-// One step, top to bottom: forward, loss, backward, and every `accumulate`
-// iterations the optimizer step. False: the loss was not finite and the step
-// was skipped.
-bool Trainer::run_step(const data::Batch& batch, int i) {
-  const model::ModelOutput out = forward(batch.images);
-  lap(Phase::kForward);
-  auto r = (*criterion)(out.levels, batch.targets.to(device), out.height_logit, batch.heights.to(device));
-  lap(Phase::kLoss);
-  if (!std::isfinite(r.total.item<double>())) {
-    skip_bad_step(batch, i);
-    return false;
+// One step, top to bottom: forward, loss, the ranks' vote, backward, and
+// every `accumulate` iterations the optimizer step. `batch` is null where
+// this rank has none left: it still joins the vote and the gradient
+// all-reduce (with zero gradients, as PyTorch's Join does), so every rank
+// runs the same collectives whatever it skipped.
+Trainer::StepResult Trainer::run_step(const data::Batch* batch, int i) {
+  loss::LossResult r;
+  if (batch) {
+    const model::ModelOutput out = forward(batch->images);
+    lap(Phase::kForward);
+    r = (*criterion)(out.levels, batch->targets.to(device), out.height_logit, batch->heights.to(device));
+    lap(Phase::kLoss);
+  }
+  if (batch && fault_requested("nan_loss", "step_" + std::to_string(global_iter)))  // test-only (core/fault.hpp)
+    r.total = r.total * std::numeric_limits<double>::quiet_NaN();
+  const bool finite = !batch || std::isfinite(r.total.item<double>());
+  const StepVote v = vote(batch != nullptr, finite);
+  if (v.with_batch == 0) return StepResult::kEnd;
+  if (v.signal) stop_signal_ = v.signal;
+  if (v.non_finite > 0) {  // on any rank: every rank skips this step
+    skip_bad_step(batch, i, finite, v.non_finite);
+    return StepResult::kSkipped;
   }
   bad_steps = 0;
-  // Gradients are averaged over ranks (average_gradients), and each rank's
-  // loss is × its local batch; × world size makes N ranks' step that of one
-  // process on the global batch (official YOLOv7: loss *= WORLD_SIZE).
-  grad_scaler_.scale(pg ? r.total * static_cast<double>(dist.world_size) : r.total).backward();
-  if (lp_copy_) lp_copy_->accumulate_grads();  // onto the fp32 masters, before DDP averaging and clipping
+  if (batch) {
+    // Gradients are averaged over ranks (average_gradients), and each rank's
+    // loss is × its local batch; × world size makes N ranks' step that of one
+    // process on the global batch (official YOLOv7: loss *= WORLD_SIZE).
+    grad_scaler_.scale(pg ? r.total * static_cast<double>(dist.world_size) : r.total).backward();
+    if (lp_copy_) lp_copy_->accumulate_grads();  // onto the fp32 masters, before DDP averaging and clipping
+  }
   lap(Phase::kBackward);
   if (global_iter - last_opt_step >= accumulate) optimizer_step();
   lap(Phase::kStep);
+  if (!batch) return StepResult::kNoBatch;
   epoch_loss.add(r.items);
   ++epoch_steps;
-  epoch_images += batch.images.size(0);
-  return true;
+  epoch_images += batch->images.size(0);
+  return StepResult::kTrained;
+}
+
+// Three counts over the ranks and the signal, in one small all-reduce under
+// DDP (the local values in one process).
+Trainer::StepVote Trainer::vote(bool has_batch, bool finite) const {
+  const int sig = interrupt_signal();
+  StepVote v{has_batch ? 1 : 0, finite ? 0 : 1, sig};
+  if (!pg) return v;
+  auto t = torch::tensor({float(v.with_batch), float(v.non_finite), sig == SIGINT ? 1.0f : 0.0f,
+                          sig != 0 && sig != SIGINT ? float(sig) : 0.0f});
+  pg->allreduce_sum(t);
+  const auto c = t.accessor<float, 1>();
+  v.with_batch = static_cast<int>(c[0]);
+  v.non_finite = static_cast<int>(c[1]);
+  // Any other signal (SIGTERM) outranks SIGINT; all ranks then exit with the same code.
+  v.signal = c[3] > 0 ? (sig != 0 && sig != SIGINT ? sig : SIGTERM) : (c[2] > 0 ? SIGINT : 0);
+  return v;
 }
 
 // bf16/fp16: the forward runs on the low-precision copy, or through autocast
@@ -177,22 +231,40 @@ void Trainer::optimizer_step() {
   last_opt_step = global_iter;
 }
 
-// A non-finite loss: the step is skipped and named; too many in a row stop
-// the run with last.ckpt saved.
-void Trainer::skip_bad_step(const data::Batch& batch, int i) {
+// A non-finite loss on some rank: every rank skips the step and drops its
+// accumulated gradients; too many in a row stop the run with last.ckpt saved
+// (by rank 0). `finite`: this rank's own loss was finite.
+void Trainer::skip_bad_step(const data::Batch* batch, int i, bool finite, int ranks_bad) {
   const int max_bad = cfg.get<int>("train.max_bad_steps");
   ++bad_steps;  // consecutive: a finite step resets it
   std::string files;
-  for (size_t k = 0; k < batch.info.size() && k < 4; ++k) files += (k ? ", " : "") + batch.info[k].path;
-  if (batch.info.size() > 4) files += ", ...";
-  spdlog::warn("non-finite loss at epoch {} iteration {} (bad step {}/{} in a row): step skipped; batch: {}", epoch, i,
-               bad_steps, max_bad, files);
+  for (size_t k = 0; batch && k < batch->info.size() && k < 4; ++k) files += (k ? ", " : "") + batch->info[k].path;
+  if (batch && batch->info.size() > 4) files += ", ...";
+  const std::string where = pg ? fmt::format(" on {} of {} ranks", ranks_bad, dist.world_size) : "";
+  if (!finite || is_main())
+    spdlog::warn("non-finite loss{} at epoch {} iteration {} (bad step {}/{} in a row): step skipped{}{}", where, epoch,
+                 i, bad_steps, max_bad, finite ? "" : "; batch: ", finite ? "" : files);
   optimizer->zero_grad();
   if (bad_steps > max_bad) {
-    save_checkpoint(run_dir + "/last.ckpt");
-    throw Error("training stopped: " + std::to_string(bad_steps) +
-                " non-finite losses (train.max_bad_steps); last.ckpt saved in " + run_dir);
+    const std::string saved = save_mid_epoch(i);
+    throw Error("training stopped: " + std::to_string(bad_steps) + " non-finite losses (train.max_bad_steps)" + saved);
   }
+}
+
+// The mid-epoch state, saved by rank 0 after every rank's running loss sums
+// were gathered (a collective: every rank calls it). Returns the log's
+// "; last.ckpt saved in ..." on rank 0, "" elsewhere.
+std::string Trainer::save_mid_epoch(int resume_at) {
+  start_epoch = epoch;
+  resume_batch_ = resume_at;
+  gather_epoch_sums();
+  std::string said;
+  if (is_main()) {
+    save_checkpoint(run_dir + "/last.ckpt");
+    said = "; " + run_dir + "/last.ckpt saved";
+  }
+  if (pg) pg->barrier();  // no rank exits (and ends the launcher's wait) before the file is in place
+  return said;
 }
 
 // The progress bar's running means of this epoch's loss terms.
@@ -202,22 +274,24 @@ std::string Trainer::progress_text() const {
                      mean[4]);
 }
 
+std::string Trainer::resume_command() const { return "omnidist train --resume " + run_dir; }
+
 void Trainer::lap(Phase p) {
   const auto now = std::chrono::steady_clock::now();
   phase_seconds[static_cast<size_t>(p)] += std::chrono::duration<double>(now - lap_start_).count();
   lap_start_ = now;
 }
 
-// A signal stopped the epoch: save the mid-epoch state (resume continues at
-// this batch with these sums) and end the run.
+// A signal stopped the epoch (on every rank at the same batch): save the
+// mid-epoch state (resume continues at this batch with these sums) and end
+// the run with the signal's exit code.
 void Trainer::stop_interrupted() {
-  start_epoch = epoch;
-  resume_batch_ = interrupted_at_;
-  if (is_main()) save_checkpoint(run_dir + "/last.ckpt");
+  const std::string saved = save_mid_epoch(interrupted_at_);
   remove_log_files();
-  throw Error("interrupted by signal " + std::to_string(interrupt_signal()) + " at epoch " +
-              std::to_string(epoch + 1) + " iteration " + std::to_string(interrupted_at_) + ": " + run_dir +
-              "/last.ckpt saved; continue with --resume");
+  const std::string what = "interrupted by signal " + std::to_string(stop_signal_) + " at epoch " +
+                           std::to_string(epoch + 1) + " iteration " + std::to_string(interrupted_at_);
+  if (!is_main()) throw Interrupted(stop_signal_, what + " (rank " + std::to_string(dist.rank) + "; rank 0 saves)");
+  throw Interrupted(stop_signal_, what + saved + "; continue with: " + resume_command());
 }
 
 TrainSummary Trainer::summary() const {

@@ -21,6 +21,43 @@ double scalar(const model::Checkpoint& c, const std::string& key, const std::str
 }
 }  // namespace
 
+// Every rank's running sums in one tensor, row = rank (all ranks call it).
+void Trainer::gather_epoch_sums() {
+  rank_sums_ = torch::Tensor();
+  if (!pg) return;
+  const int64_t k = loss::LossItems::kCount;
+  auto all = torch::zeros({dist.world_size, k + 2}, torch::kDouble);
+  all[dist.rank].slice(0, 0, k).copy_(epoch_loss.values.detach().cpu().to(torch::kDouble));
+  all[dist.rank][k] = static_cast<double>(epoch_steps);
+  all[dist.rank][k + 1] = static_cast<double>(epoch_images);
+  pg->allreduce_sum(all);
+  rank_sums_ = all;
+}
+
+// A mid-epoch checkpoint saved under DDP: this rank's own row. A checkpoint
+// from another world size cannot be split by rank: rank 0 keeps the saved
+// sums, the others start this epoch's sums afresh (results.csv's train loss
+// for that one epoch is then approximate; the weights are not affected).
+void Trainer::restore_rank_sums(const model::Checkpoint& c, const std::string& path) {
+  auto it = c.tensors.find("epoch_sums_per_rank");
+  if (it == c.tensors.end() && !pg) return;
+  const int64_t k = loss::LossItems::kCount;
+  if (it != c.tensors.end() && it->second.dim() == 2 && it->second.size(0) == dist.world_size &&
+      it->second.size(1) == k + 2) {
+    const auto row = it->second[dist.rank];
+    epoch_loss = loss::LossItems{row.slice(0, 0, k).to(torch::kFloat).clone()};
+    epoch_steps = static_cast<long>(row[k].item<double>());
+    epoch_images = static_cast<long>(row[k + 1].item<double>());
+    return;
+  }
+  spdlog::warn("{}: saved mid-epoch by another number of processes: this epoch's train-loss means restart on rank {}",
+               path, dist.rank);
+  if (dist.rank != 0) {
+    epoch_loss = loss::LossItems::zeros();
+    epoch_steps = epoch_images = 0;
+  }
+}
+
 void Trainer::save_checkpoint(const std::string& path) {
   spdlog::info("saving {}", path);  // a large model takes seconds: say why the terminal waits
   model::Checkpoint c;
@@ -43,6 +80,8 @@ void Trainer::save_checkpoint(const std::string& path) {
     c.tensors["epoch_loss_sum"] = epoch_loss.values.detach().cpu().clone();
     c.scalars["epoch_steps"] = static_cast<double>(epoch_steps);
     c.scalars["epoch_images"] = static_cast<double>(epoch_images);
+    // Under DDP each rank resumes its own sums (results.csv averages the ranks' means).
+    if (rank_sums_.defined()) c.tensors["epoch_sums_per_rank"] = rank_sums_.clone();
   }
   model::save_checkpoint(path, c);
 }
@@ -67,6 +106,7 @@ void Trainer::load_checkpoint(const std::string& path) {
     epoch_loss = loss::LossItems{c.tensors.at("epoch_loss_sum").clone()};
     epoch_steps = static_cast<long>(scalar(c, "epoch_steps", path));
     epoch_images = static_cast<long>(scalar(c, "epoch_images", path));
+    restore_rank_sums(c, path);
   }
   if (c.tensors.count("rng_cpu")) {
     auto gen = at::detail::getDefaultCPUGenerator();

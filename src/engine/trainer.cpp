@@ -17,6 +17,7 @@
 #include "omnidist/engine/device.hpp"
 #include "omnidist/engine/geo_prior_setup.hpp"
 #include "omnidist/engine/optimizer.hpp"
+#include "omnidist/engine/resume.hpp"
 #include "omnidist/engine/run_checkpoint.hpp"
 #include "omnidist/engine/run_outputs.hpp"
 #include "omnidist/engine/validator.hpp"
@@ -74,6 +75,7 @@ void Trainer::open_run_folder(bool resume) {
     cfg.set("name", YAML::Node(name));
   }
   const std::string last = run_dir + "/last.ckpt";
+  created_run_dir_ = !fs::exists(run_dir);  // a setup that fails removes only what it made
   // One training per run folder: the lock comes before any check or write, so
   // a second run (or a --resume while the first still runs) is refused.
   if (DistEnv::from_env().rank == 0) {
@@ -144,13 +146,10 @@ void Trainer::record_config(bool resume) {
   }
   Config saved = Config::from_string(read_file(run_dir + "/config.yaml"), run_dir + "/config.yaml");
   absolutize_paths(saved, {""});  // runs saved before paths were stored absolute
-  auto d = resume_config_diff(saved, cfg, {"train.epochs", "threads", "log_level", "data.workers", "train.patience",
-                                        "distributed.nproc"});
-  if (!d.empty()) {
-    std::string keys;
-    for (auto& k : d) keys += (keys.empty() ? "" : ", ") + k;
-    throw ConfigError(d.front(), "--resume: config differs from the run's saved config.yaml in: " + keys);
-  }
+  auto d = resume_config_diff(saved, cfg, resumable_keys());
+  if (!d.empty())
+    throw ConfigError(d.front(), "--resume: the config differs from the run's: " +
+                                     describe_config_difference(saved, cfg, d, run_dir));
 }
 
 // The architecture, its initial weights (model.weights, not on resume), the

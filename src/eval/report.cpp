@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <sstream>
 
+#include "omnidist/core/machine.hpp"
 #include "omnidist/core/atomic_file.hpp"
 
 namespace omnidist::eval {
@@ -95,6 +96,9 @@ Json to_json(const MetricsReport& r, const Json& settings) {
   s["match_iou"] = num(r.options.match_iou);
   s["distance_bins"] = edges;
   s["names"] = names;
+  // Figures depend on the CPU (docs/performance.md): every metrics.json names it.
+  if (!s.contains("cpu")) s["cpu"] = Json(cpu_model_name());
+  if (!s.contains("isa")) s["isa"] = Json(cpu_isa());
   root["settings"] = s;
   Json groups = Json::object();
   for (const auto& [k, m] : r.groups) groups[k] = to_json(m);

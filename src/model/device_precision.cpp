@@ -40,4 +40,11 @@ std::vector<std::string> split_precisions(const std::string& list) {
   return out;
 }
 
+const char* dtype_precision_name(torch::Dtype d) {
+  if (d == torch::kBFloat16) return "bf16";
+  if (d == torch::kHalf) return "fp16";
+  if (d == torch::kFloat) return "fp32";
+  return "other";
+}
+
 }  // namespace omnidist::model

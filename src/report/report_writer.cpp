@@ -184,7 +184,8 @@ std::string html_report(const AblationResults& r, const std::vector<Table>& tabl
 std::string machine_line(const AblationResults& r) {
   const Json* m = json_find(r.manifest, "machine");
   if (!m || !m->is_object()) return "Machine: not recorded.";
-  return "Machine: " + jstr(*m, "cores") + " cores, " + jstr(*m, "uname") + "; LibTorch " + jstr(*m, "libtorch") +
+  const std::string cpu = m->contains("cpu") ? jstr(*m, "cpu") + " (" + jstr(*m, "isa") + "), " : "";
+  return "Machine: " + cpu + jstr(*m, "cores") + " cores, " + jstr(*m, "uname") + "; LibTorch " + jstr(*m, "libtorch") +
          ", " + jstr(*m, "threads") + " intra-op threads, device " + jstr(*m, "device") + "; run " +
          jstr(*m, "date") + ".";
 }

@@ -44,4 +44,19 @@ inline std::pair<int, std::string> run_capture(const std::string& cmd) {
   return {WIFEXITED(s) ? WEXITSTATUS(s) : 128, out};
 }
 
+/// Runs a command (a program and its arguments, e.g. `env K=V omnidist ...`,
+/// with redirections at most) under a watchdog (coreutils `timeout`): a command
+/// still running after `seconds` gets SIGTERM (which the --nproc launcher
+/// forwards), then SIGKILL 20 s later, and the calling test fails naming it
+/// instead of hanging the suite. The bound is a hang detector, set far above
+/// the command's normal time on a loaded machine; it measures nothing.
+inline std::pair<int, std::string> run_watched(const std::string& cmd, int seconds = 600) {
+  auto r = run_capture("timeout -k 20 " + std::to_string(seconds) + " " + cmd);
+  if (r.first == 124 || r.first == 137) {
+    INFO(r.second);
+    FAIL("hung: still running after " << seconds << " s, killed by the watchdog: " << cmd);
+  }
+  return r;
+}
+
 }  // namespace omnidist::test

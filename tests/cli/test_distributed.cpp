@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
+#include <sstream>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -45,25 +46,22 @@ TEST_CASE("2 Gloo processes train to the weights of 1 process on the same global
   CHECK_FALSE(torch::allclose(load(w1), b, 1e-3, 1e-3));
 }
 
-TEST_CASE("a worker that dies ends the whole run with an error in bounded time", "[distributed]") {
-  auto t0 = std::chrono::steady_clock::now();
-  int rc = run(exe() + " ddp-check --nproc 2 --steps 1000 --kill-rank 1 --kill-after 2 --timeout 30 2>/dev/null");
-  double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+TEST_CASE("a worker that dies ends the whole run with an error, not a hang", "[distributed]") {
+  // The watchdog fails the test if the launcher does not end the survivor.
+  auto [rc, out] = omnidist::test::run_watched(exe() + " ddp-check --nproc 2 --steps 1000 --kill-rank 1 --kill-after 2 --timeout 30");
+  INFO(out);
   CHECK(rc != 0);
-  CHECK(s < 60.0);  // a bound on a hang, not a performance figure
+  CHECK(out.find("rank 1 killed by signal 9") != std::string::npos);
 }
 
 TEST_CASE("a rendezvous nobody joins times out with a clear error", "[distributed]") {
   // One rank of a world of 2, with no peer: the store times out.
   int port = 20000 + (::getpid() % 20000);
-  std::string env = "RANK=0 WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(port) + " ";
-  auto t0 = std::chrono::steady_clock::now();
-  int rc = run(env + exe() + " ddp-check --steps 1 --timeout 3 2>/dev/null");
-  double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::string env = "env RANK=0 WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(port) + " ";
+  auto [rc, out] = omnidist::test::run_watched(env + exe() + " ddp-check --steps 1 --timeout 3");
+  INFO(out);
   CHECK(rc != 0);
-  CHECK(s < 30.0);
 }
-
 
 // The training both trainer DDP tests run: frozen BatchNorm (the only
 // batch-dependent layer), no augmentation, SGD, one step per global batch of
@@ -144,4 +142,128 @@ TEST_CASE("bf16 (copy of fp32 masters): 2 Gloo processes step like 1 process, wi
   INFO("relative difference bf16 1 vs 2 processes: " << ddp << "; bf16 vs fp32 (1 process): " << precision);
   CHECK(ddp < 1e-3);
   CHECK(ddp <= 2 * precision + 1e-6);
+}
+
+namespace {
+// ||a − b|| / ||a|| over all floating-point weights of two checkpoints.
+double relative_difference(const omnidist::model::StateDict& a, const omnidist::model::StateDict& b) {
+  double diff2 = 0, norm2 = 0;
+  for (const auto& [k, v] : a) {
+    if (!v.is_floating_point()) continue;
+    diff2 += (v - b.at(k)).square().sum().item<double>();
+    norm2 += v.square().sum().item<double>();
+  }
+  return std::sqrt(diff2 / norm2);
+}
+
+size_t differing_tensors(const omnidist::model::StateDict& a, const omnidist::model::StateDict& b) {
+  size_t n = a.size() == b.size() ? 0 : 1;
+  for (const auto& [k, v] : a)
+    if (!b.count(k) || !torch::equal(v, b.at(k))) ++n;
+  return n;
+}
+
+// results.csv without the columns that measure time (they differ from run to run).
+std::vector<std::string> csv_without_timings(const std::filesystem::path& csv) {
+  std::ifstream f(csv);
+  std::vector<std::string> rows;
+  std::vector<bool> keep;
+  for (std::string line; std::getline(f, line);) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    if (keep.empty())
+      for (const auto& c : cells) keep.push_back(c.rfind("time/", 0) != 0 && c.find("img/s") == std::string::npos);
+    std::string row;
+    for (size_t k = 0; k < cells.size() && k < keep.size(); ++k)
+      if (keep[k]) row += cells[k] + ",";
+    rows.push_back(row);
+  }
+  return rows;
+}
+}  // namespace
+
+TEST_CASE("a non-finite loss on one rank: every rank skips that step, as one process does", "[distributed][trainer]") {
+  using omnidist::test::run_watched;
+  auto d = omnidist::test::temp_dir("ddp_nan");
+  const std::string ds = omnidist::test::write_equal_count_dataset(d / "ds", 8);
+  const std::string common = ddp_train_args(ds) + " train.max_bad_steps=3 eval.batch=8 project=" + (d / "runs").string();
+  // Global step 1 (epoch 1, second batch) is poisoned: in the one process,
+  // and on rank 1 alone of two.
+  auto [r1, o1] = run_watched("env OMNIDIST_FAULT=nan_loss:step_1 " + exe() + common + " name=one");
+  INFO(o1);
+  REQUIRE(r1 == 0);
+  auto [r2, o2] = run_watched("env OMNIDIST_FAULT=nan_loss:step_1 OMNIDIST_FAULT_RANK=1 " + exe() + common +
+                              " name=two --nproc 2");
+  INFO(o2);
+  REQUIRE(r2 == 0);
+  CHECK(o2.find("non-finite loss on 1 of 2 ranks at epoch 0 iteration 1") != std::string::npos);
+  CHECK(o2.find("weights identical on all 2 ranks") != std::string::npos);
+  auto [r3, o3] = run_watched("env -u OMNIDIST_FAULT " + exe() + common + " name=clean");
+  REQUIRE(r3 == 0);
+  auto one = omnidist::model::load_checkpoint((d / "runs/one/last.ckpt").string());
+  auto two = omnidist::model::load_checkpoint((d / "runs/two/last.ckpt").string());
+  auto clean = omnidist::model::load_checkpoint((d / "runs/clean/last.ckpt").string());
+  const double ddp = relative_difference(one.model, two.model), skipped = relative_difference(one.model, clean.model);
+  INFO("1 vs 2 processes, both skipping step 1: " << ddp << "; skipping vs not: " << skipped);
+  CHECK(ddp < 1e-6);
+  CHECK(skipped > 1e-3);  // the skip changed the weights: both runs really skipped the same step
+}
+
+TEST_CASE("SIGINT on one rank, SIGTERM to the launcher: every rank stops at one step, --resume is bit-exact",
+          "[distributed][trainer][signal]") {
+  using omnidist::test::run_watched;
+  namespace fs = std::filesystem;
+  auto d = omnidist::test::temp_dir("ddp_signal");
+  const std::string ds = omnidist::test::write_equal_count_dataset(d / "ds", 8);
+  // 2 steps per epoch, 3 epochs; the EMA and the mid-epoch loss sums are part of what must resume.
+  const std::string common = ddp_train_args(ds) + " train.epochs=3 train.ema=true eval.batch=8 project=" +
+                             (d / "runs").string() + " --nproc 2";
+  auto [rs, os] = run_watched("env -u OMNIDIST_FAULT " + exe() + common + " name=straight");
+  INFO(os);
+  REQUIRE(rs == 0);
+  const auto straight = omnidist::model::load_checkpoint((d / "runs/straight/last.ckpt").string());
+  struct Cut {
+    const char *name, *fault;
+    int code;
+  };
+  for (const Cut& c : {Cut{"sigint", "OMNIDIST_FAULT=sigint:step_2 OMNIDIST_FAULT_RANK=1", 130},
+                       Cut{"sigterm", "OMNIDIST_FAULT=sigterm_parent:step_2 OMNIDIST_FAULT_RANK=0", 143}}) {
+    INFO(c.name);
+    auto [rc, out] = run_watched("env " + std::string(c.fault) + " " + exe() + common + " name=" + c.name);
+    INFO(out);
+    CHECK(rc == c.code);  // the launcher exits with the interrupt's code, as each worker does
+    CHECK(out.find("last.ckpt saved; continue with: omnidist train --resume") != std::string::npos);
+    CHECK(out.find("second signal") == std::string::npos);  // each worker got the signal once
+    const fs::path run = d / "runs" / c.name;
+    const auto mid = omnidist::model::load_checkpoint((run / "last.ckpt").string());
+    CHECK(mid.epoch == 1);  // stopped inside epoch 2, saved with its running sums for every rank
+    CHECK(mid.scalars.at("epoch_batch") >= 1);
+    CHECK(mid.tensors.count("epoch_sums_per_rank") == 1);
+    auto [rr, orr] = run_watched("env -u OMNIDIST_FAULT " + exe() + common + " name=" + c.name + " --resume");
+    INFO(orr);
+    REQUIRE(rr == 0);
+    const auto resumed = omnidist::model::load_checkpoint((run / "last.ckpt").string());
+    CHECK(differing_tensors(straight.model, resumed.model) == 0);
+    CHECK(differing_tensors(straight.ema, resumed.ema) == 0);
+    CHECK(csv_without_timings(run / "results.csv") == csv_without_timings(d / "runs/straight/results.csv"));
+  }
+}
+
+TEST_CASE("ranks that skip different numbers of bad images still train together", "[distributed][trainer]") {
+  using omnidist::test::run_watched;
+  auto d = omnidist::test::temp_dir("ddp_uneven");
+  const std::string ds = omnidist::test::write_equal_count_dataset(d / "ds", 32);
+  // Half the images are text: each rank's shard loses a different number,
+  // and some of its batches come out empty.
+  for (int i = 0; i < 32; i += 2) {
+    char stem[16];
+    std::snprintf(stem, sizeof stem, "%03d", i);
+    omnidist::test::write_text(d / "ds/images/train" / (std::string(stem) + ".png"), "not an image\n");
+  }
+  auto [rc, out] = run_watched("env -u OMNIDIST_FAULT " + exe() + ddp_train_args(ds) + " train.epochs=3 eval.batch=8 project=" +
+                               (d / "runs").string() + " name=u --nproc 2");
+  INFO(out);
+  CHECK(rc == 0);
+  CHECK(out.find("weights identical on all 2 ranks (checked after each of 3 epoch(s))") != std::string::npos);
 }

@@ -165,16 +165,14 @@ TEST_CASE("Trainer validator, checkpoint evaluation, predictor and detect round 
   const std::string video = (project / "clip.avi").string();
   cv::VideoWriter w(video, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 5, {64, 64});
   if (!w.isOpened()) {
-    WARN("no MJPG video writer in this OpenCV build: video source not tested");
-    return;
+    OD_SKIP_MISSING("no MJPG video writer in this OpenCV build: video source not tested");
   }
   for (size_t i = 0; i < ds.size(); ++i) w.write(cv::imread(ds.ref(i).image));
   w.release();
   cv::VideoCapture probe(video);
   cv::Mat f;
   if (!probe.isOpened() || !probe.read(f)) {
-    WARN("no video reader for " << video << " in this OpenCV build: video source not tested");
-    return;
+    OD_SKIP_MISSING("no video reader for " << video << " in this OpenCV build: video source not tested");
   }
   auto vs = engine::detect_source(p, video, (project / "video").string(), false, false);
   CHECK(vs.frames == static_cast<long>(ds.size()));
@@ -193,8 +191,7 @@ TEST_CASE("Trainer validator, checkpoint evaluation, predictor and detect round 
   cv::VideoCapture cp(cut);
   const auto announced = cp.isOpened() ? static_cast<long>(cp.get(cv::CAP_PROP_FRAME_COUNT)) : 0;
   if (announced != static_cast<long>(ds.size())) {
-    WARN("this OpenCV build reports " << announced << " frames for a truncated AVI: not testable");
-    return;
+    OD_SKIP_MISSING("this OpenCV build reports " << announced << " frames for a truncated AVI: not testable");
   }
   auto cs = engine::detect_source(p, cut, (project / "cut").string(), false, false);
   CHECK(cs.frames > 0);

@@ -8,6 +8,7 @@
 #include "omnidist/model/precision.hpp"
 #include "omnidist/model/torch_compat.hpp"
 #include "omnidist/model/yolo.hpp"
+#include "test_support.hpp"
 
 using namespace omnidist::model;
 using omnidist::test::cfg_path;
@@ -70,7 +71,12 @@ TEST_CASE("fused conv + activation equals conv2d then the activation (fp32)", "[
 }
 
 TEST_CASE("fused conv in bf16: one rounding, within bf16 precision of exact fp32", "[model][fused_conv]") {
-  if (!fused_conv_available()) return;  // nothing to compare (the fp32 case above checks the fallback)
+  if (!fused_conv_available()) OD_SKIP_MISSING("oneDNN headers (libdnnl-dev): this build has no fused path");
+  // oneDNN's own word on the ISA it runs (ONEDNN_MAX_CPU_ISA=AVX2 lowers it):
+  // without bf16 instructions it has no fast bf16 kernel, and the path declines.
+  const std::string isa = detect_cpu_bf16().onednn_isa;
+  if (isa.find("bf16") == std::string::npos && isa.find("amx") == std::string::npos)
+    OD_SKIP_CPU("no native bf16 in oneDNN's ISA ('" << isa << "'): the fused path declines bf16");
   omnidist::setup_threads(0);
   torch::manual_seed(4);
   for (const auto& act : {Activation::silu(), Activation::leaky(0.1)}) {

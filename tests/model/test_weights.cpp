@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "model_test_util.hpp"
+#include "test_support.hpp"
 #include "omnidist/core/error.hpp"
 #include "omnidist/model/checkpoint.hpp"
 #include "omnidist/model/torch_compat.hpp"
@@ -170,8 +171,7 @@ TEST_CASE("head rows are shared with the official head, extras left at init", "[
 TEST_CASE("dict written by Python torch.save imports", "[model][import][python]") {
   const char* py = "/usr/bin/python3";
   if (!std::filesystem::exists(py) || std::system("/usr/bin/python3 -c 'import torch' >/dev/null 2>&1") != 0) {
-    WARN("skipped: /usr/bin/python3 with torch not available");
-    return;
+    OD_SKIP_MISSING("/usr/bin/python3 with torch (Debian python3-torch)");
   }
   Yolo ours(YoloOptions(cfg_path("yolov7-tiny.yaml")).nc(1).distance(true));
   // Python writes a dict whose head is the official (no-distance) shape and whose

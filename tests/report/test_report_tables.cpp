@@ -217,8 +217,7 @@ TEST_CASE("tables.tex: math-mode symbols, table* for wide tables, en dashes, bac
 
 TEST_CASE("tables.tex of a report compiles with pdflatex and booktabs", "[report][latex]") {
   if (std::system("pdflatex --version > /dev/null 2>&1") != 0) {
-    WARN("pdflatex not installed (apt-get install texlive-latex-base texlive-latex-recommended): test skipped");
-    return;
+    OD_SKIP_MISSING("pdflatex (apt-get install texlive-latex-base texlive-latex-recommended)");
   }
   const fs::path d = make_fixture();
   ReportOptions o;

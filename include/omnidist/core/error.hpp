@@ -44,6 +44,18 @@ class ConfigError : public Error {
   std::string key_;
 };
 
+/// Training stopped by SIGINT / SIGTERM after saving what resumes it; the
+/// command exits with 128 + signal, as a shell expects of an interrupt.
+class Interrupted : public Error {
+ public:
+  Interrupted(int signal, const std::string& msg) : Error(msg), signal_(signal) {}
+  int signal() const { return signal_; }
+  int exit_code() const { return 128 + signal_; }
+
+ private:
+  int signal_;
+};
+
 namespace detail {
 template <typename... Args>
 std::string concat(const Args&... args) {

@@ -1,6 +1,8 @@
 #pragma once
-// A model rebuilt from one of our checkpoints (last.ckpt or best.ckpt), for
-// evaluation, detection and export.
+// A model rebuilt from one of our checkpoints (last.ckpt or best.ckpt), ready
+// for evaluation and detection: on the device, fused, in the inference
+// precision its config asks for. (Export rebuilds it in fp32 alone:
+// export/exporter.hpp.)
 //
 //   auto lm = load_model_checkpoint("runs/y7-d/best.ckpt", torch::kCPU, /*fuse=*/true);
 //   lm.model->forward(images);
@@ -9,20 +11,12 @@
 #include <string>
 #include <vector>
 
-#include "omnidist/core/config.hpp"
-#include "omnidist/model/yolo.hpp"
+#include "omnidist/model/checkpoint_model.hpp"
 
 namespace omnidist::engine {
 
-/// A checkpoint's model with its resolved config (defaults ⊕ the stored
-/// config ⊕ overrides), the EMA weights when the checkpoint has them.
-struct LoadedModel {
-  model::Yolo model{nullptr};
-  Config cfg;
-  int nc = 0;
-  double d_max = 0;
-  std::vector<std::string> names;  ///< from the checkpoint; empty if it stores none
-};
+/// A checkpoint's model with its resolved config (model/checkpoint_model.hpp).
+using LoadedModel = model::CheckpointModel;
 
 /// In eval mode on `device`, channels-last, fused when asked, in the
 /// inference precision the config's `precision` chooses.

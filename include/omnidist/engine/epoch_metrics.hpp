@@ -15,15 +15,22 @@ class EpochMetrics {
  public:
   using Values = std::vector<std::pair<std::string, double>>;
 
-  void clear() { values_.clear(); }
+  void clear() {
+    values_.clear();
+    texts_.clear();
+  }
   /// Appends `key`, or gives an existing key the new value in its first place.
   void put(const std::string& key, double value);
   void put(const Values& values);
   std::optional<double> get(const std::string& key) const;
   const Values& values() const { return values_; }
+  /// Text cells (results.csv only, after the numbers), e.g. the precision that ran.
+  void put_text(const std::string& key, const std::string& text);
+  const std::vector<std::pair<std::string, std::string>>& texts() const { return texts_; }
 
  private:
   Values values_;
+  std::vector<std::pair<std::string, std::string>> texts_;
 };
 
 }  // namespace omnidist::engine

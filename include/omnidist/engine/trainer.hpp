@@ -42,6 +42,9 @@ struct Batch;
 namespace omnidist::eval {
 struct MetricsReport;
 }
+namespace omnidist::model {
+struct Checkpoint;
+}
 
 namespace omnidist::engine {
 
@@ -132,14 +135,30 @@ class Trainer {
   // the loop
   void train_one_epoch();
   int begin_epoch();
-  bool run_step(const data::Batch& batch, int i);
+  /// What a step did: trained, skipped (a non-finite loss on some rank), no
+  /// batch on this rank (it joined the collectives), or no rank has a batch.
+  enum class StepResult { kTrained, kSkipped, kNoBatch, kEnd };
+  /// What every rank learns before a step's backward (docs/distributed.md).
+  struct StepVote {
+    int with_batch = 0;  ///< ranks with a batch this step
+    int non_finite = 0;  ///< ranks whose loss is not finite
+    int signal = 0;      ///< SIGINT / SIGTERM received on some rank (0: none)
+  };
+  StepResult run_step(const data::Batch* batch, int i);
+  StepVote vote(bool has_batch, bool finite) const;
   model::ModelOutput forward(const torch::Tensor& images);
   void optimizer_step();
-  void skip_bad_step(const data::Batch& batch, int i);
+  void skip_bad_step(const data::Batch* batch, int i, bool finite, int ranks_bad);
+  std::string save_mid_epoch(int resume_at);
+  void gather_epoch_sums();
+  void restore_rank_sums(const model::Checkpoint& c, const std::string& path);
+  std::string resume_command() const;
   std::string progress_text() const;
   void lap(Phase p);
   [[noreturn]] void stop_interrupted();
   TrainSummary summary() const;
+  void run_epochs();
+  void set_status(const std::string& status) const;
 
   std::vector<std::shared_ptr<HookBase>> hooks_;
   ValidateFn validator_;
@@ -155,6 +174,11 @@ class Trainer {
   std::unique_ptr<RunLock> run_lock_;  ///< held for the whole run (rank 0)
   int resume_batch_ = 0;               ///< mid-epoch resume: first batch of the epoch to run
   int interrupted_at_ = 0;             ///< > 0: a signal stopped the epoch before this batch
+  bool created_run_dir_ = false;       ///< this run made its folder (a failed setup removes it)
+  int stop_signal_ = 0;                ///< the signal the ranks agreed to stop on (0: none)
+  /// Under DDP, for a mid-epoch save: every rank's running sums, one row per
+  /// rank ([world, kCount + 2]: loss sums, steps, images); gather_epoch_sums fills it.
+  torch::Tensor rank_sums_;
 };
 
 }  // namespace omnidist::engine

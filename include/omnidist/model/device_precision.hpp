@@ -21,6 +21,8 @@ inline PrecisionTarget cpu_precision_target() { return precision_target(torch::k
 /// Resolves `setting` for `device` and logs "<what> precision: <reason>" once.
 Precision choose_precision(const std::string& setting, const torch::Device& device, const std::string& what = "");
 torch::Dtype to_dtype(Precision p);
+/// "fp32", "bf16", "fp16" for a compute dtype (what metrics.json and results.csv record).
+const char* dtype_precision_name(torch::Dtype d);
 /// Leading layers a bf16/fp16 inference model keeps in fp32 by default: the
 /// stem (yolov7-tiny: the two stride-2 convs; yolov7: the full-resolution
 /// conv and the first downsampling). They see the raw image: with them in

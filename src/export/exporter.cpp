@@ -1,0 +1,109 @@
+#include "omnidist/export/exporter.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <filesystem>
+
+#include "omnidist/core/error.hpp"
+#include "omnidist/export/onnx_export.hpp"
+#include "omnidist/model/checkpoint.hpp"
+#include "omnidist/model/checkpoint_model.hpp"
+#include "omnidist/model/checkpoint_slim.hpp"
+
+namespace omnidist::exporter {
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string size_mb(const std::string& path) { return fmt::format("{:.1f} MB", double(fs::file_size(path)) / 1e6); }
+
+std::string join(const std::vector<std::string>& v, const char* sep) {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : sep) + x;
+  return s;
+}
+
+// "detections [1,6300,8], camera_height [1,1]"
+std::string describe_outputs(const OnnxCheckReport& rep) {
+  std::vector<std::string> outs;
+  for (const auto& n : rep.outputs) {
+    std::vector<std::string> dims;
+    for (const auto d : rep.shapes.at(n)) dims.push_back(d < 0 ? "?" : std::to_string(d));
+    outs.push_back(n + " [" + join(dims, ",") + "]");
+  }
+  return join(outs, ", ");
+}
+
+}  // namespace
+
+std::pair<int, int> parse_imgsz(const std::string& s) {
+  try {
+    const auto c = s.find_first_of(",x");
+    const int h = std::stoi(s.substr(0, c));
+    const int w = c == std::string::npos ? h : std::stoi(s.substr(c + 1));
+    if (h > 0 && w > 0) return {h, w};
+  } catch (const std::exception&) {
+  }
+  throw Error("export: --imgsz expects N or H,W (positive), got '" + s + "'");
+}
+
+const std::vector<ExportFormat>& Exporter::formats() {
+  static const std::vector<ExportFormat> t = {
+      {"onnx",
+       "the fused graph with the decode (boxes px, scores, distance m, camera height); class names, d_max, "
+       "strides and calibration as metadata (docs/deploy.md)",
+       {"fp32", "fp16"}, true},
+      {"ckpt", "an inference-only checkpoint (EMA weights, config, names, calibration)", {"fp32", "fp16"}, false},
+  };
+  return t;
+}
+
+Exporter::Exporter(ExportOptions o) : o_(std::move(o)) {
+  std::vector<std::string> names;
+  for (const auto& f : formats()) {
+    names.push_back(f.name);
+    if (f.name == o_.format) format_ = &f;
+  }
+  if (!format_) throw Error("export: --format must be one of " + join(names, ", ") + ", not '" + o_.format + "'");
+  const auto& ps = format_->precisions;
+  if (std::find(ps.begin(), ps.end(), o_.precision) == ps.end())
+    throw Error("export --format " + o_.format + ": --precision must be " + join(ps, " or ") + ", not '" +
+                o_.precision + "'");
+  if (!format_->graph_options && (o_.imgsz || o_.dynamic_batch || o_.with_nms))
+    throw Error("export --format " + o_.format + ": --imgsz, --dynamic-batch and --with-nms are ONNX options");
+}
+
+ExportResult Exporter::run(const std::string& weights, const std::string& out) const {
+  return o_.format == "ckpt" ? run_ckpt(weights, out) : run_onnx(weights, out);
+}
+
+ExportResult Exporter::run_ckpt(const std::string& weights, const std::string& out) const {
+  const model::Checkpoint ckpt = model::load_checkpoint(weights);  // refuses files of another format
+  model::save_checkpoint(out, model::inference_checkpoint(ckpt, o_.precision == "fp16"));
+  return {out, fmt::format("{} ({}) → inference-only {} ({}, {} weights)", weights, size_mb(weights), out,
+                           size_mb(out), o_.precision)};
+}
+
+ExportResult Exporter::run_onnx(const std::string& weights, const std::string& out) const {
+  const model::Checkpoint ckpt = model::load_checkpoint(weights);
+  // fp32 as stored: the saved config's inference precision is not applied.
+  const auto cm = model::rebuild_checkpoint_model(ckpt, weights);
+  OnnxExportOptions o;
+  std::tie(o.imgsz_h, o.imgsz_w) = o_.imgsz ? *o_.imgsz : std::pair{cm.cfg.get<int>("data.imgsz"), cm.cfg.get<int>("data.imgsz")};
+  o.fp16 = o_.precision == "fp16";
+  o.dynamic_batch = o_.dynamic_batch;
+  o.with_nms = o_.with_nms;
+  o.nms_iou = o_.nms_iou, o.nms_conf = o_.nms_conf, o.nms_max_det = o_.nms_max_det;
+  o.metadata["names"] = model::join_names(cm.names);
+  for (const char* k : {model::kCalibrationKey, model::kCalibrationFileKey})
+    if (auto it = ckpt.strings.find(k); it != ckpt.strings.end()) o.metadata[k] = it->second;
+  o.metadata["source_checkpoint"] = fs::path(weights).filename().string();
+  o.metadata["epoch"] = std::to_string(ckpt.epoch);
+  write_onnx(out, *cm.model, o);  // checker + shape inference before writing
+  const auto rep = check_onnx_file(out);
+  return {out, fmt::format("{} → {} ({}, opset {}, {}): checker and shape inference passed; outputs {}", weights, out,
+                           size_mb(out), rep.opset, o_.precision, describe_outputs(rep))};
+}
+
+}  // namespace omnidist::exporter
