@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "bf16_tolerance.hpp"
 #include "omnidist/core/config.hpp"
 #include "omnidist/core/error.hpp"
 #include "omnidist/core/runtime.hpp"
@@ -110,12 +111,12 @@ TEST_CASE("a bf16 copy: bf16 weights, fp32 BatchNorm on the masters' statistics,
   // Gradients, with BatchNorm frozen (train.freeze_bn): in train mode a random
   // network's batch statistics on 4 images cancel most of the backbone's
   // gradient, and what is left is of the order of any rounding (autocast
-  // differs from fp32 there by as much as the copy does; measured 2026-12-15,
-  // relative L2 1.26 for both). With frozen statistics the comparison means
-  // something. Tolerance: relative L2 difference of all gradients together
-  // ≤ 5 %, each tensor's cosine with fp32's ≥ 0.95 (measured 1.6 % and
-  // ≥ 0.977, the lowest on tensors whose gradient is ~1e-9; bf16 keeps 8
-  // significant bits, ~0.4 % per rounding, through 50 layers).
+  // differs from fp32 there by as much as the copy does: relative L2 1.26
+  // for both). With frozen statistics the comparison means something.
+  // Tolerance: the relative L2 difference of all gradients together within
+  // bf16's rounding through the model's layers (tests/bf16_tolerance.hpp),
+  // each tensor's cosine with fp32's ≥ 0.95 (the lowest are tensors whose
+  // gradient is ~1e-9).
   for (auto* m : {&master, &reference})
     for (auto& sub : (*m)->modules(false))
       if (dynamic_cast<torch::nn::BatchNorm2dImpl*>(sub.get())) sub->eval();
@@ -138,8 +139,10 @@ TEST_CASE("a bf16 copy: bf16 weights, fp32 BatchNorm on the masters' statistics,
     worst_cos = std::min(worst_cos, cos);
   }
   const double rel = std::sqrt(diff2 / norm2);
-  INFO("relative L2 difference of the master gradients vs fp32: " << rel << ", worst cosine " << worst_cos);
-  CHECK(rel < 0.05);
+  const double tol = omnidist::test::bf16_training_tolerance(omnidist::test::conv_layers(*master));
+  INFO("relative L2 difference of the master gradients vs fp32: " << rel << " (tolerance " << tol << "), worst cosine "
+                                                                  << worst_cos);
+  CHECK(rel < tol);
   CHECK(worst_cos > 0.95);
 
   // A second micro-batch adds onto the masters in fp32.

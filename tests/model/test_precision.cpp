@@ -1,6 +1,7 @@
 // Precision: `auto` resolution (with a simulated CPU without bf16), the bf16
 // model cast and autocast against fp32 on random weights, fp16 loss scaling.
 #include "model_test_util.hpp"
+#include "bf16_tolerance.hpp"
 
 #include <cstdlib>
 
@@ -164,7 +165,11 @@ TEST_CASE("bf16 autocast on fp32 weights (the training path) stays within tolera
   w.mutable_grad() = torch::Tensor();
   loss_of(b).backward();
   REQUIRE(w.grad().scalar_type() == torch::kFloat);
-  CHECK(max_abs(ga - w.grad()) <= 0.05 * max_abs(ga));
+  // The first layer's gradient has come back through every layer.
+  const double tol = omnidist::test::bf16_training_tolerance(omnidist::test::conv_layers(*m));
+  const double rel = omnidist::test::relative_l2(w.grad(), ga);
+  INFO("relative L2 difference of the first layer's gradient: " << rel << ", tolerance " << tol);
+  CHECK(rel <= tol);
 }
 
 TEST_CASE("bf16 inference with an fp32 stem: layers, boundary casts, the way back", "[model][precision]") {
