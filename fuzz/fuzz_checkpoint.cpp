@@ -3,6 +3,7 @@
 // wrote (or a preimage of the hash) get past it.
 #include <unistd.h>
 
+#include <filesystem>
 #include <fstream>
 
 #include "fuzz_common.hpp"
@@ -28,7 +29,8 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace omnidist;
-  static const std::string path = "/tmp/omnidist_fuzz_ckpt." + std::to_string(::getpid());
+  static const std::string path =
+      (std::filesystem::temp_directory_path() / ("omnidist_fuzz_ckpt." + std::to_string(::getpid()))).string();
   { std::ofstream(path, std::ios::binary | std::ios::trunc).write(reinterpret_cast<const char*>(data), size); }
   return fuzz::run_guarded([&] { model::load_checkpoint(path); });
 }

@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <vector>
@@ -23,7 +24,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   for (std::string line; std::getline(is, line);)
     if (!line.empty()) overrides.push_back(line);
   // Config::load reads a file (bases resolve next to it).
-  static const std::string dir = "/tmp/omnidist_fuzz_config." + std::to_string(::getpid());
+  static const std::string dir =
+      (std::filesystem::temp_directory_path() / ("omnidist_fuzz_config." + std::to_string(::getpid()))).string();
   static const bool made = (::mkdir(dir.c_str(), 0700), true);
   (void)made;
   const std::string path = dir + "/exp.yaml";
