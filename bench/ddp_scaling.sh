@@ -8,7 +8,7 @@ cd "$(dirname "$0")/.."
 N=${1:-96}; IMGSZ=${2:-256}; EPOCHS=${3:-1}
 BIN=build/omnidist
 [[ -x $BIN ]] || bash scripts/setup.sh
-OUT=${BENCH_DIR:-/tmp/omnidist-bench}
+OUT=${BENCH_DIR:-${TMPDIR:-/tmp}/omnidist-bench}
 DATA=$OUT/synth-loaf-$N-$IMGSZ
 [[ -f $DATA/dataset.yaml ]] || "$BIN" synth --preset loaf --n "$N" --seed 0 --imgsz "$IMGSZ" --out "$DATA" --quiet
 CORES=$(nproc)

@@ -1,19 +1,19 @@
 #!/usr/bin/env bash
-# The fused conv + activation inference path (model/fused_conv.hpp, issue 12;
+# The fused conv + activation inference path (model/fused_conv.hpp;
 # docs/performance.md "Fused convolution + activation"), in one run: yolov7-tiny
 # and yolov7, fused + channels-last, batch 1, fp32 and bf16, each with the
 # oneDNN primitive (conv + bias + activation post-op) and with LibTorch's
 # conv2d followed by the activation, interleaved round by round in one
 # process; then one profiled forward per variant (top-level ops).
 #   bench/fused_conv.sh [threads=2] [sizes="640 1024"]
-# Environment: ITERS_TINY (8), ITERS_Y7 (3), BENCH_DIR (/tmp/omnidist-fused-conv).
+# Environment: ITERS_TINY (8), ITERS_Y7 (3), BENCH_DIR (${TMPDIR:-/tmp}/omnidist-fused-conv).
 # About 3 minutes on an idle 2-core AVX512-BF16 machine.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 THREADS=${1:-2}; SIZES=${2:-640 1024}
 BIN=build/omnidist
 [[ -x $BIN ]] || bash scripts/setup.sh
-OUT=${BENCH_DIR:-/tmp/omnidist-fused-conv}
+OUT=${BENCH_DIR:-${TMPDIR:-/tmp}/omnidist-fused-conv}
 rm -rf "$OUT"; mkdir -p "$OUT"
 echo "# $(date -u '+%F %H:%M UTC')  $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)  threads $THREADS  load $(cut -d' ' -f1-3 /proc/loadavg)"
 for m in yolov7-tiny yolov7; do

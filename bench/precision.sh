@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# fp32 against bf16 on this machine, in one run (issue 12; docs/performance.md):
+# fp32 against bf16 on this machine, in one run (docs/performance.md):
 #  1. inference, fused + channels-last, batch 1, random weights and input:
 #     yolov7-tiny and yolov7 at 640 and 1024, forward and forward + NMS; each
 #     model/size times fp32, bf16 (model cast) and bf16 under autocast
@@ -13,14 +13,14 @@
 #     includes oneDNN's kernel creation).
 #   bench/precision.sh [threads=2] [rounds=1]
 # Environment: ITERS_TINY (5), ITERS_Y7 (3), TRAIN_ITERS (10 batches per epoch),
-# BENCH_DIR (/tmp/omnidist-precision), SKIP_TRAIN=1, SKIP_INFER=1. About 10
+# BENCH_DIR (${TMPDIR:-/tmp}/omnidist-precision), SKIP_TRAIN=1, SKIP_INFER=1. About 10
 # minutes on an idle 2-core AVX512-BF16 machine.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 THREADS=${1:-2}; ROUNDS=${2:-1}
 BIN=build/omnidist
 [[ -x $BIN ]] || bash scripts/setup.sh
-OUT=${BENCH_DIR:-/tmp/omnidist-precision}
+OUT=${BENCH_DIR:-${TMPDIR:-/tmp}/omnidist-precision}
 mkdir -p "$OUT"
 ITERS_TINY=${ITERS_TINY:-5}; ITERS_Y7=${ITERS_Y7:-3}; TRAIN_ITERS=${TRAIN_ITERS:-10}
 echo "# $(date -u '+%F %H:%M UTC')  $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)  threads $THREADS  load $(cut -d' ' -f1-3 /proc/loadavg)"

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Accuracy of bf16 against fp32 on the quickstart (issue 12; docs/performance.md):
+# Accuracy of bf16 against fp32 on the quickstart (docs/performance.md):
 #  1. yolov7-tiny trained with the quickstart recipe, train.precision fp32 and
 #     bf16 (train.precision_mode $MODE: copy = a bf16 working copy of the fp32
 #     masters, the CPU default; or autocast), two seeds each (the seed-to-seed
@@ -8,13 +8,13 @@
 #     ones also in bf16 (the fp32 checkpoint evaluated in bf16).
 #   bench/precision_accuracy.sh [epochs=12] [threads=2] [seeds="0 1"]
 # The dataset is the quickstart's (synthetic ULM, 300 images at 320 px).
-# Environment: MODE (copy), BENCH_DIR (/tmp/omnidist-precision). A finished
+# Environment: MODE (copy), BENCH_DIR (${TMPDIR:-/tmp}/omnidist-precision). A finished
 # run (its best.ckpt) is reused, not retrained.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 EPOCHS=${1:-12}; THREADS=${2:-2}; SEEDS=${3:-0 1}; MODE=${MODE:-copy}
 BIN=build/omnidist
-OUT=${BENCH_DIR:-/tmp/omnidist-precision}
+OUT=${BENCH_DIR:-${TMPDIR:-/tmp}/omnidist-precision}
 DATA=$OUT/quickstart-ulm
 [[ -f $DATA/dataset.yaml ]] || "$BIN" synth --preset ulm --n 300 --seed 0 --imgsz 320 --perturb 1 --out "$DATA" --quiet
 : > "$OUT/accuracy.tsv"

@@ -1,16 +1,16 @@
 #!/usr/bin/env bash
 # Scores fp32-trained checkpoints in fp32 and in bf16 (the inference model
 # cast: fused, channels-last, fp32 stem and output layers) on their own test
-# split and prints the change in mAP@50 and Abs.Err (issue 12's first
+# split and prints the change in mAP@50 and Abs.Err (the first bf16
 # accuracy criterion; docs/performance.md "Accuracy of bf16").
 #   bench/precision_eval.sh CKPT... [-- key=value overrides for the bf16 run]
 # e.g. bench/precision_eval.sh runs/*/*/best.ckpt -- precision_fp32_stem=0
-# Environment: BENCH_DIR (/tmp/omnidist-precision-eval), THREADS (2).
+# Environment: BENCH_DIR (${TMPDIR:-/tmp}/omnidist-precision-eval), THREADS (2).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BIN=build/omnidist
 [[ -x $BIN ]] || bash scripts/setup.sh
-OUT=${BENCH_DIR:-/tmp/omnidist-precision-eval}
+OUT=${BENCH_DIR:-${TMPDIR:-/tmp}/omnidist-precision-eval}
 mkdir -p "$OUT"
 ckpts=(); extra=()
 while (($#)); do

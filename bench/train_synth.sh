@@ -8,7 +8,7 @@ cd "$(dirname "$0")/.."
 PRESET=${1:-loaf}; N=${2:-160}; IMGSZ=${3:-320}; EPOCHS=${4:-3}; THREADS=${5:-0}
 BIN=build/omnidist
 [[ -x $BIN ]] || bash scripts/setup.sh
-OUT=${BENCH_DIR:-/tmp/omnidist-bench}
+OUT=${BENCH_DIR:-${TMPDIR:-/tmp}/omnidist-bench}
 DATA=$OUT/synth-$PRESET-$N-$IMGSZ
 [[ -f $DATA/dataset.yaml ]] || "$BIN" synth --preset "$PRESET" --n "$N" --seed 0 --imgsz "$IMGSZ" --out "$DATA" --quiet
 rm -rf "$OUT/runs/train-bench"

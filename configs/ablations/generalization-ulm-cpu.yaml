@@ -1,4 +1,4 @@
-# The generalization study (issue 13; docs/reproducing.md "Generalization"):
+# The generalization study (docs/reproducing.md "Generalization"):
 # train on one rig range of the synthetic ULM preset, test on that range and
 # on rigs outside it, which only a generator with exact ground truth can make.
 #   omnidist ablate --config configs/ablations/generalization-ulm-cpu.yaml

@@ -129,7 +129,7 @@ TEST_CASE("bf16 (copy of fp32 masters): 2 Gloo processes step like 1 process, wi
   auto f32 = omnidist::model::load_checkpoint((d / "runs/fp32/last.ckpt").string());
   // ||a − b|| / ||a|| over all weights: 1 vs 2 processes in bf16 must be as
   // close as bf16 vs fp32 on one process (the size of bf16's own rounding);
-  // measured 3.7e-9 against 5.8e-8 (2026-12-15).
+  // measured 3.7e-9 against 5.8e-8.
   auto rel = [&](const omnidist::model::Checkpoint& a, const omnidist::model::Checkpoint& b) {
     double diff2 = 0, norm2 = 0;
     for (const auto& [k, v] : a.model) {

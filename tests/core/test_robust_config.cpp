@@ -1,4 +1,4 @@
-// Hostile configs and files (issue 14): numeric ranges named by key, a scalar
+// Hostile configs and files: numeric ranges named by key, a scalar
 // where a section belongs, a UTF-8 BOM, the run-folder lock, the signal guard.
 #include <catch2/catch.hpp>
 

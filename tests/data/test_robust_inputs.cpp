@@ -1,4 +1,4 @@
-// Hostile dataset input (issue 14): numbers that overflow float32, a UTF-8
+// Hostile dataset input: numbers that overflow float32, a UTF-8
 // BOM in every text file, an infinite d_max, empty splits, a missing labels/.
 #include <catch2/catch.hpp>
 

@@ -110,8 +110,8 @@ TEST_CASE("a bf16 copy: bf16 weights, fp32 BatchNorm on the masters' statistics,
   // Gradients, with BatchNorm frozen (train.freeze_bn): in train mode a random
   // network's batch statistics on 4 images cancel most of the backbone's
   // gradient, and what is left is of the order of any rounding (autocast
-  // differs from fp32 there by as much as the copy does; measured 2026-12-15,
-  // relative L2 1.26 for both). With frozen statistics the comparison means
+  // differs from fp32 there by as much as the copy does; measured relative
+  // L2 1.26 for both). With frozen statistics the comparison means
   // something. Tolerance: relative L2 difference of all gradients together
   // ≤ 5 %, each tensor's cosine with fp32's ≥ 0.95 (measured 1.6 % and
   // ≥ 0.977, the lowest on tensors whose gradient is ~1e-9; bf16 keeps 8

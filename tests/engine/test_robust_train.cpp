@@ -1,4 +1,4 @@
-// Kills, signals, full disks and a second run on one folder (issue 14). These
+// Kills, signals, full disks and a second run on one folder. These
 // drive the real binary (build/omnidist) and stop it at exact moments through
 // the test-only fault points of core/fault.hpp ($OMNIDIST_FAULT).
 #include "catch_torch.hpp"

@@ -1,4 +1,4 @@
-// Damaged checkpoints and imports by meaning (issue 14): the content checksum
+// Damaged checkpoints and imports by meaning: the content checksum
 // catches flipped bytes; a checkpoint of another class count never lands its
 // distance row in a class row.
 #include <filesystem>

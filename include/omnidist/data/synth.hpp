@@ -1,5 +1,6 @@
 #pragma once
-// Synthetic 360° fisheye datasets with exact ground truth (issue 3, item 3).
+// Synthetic 360° fisheye datasets with exact ground truth (docs/geometry.md,
+// "Synthetic data").
 //
 // A scene is a ground plane (grass, asphalt or water), a sky, and objects built
 // from vertical cylinders, spheres and yawed boxes standing on the ground. It is

@@ -2,7 +2,7 @@
 // Latency measurement for `omnidist bench` (and bench/): warm-up runs are
 // excluded, every timed run is kept, the median is the headline figure.
 // Several variants (fused / channels-last) are timed interleaved, round by
-// round, so that load from other processes on a shared machine affects them
+// round, so that load from other processes on a busy machine affects them
 // alike and their ratios stay meaningful.
 #include <functional>
 #include <string>

@@ -1,8 +1,8 @@
 #pragma once
 // Inference convolution + bias + activation as one oneDNN primitive (the
 // activation is a post-op applied while the output tile is still in
-// registers), for fused Conv / RepConv modules on the CPU (issue 12,
-// docs/performance.md "Fused convolution + activation").
+// registers), for fused Conv / RepConv modules on the CPU
+// (docs/performance.md "Fused convolution + activation").
 //
 // Why: in LibTorch 1.13 the activation is a separate pass over memory, and
 // its bf16 kernels are slow — SiLU took a third of yolov7's bf16 forward.
