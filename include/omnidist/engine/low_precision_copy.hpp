@@ -27,7 +27,7 @@
 // drift. Nor is fp32 BN slower: LibTorch 1.13's CPU batch norm takes a bf16
 // input with fp32 parameters (mixed type) and returns bf16, and a whole step
 // with it timed at least as fast as an all-bf16 copy (docs/performance.md,
-// "bf16 (precision)"; `test_engine "[.bench][precision]"`).
+// "BatchNorm in the bf16 copy"; `test_engine "[.bench][precision]"`).
 #include <torch/torch.h>
 
 #include <memory>
