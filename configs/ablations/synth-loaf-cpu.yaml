@@ -1,5 +1,5 @@
 # The loaf ablation at a budget that fits a 2-core CPU in ~90 minutes
-# (docs/reproducing.md, "CPU budget"):
+# (docs/reproducing.md, "LOAF-style ablation at the CPU budget"):
 #   omnidist ablate --config configs/ablations/synth-loaf-cpu.yaml
 # Y7-w/oDist and Y7-D, yolov7-tiny at 512 px, 20 epochs of 30 batches of 16
 # (600 optimizer steps each), with Y7-Geo scored on Y7-D's boxes.
