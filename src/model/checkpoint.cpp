@@ -14,6 +14,7 @@
 #include "omnidist/core/error.hpp"
 #include "omnidist/model/pickle_file.hpp"
 #include "omnidist/model/torch_compat.hpp"
+#include "omnidist/model/view_extent.hpp"
 
 namespace omnidist::model {
 namespace {
@@ -36,8 +37,9 @@ StateDict from_ivalue_dict(const c10::IValue& v, const std::string& what, const 
   StateDict sd;
   for (const auto& e : v.toGenericDict()) {
     if (!e.key().isString()) throw InputError(src, 0, what + " has a non-string key");
-    if (!e.value().isTensor())
-      throw InputError(src, 0, what + "['" + e.key().toStringRef() + "'] is not a tensor");
+    const std::string name = what + "['" + e.key().toStringRef() + "']";
+    if (!e.value().isTensor()) throw InputError(src, 0, name + " is not a tensor");
+    check_tensor_view(e.value().toTensor(), name, src);
     sd[e.key().toStringRef()] = e.value().toTensor();
   }
   return sd;
@@ -64,21 +66,8 @@ class ContentHash {
   void str(const std::string& s) { bytes(s.data(), s.size()); }
   void num(double v) { bytes(&v, sizeof v); }
   void tensor(const torch::Tensor& t) {
-    // A damaged file can describe a view larger than its storage; reading it
-    // (or making it contiguous) would run past the buffer (fuzz finding).
-    // Exact, in 128 bits: the lowest and highest element the view touches
-    // (negative strides lower the first; huge sizes or strides must not wrap).
-    if (t.defined() && t.numel() > 0 && t.has_storage()) {
-      __int128 lo = t.storage_offset(), hi = t.storage_offset();
-      for (int64_t d = 0; d < t.dim(); ++d) {
-        const __int128 span = __int128(t.size(d) - 1) * t.stride(d);
-        (span < 0 ? lo : hi) += span;
-      }
-      const __int128 need = (hi + 1) * t.element_size();
-      if (lo < 0 || need > __int128(t.storage().nbytes()))
-        throw Error("checkpoint tensor of shape " + c10::str(t.sizes()) + " and strides " + c10::str(t.strides()) +
-                    " runs outside its storage of " + std::to_string(t.storage().nbytes()) + " bytes (corrupt file)");
-    }
+    // Tensors read from a file reach here checked (check_tensor_view): a
+    // damaged view would otherwise be read past its buffer (fuzz finding).
     auto c = t.detach().to(torch::kCPU).contiguous();
     str(std::string(c10::toString(c.scalar_type())));
     for (auto d : c.sizes()) num(double(d));
@@ -124,6 +113,15 @@ std::string content_checksum(const Checkpoint& c) {
 }
 
 }  // namespace
+
+void check_tensor_view(const torch::Tensor& t, const std::string& what, const std::string& src) {
+  if (!t.defined() || !t.has_storage()) return;
+  const int64_t nbytes = int64_t(t.storage().nbytes());
+  if (!view_fits_storage(t.sizes().vec(), t.strides().vec(), t.storage_offset(), int64_t(t.element_size()), nbytes))
+    throw InputError(src, 0, "damaged checkpoint: " + what + " (shape " + c10::str(t.sizes()) + ", strides " +
+                                 c10::str(t.strides()) + ", storage offset " + std::to_string(t.storage_offset()) +
+                                 ") reads outside its storage of " + std::to_string(nbytes) + " bytes");
+}
 
 std::vector<char> read_bytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -226,6 +224,7 @@ static Checkpoint checkpoint_from_ivalue_impl(const c10::IValue& v, const std::s
   if (auto m = get("model")) c.model = from_ivalue_dict(*m, "model", src);
   if (auto m = get("ema")) c.ema = from_ivalue_dict(*m, "ema", src);
   if (auto o = get("optimizer")) {
+    check_tensor_view(o->toTensor(), "optimizer", src);
     auto t = o->toTensor().contiguous();
     c.optimizer.assign(static_cast<const char*>(t.data_ptr()), size_t(t.numel()));
   }

@@ -111,26 +111,50 @@ TEST_CASE("an nc=1 checkpoint into an nc=2 model maps head rows by meaning", "[m
 }
 
 TEST_CASE("fuzz finding: a 1.7 KB checkpoint whose memo index asks LibTorch for 31 GB", "[model][checkpoint][robust]") {
+  const std::string dir = std::string(OMNIDIST_SOURCE_DIR) + "/tests/model/fuzz_regressions/";
   // fuzz/fuzz_checkpoint.cpp's first crash: LONG_BINPUT 1952673544 inside
   // data.pkl. The pre-check (model/pickle_file.hpp) refuses it by name.
-  const std::string f = std::string(OMNIDIST_SOURCE_DIR) + "/tests/model/fuzz_regressions/checkpoint_memo_index_31gb.ckpt";
-  CHECK_THROWS_WITH(load_checkpoint(f), Catch::Contains("memo index"));
-  CHECK_THROWS_WITH(read_state_dict_file(f), Catch::Contains("memo index"));
-  // The second: a tensor whose shape runs past its storage; hashing it read
-  // past the buffer (ASan heap-buffer-overflow). Now an error, not a crash.
-  const std::string g = std::string(OMNIDIST_SOURCE_DIR) + "/tests/model/fuzz_regressions/checkpoint_hash_overflow.ckpt";
-  CHECK_THROWS(load_checkpoint(g));
-  // The third: a zip64 record whose directory offset (with no 0xFFFFFFFF in
-  // the plain record) ran miniz's read past the buffer (ASan heap-buffer-overflow).
-  const std::string z = std::string(OMNIDIST_SOURCE_DIR) + "/tests/model/fuzz_regressions/checkpoint_zip64_directory.ckpt";
-  CHECK_THROWS_WITH(load_checkpoint(z), Catch::Contains("checkpoint_zip64_directory.ckpt"));
-  // The fourth: a tensor view that the old size check let through (its
-  // element range computed without the strides' signs and overflow); the
-  // hash read past the storage. Now an error naming the shape and strides.
-  const std::string st = std::string(OMNIDIST_SOURCE_DIR) + "/tests/model/fuzz_regressions/checkpoint_hash_strides.ckpt";
-  CHECK_THROWS(load_checkpoint(st));
+  const std::string f = dir + "checkpoint_memo_index_31gb.ckpt";
+  CHECK_THROWS_WITH(load_checkpoint(f), Catch::Equals(f + ": damaged pickle: memo index beyond the stream"));
+  CHECK_THROWS_WITH(read_state_dict_file(f), Catch::Equals(f + ": damaged pickle: memo index beyond the stream"));
+  // A zip64 record whose directory offset (with no 0xFFFFFFFF in the plain
+  // record) ran miniz's read past the buffer (ASan heap-buffer-overflow).
+  const std::string z = dir + "checkpoint_zip64_directory.ckpt";
+  CHECK_THROWS_WITH(load_checkpoint(z), Catch::Equals(z + ": damaged zip archive: central directory outside the file"));
+  // A storage declared as 4 longs (32 bytes) over a 4-byte record: LibTorch
+  // would fill 32 bytes from 4 (ASan heap-buffer-overflow in the checksum).
+  const std::string r = dir + "checkpoint_storage_past_record.ckpt";
+  CHECK_THROWS_WITH(load_checkpoint(r), Catch::Equals(r + ": damaged checkpoint: storage '2' declares 4 elements of 8 "
+                                                          "bytes but its record holds 4 bytes"));
   // Not a zip at all (the legacy format, or garbage).
   auto d = omnidist::test::temp_dir("ckpt_notzip");
   spit((d / "x.ckpt").string(), "\x80\x02}q\x00.");
   CHECK_THROWS_WITH(load_checkpoint((d / "x.ckpt").string()), Catch::Contains("not a torch.save zip archive"));
+}
+
+TEST_CASE("fuzz findings: tensor views outside their storage stop at the view check", "[model][checkpoint][robust]") {
+  // Made by fuzz_regressions/make_checkpoint_regressions.py: each file's
+  // checksum is valid over what the loader would read, so the view check
+  // (check_tensor_view), not the checksum, is what refuses it.
+  const std::string dir = std::string(OMNIDIST_SOURCE_DIR) + "/tests/model/fuzz_regressions/";
+  // Offset 2 pushes a [2, 3] view past the end of its 6-float storage (the
+  // checksum used to read past the buffer: ASan heap-buffer-overflow).
+  const std::string g = dir + "checkpoint_hash_overflow.ckpt";
+  const std::string g_msg = g + ": damaged checkpoint: model['m.0.weight'] (shape [2, 3], strides [3, 1], storage "
+                                "offset 2) reads outside its storage of 24 bytes";
+  CHECK_THROWS_WITH(load_checkpoint(g), Catch::Equals(g_msg));
+  CHECK_THROWS_WITH(read_state_dict_file(g), Catch::Equals(g_msg));
+  // Stride 2^62: the highest element's end, byte 2^64 + 12, wrapped to 12 in
+  // the 64-bit range the earlier check computed, and passed.
+  const std::string st = dir + "checkpoint_hash_strides.ckpt";
+  CHECK_THROWS_WITH(load_checkpoint(st), Catch::Equals(st + ": damaged checkpoint: model['m.0.weight'] (shape [2, 3], "
+                                                            "strides [4611686018427387904, 1], storage offset 0) reads "
+                                                            "outside its storage of 24 bytes"));
+  // Intact, from the same generator: a broadcast row (stride 0) at offset 1
+  // loads, checksum included, with the values it views.
+  auto ok = load_checkpoint(dir + "checkpoint_broadcast_view.ckpt");
+  const auto w = ok.model.at("m.0.weight");
+  CHECK(w.strides().vec() == std::vector<int64_t>{0, 1});
+  CHECK(torch::equal(w, torch::tensor({1.f, 2.f, 3.f}).expand({2, 3})));
+  CHECK(ok.strings.at("scheduler") == "cosine");
 }

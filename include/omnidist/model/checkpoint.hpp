@@ -56,6 +56,11 @@ void load_model_state(torch::nn::Module& m, const Checkpoint& c, bool use_ema = 
 std::string serialize_optimizer(const torch::optim::Optimizer& opt);
 void deserialize_optimizer(torch::optim::Optimizer& opt, const std::string& bytes);
 
+/// omnidist::InputError naming `source` and `what` when `t`, as a torch.save
+/// file described it, reads outside its storage (model/view_extent.hpp):
+/// LibTorch's unpickler sets storage, offset, sizes and strides unchecked.
+void check_tensor_view(const torch::Tensor& t, const std::string& what, const std::string& source);
+
 /// Reads a whole file; omnidist::InputError naming it on failure.
 std::vector<char> read_bytes(const std::string& path);
 
