@@ -206,14 +206,42 @@ TEST_CASE("bf16 inference with an fp32 stem: layers, boundary casts, the way bac
     INFO("max |Δlogit| / std: all bf16 " << err_all << ", fp32 stem " << err_stem);
     CHECK(err_all < 0.1);
     CHECK(err_stem < 0.1);
-    // A "stem" that is the whole body computes in fp32: the same outputs as the reference.
+    // A "stem" that is the whole body computes in fp32: no parameter and no
+    // activation changes dtype, so the same fp32 kernels run on the same
+    // bytes and the outputs are the reference's, bit for bit.
     auto whole = std::dynamic_pointer_cast<YoloImpl>(ref->clone());
     set_compute_dtype(*whole, torch::kBFloat16, int(whole->layers().size()));
     for (const auto& p : whole->parameters()) CHECK(p.scalar_type() == torch::kFloat);
     auto d = whole->forward(x);
-    for (std::size_t l = 0; l < a.levels.size(); ++l) CHECK(max_abs(a.levels[l] - d.levels[l]) < 1e-5);  // the raw image and the first features keep fp32's 24 bits
-    // Back to fp32: every parameter, and the same outputs as the reference.
+    for (std::size_t l = 0; l < a.levels.size(); ++l) CHECK(torch::equal(a.levels[l], d.levels[l]));
+    CHECK(torch::equal(a.height_logit, d.height_logit));
+    // Back to fp32: every parameter is fp32 again and holds the value it had
+    // in bf16. The cast keeps no fp32 copy, so the body's weights stay rounded
+    // to bf16's 8 bits while the stem and the output layers (never cast) are
+    // the reference's: the outputs are, bit for bit, those of the reference
+    // with its body's weights rounded through bf16.
+    std::vector<std::string> rounded_names;  // what the bf16 cast rounded
+    for (const auto& p : stem->named_parameters())
+      if (p.value().scalar_type() == torch::kBFloat16) rounded_names.push_back(p.key());
+    for (const auto& b : stem->named_buffers())
+      if (b.value().scalar_type() == torch::kBFloat16) rounded_names.push_back(b.key());
+    CHECK_FALSE(rounded_names.empty());
+    auto was_rounded = [&](const std::string& k) {
+      for (const auto& n : rounded_names)
+        if (n == k) return true;
+      return false;
+    };
     set_compute_dtype(*stem, torch::kFloat);
     for (const auto& p : stem->parameters()) CHECK(p.scalar_type() == torch::kFloat);
+    auto rounded = std::dynamic_pointer_cast<YoloImpl>(ref->clone());
+    for (auto& p : rounded->named_parameters())
+      if (was_rounded(p.key())) p.value().copy_(p.value().to(torch::kBFloat16).to(torch::kFloat));
+    for (auto& b : rounded->named_buffers())
+      if (was_rounded(b.key())) b.value().copy_(b.value().to(torch::kBFloat16).to(torch::kFloat));
+    const auto back_params = stem->named_parameters();
+    for (const auto& p : rounded->named_parameters()) CHECK(torch::equal(back_params[p.key()], p.value()));
+    auto e = stem->forward(x), f = rounded->forward(x);
+    for (std::size_t l = 0; l < a.levels.size(); ++l) CHECK(torch::equal(e.levels[l], f.levels[l]));
+    CHECK(torch::equal(e.height_logit, f.height_logit));
   }
 }
