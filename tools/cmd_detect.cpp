@@ -40,7 +40,7 @@ int detect_onnx(const std::string& weights, const std::string& source, const std
   engine::PredictOptions po = engine::PredictOptions::from_config(cfg);
   po.imgsz = std::max(b.height, b.width);
   engine::Predictor p(b, po, names);
-  const std::string out = out_flag.empty() ? (fs::path(weights).parent_path() / "detect").string() : out_flag;
+  const std::string out = out_flag.empty() ? engine::default_detect_dir(weights) : out_flag;
   report(engine::detect_source(p, source, out));
   return 0;
 }
@@ -52,7 +52,7 @@ int run_detect(cli::Args& a) {
   bool no_fuse = false;
   a.option("--weights", weights, "checkpoint (.ckpt) or exported model (.onnx)")->required();
   a.option("--source", source, "an image, a folder of images or a video")->required();
-  a.option("--out", out_flag, "output folder (default: detect/ next to the weights)");
+  a.option("--out", out_flag, "output folder (default: detect/ next to the weights; detect2, detect3, ... when taken)");
   a.option("--conf", conf, "confidence threshold (sets detect.conf)");
   a.option("--iou", iou, "NMS IoU threshold (sets detect.iou)");
   a.option("--distance", distance, "learned | geometric | depth-model (sets eval.distance)");
@@ -91,7 +91,7 @@ int run_detect(cli::Args& a) {
   if (names.empty())
     for (int c = 0; c < lm.nc; ++c) names.push_back(std::to_string(c));
 
-  const std::string out = out_flag.empty() ? (fs::path(weights).parent_path() / "detect").string() : out_flag;
+  const std::string out = out_flag.empty() ? engine::default_detect_dir(weights) : out_flag;
   engine::Predictor p(lm.model, engine::PredictOptions::from_config(cfg), names, device, est.get());
   report(engine::detect_source(p, source, out));
   return 0;

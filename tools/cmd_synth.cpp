@@ -28,6 +28,7 @@ int run_synth(omnidist::cli::Args& a) {
   a.option("--workers", o.workers, "render threads (0: cores + 1)");
   a.option("--format", o.ext, "png | jpg");
   a.flag("--quiet", quiet, "no progress bar");
+  a.flag("--overwrite", o.overwrite, "replace the dataset in a non-empty --out");
   a.option("--height-range", range, "LO,HI: camera height uniform in [LO, HI] m");
   a.option("--tilt-deg", o.tilt_deg, "pitch and roll ~ N(0, SD degrees) (-1: the preset's)");
   a.option("--pp-shift", o.pp_shift_px, "principal point offset uniform in +-PX at 512 px (-1: the preset's)");

@@ -9,7 +9,6 @@ ablation:
   dataset:
     path: datasets/abl-micro
     synth: {preset: boat, n: 30, seed: 1, imgsz: 64, perturb: 1}
-    equirect: datasets/abl-micro-eq
   train_overrides: [seed=0, data.imgsz=64, train.epochs=1, train.max_iters=2, train.batch=4, train.nbs=4,
                     hyp.warmup_epochs=0, hyp.warmup_min_iters=1, train.plots=false, data.workers=1, eval.batch=4]
   variants:

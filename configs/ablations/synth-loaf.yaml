@@ -10,7 +10,6 @@ ablation:
   dataset:
     path: datasets/abl-synth-loaf-512-n600        # generated when missing:
     synth: {preset: loaf, n: 600, seed: 0, imgsz: 512, perturb: 1}
-    equirect: datasets/abl-synth-loaf-512-n600-eq # twin for Y7-D-Eq (converted when missing)
   # The CPU budget of configs/ablations/synth-loaf-cpu.yaml (600 AdamW steps
   # per variant at 512 px, ~40 min each on 2 cores; its results are in
   # docs/reproducing.md), here for all four variants. For the paper's budget

@@ -10,7 +10,6 @@ ablation:
   dataset:
     path: datasets/abl-synth-ulm                 # generated when missing:
     synth: {preset: ulm, n: 500, seed: 0, imgsz: 320, perturb: 1}
-    equirect: datasets/abl-synth-ulm-eq          # twin for Y7-D-Eq (converted when missing)
   # A smoke budget (~25 min on 2 cores): 2 epochs of 30 batches of 8 at 256 px
   # per variant, one AdamW step per batch (configs/hyp/short-run.yaml) — it
   # checks the whole pipeline, it does not train a detector (60 steps; see

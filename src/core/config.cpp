@@ -127,7 +127,17 @@ void Config::set(const std::string& key, const YAML::Node& value) {
       n[parts[i]] = value;
       return;
     }
-    if (!n[parts[i]] || !n[parts[i]].IsMap()) n[parts[i]] = YAML::Node(YAML::NodeType::Map);
+    // A section written as a scalar, a list or nothing (`train: 5`, `train:`)
+    // is an error naming it, never silently replaced by the keys set under it.
+    if (n[parts[i]] && !n[parts[i]].IsMap()) {
+      std::string section;
+      for (size_t k = 0; k <= i; ++k) section += (k ? "." : "") + parts[k];
+      const auto& v = n[parts[i]];
+      const std::string what = v.IsNull() ? "nothing (null)" : v.IsSequence() ? "a list" : "'" + YAML::Dump(v) + "'";
+      throw ConfigError(section, "is a section (it holds " + key + "), but the config gives it " + what +
+                                     ": write its keys under it, e.g. " + section + ":\n  " + parts[i + 1] + ": ...");
+    }
+    if (!n[parts[i]]) n[parts[i]] = YAML::Node(YAML::NodeType::Map);
     rec(n[parts[i]], i + 1);
   };
   rec(root_, 0);

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
@@ -71,6 +72,17 @@ ImageResult write_image(const SynthPreset& p, const SynthOptions& o, int index) 
   return res;
 }
 
+// A dataset written over another would keep the other's extra images beside
+// a dataset.yaml that says n: the new count.
+void clear_output_folder(const SynthOptions& o) {
+  namespace fs = std::filesystem;
+  if (!fs::is_directory(o.out) || fs::is_empty(o.out)) return;
+  if (!o.overwrite)
+    throw InputError(o.out, 0, "--out is not empty: pass --overwrite to replace the dataset there, or choose another folder");
+  for (const char* entry : {"images", "labels", "polygons", "meta", "dataset.yaml", "calibration.yaml"})
+    fs::remove_all(fs::path(o.out) / entry);
+}
+
 }  // namespace
 
 SynthSummary generate_synth_dataset(const SynthOptions& o) {
@@ -80,6 +92,7 @@ SynthSummary generate_synth_dataset(const SynthOptions& o) {
            o.ext, "'");
   OD_CHECK(o.perturb >= 0, "synth: --perturb must be >= 0, got ", o.perturb);
   const SynthPreset p = synth_preset(o);
+  clear_output_folder(o);
 
   for (const char* sub : {"images", "labels", "polygons"})
     for (const char* split : kSplits) make_dirs(o.out + "/" + sub + "/" + split);
@@ -154,6 +167,10 @@ SynthSummary generate_synth_dataset(const SynthOptions& o) {
   spdlog::info("synth {}: {} images ({} train, {} val, {} test), {} objects in {:.1f} s ({:.1f} img/s, {} workers) -> {}",
                p.name, sum.images, sum.per_split[0], sum.per_split[1], sum.per_split[2],
                sum.objects, sum.seconds, sum.images_per_s, workers, o.out);
+  for (int s = 0; s < 3; ++s)  // index % 10: 0-7 train, 8 val, 9 test
+    if (sum.per_split[s] == 0)
+      spdlog::warn("synth: the {} split is empty ({} images give none; use --n 10 or more for every split)", kSplits[s],
+                   o.n);
   return sum;
 }
 

@@ -16,6 +16,7 @@
 #include "omnidist/core/runtime.hpp"
 #include "omnidist/data/convert.hpp"
 #include "omnidist/data/dataset.hpp"
+#include "omnidist/data/dataset_config.hpp"
 #include "omnidist/data/synth.hpp"
 #include "omnidist/engine/trainer.hpp"
 #include "omnidist/eval/report.hpp"
@@ -80,6 +81,20 @@ std::string now_utc() {
 
 bool is_done(const std::string& run) { return fs::exists(join(run, "train.done")) && fs::exists(join(run, "best.ckpt")); }
 
+// An existing equirectangular twin must have been converted from this
+// ablation's dataset (its dataset.yaml records the source folder).
+void check_twin_source(const AblationPlan& p) {
+  const auto twin = data::read_dataset_config(p.dataset_yaml(true));
+  const auto it = twin.info.find("source");
+  if (it == twin.info.end()) return;
+  const auto norm = [](const fs::path& f) { return fs::weakly_canonical(fs::absolute(f)).lexically_normal(); };
+  const fs::path source = norm(fs::path(p.dataset_yaml(false)).parent_path());
+  if (norm(it->second) != source)
+    throw ConfigError("ablation.dataset.equirect", p.equirect_dataset + " was converted from " + it->second +
+                                                       ", not from " + source.string() +
+                                                       ": name another twin folder, or remove that one");
+}
+
 void prepare_datasets(const AblationPlan& p) {
   if (!fs::exists(p.dataset_yaml(false))) {
     if (!p.synth || p.synth.IsNull())
@@ -98,14 +113,14 @@ void prepare_datasets(const AblationPlan& p) {
     o.out = fs::is_directory(p.dataset) || fs::path(p.dataset).extension() != ".yaml" ? p.dataset
                                                                                      : fs::path(p.dataset).parent_path().string();
     o.progress = false;
+    o.overwrite = true;  // no dataset.yaml there: what is left is an interrupted generation of this one
     spdlog::info("ablation: generating {} ({} images, preset {})", o.out, o.n, o.preset);
     data::generate_synth_dataset(o);
   }
   bool need_eq = false;
   for (const auto& v : p.variants) need_eq = need_eq || v.equirect;
+  if (need_eq && fs::exists(p.dataset_yaml(true))) check_twin_source(p);
   if (need_eq && !fs::exists(p.dataset_yaml(true))) {
-    if (p.equirect_dataset.empty())
-      throw ConfigError("ablation.dataset.equirect", "a variant is equirect but no twin folder is named");
     data::EquirectConvertOptions o;
     o.threads = hardware_threads();
     spdlog::info("ablation: converting {} to its equirectangular twin {}", p.dataset, p.equirect_dataset);
@@ -179,6 +194,11 @@ AblationPlan AblationPlan::from_config(const Config& c, const std::vector<std::s
   if (!d || !d["path"]) throw ConfigError("ablation.dataset.path", "missing");
   p.dataset = d["path"].as<std::string>();
   p.equirect_dataset = str_or(d, "equirect", "");
+  if (p.equirect_dataset.empty()) {  // named from the source: another dataset gets a twin of its own
+    fs::path src = fs::path(p.dataset).extension() == ".yaml" ? fs::path(p.dataset).parent_path() : fs::path(p.dataset);
+    if (src.filename().empty()) src = src.parent_path();
+    p.equirect_dataset = (src.parent_path() / (src.filename().string() + "-equirect")).string();
+  }
   if (d["synth"]) p.synth = d["synth"];  // yaml-cpp: assigning a missing node throws
   p.train_overrides = str_list(a["train_overrides"], "ablation.train_overrides");
   p.train_overrides.insert(p.train_overrides.end(), extra.begin(), extra.end());

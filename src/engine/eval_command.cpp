@@ -79,6 +79,9 @@ EvalOutcome run_eval(const EvalRequest& r) {
     if (out.empty()) out = (fs::path(*r.predictions).parent_path() / ("eval_" + split)).string();
     outcome.report = score_predictions(*r.predictions, ds, eo, est.get());
   }
+  if (outcome.report.overall.n_images == 0)
+    throw InputError(data_path, 0, "eval: no image of split '" + split + "' could be read (" +
+                                       std::to_string(ds.size()) + " listed; see the warnings above): nothing to score");
   settings["threads"] = Json(static_cast<int64_t>(at::get_num_threads()));  // what the run used
   outcome.metrics_path = eval::write_report(out, outcome.report, settings, true);
   return outcome;

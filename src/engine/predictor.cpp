@@ -1,4 +1,5 @@
 #include "omnidist/engine/predictor.hpp"
+#include "omnidist/engine/run_outputs.hpp"
 
 #include <fmt/format.h>
 
@@ -135,7 +136,8 @@ std::string Predictor::label(const eval::Detection& d) const {
 
 namespace {
 
-using RecordFn = std::function<void(const std::string& key, const std::vector<eval::Detection>&)>;
+/// key: the image stem or "<video stem>_<frame>"; frame: the video frame index, -1 for an image.
+using RecordFn = std::function<void(const std::string& key, const std::vector<eval::Detection>&, long frame)>;
 
 // An image, or a folder of them: one overlay per image; a single image's
 // detections are logged too.
@@ -145,6 +147,7 @@ void detect_images(Predictor& p, const std::string& source, const std::string& o
   const std::vector<std::string> files = folder ? data::list_images(source) : std::vector<std::string>{source};
   if (files.empty()) throw InputError(source, 0, "--source: the folder holds no images");
   std::vector<std::string> labels;
+  size_t decoded = 0;
   std::unique_ptr<ProgressBar> bar;
   if (progress) bar = std::make_unique<ProgressBar>("detect", static_cast<int64_t>(files.size()), "img");
   for (const auto& f : files) {
@@ -153,15 +156,19 @@ void detect_images(Predictor& p, const std::string& source, const std::string& o
       spdlog::warn("{}: cannot decode image, skipped", f);
       continue;
     }
+    ++decoded;
     const auto dets = p.predict(img);
     const std::string stem = fs::path(f).stem().string();
-    record(stem, dets);
+    record(stem, dets, -1);
     if (!folder)  // one image: its detections on the terminal too (after the bar)
       for (const auto& d : dets) labels.push_back(stem + ": " + p.label(d));
     if (save_overlays) write_jpg(out_dir + "/" + stem + ".jpg", p.draw(img, dets));
     if (bar) bar->update(1, std::to_string(dets.size()) + " objects");
   }
   if (bar) bar->finish();
+  if (decoded == 0)
+    throw InputError(source, 0, "--source: none of its " + std::to_string(files.size()) +
+                                    " image(s) could be decoded: nothing to detect");
   for (const auto& l : labels) spdlog::info("{}", l);
 }
 
@@ -183,7 +190,7 @@ void detect_video(Predictor& p, const std::string& source, const std::string& ou
   long k = 0;
   for (; cap.read(frame); ++k) {
     const auto dets = p.predict(frame);
-    record(fmt::format("{}_{:06d}", stem, k), dets);
+    record(fmt::format("{}_{:06d}", stem, k), dets, k);
     if (save_overlays) {
       if (!writer.isOpened()) {
         writer.open(tmp_out, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, frame.size());
@@ -210,6 +217,11 @@ void detect_video(Predictor& p, const std::string& source, const std::string& ou
 
 }  // namespace
 
+std::string default_detect_dir(const std::string& weights) {
+  std::string name = "detect";
+  return resolve_run_dir(fs::path(weights).parent_path().string(), name, /*exist_ok=*/false, /*resume=*/false);
+}
+
 DetectSummary detect_source(Predictor& p, const std::string& source, const std::string& out_dir, bool save_overlays,
                             bool progress) {
   DetectSummary s;
@@ -218,8 +230,11 @@ DetectSummary detect_source(Predictor& p, const std::string& source, const std::
   make_dirs(out_dir);
   std::string lines;
   const auto t0 = std::chrono::steady_clock::now();
-  auto record = [&](const std::string& key, const std::vector<eval::Detection>& dets) {
-    for (const auto& d : dets) lines += eval::format_prediction(key, d) + "\n";
+  auto record = [&](const std::string& key, const std::vector<eval::Detection>& dets, long frame) {
+    for (const auto& d : dets) {
+      const std::string name = d.cls >= 0 && d.cls < int(p.names().size()) ? p.names()[d.cls] : "";
+      lines += eval::format_prediction(key, d, name, frame) + "\n";
+    }
     s.detections += static_cast<long>(dets.size());
     ++s.frames;
   };

@@ -74,6 +74,36 @@ class BatchNormSyncHook : public HookBase {
   }
 };
 
+// Refuses an epoch that learned nothing or diverged, before anything is
+// validated or saved: no rank trained a step (every sample was skipped), or
+// a weight of the model or its EMA is not finite. Reads epoch_steps, the
+// model's and the EMA's tensors.
+class TrainingHealthHook : public HookBase {
+ public:
+  void after_epoch(Trainer& t) override {
+    const double bad = double(non_finite_tensors(*t.model) + (t.ema ? non_finite_tensors(*t.ema->module()) : 0));
+    auto counts = torch::tensor({float(t.epoch_steps), float(bad)});
+    if (t.pg) t.pg->allreduce_sum(counts);
+    const std::string epoch = "epoch " + std::to_string(t.epoch + 1);
+    if (counts[0].item<float>() == 0)
+      throw Error(epoch + " trained no step: every training sample was skipped (undecodable images or rejected "
+                          "labels: see the warnings above); nothing was saved");
+    if (counts[1].item<float>() > 0)
+      throw Error(epoch + ": " + std::to_string(int(counts[1].item<float>())) +
+                  " tensor(s) of the model or its EMA are not finite: the run diverged (lower hyp.lr0, or set "
+                  "train.grad_clip); nothing was saved, last.ckpt holds the last good epoch");
+  }
+
+ private:
+  static int non_finite_tensors(const torch::nn::Module& m) {
+    int n = 0;
+    for (const auto& p : m.parameters()) n += !torch::isfinite(p.detach()).all().item<bool>();
+    for (const auto& b : m.buffers())
+      if (b.is_floating_point()) n += !torch::isfinite(b).all().item<bool>();
+    return n;
+  }
+};
+
 // Under DDP: every rank's parameters must be bit-identical after an epoch
 // (the same averaged gradients, the same optimizer). An exact integer
 // checksum of their bits is compared with rank 0's; a difference is an error
@@ -306,7 +336,7 @@ class EarlyStopHook : public HookBase {
 void add_default_hooks(Trainer& t, std::vector<std::shared_ptr<HookBase>>& hooks) {
   std::vector<std::shared_ptr<HookBase>> std_hooks{
       std::make_shared<ScheduleHook>(),   std::make_shared<TrainLossHook>(),   std::make_shared<BatchNormSyncHook>(),
-      std::make_shared<RankAgreementHook>(), std::make_shared<ValidationHook>(), std::make_shared<ThroughputHook>(),  std::make_shared<BestFitnessHook>(),
+      std::make_shared<TrainingHealthHook>(), std::make_shared<RankAgreementHook>(), std::make_shared<ValidationHook>(), std::make_shared<ThroughputHook>(),  std::make_shared<BestFitnessHook>(),
       std::make_shared<EpochTableHook>(), std::make_shared<CsvHook>(),         std::make_shared<CheckpointHook>(),
       std::make_shared<PlotHook>(),       std::make_shared<EarlyStopHook>()};
   // Standard hooks first, so that user hooks see this epoch's metrics and checkpoint.

@@ -47,6 +47,9 @@ ValMetrics validate_metrics(Trainer& t) {
   };
   const auto rep = ev.run(*t.val_loader, nullptr, hook);
   const auto& m = rep.overall;
+  if (m.n_images == 0)
+    throw Error("validation read no image of the val split (" + std::to_string(t.val_loader->dataset().size()) +
+                " listed; every one was skipped, see the warnings above): the run cannot be judged");
   ValMetrics v;
   v.values = sum.named("val/", double(n));
   v.values.emplace_back("metrics/precision", m.precision);

@@ -108,10 +108,23 @@ PredictionMap read_predictions(const std::string& path, const std::set<std::stri
   return parse_predictions(read_file(path), path, images, nc);
 }
 
-std::string format_prediction(const std::string& image, const Detection& d) {
+namespace {
+Json prediction_json(const std::string& image, const Detection& d) {
   Json o = {{"image", image}, {"class", d.cls}, {"score", double(d.score)},
             {"bbox", {double(d.x1), double(d.y1), double(d.x2), double(d.y2)}}};
   if (d.distance >= 0) o["distance"] = double(d.distance);
+  return o;
+}
+}  // namespace
+
+std::string format_prediction(const std::string& image, const Detection& d) {
+  return dump_json(prediction_json(image, d));
+}
+
+std::string format_prediction(const std::string& image, const Detection& d, const std::string& name, long frame) {
+  Json o = prediction_json(image, d);
+  if (!name.empty()) o["name"] = name;
+  if (frame >= 0) o["frame"] = frame;
   return dump_json(o);
 }
 

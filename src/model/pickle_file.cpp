@@ -76,6 +76,13 @@ struct PickleValue {
   std::string s;
   int64_t i = 0;
   std::shared_ptr<const std::vector<PickleValue>> items;
+  static PickleValue of(Kind k, std::string text = {}, int64_t n = 0) {
+    PickleValue v;
+    v.kind = k;
+    v.s = std::move(text);
+    v.i = n;
+    return v;
+  }
 };
 
 class StorageScan {
@@ -165,11 +172,11 @@ std::vector<StorageRef> check_pickle_stream(const Bytes& b, const std::string& s
           name += (line ? " " : "") + std::string(reinterpret_cast<const char*>(b.p + i), size_t(end - i));
           i = end + 1;
         }
-        vm.push({PickleValue::kGlobal, name});
+        vm.push(PickleValue::of(PickleValue::kGlobal, name));
         continue;
       }
       case '.': return std::move(vm.storages);  // STOP
-      case '(': vm.push({PickleValue::kMark}); continue;
+      case '(': vm.push(PickleValue::of(PickleValue::kMark)); continue;
       case 't': vm.tuple(vm.pop_to_mark()); continue;
       case ')': vm.tuple({}); continue;
       case 0x85: vm.tuple_of(1); continue;
@@ -189,8 +196,8 @@ std::vector<StorageRef> check_pickle_stream(const Bytes& b, const std::string& s
       if (op == 'r' && b.le(i, 4) > b.n) throw InputError(src, 0, "damaged pickle: memo index beyond the stream");
       if (op == 'q' || op == 'r') vm.put(b.le(i, int(fixed)));
       else if (op == 'h' || op == 'j') vm.get(b.le(i, int(fixed)));
-      else if (op == 'K' || op == 'M') vm.push({PickleValue::kInt, "", int64_t(b.le(i, int(fixed)))});
-      else if (op == 'J') vm.push({PickleValue::kInt, "", signed_le(b, i, 4)});
+      else if (op == 'K' || op == 'M') vm.push(PickleValue::of(PickleValue::kInt, "", int64_t(b.le(i, int(fixed)))));
+      else if (op == 'J') vm.push(PickleValue::of(PickleValue::kInt, "", signed_le(b, i, 4)));
       else if (op == 'G') vm.other();
       i += fixed;
       continue;
@@ -199,9 +206,9 @@ std::vector<StorageRef> check_pickle_stream(const Bytes& b, const std::string& s
     const uint64_t len = b.le(i, int(lenw));
     i += lenw;
     need(len, "a string or number");
-    if (op == 0x8a) vm.push({PickleValue::kInt, "", signed_le(b, i, len)});
+    if (op == 0x8a) vm.push(PickleValue::of(PickleValue::kInt, "", signed_le(b, i, len)));
     else if (op == 'X' || op == 0x8c || op == 0x8d || op == 'T' || op == 'U')
-      vm.push({PickleValue::kStr, std::string(reinterpret_cast<const char*>(b.p + i), size_t(len))});
+      vm.push(PickleValue::of(PickleValue::kStr, std::string(reinterpret_cast<const char*>(b.p + i), size_t(len))));
     else vm.other();
     i += len;
   }

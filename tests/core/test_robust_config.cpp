@@ -72,6 +72,16 @@ TEST_CASE("a scalar where a section belongs is an error, not a silent replacemen
   CHECK_THROWS_WITH(Config::defaults({"hyp=3"}), Catch::Contains("'hyp'"));
   CHECK_THROWS_WITH(Config::defaults({"ablation=3"}), Catch::Contains("'ablation'"));  // free-form, still a mapping
   CHECK_THROWS_WITH(Config::defaults({"train.epochs={a: 1}"}), Catch::Contains("'train.epochs'"));
+  // ... also when a command-line override sets a key inside that section
+  // (it used to replace the scalar with a fresh section: the defaults ran).
+  for (const char* bad : {"train: 5\n", "train:\n", "train: [1, 2]\n"}) {
+    INFO(bad);
+    omnidist::test::write_text(d / "ov.yaml", std::string("base: base.yaml\n") + bad);
+    CHECK_THROWS_WITH(Config::load((d / "ov.yaml").string(), {"train.batch=8"}),
+                      Catch::Contains("'train'") && Catch::Contains("is a section"));
+  }
+  omnidist::test::write_text(d / "hyp.yaml", "hyp: 5\n");
+  CHECK_THROWS_WITH(Config::load((d / "hyp.yaml").string(), {"hyp.lr0=0.01"}), Catch::Contains("'hyp'"));
   // The inherited section survives a child that changes one key.
   omnidist::test::write_text(d / "ok.yaml", "base: base.yaml\ntrain: {epochs: 3}\n");
   auto c = Config::load((d / "ok.yaml").string());

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <set>
 
@@ -266,4 +267,22 @@ TEST_CASE("synth: the renderer projects exactly like the geometry API", "[data][
       }
     }
   }
+}
+
+TEST_CASE("synth: a non-empty --out is refused unless --overwrite, which replaces the dataset", "[data][synth]") {
+  test::TempDir d("synth-over");
+  const fs::path root = d.path;
+  SynthOptions o = small("ulm", d.str(), 10);
+  generate_synth_dataset(o);
+  o.n = 4;
+  CHECK_THROWS_WITH(generate_synth_dataset(o), Catch::Contains("--out is not empty") && Catch::Contains("--overwrite"));
+  std::ofstream(root / "notes.txt") << "mine\n";
+  o.overwrite = true;
+  generate_synth_dataset(o);
+  size_t images = 0;
+  for (const char* split : {"train", "val", "test"})
+    if (fs::exists(root / "images" / split))
+      for (auto& e : fs::directory_iterator(root / "images" / split)) images += e.is_regular_file();
+  CHECK(images == 4);                       // not 10: the old images are gone
+  CHECK(fs::exists(root / "notes.txt"));    // what synth did not write stays
 }

@@ -86,7 +86,12 @@ TEST_CASE("ablation plan: parsing and errors", "[ablation]") {
   REQUIRE(p.baselines.size() == 2);
   CHECK(p.baselines[0].boxes_of == "Y7-D");
   CHECK(p.shift_pp == std::vector<double>{0, 1, 5});
-  CHECK(p.dataset_yaml(true) == "datasets/abl-synth-loaf-512-n600-eq/dataset.yaml");
+  // The equirectangular twin is named from the dataset it is converted from.
+  CHECK(p.dataset_yaml(true) == "datasets/abl-synth-loaf-512-n600-equirect/dataset.yaml");
+  {
+    auto other = Config::load("configs/ablations/synth-loaf.yaml", {"ablation.dataset.path=datasets/mine"});
+    CHECK(engine::AblationPlan::from_config(other).dataset_yaml(true) == "datasets/mine-equirect/dataset.yaml");
+  }
   for (const char* f : {"configs/ablations/synth-ulm.yaml", "configs/ablations/synth-boat.yaml",
                         "configs/ablations/micro.yaml", "configs/ablations/quickstart.yaml",
                         "configs/ablations/synth-loaf-cpu.yaml", "configs/ablations/synth-ulm-cpu.yaml"})

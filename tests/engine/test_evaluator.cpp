@@ -158,6 +158,25 @@ TEST_CASE("Trainer validator, checkpoint evaluation, predictor and detect round 
   CHECK(n == sum.detections);
   auto one = p.predict(cv::imread(ds.ref(0).image));
   CHECK(one.size() == preds[ds.ref(0).stem].size());
+  // Each line names its class too.
+  {
+    std::ifstream f(sum.jsonl);
+    std::string line;
+    REQUIRE(std::getline(f, line));
+    const auto j = parse_json(line, sum.jsonl);
+    CHECK(j.at("name").get<std::string>() == ds.config().names.at(j.at("class").get<int>()));
+    CHECK_FALSE(j.contains("frame"));
+  }
+  // The default output folder is numbered like run folders: a second detect never mixes with the first.
+  const std::string weights_at = (project / "w" / "best.ckpt").string();
+  fs::create_directories(project / "w");
+  CHECK(engine::default_detect_dir(weights_at) == (project / "w" / "detect").string());
+  test::write_text(project / "w" / "detect" / "detections.jsonl", "");
+  CHECK(engine::default_detect_dir(weights_at) == (project / "w" / "detect2").string());
+  // A folder whose images are all undecodable is an error, not an empty result.
+  test::write_text(project / "junk" / "a.png", "not an image\n");
+  CHECK_THROWS_WITH(engine::detect_source(p, (project / "junk").string(), (project / "junk_out").string(), false, false),
+                    Catch::Contains("none of its 1 image(s) could be decoded"));
   CHECK_THROWS_AS(engine::detect_source(p, (project / "nothing.mp4").string(), (project / "d2").string(), true, false),
                   InputError);
 

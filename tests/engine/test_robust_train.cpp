@@ -18,6 +18,7 @@
 #include "omnidist/core/config.hpp"
 #include "omnidist/core/runtime.hpp"
 #include "omnidist/data/synth.hpp"
+#include "omnidist/engine/resume.hpp"
 #include "omnidist/engine/trainer.hpp"
 #include "omnidist/model/checkpoint.hpp"
 #include "omnidist/model/weights_import.hpp"
@@ -49,7 +50,7 @@ std::vector<std::string> overrides(const std::string& name, const fs::path& proj
 }
 
 struct Run {
-  int exit_code = -1;  ///< -1: killed by a signal
+  int exit_code = -1;  ///< -1: killed by a signal, or exited with 128 + signal (an interrupt after its save)
   int signal = 0;
   std::string log;
 };
@@ -220,9 +221,9 @@ TEST_CASE("SIGINT finishes the step, saves last.ckpt, exits non-zero and resumes
   auto ov = overrides("cut", proj, dataset());
   auto r = train_bin(ov, "sigint:step_4");  // epoch 2, its second batch
   INFO(r.log);
-  CHECK(r.exit_code != 0);
-  CHECK(r.signal == 0);
+  CHECK(r.signal == SIGINT);  // exit status 128 + 2, after the save (not a kill: the log says so)
   CHECK(r.log.find("interrupted by signal 2") != std::string::npos);
+  CHECK(r.log.find("last.ckpt saved; continue with: omnidist train --resume") != std::string::npos);
   auto mid = omnidist::model::load_checkpoint((proj / "cut" / "last.ckpt").string());
   CHECK(mid.epoch == 1);
   CHECK(mid.scalars.at("epoch_batch") == 2);
@@ -300,4 +301,116 @@ TEST_CASE("isolated non-finite steps do not add up across epochs", "[engine][rob
   t.register_hook(std::make_shared<PoisonOnce>());
   CHECK(t.train().epochs_done == 2);
   CHECK(t.bad_steps == 0);
+}
+
+namespace {
+// A weight of the model becomes infinite after the given step: a diverged run.
+struct Diverge : omnidist::engine::HookBase {
+  long at = 2;
+  void after_step(Trainer& t) override {
+    torch::NoGradGuard ng;
+    if (t.global_iter == at) t.model->parameters().front().fill_(std::numeric_limits<float>::infinity());
+  }
+};
+
+// A copy of the test dataset whose training images are all text.
+fs::path undecodable_train_copy(const std::string& name) {
+  auto d = omnidist::test::temp_dir(name);
+  fs::copy(fs::path(dataset()).parent_path(), d, fs::copy_options::recursive);
+  for (auto& e : fs::directory_iterator(d / "images" / "train")) omnidist::test::write_text(e.path(), "not an image\n");
+  return d;
+}
+}  // namespace
+
+TEST_CASE("a run that learned nothing or diverged is an error and saves nothing as best", "[engine][robust]") {
+  omnidist::setup_threads(0);
+  {  // every training image undecodable: 0 steps
+    const auto d = undecodable_train_copy("robust_nothing_ds");
+    auto proj = omnidist::test::temp_dir("robust_nothing");
+    Trainer t(Config::defaults(overrides("n", proj, (d / "dataset.yaml").string(), {"train.epochs=2"})));
+    CHECK_THROWS_WITH(t.train(), Catch::Contains("epoch 1 trained no step: every training sample was skipped"));
+    CHECK_FALSE(fs::exists(proj / "n" / "best.ckpt"));
+    CHECK_FALSE(fs::exists(proj / "n" / "last.ckpt"));
+    CHECK(omnidist::engine::run_status((proj / "n").string()) == "failed");
+  }
+  {  // a weight turns infinite in epoch 1
+    auto proj = omnidist::test::temp_dir("robust_diverged");
+    Trainer t(Config::defaults(overrides("v", proj, dataset(), {"train.epochs=2"})));
+    t.register_hook(std::make_shared<Diverge>());
+    CHECK_THROWS_WITH(t.train(), Catch::Contains("epoch 1: ") && Catch::Contains("not finite: the run diverged"));
+    CHECK_FALSE(fs::exists(proj / "v" / "best.ckpt"));
+    CHECK_FALSE(fs::exists(proj / "v" / "last.ckpt"));
+  }
+  {  // a val split whose images are all undecodable
+    auto d = omnidist::test::temp_dir("robust_noval_ds");
+    fs::copy(fs::path(dataset()).parent_path(), d, fs::copy_options::recursive);
+    for (auto& e : fs::directory_iterator(d / "images" / "val")) omnidist::test::write_text(e.path(), "not an image\n");
+    auto proj = omnidist::test::temp_dir("robust_noval");
+    Trainer t(Config::defaults(overrides("x", proj, (d / "dataset.yaml").string(), {"train.epochs=1"})));
+    CHECK_THROWS_WITH(t.train(), Catch::Contains("validation read no image of the val split"));
+    CHECK_FALSE(fs::exists(proj / "x" / "best.ckpt"));
+  }
+}
+
+TEST_CASE("a setup that fails leaves no numbered run folder behind", "[engine][robust]") {
+  omnidist::setup_threads(0);
+  auto proj = omnidist::test::temp_dir("robust_setup_fail");
+  fs::create_directories(proj / "s");
+  omnidist::test::write_text(proj / "s" / "keep.txt", "an earlier run\n");  // s is taken: the run would go to s2
+  auto ov = overrides("s", proj, (proj / "missing" / "dataset.yaml").string());
+  ov.push_back("train.exist_ok=false");
+  Trainer t(Config::defaults(ov));
+  CHECK_THROWS(t.train());
+  CHECK(fs::exists(proj / "s" / "keep.txt"));
+  CHECK_FALSE(fs::exists(proj / "s2"));
+}
+
+TEST_CASE("--resume: exactly the named run, or the newest unfinished one; differences name key, values, folder",
+          "[engine][robust][resume]") {
+  using omnidist::engine::plan_resume_at;
+  using omnidist::engine::plan_resume_latest;
+  omnidist::setup_threads(0);
+  auto proj = omnidist::test::temp_dir("robust_resume_pick");
+  auto ov = overrides("r", proj, dataset(), {"train.epochs=1", "train.exist_ok=false"});
+  ov.push_back("data.imgsz=64");
+  // r: finished. r2: stopped by SIGINT in its first epoch (started at 64 px with 2 epochs).
+  REQUIRE(train_bin(ov).exit_code == 0);
+  auto ov2 = ov;
+  ov2.push_back("train.epochs=2");
+  auto cut = train_bin(ov2, "sigint:step_1");
+  INFO(cut.log);
+  REQUIRE(cut.signal == SIGINT);  // exit status 128 + 2 after saving
+  CHECK(cut.log.find("continue with: omnidist train --resume " + (proj / "r2").string()) != std::string::npos);
+  CHECK(omnidist::engine::run_status((proj / "r").string()) == "finished");
+  CHECK(omnidist::engine::run_status((proj / "r2").string()) == "interrupted");
+
+  // No folder named: the newest unfinished run of <project>/r, never the finished r.
+  const Config asked = Config::defaults(ov2);
+  auto latest = plan_resume_latest(asked, {});
+  CHECK(latest.run_dir == fs::absolute(proj / "r2").string());
+  CHECK(latest.cfg.get<int>("train.epochs") == 2);  // the saved value
+  // The experiment disagrees with that run's saved config: key, both values and the folder.
+  auto differs = ov2;
+  differs.push_back("hyp.lr0=0.02");
+  CHECK_THROWS_WITH(plan_resume_latest(Config::defaults(differs), {}),
+                    Catch::Contains("hyp.lr0: saved 0.01, now 0.02") && Catch::Contains((proj / "r2").string()));
+  // Named: that run from its saved config, no overrides repeated; only resumable keys may change.
+  auto at = plan_resume_at((proj / "r2" / "last.ckpt").string(), {"threads=1"});
+  CHECK(at.cfg.get<int>("data.imgsz") == 64);
+  CHECK(at.cfg.get<std::string>("name") == "r2");
+  CHECK_THROWS_WITH(plan_resume_at((proj / "r2").string(), {"data.imgsz=96"}),
+                    Catch::Contains("data.imgsz: saved 64, now 96") && Catch::Contains("only train.epochs"));
+  // A finished run: only toward more epochs.
+  CHECK_THROWS_WITH(plan_resume_at((proj / "r").string(), {}), Catch::Contains("the run finished (1/1 epochs)"));
+  CHECK(plan_resume_at((proj / "r").string(), {"train.epochs=2"}).cfg.get<int>("train.epochs") == 2);
+  // Only finished runs left: the error names the way to extend one.
+  fs::remove_all(proj / "r2");
+  CHECK_THROWS_WITH(plan_resume_latest(asked, {}), Catch::Contains("no unfinished run of 'r'"));
+  // The command itself: `train --resume RUN_DIR` continues and finishes it.
+  auto cut2 = train_bin(ov2, "sigint:step_1");
+  REQUIRE(cut2.signal == SIGINT);
+  const std::string cmd = quote((fs::path(OMNIDIST_BINARY_DIR) / "omnidist").string()) + " train --resume " +
+                          quote((proj / "r2").string()) + " > /dev/null 2>&1";
+  CHECK(std::system(cmd.c_str()) == 0);
+  CHECK(omnidist::engine::run_status((proj / "r2").string()) == "finished");
 }

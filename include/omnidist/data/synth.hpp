@@ -43,6 +43,9 @@ struct SynthOptions {
   std::string out;              ///< dataset folder
   std::string ext = "png";      ///< png | jpg
   bool progress = true;         ///< draw a progress bar
+  /// A non-empty `out` is refused unless set; then what a dataset holds
+  /// (images/, labels/, polygons/, meta/, dataset.yaml, calibration.yaml) is removed first.
+  bool overwrite = false;
   // Rig range (the generalization study, docs/reproducing.md): each one set
   // replaces the preset's per-image draw (drawn from a separate stream, so the
   // rest of the scene is the same as without it); unset = the preset's.

@@ -79,9 +79,13 @@ struct DetectSummary {
   std::string out_dir, jsonl;
 };
 
+/// `detect/` next to the weights, or `detect2`, `detect3`, … when taken (as run folders).
+std::string default_detect_dir(const std::string& weights);
+
 /// `source`: an image file, a folder of images or a video. Writes
 /// `<out>/<stem>.jpg` overlays (videos: `<out>/<stem>.mp4`, frame keys
-/// `<stem>_<frame>` in the JSON lines) and `<out>/detections.jsonl`.
+/// `<stem>_<frame>` in the JSON lines) and `<out>/detections.jsonl` (each line
+/// also has the class `name`, and a video frame's `frame` index).
 DetectSummary detect_source(Predictor& p, const std::string& source, const std::string& out_dir,
                             bool save_overlays = true, bool progress = true);
 

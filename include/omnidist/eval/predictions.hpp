@@ -28,5 +28,8 @@ PredictionMap read_predictions(const std::string& path, const std::set<std::stri
 
 /// One line of the format (no newline); the distance is left out when < 0.
 std::string format_prediction(const std::string& image, const Detection& d);
+/// The same line with the class name and, for a video frame, its index
+/// (`detect`'s detections.jsonl; read_predictions ignores both).
+std::string format_prediction(const std::string& image, const Detection& d, const std::string& name, long frame);
 
 }  // namespace omnidist::eval
