@@ -104,11 +104,11 @@ train:
   best_precision: fp32    # weights of the inference-only best.ckpt: fp32 | fp16 (half the size)
 
 eval:
-  conf: 0.001             # confidence threshold for mAP
-  iou: 0.65               # NMS IoU
+  conf: 0.001             # confidence threshold for mAP: keeps score > conf, in [0, 1)
+  iou: 0.65               # NMS IoU: drops IoU > iou with a kept box, in [0, 1] (1 = no suppression)
   max_det: 300
   multi_label: true
-  match_iou: 0.5          # IoU for a detection to count as matched (distance errors)
+  match_iou: 0.5          # IoU a detection must exceed to count as matched (distance errors), in [0, 1)
   distance: learned       # learned | geometric | depth-model
   distance_bins: []       # bin edges in metres; [] = 5 equal bins up to d_max
   batch: 8
@@ -117,8 +117,8 @@ eval:
   depth_model: {}         # options of the depth-model estimator (see docs/metrics.md)
 
 detect:
-  conf: 0.25
-  iou: 0.45
+  conf: 0.25              # as eval.conf, in [0, 1)
+  iou: 0.45               # as eval.iou, in [0, 1]
   max_det: 300
   fuse: true
 

@@ -2,6 +2,7 @@
 #include <cstdio>
 
 #include "cli.hpp"
+#include "omnidist/core/config_ranges.hpp"
 #include "omnidist/core/error.hpp"
 #include "omnidist/eval/nms.hpp"
 #include "omnidist/model/benchmark.hpp"
@@ -26,7 +27,7 @@ int run_bench(omnidist::cli::Args& a) {
   std::string variants, precisions = "fp32";
   a.option("--variants", variants, "all: unfused/fused x NCHW/channels-last, interleaved");
   double conf = 0.25;
-  a.option("--conf", conf, "NMS confidence threshold");
+  a.option("--conf", conf, "NMS confidence threshold (the range of detect.conf)");
   a.option("--precision", precisions, "fp32 | bf16 | bf16-autocast | auto, or a comma list");
   a.flag("--autocast", autocast, "bf16 through CPU autocast on fp32 weights");
   a.option("--fp32-stem", o.fp32_stem, "bf16/fp16 model cast: leading layers kept fp32 (precision_fp32_stem)");
@@ -36,6 +37,7 @@ int run_bench(omnidist::cli::Args& a) {
   a.option("--profile", o.profile_dir, "write one profiled forward per variant as DIR/<variant>.json");
   a.parse();
   o.distance = !no_distance;
+  omnidist::check_range("detect.conf", conf);
   // bench reads no config: a stray positional or key=value would be silently ignored.
   if (!a.positionals().empty() || !a.user_overrides().empty())
     throw omnidist::Error("bench: unexpected argument '" +

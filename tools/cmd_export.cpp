@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "cli.hpp"
+#include "omnidist/core/config_ranges.hpp"
 #include "omnidist/core/error.hpp"
 #include "omnidist/engine/checkpoint_loading.hpp"
 #include "omnidist/export/onnx_export.hpp"
@@ -41,10 +42,14 @@ int run_export(cli::Args& a) {
   a.flag("--fuse", fuse, "accepted; the exported graph is always fused (docs/deploy.md)");
   a.flag("--dynamic-batch", dynamic_batch, "onnx: a dynamic batch dimension");
   a.flag("--with-nms", with_nms, "onnx: NMS inside the graph");
-  a.option("--iou", iou, "--with-nms: IoU threshold");
-  a.option("--conf", conf, "--with-nms: confidence threshold");
-  a.option("--max-det", max_det, "--with-nms: detections per image");
+  a.option("--iou", iou, "--with-nms: IoU threshold (the range of detect.iou)");
+  a.option("--conf", conf, "--with-nms: confidence threshold (the range of detect.conf)");
+  a.option("--max-det", max_det, "--with-nms: detections per image (the range of detect.max_det)");
   a.parse();
+  // The graph's NMS is detect's: the same rules as those keys.
+  check_range("detect.iou", iou);
+  check_range("detect.conf", conf);
+  check_range("detect.max_det", max_det);
   if (precision != "fp32" && precision != "fp16") throw Error("export: --precision must be fp32 or fp16, not '" + precision + "'");
 
   const model::Checkpoint ckpt = model::load_checkpoint(weights);  // refuses files of another format

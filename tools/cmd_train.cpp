@@ -27,8 +27,7 @@ int run_train(omnidist::cli::Args& a) {
   std::vector<std::string> ov = a.overrides();
   if (nproc_flag) ov.push_back(fmt::format("distributed.nproc={}", *nproc_flag));  // --nproc is that key's override
   Config cfg = cfg_path.empty() ? Config::defaults(ov) : Config::load(cfg_path, ov);
-  const int nproc = cfg.get<int>("distributed.nproc");
-  if (nproc < 1) throw ConfigError("distributed.nproc", "must be >= 1, got " + std::to_string(nproc));
+  const int nproc = cfg.get<int>("distributed.nproc");  // >= 1: the config's range
   // Workers (or an external launcher's processes) carry WORLD_SIZE already.
   if (nproc > 1 && !std::getenv("WORLD_SIZE"))
     return cli::relaunch_workers(nproc, {"distributed.nproc=" + std::to_string(nproc)});

@@ -1,5 +1,7 @@
 #include "omnidist/core/config_ranges.hpp"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -26,6 +28,15 @@ std::string range_text(const ConfigRange& r) {
   }
   return os.str();
 }
+
+bool in_range(const ConfigRange& r, double v) {
+  return std::isfinite(v) && (r.lo_open ? v > r.lo : v >= r.lo) && (r.hi_open ? v < r.hi : v <= r.hi) &&
+         (!r.integer || v == std::floor(v));
+}
+
+[[noreturn]] void refuse(const ConfigRange& r, const std::string& value) {
+  throw ConfigError(r.key, "must be " + range_text(r) + ", got " + value);
+}
 }  // namespace
 
 const std::vector<ConfigRange>& config_ranges() {
@@ -49,9 +60,12 @@ const std::vector<ConfigRange>& config_ranges() {
       open_lo("train.ema_tau", 0), closed("train.grad_clip", 0), whole("train.patience", 0),
       whole("train.val_interval", 1), closed("train.fitness_dist_weight", 0), whole("train.max_bad_steps", 0),
       whole("train.max_iters", 0), whole("train.save_period", 0),
-      closed("eval.conf", 0, 1), closed("eval.iou", 0, 1), whole("eval.max_det", 1), open_lo("eval.match_iou", 0, 1),
-      whole("eval.batch", 1), whole("eval.shift_pp", -1e9, 1e9),
-      closed("detect.conf", 0, 1), closed("detect.iou", 0, 1), whole("detect.max_det", 1),
+      // NMS keeps a score > conf: a conf of 1 would keep nothing. It drops a box whose IoU with a kept one
+      // is > iou: 1 suppresses nothing, 0 every overlap; both are usable settings.
+      half_open("eval.conf", 0, 1), closed("eval.iou", 0, 1), whole("eval.max_det", 1),
+      // A pair needs IoU > match_iou: 0 pairs any overlap, 1 would pair nothing.
+      half_open("eval.match_iou", 0, 1), whole("eval.batch", 1), whole("eval.shift_pp", -1e9, 1e9),
+      half_open("detect.conf", 0, 1), closed("detect.iou", 0, 1), whole("detect.max_det", 1),
       whole("distributed.nproc", 1), whole("distributed.timeout_s", 1),
   };
   return t;
@@ -77,11 +91,17 @@ void check_config_ranges(const Config& c) {
         }
       }
     }
-    if (!ok) throw ConfigError(r.key, "must be " + range_text(r) + " (value: " + YAML::Dump(n) + ")");
-    const bool bad = !std::isfinite(v) || (r.lo_open ? v <= r.lo : v < r.lo) || (r.hi_open ? v >= r.hi : v > r.hi) ||
-                     (r.integer && v != std::floor(v));
-    if (bad) throw ConfigError(r.key, "must be " + range_text(r) + ", got " + YAML::Dump(n));
+    if (!ok || !in_range(r, v)) refuse(r, YAML::Dump(n));
   }
+}
+
+void check_range(const std::string& key, double value) {
+  for (const auto& r : config_ranges()) {
+    if (key != r.key) continue;
+    if (!in_range(r, value)) refuse(r, fmt::format("{}", value));
+    return;
+  }
+  throw Error("check_range: no range for config key '" + key + "'");
 }
 
 }  // namespace omnidist

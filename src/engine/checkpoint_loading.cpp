@@ -4,6 +4,7 @@
 
 #include <filesystem>
 
+#include "omnidist/core/config_ranges.hpp"
 #include "omnidist/core/error.hpp"
 #include "omnidist/engine/run_checkpoint.hpp"
 #include "omnidist/model/checkpoint.hpp"
@@ -27,6 +28,7 @@ LoadedModel load_model_checkpoint(const std::string& path, c10::Device device, b
   const Config here = Config::defaults();
   for (const char* k : {"threads", "log_level"}) lm.cfg.set(k, YAML::Clone(here.root()[k]));
   for (const auto& o : overrides) lm.cfg.apply_override(o);
+  check_config_ranges(lm.cfg);  // the saved config and the overrides, as Config::load checks a file
   // Older runs saved paths relative to where training ran: try the working
   // directory, then the checkpoint's folder and its parents (<root>/runs/<name>/).
   const fs::path dir = fs::absolute(path).parent_path();

@@ -8,6 +8,7 @@ namespace omnidist::engine {
 
 eval::MetricsReport evaluate_predictions(const data::Dataset& ds, const eval::PredictionMap& preds,
                                          const EvalOptions& o, eval::DistanceEstimator* estimator) {
+  o.check_ranges();
   if (o.shift_pp != 0) throw ConfigError("eval.shift_pp", "shifts the image before inference: --weights only");
   eval::MetricsEvaluator ev(metrics_options(o, ds.config(), ds.config().d_max));
   data::Diagnostics diag;

@@ -7,6 +7,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "omnidist/core/config_ranges.hpp"
 #include "omnidist/core/error.hpp"
 #include "omnidist/core/progress.hpp"
 #include "omnidist/data/loader.hpp"
@@ -31,16 +32,19 @@ EvalOptions EvalOptions::from_config(const Config& cfg) {
   o.batch = lo.batch;
   o.imgsz = lo.imgsz;
   o.workers = lo.workers;
-  if (!(o.conf >= 0 && o.conf < 1)) throw ConfigError("eval.conf", "must be in [0, 1)");
-  if (!(o.iou > 0 && o.iou <= 1)) throw ConfigError("eval.iou", "must be in (0, 1]");
-  if (o.max_det < 1) throw ConfigError("eval.max_det", "must be >= 1");
-  if (!(o.match_iou >= 0 && o.match_iou < 1)) throw ConfigError("eval.match_iou", "must be in [0, 1)");
-  if (o.batch < 1) throw ConfigError("eval.batch", "must be >= 1");
   if (!o.group_by.empty() && o.group_by != "condition")
     throw ConfigError("eval.group_by", "can group by `condition` (the meta column) only, not '" + o.group_by + "'");
   if (o.distance != "learned" && o.distance != "geometric" && o.distance != "depth-model")
     throw ConfigError("eval.distance", "must be learned, geometric or depth-model, not '" + o.distance + "'");
   return o;
+}
+
+void EvalOptions::check_ranges() const {
+  check_range("eval.conf", conf);
+  check_range("eval.iou", iou);
+  check_range("eval.max_det", max_det);
+  check_range("eval.match_iou", match_iou);
+  check_range("eval.batch", batch);
 }
 
 eval::MetricsOptions metrics_options(const EvalOptions& o, const data::DatasetConfig& ds, double d_max) {
@@ -124,7 +128,9 @@ cv::Mat shift_image_x(const cv::Mat& bgr, double dx) {
 }
 
 Evaluator::Evaluator(model::Yolo model, EvalOptions opt, torch::Device device)
-    : model_(std::move(model)), opt_(std::move(opt)), device_(device) {}
+    : model_(std::move(model)), opt_(std::move(opt)), device_(device) {
+  opt_.check_ranges();
+}
 
 eval::MetricsReport Evaluator::run(const data::Dataset& ds, eval::DistanceEstimator* estimator) {
   data::LoaderOptions lo;

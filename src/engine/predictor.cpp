@@ -14,6 +14,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "omnidist/core/atomic_file.hpp"
+#include "omnidist/core/config_ranges.hpp"
 #include "omnidist/core/error.hpp"
 #include "omnidist/core/progress.hpp"
 #include "omnidist/data/dataset.hpp"
@@ -36,14 +37,19 @@ PredictOptions PredictOptions::from_config(const Config& cfg) {
   o.max_det = cfg.get<int>("detect.max_det");
   o.imgsz = cfg.get<int>("data.imgsz");
   o.fp32_stem = cfg.get<int>("precision_fp32_stem");
-  if (!(o.conf >= 0 && o.conf < 1)) throw ConfigError("detect.conf", "must be in [0, 1)");
-  if (!(o.iou > 0 && o.iou <= 1)) throw ConfigError("detect.iou", "must be in (0, 1]");
   return o;
+}
+
+void PredictOptions::check_ranges() const {
+  check_range("detect.conf", conf);
+  check_range("detect.iou", iou);
+  check_range("detect.max_det", max_det);
 }
 
 Predictor::Predictor(model::Yolo model, PredictOptions opt, std::vector<std::string> names, torch::Device device,
                      eval::DistanceEstimator* estimator)
     : model_(std::move(model)), opt_(opt), names_(std::move(names)), device_(device), estimator_(estimator) {
+  opt_.check_ranges();
   model_->eval();
   if (!opt_.precision.empty()) {
     const auto p = model::choose_precision(opt_.precision, device_, "predictor");
@@ -55,6 +61,7 @@ Predictor::Predictor(DecodedBackend backend, PredictOptions opt, std::vector<std
                      eval::DistanceEstimator* estimator)
     : backend_(std::move(backend)), opt_(opt), names_(std::move(names)), device_(torch::kCPU), estimator_(estimator) {
   OD_CHECK(backend_.forward && backend_.nc > 0, "Predictor: empty backend");
+  opt_.check_ranges();
 }
 
 std::vector<eval::Detection> Predictor::predict(const cv::Mat& bgr) {

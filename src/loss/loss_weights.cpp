@@ -1,5 +1,7 @@
 #include "omnidist/loss/loss_weights.hpp"
 
+#include <fmt/format.h>
+
 #include "omnidist/core/config.hpp"
 #include "omnidist/core/error.hpp"
 
@@ -22,8 +24,10 @@ LossWeights resolve_weights(const WeightInputs& in) {
   if (use_df || use_hf) {
     const double fd = use_df ? in.dist_fraction : 0.0;
     const double fh = use_hf ? in.height_fraction : 0.0;
+    // Each fraction's own range is the config's (core/config_ranges); their sum is not a one-key range.
     if (fd + fh >= 1.0)
-      throw ConfigError("hyp.dist_fraction", "dist_fraction + height_fraction must be < 1");
+      throw ConfigError("hyp.dist_fraction", fmt::format("hyp.dist_fraction + hyp.height_fraction must be < 1 (the "
+                                                         "detector terms keep the rest), got {} + {}", fd, fh));
     const bool cls_active = in.nc > 1;
     const double s = w.box + w.obj + (cls_active ? w.cls : 0.0);
     const double keep = 1.0 - fd - fh;

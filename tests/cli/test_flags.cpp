@@ -4,6 +4,8 @@
 #include <catch2/catch.hpp>
 
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "cli_test_util.hpp"
 
@@ -51,6 +53,27 @@ TEST_CASE("a flag without its value is an error naming it", "[cli][flags]") {
   auto [rc2, out2] = omnidist::test::run_capture(exe() + " info --nc 3");
   CHECK(rc2 == 1);
   CHECK(out2.find("--model") != std::string::npos);
+}
+
+TEST_CASE("a numeric flag takes the range of the config key it stands for, before any work", "[cli][flags]") {
+  const auto d = omnidist::test::temp_dir("flags_ranges");
+  const std::string none = (d / "none.ckpt").string();
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {" train --nproc 0", "config key 'distributed.nproc': must be a whole number >= 1, got 0"},
+      {" detect --weights " + none + " --source " + d.string() + " --conf 1",
+       "config key 'detect.conf': must be a number in [0, 1), got 1"},
+      {" eval --predictions " + none + " eval.match_iou=1",
+       "config key 'eval.match_iou': must be a number in [0, 1), got 1"},
+      {" export --weights " + none + " --out " + (d / "m.onnx").string() + " --with-nms --iou 1.5",
+       "config key 'detect.iou': must be a number in [0, 1], got 1.5"},
+      {" bench --model " + model_cfg() + " --conf 1", "config key 'detect.conf': must be a number in [0, 1), got 1"},
+  };
+  for (const auto& [args, msg] : cases) {
+    INFO(args);
+    auto [rc, out] = omnidist::test::run_capture(exe() + args);
+    CHECK(rc == 1);
+    CHECK(out.find(msg) != std::string::npos);
+  }
 }
 
 TEST_CASE("--help lists the declared flags with their help and defaults", "[cli][flags]") {

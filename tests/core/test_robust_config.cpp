@@ -9,6 +9,8 @@
 #include <cmath>
 #include <functional>
 #include <set>
+#include <tuple>
+#include <vector>
 
 #include "omnidist/core/atomic_file.hpp"
 #include "omnidist/core/config.hpp"
@@ -35,6 +37,65 @@ TEST_CASE("numeric config values out of range are errors naming the key", "[core
   auto d = omnidist::test::temp_dir("cfg_range");
   omnidist::test::write_text(d / "exp.yaml", "train:\n  nbs: 0\n");
   CHECK_THROWS_WITH(Config::load((d / "exp.yaml").string()), Catch::Contains("'train.nbs'"));
+}
+
+TEST_CASE("conf and match_iou take 0 not 1, NMS iou takes 0 and 1, the message names key value and range",
+          "[core][config][robust]") {
+  // A score must be > conf to be kept, an IoU > match_iou to pair: 1 would keep or pair nothing.
+  for (const char* k : {"eval.conf", "detect.conf", "eval.match_iou"}) {
+    const std::string key = k;
+    INFO(key);
+    CHECK_NOTHROW(Config::defaults({key + "=0"}));
+    CHECK_NOTHROW(Config::defaults({key + "=0.999"}));
+    CHECK_THROWS_WITH(Config::defaults({key + "=1"}),
+                      "config key '" + key + "': must be a number in [0, 1), got 1");
+    CHECK_THROWS_WITH(Config::defaults({key + "=-0.5"}), Catch::Contains("'" + key + "'") &&
+                                                             Catch::Contains("got -0.5") && Catch::Contains("[0, 1)"));
+  }
+  // NMS drops an IoU > iou: 1 suppresses nothing, 0 every overlap; both are settings.
+  for (const char* k : {"eval.iou", "detect.iou"}) {
+    const std::string key = k;
+    INFO(key);
+    CHECK_NOTHROW(Config::defaults({key + "=0"}));
+    CHECK_NOTHROW(Config::defaults({key + "=1"}));
+    CHECK_THROWS_WITH(Config::defaults({key + "=1.5"}),
+                      "config key '" + key + "': must be a number in [0, 1], got 1.5");
+  }
+}
+
+TEST_CASE("check_range applies the table to a value that does not come from a config", "[core][config][robust]") {
+  using omnidist::check_range;
+  // The same message as a config value, for each kind of range.
+  for (const auto& [key, value, text] : std::vector<std::tuple<std::string, double, std::string>>{
+           {"eval.conf", 1.0, "1"}, {"eval.match_iou", 1.0, "1"}, {"eval.iou", 1.5, "1.5"},
+           {"distributed.nproc", 0.0, "0"}, {"train.epochs", 2.5, "2.5"}, {"hyp.lr0", 0.0, "0"}}) {
+    INFO(key);
+    std::string from_config;
+    try {
+      Config::defaults({key + "=" + text});
+    } catch (const omnidist::ConfigError& e) {
+      from_config = e.what();
+    }
+    REQUIRE_FALSE(from_config.empty());
+    CHECK_THROWS_WITH(check_range(key, value), from_config);
+    CHECK_THROWS_AS(check_range(key, value), omnidist::ConfigError);
+  }
+  CHECK_THROWS_WITH(check_range("hyp.lr0", INFINITY), Catch::Contains("'hyp.lr0'") && Catch::Contains("got inf"));
+  CHECK_THROWS_WITH(check_range("eval.conf", NAN), Catch::Contains("'eval.conf'") && Catch::Contains("got nan"));
+  CHECK_NOTHROW(check_range("eval.conf", 0));
+  CHECK_NOTHROW(check_range("eval.match_iou", 0));
+  CHECK_NOTHROW(check_range("eval.iou", 0));
+  CHECK_NOTHROW(check_range("distributed.nproc", 1));
+  // A key the table lacks is a programming error, not a config error.
+  CHECK_THROWS_WITH(check_range("eval.no_such_key", 0), Catch::Contains("no range for config key 'eval.no_such_key'"));
+  bool config_error = false;
+  try {
+    check_range("eval.no_such_key", 0);
+  } catch (const omnidist::ConfigError&) {
+    config_error = true;
+  } catch (const omnidist::Error&) {
+  }
+  CHECK_FALSE(config_error);
 }
 
 TEST_CASE("every numeric option of default.yaml has a range, every range an option", "[core][config][robust]") {

@@ -110,6 +110,54 @@ TEST_CASE("Predictions scoring: the ground truth scores perfectly; geometric dis
                     Catch::Contains("eval.group_by"));
 }
 
+TEST_CASE("Evaluator and Predictor take the config's ranges from a config and from a struct filled in code") {
+  const model::Yolo none{nullptr};  // the options are checked before the model is used
+  // Config::defaults checks the table; a config changed by apply_override reaches the options unchecked.
+  auto evaluator_from = [&](const std::string& ov) {
+    Config c = Config::defaults();
+    c.apply_override(ov);
+    engine::Evaluator ev(none, engine::EvalOptions::from_config(c));
+  };
+  // The boundaries where the evaluator's own checks and the table once disagreed: one answer on both paths.
+  for (const std::string ov : {"eval.match_iou=0", "eval.iou=0", "eval.iou=1", "eval.conf=0"}) {
+    INFO(ov);
+    CHECK_NOTHROW(Config::defaults({ov}));
+    CHECK_NOTHROW(evaluator_from(ov));
+  }
+  for (const std::string key : {"eval.match_iou", "eval.conf"}) {
+    INFO(key);
+    const std::string msg = "config key '" + key + "': must be a number in [0, 1), got 1";
+    CHECK_THROWS_WITH(Config::defaults({key + "=1"}), msg);
+    CHECK_THROWS_WITH(evaluator_from(key + "=1"), msg);
+  }
+  engine::EvalOptions eo;
+  eo.max_det = 0;
+  CHECK_THROWS_WITH(engine::Evaluator(none, eo), "config key 'eval.max_det': must be a whole number >= 1, got 0");
+  eo = {};
+  eo.match_iou = 1;
+  CHECK_THROWS_WITH(engine::Evaluator(none, eo), Catch::Contains("'eval.match_iou'"));
+  auto ds = data::Dataset::open(dataset(), "val");
+  CHECK_THROWS_WITH(engine::evaluate_predictions(ds, {}, eo, nullptr), Catch::Contains("'eval.match_iou'"));
+
+  engine::DecodedBackend b;
+  b.forward = [](const torch::Tensor&) { return torch::zeros({1, 0, 7}); };
+  b.nc = 1;
+  auto predictor_from = [&](const std::string& ov) {
+    Config c = Config::defaults();
+    c.apply_override(ov);
+    engine::Predictor p(b, engine::PredictOptions::from_config(c), {"a"});
+  };
+  CHECK_NOTHROW(predictor_from("detect.iou=0"));
+  CHECK_NOTHROW(predictor_from("detect.conf=0"));
+  CHECK_THROWS_WITH(predictor_from("detect.conf=1"), "config key 'detect.conf': must be a number in [0, 1), got 1");
+  engine::PredictOptions po;
+  po.iou = 1.5;
+  CHECK_THROWS_WITH(engine::Predictor(b, po, {"a"}), "config key 'detect.iou': must be a number in [0, 1], got 1.5");
+  po = {};
+  po.max_det = 0;
+  CHECK_THROWS_WITH(engine::Predictor(b, po, {"a"}), Catch::Contains("'detect.max_det'"));
+}
+
 TEST_CASE("Trainer validator, checkpoint evaluation, predictor and detect round trip") {
   const auto project = test::temp_dir("evaluator_runs");
   engine::Trainer t(config(project, "v"));
@@ -127,6 +175,11 @@ TEST_CASE("Trainer validator, checkpoint evaluation, predictor and detect round 
   REQUIRE(fs::exists(ckpt));
   auto lm = engine::load_model_checkpoint(ckpt, torch::kCPU, /*fuse=*/true);
   CHECK(lm.nc == 2);
+  // The saved config with the overrides takes the table's ranges, as a config file does.
+  CHECK_THROWS_WITH(engine::load_model_checkpoint(ckpt, torch::kCPU, false, {"eval.match_iou=1"}),
+                    "config key 'eval.match_iou': must be a number in [0, 1), got 1");
+  const auto lm0 = engine::load_model_checkpoint(ckpt, torch::kCPU, false, {"eval.match_iou=0"});
+  CHECK(lm0.cfg.get<double>("eval.match_iou") == 0);
   auto ds = data::Dataset::open(dataset(), "val");
   auto eo = engine::EvalOptions::from_config(lm.cfg);
   eo.progress = false;

@@ -182,7 +182,9 @@ TEST_CASE("fraction weights sum as documented", "[loss][weights]") {
   CHECK((wc.box + wc.obj + wc.cls) / wc.total(true, true, true) == Approx(2.0 / 3.0));
   in.dist_fraction = 0.6;
   in.height_fraction = 0.5;
-  CHECK_THROWS(resolve_weights(in));
+  CHECK_THROWS_WITH(resolve_weights(in), Catch::Contains("'hyp.dist_fraction'") &&
+                                             Catch::Contains("hyp.dist_fraction + hyp.height_fraction must be < 1") &&
+                                             Catch::Contains("got 0.6 + 0.5"));
 }
 
 TEST_CASE("objectness balance follows YOLOv7 for every level count; far targets clip to 1", "[loss]") {

@@ -1,8 +1,11 @@
 #pragma once
-// The valid range of every numeric option in configs/default.yaml. Config::load
-// and Config::defaults check the merged config against this table, so a bad
-// value (train.nbs=0, hyp.lr0=-1, .inf) fails with ConfigError naming the key
-// before anything runs. A test keeps the table and default.yaml in step.
+// The valid range of every numeric option in configs/default.yaml, in one
+// table. Config::load, Config::defaults and checkpoint loading check the merged
+// config against it, so a bad value (train.nbs=0, hyp.lr0=-1, .inf) fails with
+// ConfigError naming the key, the value and the range before anything runs.
+// Values that reach the code without a Config (option structs filled in code,
+// flags that are not overrides) go through check_range, the same rule. A test
+// keeps the table and default.yaml in step.
 #include <string>
 #include <vector>
 
@@ -20,8 +23,11 @@ struct ConfigRange {
 
 /// The table (one entry per numeric key of configs/default.yaml).
 const std::vector<ConfigRange>& config_ranges();
-/// ConfigError(key, "...") for the first numeric key out of range, not a
-/// number, or not finite.
+/// ConfigError(key, "must be <range>, got <value>") for the first numeric key
+/// out of range, not a number, or not finite.
 void check_config_ranges(const Config& c);
+/// The same ConfigError when `value` is outside the range the table gives
+/// `key`; omnidist::Error when the table has no such key.
+void check_range(const std::string& key, double value);
 
 }  // namespace omnidist

@@ -43,8 +43,13 @@ struct EvalOptions {
   std::string distance = "learned";   ///< learned | geometric | depth-model
   int imgsz = 512, batch = 8, workers = 2;
   bool progress = true;
-  /// ConfigError naming the key for bad values (e.g. group_by other than condition).
+  /// ConfigError naming the key for bad values (e.g. group_by other than
+  /// condition); numeric ranges are the config's (core/config_ranges).
   static EvalOptions from_config(const Config& cfg);
+  /// ConfigError for conf, iou, max_det, match_iou or batch outside its
+  /// eval.* key's range (the table of core/config_ranges), e.g. in a struct
+  /// filled in code; the Evaluator and evaluate_predictions call it.
+  void check_ranges() const;
 };
 
 /// Metric settings for a dataset: its class names; bins from eval.distance_bins,

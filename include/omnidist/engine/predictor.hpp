@@ -36,6 +36,9 @@ struct PredictOptions {
   int fp32_stem = model::kDefaultFp32StemLayers;
   /// detect.conf, detect.iou, detect.max_det, data.imgsz and precision_fp32_stem.
   static PredictOptions from_config(const Config& cfg);
+  /// ConfigError for conf, iou or max_det outside its detect.* key's range
+  /// (core/config_ranges); the Predictor calls it.
+  void check_ranges() const;
 };
 
 /// A model other than ours (e.g. an ONNX file through OpenCV DNN): images
