@@ -21,9 +21,9 @@ int run_export(cli::Args& a) {
   a.flag("--fuse", fuse, "accepted; the exported graph is always fused (docs/deploy.md)");
   a.flag("--dynamic-batch", o.dynamic_batch, "onnx: a dynamic batch dimension");
   a.flag("--with-nms", o.with_nms, "onnx: NMS inside the graph");
-  a.option("--iou", o.nms_iou, "--with-nms: IoU threshold");
-  a.option("--conf", o.nms_conf, "--with-nms: confidence threshold");
-  a.option("--max-det", o.nms_max_det, "--with-nms: detections per image");
+  a.option("--iou", o.nms_iou, "--with-nms: IoU threshold (the range of detect.iou)");
+  a.option("--conf", o.nms_conf, "--with-nms: confidence threshold (the range of detect.conf)");
+  a.option("--max-det", o.nms_max_det, "--with-nms: detections per image (the range of detect.max_det)");
   a.parse();
   if (imgsz) o.imgsz = exporter::parse_imgsz(*imgsz);
   const exporter::Exporter ex(o);  // checks format, precision and options before any file is read

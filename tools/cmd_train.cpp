@@ -7,6 +7,7 @@
 
 #include "cli.hpp"
 #include "omnidist/core/config.hpp"
+#include "omnidist/core/config_ranges.hpp"
 #include "omnidist/core/logging.hpp"
 #include "omnidist/core/runtime.hpp"
 #include "omnidist/engine/resume.hpp"
@@ -49,8 +50,8 @@ int run_train(omnidist::cli::Args& a) {
     }
   }
   if (nproc_flag) cfg.apply_override(fmt::format("distributed.nproc={}", *nproc_flag));
+  check_config_ranges(cfg);  // the resumed config with its overrides, as Config::load checks a file
   const int nproc = cfg.get<int>("distributed.nproc");
-  if (nproc < 1) throw ConfigError("distributed.nproc", "must be >= 1, got " + std::to_string(nproc));
   // Workers (or an external launcher's processes) carry WORLD_SIZE already.
   if (nproc > 1 && !std::getenv("WORLD_SIZE"))
     return cli::relaunch_workers(nproc, {"distributed.nproc=" + std::to_string(nproc)});

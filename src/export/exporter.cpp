@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <filesystem>
 
+#include "omnidist/core/config_ranges.hpp"
 #include "omnidist/core/error.hpp"
 #include "omnidist/export/onnx_export.hpp"
 #include "omnidist/model/checkpoint.hpp"
@@ -72,6 +73,10 @@ Exporter::Exporter(ExportOptions o) : o_(std::move(o)) {
                 o_.precision + "'");
   if (!format_->graph_options && (o_.imgsz || o_.dynamic_batch || o_.with_nms))
     throw Error("export --format " + o_.format + ": --imgsz, --dynamic-batch and --with-nms are ONNX options");
+  // The graph's NMS is detect's: the same rules as those keys.
+  check_range("detect.iou", o_.nms_iou);
+  check_range("detect.conf", o_.nms_conf);
+  check_range("detect.max_det", o_.nms_max_det);
 }
 
 ExportResult Exporter::run(const std::string& weights, const std::string& out) const {

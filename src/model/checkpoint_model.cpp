@@ -1,5 +1,6 @@
 #include "omnidist/model/checkpoint_model.hpp"
 
+#include "omnidist/core/config_ranges.hpp"
 #include "omnidist/core/error.hpp"
 #include "omnidist/model/checkpoint_slim.hpp"
 #include "omnidist/model/yolo_config.hpp"
@@ -16,6 +17,7 @@ CheckpointModel rebuild_checkpoint_model(const Checkpoint& c, const std::string&
   const Config here = Config::defaults();
   for (const char* k : {"threads", "log_level"}) cm.cfg.set(k, YAML::Clone(here.root()[k]));
   for (const auto& o : overrides) cm.cfg.apply_override(o);
+  check_config_ranges(cm.cfg);  // the saved config and the overrides, as Config::load checks a file
   cm.names = checkpoint_names(c);
   cm.nc = cm.cfg.get<int>("model.nc");
   cm.d_max = cm.cfg.get<double>("model.d_max");
