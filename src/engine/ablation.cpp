@@ -183,6 +183,15 @@ std::string AblationPlan::dataset_yaml(bool equirect) const {
   return fs::path(d).extension() == ".yaml" ? d : join(d, "dataset.yaml");
 }
 
+namespace {
+// `<dataset folder>-equirect` beside it: another dataset gets a twin of its own.
+std::string default_twin_folder(const std::string& dataset) {
+  fs::path src = fs::path(dataset).extension() == ".yaml" ? fs::path(dataset).parent_path() : fs::path(dataset);
+  if (src.filename().empty()) src = src.parent_path();
+  return (src.parent_path() / (src.filename().string() + "-equirect")).string();
+}
+}  // namespace
+
 AblationPlan AblationPlan::from_config(const Config& c, const std::vector<std::string>& extra) {
   const YAML::Node a = c.node("ablation");
   if (!a || !a.IsMap() || a.size() == 0) throw ConfigError("ablation", "missing: an ablation file needs an `ablation:` section");
@@ -193,12 +202,7 @@ AblationPlan AblationPlan::from_config(const Config& c, const std::vector<std::s
   const YAML::Node d = a["dataset"];
   if (!d || !d["path"]) throw ConfigError("ablation.dataset.path", "missing");
   p.dataset = d["path"].as<std::string>();
-  p.equirect_dataset = str_or(d, "equirect", "");
-  if (p.equirect_dataset.empty()) {  // named from the source: another dataset gets a twin of its own
-    fs::path src = fs::path(p.dataset).extension() == ".yaml" ? fs::path(p.dataset).parent_path() : fs::path(p.dataset);
-    if (src.filename().empty()) src = src.parent_path();
-    p.equirect_dataset = (src.parent_path() / (src.filename().string() + "-equirect")).string();
-  }
+  p.equirect_dataset = str_or(d, "equirect", default_twin_folder(p.dataset));
   if (d["synth"]) p.synth = d["synth"];  // yaml-cpp: assigning a missing node throws
   p.train_overrides = str_list(a["train_overrides"], "ablation.train_overrides");
   p.train_overrides.insert(p.train_overrides.end(), extra.begin(), extra.end());
