@@ -115,9 +115,12 @@ bool is_interrupt_exit(int status) {
   return WIFEXITED(status) && (WEXITSTATUS(status) == 128 + SIGINT || WEXITSTATUS(status) == 128 + SIGTERM);
 }
 
+// Each worker's exit code (128 + signal when killed), by rank.
+int exit_code_of(int status) { return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status); }
+
 // One pass of the wait loop: forwards a pending signal, reaps one worker if
-// one ended (its rank and status), or sleeps briefly.
-std::pair<int, int> poll_workers(std::vector<pid_t>& pids) {
+// one ended (its rank and status, its code into `codes`), or sleeps briefly.
+std::pair<int, int> poll_workers(std::vector<pid_t>& pids, std::vector<int>& codes) {
   if (const int sig = g_forward.exchange(0)) {
     spdlog::info("launcher: forwarding signal {} to the workers", sig);
     signal_all(pids, sig);
@@ -126,7 +129,7 @@ std::pair<int, int> poll_workers(std::vector<pid_t>& pids) {
   const pid_t p = ::waitpid(-1, &status, WNOHANG);
   if (p > 0) {
     const int r = rank_of(pids, p);
-    if (r >= 0) pids[r] = -1;
+    if (r >= 0) pids[r] = -1, codes[r] = exit_code_of(status);
     return {r, status};
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
@@ -135,12 +138,12 @@ std::pair<int, int> poll_workers(std::vector<pid_t>& pids) {
 
 // Waits up to `seconds` for the remaining workers (forwarding signals), then
 // SIGTERM, a grace period, SIGKILL.
-void end_survivors(std::vector<pid_t>& pids, int& alive, int wait_s, int grace_s) {
+void end_survivors(std::vector<pid_t>& pids, std::vector<int>& codes, int& alive, int wait_s, int grace_s) {
   for (int phase = 0; phase < 2 && alive > 0; ++phase) {
     if (phase == 1) signal_all(pids, SIGTERM);
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(phase == 0 ? wait_s : grace_s);
     while (alive > 0 && std::chrono::steady_clock::now() < deadline)
-      if (poll_workers(pids).first >= 0) --alive;
+      if (poll_workers(pids, codes).first >= 0) --alive;
   }
   signal_all(pids, SIGKILL);
 }
@@ -153,20 +156,19 @@ LaunchResult wait_for_workers(std::vector<pid_t>& pids, int grace_s, int save_gr
   std::vector<int> codes(pids.size(), 0);
   int alive = int(pids.size());
   while (alive > 0) {
-    const auto [r, status] = poll_workers(pids);
+    const auto [r, status] = poll_workers(pids, codes);
     if (r < 0) continue;
     --alive;
-    codes[r] = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
     const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
     if (ok || res.failed_rank >= 0) continue;
     res.failed_rank = r;
     res.exit_code = is_interrupt_exit(status) ? WEXITSTATUS(status) : 1;
     res.reason = "rank " + std::to_string(r) + " " + describe(status);
     if (is_interrupt_exit(status)) {
-      end_survivors(pids, alive, save_grace_s, grace_s);
+      end_survivors(pids, codes, alive, save_grace_s, grace_s);
     } else {
       spdlog::error("worker {}: ending the run", res.reason);
-      end_survivors(pids, alive, 0, grace_s);
+      end_survivors(pids, codes, alive, 0, grace_s);
     }
   }
   std::string all;

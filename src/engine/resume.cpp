@@ -74,17 +74,18 @@ Config saved_config(const fs::path& run_dir, const std::vector<std::string>& ove
   if (!fs::exists(run_dir / "last.ckpt")) throw InputError((run_dir / "last.ckpt").string(), 0, "--resume: no checkpoint to resume from");
   Config cfg(merge_yaml(Config::defaults().root(), Config::from_string(read_file(yaml.string()), yaml.string()).root()));
   absolutize_paths(cfg, {""});  // runs saved before paths were stored absolute
-  for (const auto& o : overrides) {
-    Config changed(YAML::Clone(cfg.root()));  // Config copies share their YAML nodes
-    changed.apply_override(o);
-    absolutize_paths(changed, {""});  // a path given relative to here names the same file
-    const std::string key = o.substr(0, o.find('='));
-    if (!is_resumable(o) && !Config::diff(cfg, changed).empty())
-      throw ConfigError(key, "--resume continues the run with its saved config: " +
-                                 describe_config_difference(cfg, changed, {key}, run_dir.string()) + "; only " +
-                                 join_keys(resumable_keys()) + " may change (start a new run for other changes)");
-    cfg = changed;
-  }
+  Config changed(YAML::Clone(cfg.root()));  // Config copies share their YAML nodes
+  for (const auto& o : overrides) changed.apply_override(o);
+  absolutize_paths(changed, {""});  // a path given relative to here names the same file
+  std::vector<std::string> refused;
+  for (const auto& k : Config::diff(cfg, changed))
+    if (!is_resumable(k + "=")) refused.push_back(k);
+  if (!refused.empty())
+    throw ConfigError(refused.front(), "--resume continues the run with its saved config: " +
+                                           describe_config_difference(cfg, changed, refused, run_dir.string()) +
+                                           "; only " + join_keys(resumable_keys()) +
+                                           " may change (start a new run for other changes)");
+  cfg = changed;
   cfg.set("project", YAML::Node(run_dir.parent_path().string()));
   cfg.set("name", YAML::Node(run_dir.filename().string()));
   return cfg;
@@ -145,16 +146,18 @@ ResumePlan plan_resume_latest(const Config& requested, const std::vector<std::st
       newest = dir;
   }
   if (newest.empty()) {
-    if (finished.empty())
-      throw InputError((project / name / "last.ckpt").string(), 0, "--resume: no checkpoint to resume from");
+    // Nothing saved yet: the trainer's own checks name what is wrong (a run
+    // still in progress holds the folder's lock; else no checkpoint).
+    if (finished.empty()) return {(project / name).string(), requested};
     throw InputError(finished.front(), 0, "--resume: no unfinished run of '" + name +
                                               "' (this one finished); to train a finished run further: omnidist "
                                               "train --resume " + finished.front() + " train.epochs=N");
   }
   ResumePlan p{newest.string(), saved_config(newest, overrides)};
   std::vector<std::string> ignore = resumable_keys();
-  ignore.push_back("project");
-  ignore.push_back("name");
+  // project and name point at the run found; model.nc / model.d_max are
+  // filled in from the dataset when training starts (the trainer compares them then).
+  for (const char* k : {"project", "name", "model.nc", "model.d_max"}) ignore.push_back(k);
   Config asked(YAML::Clone(requested.root()));
   absolutize_paths(asked, {""});
   const auto d = resume_config_diff(p.cfg, asked, ignore);

@@ -36,6 +36,25 @@ void freeze_batchnorm(torch::nn::Module& m) {
     if (dynamic_cast<torch::nn::BatchNorm2dImpl*>(sub.get())) sub->eval();
 }
 
+// The running statistics of BatchNorm layers in train mode (the only
+// buffers a forward changes), as copies.
+std::vector<torch::Tensor> batchnorm_state(torch::nn::Module& m, bool snapshot) {
+  std::vector<torch::Tensor> out;
+  for (auto& sub : m.modules(/*include_self=*/false)) {
+    auto* bn = dynamic_cast<torch::nn::BatchNorm2dImpl*>(sub.get());
+    if (!bn || !bn->is_training()) continue;
+    for (auto* t : {&bn->running_mean, &bn->running_var, &bn->num_batches_tracked})
+      if (t->defined()) out.push_back(snapshot ? t->detach().clone() : *t);
+  }
+  return out;
+}
+
+void restore_batchnorm_state(torch::nn::Module& m, const std::vector<torch::Tensor>& saved) {
+  torch::NoGradGuard ng;
+  const auto live = batchnorm_state(m, /*snapshot=*/false);
+  for (size_t k = 0; k < live.size() && k < saved.size(); ++k) live[k].copy_(saved[k]);
+}
+
 }  // namespace
 
 TrainSummary Trainer::train() {
@@ -105,7 +124,8 @@ void Trainer::train_one_epoch() {
     lap(Phase::kData);
     global_iter = i + static_cast<long>(batches_per_epoch) * epoch;
     current_batch = batch ? &*batch : nullptr;
-    fault_point("sigint", "step_" + std::to_string(global_iter));  // test-only (core/fault.hpp)
+    for (const char* fault : {"sigint", "sigterm_parent"})  // test-only (core/fault.hpp)
+      fault_point(fault, "step_" + std::to_string(global_iter));
     for (auto& h : hooks_) h->before_step(*this);
     const StepResult r = run_step(current_batch, i);
     if (r == StepResult::kTrained) for (auto& h : hooks_) h->after_step(*this);
@@ -155,6 +175,9 @@ int Trainer::begin_epoch() {
 // runs the same collectives whatever it skipped.
 Trainer::StepResult Trainer::run_step(const data::Batch* batch, int i) {
   loss::LossResult r;
+  // A skipped step leaves no trace: its forward already moved BatchNorm's
+  // running statistics (with NaN, when the input or the weights were bad).
+  const std::vector<torch::Tensor> bn_before = batchnorm_state(*model, /*snapshot=*/true);
   if (batch) {
     const model::ModelOutput out = forward(batch->images);
     lap(Phase::kForward);
@@ -168,6 +191,7 @@ Trainer::StepResult Trainer::run_step(const data::Batch* batch, int i) {
   if (v.with_batch == 0) return StepResult::kEnd;
   if (v.signal) stop_signal_ = v.signal;
   if (v.non_finite > 0) {  // on any rank: every rank skips this step
+    restore_batchnorm_state(*model, bn_before);
     skip_bad_step(batch, i, finite, v.non_finite);
     return StepResult::kSkipped;
   }

@@ -156,6 +156,15 @@ double relative_difference(const omnidist::model::StateDict& a, const omnidist::
   return std::sqrt(diff2 / norm2);
 }
 
+// The largest ||a − b|| / ||a|| of one tensor.
+double worst_tensor_difference(const omnidist::model::StateDict& a, const omnidist::model::StateDict& b) {
+  double worst = 0;
+  for (const auto& [k, v] : a)
+    if (v.is_floating_point() && v.norm().item<double>() > 0)
+      worst = std::max(worst, (v - b.at(k)).norm().item<double>() / v.norm().item<double>());
+  return worst;
+}
+
 size_t differing_tensors(const omnidist::model::StateDict& a, const omnidist::model::StateDict& b) {
   size_t n = a.size() == b.size() ? 0 : 1;
   for (const auto& [k, v] : a)
@@ -173,7 +182,7 @@ std::vector<std::string> csv_without_timings(const std::filesystem::path& csv) {
     std::stringstream ss(line);
     for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
     if (keep.empty())
-      for (const auto& c : cells) keep.push_back(c.rfind("time/", 0) != 0 && c.find("img/s") == std::string::npos);
+      for (const auto& c : cells) keep.push_back(c.rfind("time", 0) != 0 && c != "images_per_s");
     std::string row;
     for (size_t k = 0; k < cells.size() && k < keep.size(); ++k)
       if (keep[k]) row += cells[k] + ",";
@@ -204,9 +213,13 @@ TEST_CASE("a non-finite loss on one rank: every rank skips that step, as one pro
   auto one = omnidist::model::load_checkpoint((d / "runs/one/last.ckpt").string());
   auto two = omnidist::model::load_checkpoint((d / "runs/two/last.ckpt").string());
   auto clean = omnidist::model::load_checkpoint((d / "runs/clean/last.ckpt").string());
-  const double ddp = relative_difference(one.model, two.model), skipped = relative_difference(one.model, clean.model);
-  INFO("1 vs 2 processes, both skipping step 1: " << ddp << "; skipping vs not: " << skipped);
+  const double ddp = relative_difference(one.model, two.model);
+  const double skipped = worst_tensor_difference(one.model, clean.model);
+  INFO("1 vs 2 processes, both skipping step 1: " << ddp << " (worst tensor "
+                                                   << worst_tensor_difference(one.model, two.model)
+                                                   << "); skipping vs not, worst tensor: " << skipped);
   CHECK(ddp < 1e-6);
+  CHECK(worst_tensor_difference(one.model, two.model) < 1e-5);
   CHECK(skipped > 1e-3);  // the skip changed the weights: both runs really skipped the same step
 }
 

@@ -157,7 +157,7 @@ TEST_CASE("portable runs: slim best.ckpt, eval/detect from another folder, expor
     CHECK(ob1.find("dict.pt") != std::string::npos);
     auto [rb2, ob2] = run(cd + exe() + " export --weights " + best + " --format tflite --out x.tflite");
     CHECK(rb2 != 0);
-    CHECK(ob2.find("onnx or ckpt") != std::string::npos);
+    CHECK(ob2.find("--format must be one of onnx, ckpt, not 'tflite'") != std::string::npos);
     auto [rb3, ob3] = run(cd + exe() + " export --weights " + best + " --imgsz 70 --out x.onnx");
     CHECK(rb3 != 0);
     CHECK(ob3.find("multiple of 32") != std::string::npos);

@@ -365,7 +365,7 @@ TEST_CASE("a setup that fails leaves no numbered run folder behind", "[engine][r
   CHECK_FALSE(fs::exists(proj / "s2"));
 }
 
-TEST_CASE("--resume: exactly the named run, or the newest unfinished one; differences name key, values, folder",
+TEST_CASE("resume picks exactly the named run, or the newest unfinished one, and names key, values and folder of a difference",
           "[engine][robust][resume]") {
   using omnidist::engine::plan_resume_at;
   using omnidist::engine::plan_resume_latest;

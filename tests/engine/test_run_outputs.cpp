@@ -91,6 +91,11 @@ TEST_CASE("one epoch on the micro dataset leaves every expected file; TensorBoar
   for (size_t k = 0; k < keys.size(); ++k) {
     if (keys[k] == "epoch") continue;
     INFO(keys[k] << " = " << cells[k]);
+    if (keys[k] == "precision") {  // the one text column: what ran, not a scalar
+      CHECK(cells[k] == "fp32");
+      CHECK_FALSE(scalars.count(keys[k]));
+      continue;
+    }
     REQUIRE(scalars.count(keys[k]));
     CHECK(scalars[keys[k]].first == 0);
     const double want = std::stod(cells[k]);

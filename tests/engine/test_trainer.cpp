@@ -65,7 +65,11 @@ std::vector<std::vector<double>> read_csv(const std::string& path, std::vector<s
   while (std::getline(f, line)) {
     std::stringstream ls(line);
     std::vector<double> r;
-    for (std::string c; std::getline(ls, c, ',');) r.push_back(std::stod(c));
+    for (std::string c; std::getline(ls, c, ',');) {
+      char* end = nullptr;
+      const double v = std::strtod(c.c_str(), &end);
+      r.push_back(end != c.c_str() ? v : std::nan(""));  // the text column (precision) reads as NaN
+    }
     rows.push_back(r);
   }
   return rows;
