@@ -44,6 +44,7 @@ SplitSummary check_split(const DatasetConfig& cfg, const std::string& split, Dia
     auto [it, fresh] = stems.emplace(r.stem, r.image);
     if (!fresh) diag.warn(r.image, 0, "same stem as " + it->second + " (they share a label file)");
     if (meta.count(r.stem)) ++s.with_meta;
+    if (!fs::exists(r.labels)) ++s.without_label_file;
   }
   // Label files without an image.
   if (!ds->refs().empty()) {
@@ -109,6 +110,19 @@ std::string bar(size_t n, size_t max, int width = 30) {
 
 }  // namespace
 
+// A generated dataset says how many images it made (`info: {n: …}`): a folder
+// that holds more or fewer was written over, or is incomplete.
+void check_generated_count(const CheckReport& r, const std::string& path, Diagnostics& diag) {
+  const auto it = r.config.info.find("n");
+  if (it == r.config.info.end()) return;
+  size_t found = 0;
+  for (const auto& s : r.splits) found += s.images;
+  if (std::to_string(found) != it->second)
+    diag.warn(fs::is_directory(path) ? (fs::path(path) / "dataset.yaml").string() : path, 0,
+              "info.n says " + it->second + " generated images, but the splits hold " + std::to_string(found) +
+                  " (written over another dataset, or incomplete?)");
+}
+
 CheckReport check_dataset(const std::string& path, int threads, bool progress) {
   CheckReport r;
   r.config = read_dataset_config(path);
@@ -128,6 +142,7 @@ CheckReport check_dataset(const std::string& path, int threads, bool progress) {
   for (const char* split : {"train", "val", "test"})
     if (r.config.splits.count(split))
       r.splits.push_back(check_split(r.config, split, diag, threads, progress));
+  check_generated_count(r, path, diag);
   r.issues = diag.issues();
   return r;
 }
@@ -138,8 +153,10 @@ std::string format_check_report(const CheckReport& r, long max_issues) {
   out += fmt::format("dataset {}: {} class(es), d_max {:g} m, projection {}{}\n", c.root, c.nc(), c.d_max,
                      c.projection, c.calibration.empty() ? "" : ", calibration " + c.calibration);
   for (const auto& s : r.splits) {
-    out += fmt::format("\n[{}] {} images, {} usable ({} without objects), {} objects, {} with polygons, {} with meta\n",
-                       s.split, s.images, s.usable, s.background, s.objects, s.with_polygons, s.with_meta);
+    out += fmt::format("\n[{}] {} images, {} usable ({} without objects, {} without a label file), {} objects, {} with "
+                       "polygons, {} with meta\n",
+                       s.split, s.images, s.usable, s.background, s.without_label_file, s.objects, s.with_polygons,
+                       s.with_meta);
     size_t cmax = 0;
     for (auto n : s.classes) cmax = std::max(cmax, n);
     out += "  classes:\n";

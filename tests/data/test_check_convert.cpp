@@ -10,6 +10,7 @@
 #include "omnidist/data/convert.hpp"
 #include "omnidist/data/dataset.hpp"
 #include "omnidist/data/dataset_check.hpp"
+#include "omnidist/data/synth.hpp"
 #include "omnidist/geometry/calibration.hpp"
 
 using namespace omnidist::data;
@@ -129,4 +130,26 @@ TEST_CASE("convert to equirect: images and boxes through the geometry maps", "[d
     CHECK(b.height <= 1.6f * m.height + 4);
   }
   CHECK(check_dataset(dst).ok());
+}
+
+TEST_CASE("dataset check: a generated count that disagrees, and images without a label file", "[data][check]") {
+  TempDir tmp("check-count");
+  omnidist::data::SynthOptions o;
+  o.preset = "ulm";
+  o.n = 10;
+  o.imgsz = 64;
+  o.supersample = 1;
+  o.out = tmp.str();
+  o.progress = false;
+  omnidist::data::generate_synth_dataset(o);
+  CHECK(check_dataset(tmp.str(), 1).ok());
+  // An image more than dataset.yaml's info.n, without a label file.
+  cv::imwrite(tmp / "images/train/extra.png", cv::Mat(64, 64, CV_8UC3, cv::Scalar(90, 90, 90)));
+  const auto r = check_dataset(tmp.str(), 1);
+  CHECK_FALSE(r.ok());
+  bool named = false;
+  for (const auto& i : r.issues) named = named || i.message.find("info.n says 10 generated images, but the splits hold 11") != std::string::npos;
+  CHECK(named);
+  CHECK(r.splits[0].without_label_file == 1);
+  CHECK(format_check_report(r).find("1 without a label file") != std::string::npos);
 }

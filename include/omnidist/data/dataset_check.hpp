@@ -22,6 +22,7 @@ struct SplitSummary {
   size_t beyond_d_max = 0;  ///< distances > d_max (the network clips them)
   size_t with_polygons = 0;
   size_t with_meta = 0;  ///< images that have a meta row
+  size_t without_label_file = 0;  ///< images with no label file (background to YOLO)
   std::vector<size_t> classes;      ///< objects per class id
   std::vector<size_t> distance_bins;  ///< 10 bins of d_max/10 over [0, d_max]
   double d_min = 0, d_max_seen = 0, d_mean = 0;
