@@ -24,4 +24,5 @@ omnidist_fuzz(fuzz_config DEPS omnidist_core)
 omnidist_fuzz(fuzz_coco DEPS omnidist_data)
 # Only the files the reader needs, not the whole eval/model layers (torch TUs).
 omnidist_fuzz(fuzz_predictions SOURCES ${PROJECT_SOURCE_DIR}/src/eval/predictions.cpp DEPS omnidist_data)
-omnidist_fuzz(fuzz_checkpoint SOURCES ${PROJECT_SOURCE_DIR}/src/model/checkpoint.cpp ${PROJECT_SOURCE_DIR}/src/model/pickle_file.cpp DEPS omnidist_core ${TORCH_LIBRARIES})
+omnidist_fuzz(fuzz_checkpoint SOURCES ${PROJECT_SOURCE_DIR}/src/model/checkpoint.cpp ${PROJECT_SOURCE_DIR}/src/model/pickle_file.cpp
+              ${PROJECT_SOURCE_DIR}/src/model/view_extent.cpp DEPS omnidist_core ${TORCH_LIBRARIES})
