@@ -4,9 +4,8 @@
 #include "catch_torch.hpp"
 
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
+#include "omnidist/core/atomic_file.hpp"
 #include "omnidist/core/config.hpp"
 #include "omnidist/core/error.hpp"
 #include "omnidist/export/exporter.hpp"
@@ -18,13 +17,6 @@ using namespace omnidist;
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 
 // A tiny distance model with non-trivial BatchNorm statistics, saved as a
 // checkpoint whose config asks for `precision` at inference.
@@ -69,7 +61,7 @@ TEST_CASE("export: the file does not inherit the checkpoint's inference precisio
     for (const char* run : {"fp32", "bf16", "fp16"}) {
       const auto out = root / (std::string(run) + "_" + prec + ".onnx");
       ex.run((root / run / "w.ckpt").string(), out.string());
-      bytes[k++] = slurp(out);
+      bytes[k++] = read_file(out.string());
     }
     REQUIRE(!bytes[0].empty());
     CHECK(bytes[1] == bytes[0]);  // bit-identical weights (and graph, and metadata)
