@@ -36,6 +36,7 @@ model:
   prior_polar: false      # geometric_prior: feed the foot point's polar position (radius, angle) to the correction
   weights: ""             # initialise from our checkpoint or an official dict (.pt)
   weights_partial: false  # true: train on when model.weights lacks some of the model's tensors (left at init)
+  weights_nc: -1          # class count of a model.weights dict that does not record its head layout (-1: the file says)
 
 hyp:                      # YOLOv7 hyp.scratch.p5 defaults plus the distance terms
   lr0: 0.01               # initial learning rate

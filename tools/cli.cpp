@@ -3,12 +3,14 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cstdio>
 
 #include "omnidist/core/config.hpp"
 #include "omnidist/core/error.hpp"
 #include "omnidist/core/runtime.hpp"
+#include "omnidist/core/text.hpp"
 
 namespace omnidist::cli {
 namespace {
@@ -48,6 +50,9 @@ void Args::operands(const std::string& name, const std::string& help) {
 
 void Args::parse() {
   if (!operands_declared_) app_.add_option("words", bare_)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)->group("");
+  // A required flag has no default to show (--help would say both).
+  for (CLI::Option* o : app_.get_options())
+    if (o->get_required()) o->default_str("");
   try {
     std::vector<std::string> reversed(words_.rbegin(), words_.rend());  // CLI11 consumes from the back
     app_.parse(reversed);
@@ -55,7 +60,7 @@ void Args::parse() {
     std::fputs(app_.help().c_str(), stdout);
     throw HelpShown{};
   } catch (const CLI::ParseError& e) {
-    throw Error(fmt::format("{} (omnidist {} --help lists the flags)", e.what(), command_));
+    throw Error(fmt::format("{}{} (omnidist {} --help lists the flags)", e.what(), suggest_flag(), command_));
   }
   for (const auto& w : bare_) (is_override(w) ? overrides_ : positional_).push_back(w);
   // The common flags are overrides of the config keys they name, so every
@@ -65,6 +70,18 @@ void Args::parse() {
   overrides_.insert(overrides_.end(), runtime_overrides_.begin(), runtime_overrides_.end());
   // Commands that load a config apply it again (apply_runtime) once loaded.
   apply_runtime(Config::defaults(runtime_overrides_));
+}
+
+std::string Args::suggest_flag() const {
+  std::vector<std::string> names;
+  for (const CLI::Option* o : app_.get_options())
+    for (const auto& n : o->get_lnames()) names.push_back("--" + n);
+  for (const auto& w : words_) {
+    if (w.size() < 3 || w.compare(0, 2, "--") != 0) continue;
+    const std::string flag = w.substr(0, w.find('='));
+    if (std::find(names.begin(), names.end(), flag) == names.end()) return did_you_mean(flag, names);
+  }
+  return "";
 }
 
 void Args::reject_group(const std::string& group, const std::string& why) const {

@@ -72,6 +72,9 @@ class Args {
   int threads() const { return threads_.value_or(0); }
 
  private:
+  /// "; did you mean '--epochs'?" for the first --word that is no flag here, or "".
+  std::string suggest_flag() const;
+
   CLI::App app_;
   std::string command_;
   std::vector<std::string> words_;

@@ -1,4 +1,6 @@
 // `omnidist ddp-check`; `omnidist ddp-check --help` lists the flags declared below, then kMore.
+#include <cstdio>
+
 #include "cli.hpp"
 #include "omnidist/engine/ddp_selftest.hpp"
 
@@ -18,8 +20,10 @@ int run_ddp_check(omnidist::cli::Args& a) {
   a.option("--kill-after", o.kill_after, "... before this step");
   a.parse();
   if (nproc > 1) return omnidist::cli::relaunch_workers(nproc);
-  omnidist::engine::run_ddp_selftest(o);
-  return 0;
+  const auto r = omnidist::engine::run_ddp_selftest(o);
+  // Rank 0 says the verdict, on stdout; a mismatch is a failing exit.
+  if (const std::string line = r.summary(); !line.empty()) std::printf("%s\n", line.c_str());
+  return r.checked && !r.pass ? 1 : 0;
 }
 
 const char* const kMore = R"(

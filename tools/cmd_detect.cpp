@@ -68,6 +68,10 @@ int run_detect(cli::Args& a) {
   if (distance) overrides.push_back("eval.distance=" + *distance);
   if (precision) overrides.push_back("precision=" + *precision);
   const Config peek = Config::defaults(overrides);
+  // Before the model loads (seconds for a large one): a typo in a path is
+  // reported at once.
+  if (!fs::exists(source)) throw InputError(source, 0, "--source: no such file or folder");
+  if (!data_flag.empty() && !fs::exists(data_flag)) throw InputError(data_flag, 0, "--data: no such file");
   if (fs::path(weights).extension() == ".onnx") return detect_onnx(weights, source, out_flag, data_flag, peek);
   const bool fuse = !no_fuse && peek.get<bool>("detect.fuse");
   const torch::Device device = engine::device_from_string(peek.get<std::string>("device"));
@@ -103,3 +107,4 @@ Writes the overlays (boxes with metres) and detections.jsonl to --out.
 }  // namespace
 
 OD_COMMAND(detect, "run a checkpoint on an image, a folder or a video: overlays with metres + detections.jsonl", kMore, run_detect);
+OD_COMMAND(predict, "alias of detect (as in YOLOv8)", kMore, run_detect);

@@ -13,23 +13,8 @@ namespace {
 using namespace omnidist;
 
 void print_summary(const eval::MetricsReport& r) {
-  const auto& m = r.overall;
-  std::printf("%-12s %8s %8s %8s %10s %9s %9s %9s %8s\n", "", "P", "R", "mAP@.5", "mAP@.5:.95", "Abs.Err", "W.Err",
-              "CW.Abs", "matched");
-  auto row = [](const std::string& name, const eval::Metrics& m) {
-    std::printf("%-12s %8.4f %8.4f %8.4f %10.4f %9.3f %9.4f %9.3f %8ld\n", name.c_str(), m.precision, m.recall,
-                m.map50, m.map50_95, m.distance.abs_err, m.distance.w_err, m.distance.cw_abs_err,
-                m.distance.n_matched);
-  };
-  row("all", m);
-  for (const auto& [g, gm] : r.groups) row(g, gm);
-  std::printf("\n%s\n", eval::class_table(m).c_str());
-  if (!m.per_bin.empty()) {
-    std::printf("\n%-12s %9s %9s %9s %8s %8s\n", "bin (m)", "Abs.Err", "W.Err", "CW.Abs", "matched", "gt");
-    for (const auto& b : m.per_bin)
-      std::printf("%-12s %9.3f %9.4f %9.3f %8ld %8ld\n", b.label.c_str(), b.distance.abs_err, b.distance.w_err,
-                  b.distance.cw_abs_err, b.distance.n_matched, b.distance.n_gt);
-  }
+  std::printf("%s\n\n%s\n", eval::summary_table(r.overall, r.groups).c_str(), eval::class_table(r.overall).c_str());
+  if (!r.overall.per_bin.empty()) std::printf("\n%s\n", eval::bin_table(r.overall).c_str());
 }
 
 int run_eval(cli::Args& a) {

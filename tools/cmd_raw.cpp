@@ -17,15 +17,17 @@ int run_raw(omnidist::cli::Args& a) {
   mf.declare(a);
   std::string weights, input, out;
   bool fuse = false;
+  int weights_nc = -1;
   a.option("--weights", weights, "state dict of official YOLOv7 names (torch.save(dict(state_dict), f))")->required();
   a.option("--input", input, "B x 3 x H x W tensor (torch.save)")->required();
   a.option("--out", out, "where the decoded head output goes")->required();
+  a.option("--weights-nc", weights_nc, "class count of the head in --weights when the file does not record it");
   a.flag("--fuse", fuse, "fuse Conv+BN and RepConv first");
   a.parse();
   const YoloOptions opts = mf.options();
 
   Yolo m(opts);
-  const ImportReport rep = import_weights(*m, weights);
+  const ImportReport rep = import_weights(*m, weights, weights_nc);
   spdlog::info("weights {}: {}", weights, rep.summary());
   if (!rep.complete() || !rep.unexpected.empty())
     throw omnidist::Error("weights '" + weights + "' do not fit --model " + opts.cfg() + ": " + rep.summary());

@@ -26,17 +26,36 @@ int run_train(omnidist::cli::Args& a) {
          "continue a run exactly where it stopped: RUN_DIR (or its last.ckpt) as saved, else the newest unfinished "
          "run of the config's <project>/<name>");
   a.option("--nproc", nproc_flag, "data-parallel on N local processes (sets distributed.nproc; train.batch is the global batch)");
+  // The flags Ultralytics users type, each just the override of its key.
+  std::optional<std::string> data, project, name;
+  std::optional<int> epochs, imgsz, batch;
+  a.option("--data", data, "DATASET.yaml (sets data.dataset)")->group("Shortcuts");
+  a.option("--epochs", epochs, "sets train.epochs")->group("Shortcuts");
+  a.option("--batch", batch, "sets train.batch")->group("Shortcuts");
+  a.option("--imgsz", imgsz, "sets data.imgsz")->group("Shortcuts");
+  a.option("--project", project, "sets project (the parent of run folders)")->group("Shortcuts");
+  a.option("--name", name, "sets name (the run folder)")->group("Shortcuts");
   a.operands("[RUN_DIR] overrides", "with --resume: the run folder to continue; key=value config overrides");
   a.parse();
   const auto& where = a.positionals();
   if (where.size() > 1 || (!where.empty() && !resume))
     throw Error("train: unexpected argument '" + where.back() + "' (a run folder goes with --resume; overrides are key=value)");
-  std::vector<std::string> ov = a.overrides();
+  std::vector<std::string> shortcuts;
+  if (data) shortcuts.push_back("data.dataset=" + *data);
+  if (epochs) shortcuts.push_back(fmt::format("train.epochs={}", *epochs));
+  if (batch) shortcuts.push_back(fmt::format("train.batch={}", *batch));
+  if (imgsz) shortcuts.push_back(fmt::format("data.imgsz={}", *imgsz));
+  if (project) shortcuts.push_back("project=" + *project);
+  if (name) shortcuts.push_back("name=" + *name);
+  // The shortcuts come first: a key=value word of the same key wins, as typed later.
+  std::vector<std::string> ov = shortcuts, user = shortcuts;
+  for (const auto& o : a.overrides()) ov.push_back(o);
+  for (const auto& o : a.user_overrides()) user.push_back(o);
   if (nproc_flag) ov.push_back(fmt::format("distributed.nproc={}", *nproc_flag));  // --nproc is that key's override
   Config cfg;
   if (resume && !where.empty()) {  // that run, from its saved config
     if (!cfg_path.empty()) throw Error("train: --resume RUN_DIR continues the run's saved config; drop --config");
-    cfg = engine::plan_resume_at(where.front(), a.user_overrides()).cfg;
+    cfg = engine::plan_resume_at(where.front(), user).cfg;
     for (const auto& o : a.runtime_overrides()) cfg.apply_override(o);
   } else {
     cfg = cfg_path.empty() ? Config::defaults(ov) : Config::load(cfg_path, ov);
@@ -45,7 +64,7 @@ int run_train(omnidist::cli::Args& a) {
     if (!cfg_path.empty())
       engine::absolutize_paths(cfg, {std::filesystem::absolute(cfg_path).parent_path().string(), ""}, ov);
     if (resume) {
-      cfg = engine::plan_resume_latest(cfg, a.user_overrides()).cfg;
+      cfg = engine::plan_resume_latest(cfg, user).cfg;
       for (const auto& o : a.runtime_overrides()) cfg.apply_override(o);
     }
   }
@@ -65,7 +84,8 @@ int run_train(omnidist::cli::Args& a) {
 
 const char* const kMore = R"(
 Trains the model an experiment file describes. key=value overrides any config
-key (configs/default.yaml lists every key), e.g. train.epochs=50 data.imgsz=640.
+key (configs/default.yaml lists every key), e.g. train.epochs=50 data.imgsz=640;
+--data/--epochs/--batch/--imgsz/--project/--name are shortcuts for six of them.
 Writes <project>/<name>/ (a taken name becomes name2, name3, ... unless
 train.exist_ok=true): last.ckpt, best.ckpt, results.csv, results.png,
 train.log, config.yaml (the resolved config), events.out.tfevents.*

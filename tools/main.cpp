@@ -12,6 +12,7 @@
 #include "omnidist/core/version.hpp"
 #include "omnidist/core/logging.hpp"
 #include "omnidist/core/runtime.hpp"
+#include "omnidist/core/text.hpp"
 #include "omnidist/engine/launcher.hpp"
 
 namespace omnidist::cli {
@@ -77,7 +78,9 @@ int main(int argc, char** argv) {
   auto& reg = cli::registry();
   auto it = reg.find(argv[1]);
   if (it == reg.end()) {
-    std::fprintf(stderr, "omnidist: unknown command '%s'\n\n", argv[1]);
+    std::vector<std::string> names;
+    for (const auto& [name, c] : reg) names.push_back(name);
+    std::fprintf(stderr, "omnidist: unknown command '%s'%s\n\n", argv[1], did_you_mean(argv[1], names).c_str());
     usage();
     return 2;
   }

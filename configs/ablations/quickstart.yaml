@@ -18,4 +18,4 @@ ablation:
   baselines:
     - {name: Y7-Geo, folder: y7-geo, estimator: geometric, boxes_of: Y7-D}
   eval: {split: test, shift_pp: [0, 1, 5], group_by: auto}
-  speed: {imgsz: 1024, iters: 3, warmup: 1}
+  speed: {imgsz: 1024, iters: 10, warmup: 2}

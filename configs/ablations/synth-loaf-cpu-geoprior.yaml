@@ -24,4 +24,4 @@ ablation:
     - {name: Y7-Geo, folder: y7-geo, estimator: geometric, boxes_of: Y7-D}
     - {name: Y7-Geo-on-D-Geo, folder: y7-geo-on-geo, estimator: geometric, boxes_of: Y7-D-Geo}
   eval: {split: test, shift_pp: [0, 1, 5], group_by: auto}
-  speed: {imgsz: 1024, iters: 3, warmup: 1}
+  speed: {imgsz: 1024, iters: 10, warmup: 2}

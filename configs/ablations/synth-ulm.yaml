@@ -31,4 +31,4 @@ ablation:
     # depth_model: {path: models/da2_small.pt, input_size: [518, 518], output: disparity, n_lowest: 20}
     - {name: Y7-DA2, folder: y7-da2, estimator: depth-model, boxes_of: Y7-D, depth_model: {path: ""}}
   eval: {split: test, shift_pp: [0, 1, 5], group_by: auto}
-  speed: {imgsz: 1024, iters: 5, warmup: 1}
+  speed: {imgsz: 1024, iters: 20, warmup: 2}

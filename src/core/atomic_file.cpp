@@ -81,11 +81,6 @@ void write_file_atomic(const std::string& path, const std::string& bytes) {
   });
 }
 
-std::string strip_utf8_bom(std::string text) {
-  if (text.size() >= 3 && text.compare(0, 3, "\xEF\xBB\xBF") == 0) text.erase(0, 3);
-  return text;
-}
-
 std::string read_file(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
   if (!f) throw InputError(path, 0, "cannot open file");

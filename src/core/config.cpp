@@ -7,6 +7,7 @@
 
 #include "omnidist/core/atomic_file.hpp"
 #include "omnidist/core/config_ranges.hpp"
+#include "omnidist/core/text.hpp"
 
 namespace fs = std::filesystem;
 
@@ -37,6 +38,7 @@ YAML::Node parse_yaml(const std::string& text, const std::string& origin) {
     YAML::Node n = YAML::Load(text);
     if (!n || n.IsNull()) return YAML::Node(YAML::NodeType::Map);
     if (!n.IsMap()) throw InputError(origin, 0, "top level must be a mapping of keys");
+    check_unique_keys(n, origin);
     return n;
   } catch (const YAML::Exception& e) {
     throw InputError(origin, e.mark.line + 1, std::string("YAML syntax error: ") + e.msg);
@@ -86,6 +88,26 @@ YAML::Node load_with_bases(const std::string& path, std::set<std::string>& stack
 }
 
 }  // namespace
+
+void check_unique_keys(const YAML::Node& n, const std::string& origin) {
+  if (n.IsSequence()) {
+    for (const auto& e : n) check_unique_keys(e, origin);
+    return;
+  }
+  if (!n.IsMap()) return;
+  std::map<std::string, int> first_line;
+  for (const auto& it : n) {
+    const int line = it.first.Mark().line + 1;
+    if (it.first.IsScalar()) {
+      const auto [at, fresh] = first_line.emplace(it.first.Scalar(), line);
+      if (!fresh)
+        throw InputError(origin, line,
+                         "key '" + it.first.Scalar() + "' appears twice in one mapping (first at line " +
+                             std::to_string(at->second) + "); keep one");
+    }
+    check_unique_keys(it.second, origin);
+  }
+}
 
 YAML::Node merge_yaml(const YAML::Node& base, const YAML::Node& over) {
   if (!base || !base.IsMap() || !over.IsMap()) return YAML::Clone(over);
@@ -177,10 +199,12 @@ void Config::validate_against(const Config& schema, const std::map<std::string, 
             auto o = origins.find(full);
             if (o != origins.end()) where = " (set in " + o->second + ")";
             // Suggest keys in the same section.
-            std::string known;
+            std::vector<std::string> keys;
             if (s.IsMap())
-              for (auto si : s) known += (known.empty() ? "" : ", ") + si.first.as<std::string>();
-            throw ConfigError(full, "unknown key" + where + "; known keys here: " + known);
+              for (auto si : s) keys.push_back(si.first.as<std::string>());
+            std::string known;
+            for (const auto& sk_name : keys) known += (known.empty() ? "" : ", ") + sk_name;
+            throw ConfigError(full, "unknown key" + where + did_you_mean(k, keys) + "; known keys here: " + known);
           }
           // A section must stay a mapping: `train: 5` (or an empty `train:`)
           // would otherwise replace every inherited train.* option.

@@ -43,7 +43,7 @@ const std::vector<ConfigRange>& config_ranges() {
   static const std::vector<ConfigRange> t = {
       whole("seed", 0), whole("threads", 0), whole("precision_fp32_stem", 0),
       whole("data.imgsz", 32), whole("data.workers", 0), whole("data.prefetch", 1), whole("data.max_images", 0),
-      whole("model.nc", 0), closed("model.d_max", 0), open_lo("model.h_max", 0), open_lo("model.prior_log_range", 0),
+      whole("model.nc", 0, 10000), whole("model.weights_nc", -1, 10000), closed("model.d_max", 0), open_lo("model.h_max", 0), open_lo("model.prior_log_range", 0),
       open_lo("hyp.lr0", 0), open_lo("hyp.lrf", 0), half_open("hyp.momentum", 0, 1), closed("hyp.weight_decay", 0),
       closed("hyp.warmup_epochs", 0), whole("hyp.warmup_min_iters", 0), closed("hyp.warmup_momentum", 0, 1),
       closed("hyp.warmup_bias_lr", 0), closed("hyp.box", 0), closed("hyp.cls", 0), closed("hyp.obj", 0),
@@ -92,6 +92,13 @@ void check_config_ranges(const Config& c) {
       }
     }
     if (!ok || !in_range(r, v)) refuse(r, YAML::Dump(n));
+  }
+  // The run folder is <project>/<name>: an empty name would make runs/2,
+  // runs/3 ... and a '/' a nested folder that resume cannot find by name.
+  if (YAML::Node n = c.node("name"); n.IsDefined() && (n.IsNull() || n.IsScalar())) {
+    const std::string s = n.IsNull() ? "" : n.Scalar();
+    if (s.empty() || s == "." || s == ".." || s.find('/') != std::string::npos)
+      throw ConfigError("name", "must be a folder name (not empty, no '/'), got '" + s + "'");
   }
 }
 

@@ -7,7 +7,9 @@
 #include <set>
 
 #include "omnidist/core/atomic_file.hpp"
+#include "omnidist/core/config.hpp"
 #include "omnidist/core/error.hpp"
+#include "omnidist/core/text.hpp"
 
 namespace fs = std::filesystem;
 
@@ -23,7 +25,15 @@ std::string DatasetConfig::resolve(const std::string& rel) const {
 std::string DatasetConfig::split_path(const std::string& split) const {
   auto it = splits.find(split);
   if (it == splits.end() || it->second.empty())
-    throw ConfigError(split, "the dataset has no '" + split + "' split (root " + root + ")");
+  {
+    std::vector<std::string> have;
+    for (const auto& [name, path] : splits)
+      if (!path.empty()) have.push_back(name);
+    std::string list;
+    for (const auto& h : have) list += (list.empty() ? "" : ", ") + h;
+    throw Error("the dataset has no '" + split + "' split (it has " + (list.empty() ? "none" : list) + "; root " +
+                root + ")" + did_you_mean(split, have));
+  }
   return resolve(it->second);
 }
 
@@ -38,8 +48,22 @@ DatasetConfig parse_dataset_config(const std::string& text, const std::string& r
     throw InputError(file, e.mark.line + 1, std::string("YAML: ") + e.msg);
   }
   if (!y.IsMap()) throw InputError(file, 0, "dataset file must be a YAML mapping");
+  check_unique_keys(y, file);
   auto err = [&](const std::string& key, const std::string& msg) {
     return ConfigError(key, msg + " (in " + file + ")");
+  };
+  // A value of the wrong type (`nc: 99999999999999999999`, `train: [a, b]`)
+  // names its key and value, not just "bad conversion".
+  auto as_int = [&](const YAML::Node& n, const std::string& key) {
+    try {
+      return n.as<int>();
+    } catch (const YAML::Exception&) {
+      throw err(key, "must be a whole number within int, got '" + YAML::Dump(n) + "'");
+    }
+  };
+  auto as_string = [&](const YAML::Node& n, const std::string& key) {
+    if (!n.IsScalar()) throw err(key, "must be a string, got '" + YAML::Dump(n) + "'");
+    return n.as<std::string>();
   };
   DatasetConfig c;
   c.root = root;
@@ -52,16 +76,16 @@ DatasetConfig parse_dataset_config(const std::string& text, const std::string& r
       if (!kKnown.count(key)) throw err(key, "unknown key");
     }
     if (y["path"] && !y["path"].IsNull()) {
-      fs::path p(y["path"].as<std::string>());
+      fs::path p(as_string(y["path"], "path"));
       c.root = p.is_absolute() ? p.string() : (fs::path(root) / p).lexically_normal().string();
     }
     auto names = y["names"];
     if (!names) throw err("names", "missing (list of class names)");
     if (names.IsSequence()) {
-      for (auto n : names) c.names.push_back(n.as<std::string>());
+      for (auto n : names) c.names.push_back(as_string(n, "names"));
     } else if (names.IsMap()) {  // YOLOv8 style {0: person, 1: car}
       std::map<int, std::string> m;
-      for (auto kv : names) m[kv.first.as<int>()] = kv.second.as<std::string>();
+      for (auto kv : names) m[as_int(kv.first, "names")] = as_string(kv.second, "names");
       int i = 0;
       for (auto& [k, v] : m) {
         if (k != i++) throw err("names", "class ids must be 0..nc-1 without gaps");
@@ -71,11 +95,11 @@ DatasetConfig parse_dataset_config(const std::string& text, const std::string& r
       throw err("names", "expected a list of class names");
     }
     if (c.names.empty()) throw err("names", "needs at least one class");
-    if (y["nc"] && y["nc"].as<int>() != c.nc())
-      throw err("nc", std::to_string(y["nc"].as<int>()) + " does not match the " +
+    if (y["nc"] && as_int(y["nc"], "nc") != c.nc())
+      throw err("nc", std::to_string(as_int(y["nc"], "nc")) + " does not match the " +
                           std::to_string(c.nc()) + " names");
     for (const char* s : {"train", "val", "test"})
-      if (y[s] && !y[s].IsNull()) c.splits[s] = y[s].as<std::string>();
+      if (y[s] && !y[s].IsNull()) c.splits[s] = as_string(y[s], s);
     if (c.splits.empty()) throw err("train", "no split given (train/val/test)");
     if (!y["d_max"]) throw err("d_max", "missing (maximum distance in metres)");
     double d_max = 0;
@@ -87,18 +111,18 @@ DatasetConfig parse_dataset_config(const std::string& text, const std::string& r
     // .inf passes `> 0` but turns every normalised distance target into 0.
     if (!(d_max > 0) || !std::isfinite(float(d_max))) throw err("d_max", "must be a finite number > 0");
     c.d_max = float(d_max);
-    if (y["projection"]) c.projection = y["projection"].as<std::string>();
+    if (y["projection"]) c.projection = as_string(y["projection"], "projection");
     if (c.projection != "fisheye" && c.projection != "equirect")
       throw err("projection", "must be fisheye or equirect, got '" + c.projection + "'");
     if (y["calibration"] && !y["calibration"].IsNull())
-      c.calibration = y["calibration"].as<std::string>();
-    if (y["distance"]) c.distance = y["distance"].as<std::string>();
+      c.calibration = as_string(y["calibration"], "calibration");
+    if (y["distance"]) c.distance = as_string(y["distance"], "distance");
     if (c.distance != "ground" && c.distance != "slant")
       throw err("distance", "must be ground or slant, got '" + c.distance + "'");
-    if (y["meta"] && !y["meta"].IsNull()) c.meta = y["meta"].as<std::string>();
+    if (y["meta"] && !y["meta"].IsNull()) c.meta = as_string(y["meta"], "meta");
     if (auto info = y["info"]) {
       if (!info.IsMap()) throw err("info", "expected a mapping of strings");
-      for (auto kv : info) c.info[kv.first.as<std::string>()] = kv.second.as<std::string>();
+      for (auto kv : info) c.info[as_string(kv.first, "info")] = as_string(kv.second, "info." + kv.first.Scalar());
     }
   } catch (const YAML::Exception& e) {
     throw InputError(file, e.mark.line + 1, std::string("YAML: ") + e.msg);

@@ -17,7 +17,8 @@ namespace fs = std::filesystem;
 namespace omnidist::data {
 namespace {
 
-// Splits a line into numbers; false when a token is not a finite number.
+// Splits a line into numbers; false, with the reason in `bad`, when a token
+// is not a number or not a finite float32 value.
 bool parse_numbers(const std::string& line, std::vector<double>& out, std::string& bad) {
   out.clear();
   std::istringstream is(line);
@@ -25,9 +26,14 @@ bool parse_numbers(const std::string& line, std::vector<double>& out, std::strin
   while (is >> tok) {
     char* end = nullptr;
     double v = std::strtod(tok.c_str(), &end);
+    if (end == tok.c_str() || *end != '\0') {
+      bad = "not a number: '" + tok + "'";
+      return false;
+    }
     // Values are stored as float32: 1e308 is finite in double but inf there.
-    if (end == tok.c_str() || *end != '\0' || !std::isfinite(v) || !std::isfinite(static_cast<float>(v))) {
-      bad = tok;
+    if (!std::isfinite(v) || !std::isfinite(static_cast<float>(v))) {
+      bad = std::isfinite(v) ? "'" + tok + "' is beyond the range of float32 (|x| < 3.4e38)"
+                             : "not a finite number: '" + tok + "'";
       return false;
     }
     out.push_back(v);
@@ -42,7 +48,7 @@ bool blank(const std::string& line) {
 // Reports a problem: throws without diagnostics, else records it.
 void report(Diagnostics* diag, const std::string& file, long line, const std::string& msg) {
   if (!diag) throw InputError(file, line, msg);
-  diag->warn(file, line, msg);
+  diag->warn(file, line, msg + " (image skipped)");
 }
 
 std::string num(double v) { return fmt::format("{:.6g}", v); }
@@ -65,10 +71,14 @@ bool for_each_row(const std::string& text, const std::string& file, Diagnostics*
   };
   while (std::getline(in, line)) {
     ++n;
+    if (n > kMaxObjects) {
+      fail("more than " + std::to_string(kMaxObjects) + " lines (objects of one image); the rest is not read");
+      break;
+    }
     if (blank(line)) {
       row({}, fail);
     } else if (!parse_numbers(line, v, bad)) {
-      fail("not a number: '" + bad + "'");
+      fail(bad);
     } else {
       row(v, fail);
     }
@@ -110,6 +120,7 @@ std::optional<std::vector<Object>> parse_labels(const std::string& text, const s
       return fail("box outside the image: cx " + num(cx) + " cy " + num(cy) + " w " + num(w) + " h " +
                   num(h) + " (normalised)");
     if (d < 0 && d != kUnknownDistance) return fail("negative distance " + num(d) + " (use -1 for unknown)");
+    if (d > kMaxDistance) return fail("distance " + num(d) + " m beyond " + num(kMaxDistance) + " m (a unit error?)");
     x0 = std::max(0.0, x0), y0 = std::max(0.0, y0);
     x1 = std::min(1.0, x1), y1 = std::min(1.0, y1);
     Object o;

@@ -124,6 +124,8 @@ void time_variant(const AblationPlan& p, const AblationVariant& v, bool reeval) 
   j["precision"] = Json(std::string(model::precision_name(r.variant.precision)));
   j["fps"] = Json(r.forward_post.fps(o.batch));
   j["median_ms"] = Json(r.forward_post.median_ms);
+  j["min_ms"] = Json(r.forward_post.min_ms);
+  j["max_ms"] = Json(r.forward_post.max_ms);
   j["forward_fps"] = Json(r.forward.fps(o.batch));
   j["forward_median_ms"] = Json(r.forward.median_ms);
   j["gflops"] = Json(r.gflops);

@@ -41,6 +41,11 @@ EvalOutcome run_eval(const EvalRequest& r) {
   const auto& weights = r.weights;
   if (weights.has_value() == r.predictions.has_value())
     throw Error("eval: give exactly one of --weights CKPT or --predictions P.jsonl");
+  // A typo in --data or --split is reported before the model loads.
+  if (!r.data.empty()) {
+    const data::DatasetConfig dc = data::read_dataset_config(r.data);
+    if (!r.split.empty()) dc.split_path(r.split);
+  }
   LoadedModel lm;
   Config cfg;
   if (weights) {

@@ -17,6 +17,7 @@
 #include "omnidist/core/atomic_file.hpp"
 #include "omnidist/core/config_ranges.hpp"
 #include "omnidist/core/error.hpp"
+#include "omnidist/core/fault.hpp"
 #include "omnidist/core/progress.hpp"
 #include "omnidist/data/dataset.hpp"
 #include "omnidist/data/letterbox.hpp"
@@ -191,6 +192,15 @@ void detect_video(Predictor& p, const std::string& source, const std::string& ou
   const std::string video_out = out_dir + "/" + stem + ".mp4";
   const std::string tmp_out = out_dir + "/." + stem + ".partial.mp4";
   cv::VideoWriter writer;
+  // A run that stops half-way (an error, a full disk) leaves no partial file.
+  struct RemoveUnlessKept {
+    std::string path;
+    bool keep = false;
+    ~RemoveUnlessKept() {
+      std::error_code ec;
+      if (!keep) fs::remove(path, ec);
+    }
+  } partial{tmp_out};
   std::unique_ptr<ProgressBar> bar;
   if (progress) bar = std::make_unique<ProgressBar>("detect", std::max<int64_t>(n, 1), "frame");
   cv::Mat frame;
@@ -218,7 +228,18 @@ void detect_video(Predictor& p, const std::string& source, const std::string& ou
   }
   if (writer.isOpened()) {
     writer.release();
+    // cv::VideoWriter reports no write error: on a full disk the container
+    // comes out without its index and no player opens it. Read it back.
+    if (fault_requested("disk_full", video_out)) fs::resize_file(tmp_out, fs::file_size(tmp_out) / 2);
+    cv::VideoCapture back(tmp_out);
+    cv::Mat first;
+    if (!back.isOpened() || !back.read(first))
+      throw Error(video_out +
+                  ": the overlay video came out unreadable (disk full?): it is removed and detections.jsonl was not "
+                  "written; free space, or give a folder on another disk with --out");
+    back.release();
     fs::rename(tmp_out, video_out);
+    partial.keep = true;
   }
 }
 

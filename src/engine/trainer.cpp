@@ -159,7 +159,7 @@ void Trainer::build_model(const data::Dataset& train_ds, bool resume) {
   set_geo_prior_from_dataset(*model, train_ds);
   const std::string init = cfg.get<std::string>("model.weights");
   if (!init.empty() && !resume) {
-    auto rep = model::import_weights(*model, init);
+    auto rep = model::import_weights(*model, init, cfg.get<int>("model.weights_nc"));
     // Missing tensors would train from init unnoticed (yolov7-tiny weights
     // into yolov7): an error unless asked for.
     if (!rep.missing.empty() && !cfg.get<bool>("model.weights_partial"))

@@ -14,6 +14,7 @@ void DetectionEvaluator::reset() {
   conf_.clear();
   pred_cls_.clear();
   target_cls_.clear();
+  images_of_class_.clear();
 }
 
 void DetectionEvaluator::process(const ImageRecord& rec, const ImageMatch& m) {
@@ -23,7 +24,15 @@ void DetectionEvaluator::process(const ImageRecord& rec, const ImageMatch& m) {
     conf_.push_back(rec.detections[i].score);
     pred_cls_.push_back(rec.detections[i].cls);
   }
-  for (const auto& g : rec.truths) target_cls_.push_back(g.cls);
+  std::vector<int> seen;
+  for (const auto& g : rec.truths) {
+    target_cls_.push_back(g.cls);
+    if (g.cls >= 0 && std::find(seen.begin(), seen.end(), g.cls) == seen.end()) seen.push_back(g.cls);
+  }
+  for (int c : seen) {
+    if (static_cast<std::size_t>(c) >= images_of_class_.size()) images_of_class_.resize(c + 1, 0);
+    ++images_of_class_[c];
+  }
 }
 
 void DetectionEvaluator::evaluate(Metrics& out, const std::vector<std::string>& names) const {
@@ -43,6 +52,8 @@ void DetectionEvaluator::evaluate(Metrics& out, const std::vector<std::string>& 
     out.per_class[c].name = c < static_cast<int>(names.size()) ? names[c] : std::to_string(c);
   }
   for (int c : pred_cls_) ++out.per_class.at(c).n_pred;
+  for (std::size_t c = 0; c < images_of_class_.size() && c < out.per_class.size(); ++c)
+    out.per_class[c].n_images = images_of_class_[c];
   for (const auto& ca : out.ap.classes) {
     auto& pc = out.per_class.at(ca.cls);
     pc.n_gt = ca.n_gt;

@@ -65,6 +65,13 @@ void range_of(const std::vector<PlotSeries>& s, bool xaxis, double& lo, double& 
   }
 }
 
+// Height in pixels of the legend box render_plot draws (0 without labels).
+int legend_height(const std::vector<PlotSeries>& series, int /*font*/, double fs) {
+  int n = 0;
+  for (const auto& p : series) n += !p.label.empty();
+  return n > 0 ? n * int(22 * fs) + 8 : 0;
+}
+
 }  // namespace
 
 cv::Mat render_plot(const std::vector<PlotSeries>& series, const PlotOptions& opt) {
@@ -92,6 +99,12 @@ cv::Mat render_plot(const std::vector<PlotSeries>& series, const PlotOptions& op
     const double xspan = x1 - x0;
     if (opt.x_labels.empty() && std::isnan(opt.x_min)) x0 -= xspan * 0.04;
     if (opt.x_labels.empty() && std::isnan(opt.x_max)) x1 += xspan * 0.04;
+    // The legend sits top-right inside the plot: an automatic range of bars
+    // gets the headroom that keeps the tallest bar below it.
+    const int legend_h = legend_height(series, font, fs);
+    const double free = area.height - (legend_h + 16);
+    if (bars && std::isnan(opt.y_max) && legend_h > 0 && free > 0.3 * area.height)
+      y1 = y0 + (y1 - y0) * area.height / free;
   }
   auto px = [&](double x) { return area.x + (x - x0) / (x1 - x0) * area.width; };
   auto py = [&](double y) { return area.y + area.height - (y - y0) / (y1 - y0) * area.height; };
@@ -201,14 +214,15 @@ cv::Mat render_plot(const std::vector<PlotSeries>& series, const PlotOptions& op
   }
   // Legend: top-right inside the plot, on a framed white box so that lines under it stay readable.
   const double lf = 0.5 * fs;
-  int lw = 0, n_leg = 0, row_h = int(22 * fs);
+  int lw = 0, n_leg = 0;
+  const int row_h = int(22 * fs);
   for (const auto& p : series)
     if (!p.label.empty()) {
       lw = std::max(lw, cv::getTextSize(p.label, font, lf, 1, &base).width);
       ++n_leg;
     }
   if (n_leg > 0) {
-    const int box_w = lw + int(40 * fs), box_h = n_leg * row_h + 8;
+    const int box_w = lw + int(40 * fs), box_h = legend_height(series, font, fs);
     const cv::Rect box(area.x + area.width - box_w - 8, area.y + 8, box_w, box_h);
     cv::Mat sub = img(box & cv::Rect(0, 0, img.cols, img.rows));
     cv::addWeighted(sub, 0.15, cv::Mat(sub.size(), sub.type(), cv::Scalar(255, 255, 255)), 0.85, 0, sub);

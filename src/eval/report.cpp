@@ -61,6 +61,7 @@ Json to_json(const Metrics& m) {
     co["name"] = Json(c.name);
     co["n_gt"] = Json(static_cast<int64_t>(c.n_gt));
     co["n_pred"] = Json(static_cast<int64_t>(c.n_pred));
+    co["n_images"] = Json(static_cast<int64_t>(c.n_images));
     co["scored"] = Json(c.scored);
     co["precision"] = num(c.precision);
     co["recall"] = num(c.recall);

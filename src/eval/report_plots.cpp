@@ -79,6 +79,19 @@ void write_confusion_plot(const std::string& path, const MetricsReport& r) {
   save_png(path, render_heatmap(cells, labels, labels, o, 1.0));
 }
 
+void write_confusion_counts_plot(const std::string& path, const MetricsReport& r) {
+  std::vector<std::string> labels = r.options.names;
+  labels.push_back("background");
+  std::vector<std::vector<double>> cells(r.confusion.size(), std::vector<double>(r.confusion.size(), 0.0));
+  for (size_t k = 0; k < r.confusion.size(); ++k)
+    for (size_t c = 0; c < r.confusion.size(); ++c) cells[k][c] = double(r.confusion[k][c]);
+  PlotOptions o = big("Confusion matrix (counts)", "true class   (score > 0.25, IoU > 0.45)", "predicted class");
+  const int n = static_cast<int>(labels.size());
+  o.width = std::max(900, 160 + 110 * n);
+  o.height = std::max(800, 200 + 90 * n);
+  save_png(path, render_heatmap(cells, labels, labels, o));
+}
+
 void write_report_plots(const std::string& dir, const MetricsReport& r, const std::string& model) {
   const Metrics& m = r.overall;
   const std::string of_model = model.empty() ? "" : " - " + model;
@@ -103,6 +116,7 @@ void write_report_plots(const std::string& dir, const MetricsReport& r, const st
   confidence_curve(dir + "/R_curve.png", r, 1);
   confidence_curve(dir + "/F1_curve.png", r, 2);
   write_confusion_plot(dir + "/confusion_matrix.png", r);
+  write_confusion_counts_plot(dir + "/confusion_matrix_counts.png", r);
   {  // one colour per class
     std::map<int, PlotSeries> per;
     double hi = 0;

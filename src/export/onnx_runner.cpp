@@ -43,6 +43,13 @@ OnnxRunner::OnnxRunner(const std::string& path) : impl_(std::make_unique<Impl>()
   d_max_ = std::stod(need("d_max"));
   distance_ = need("distance") == "true";
   height_ = need("camera_height") == "true";
+  // OpenCV DNN runs float32 graphs only ("Unsupported data type: FLOAT16").
+  const auto prec = meta_.find("precision");
+  if (prec != meta_.end() && prec->second == "fp16")
+    throw InputError(path, 0,
+                     "an fp16 ONNX file: OpenCV DNN, which detect runs ONNX files with, takes float32 graphs only; "
+                     "export one for detect with `omnidist export --weights CKPT --format onnx --precision fp32` "
+                     "(or detect with the .ckpt itself); keep the fp16 file for ONNX Runtime or TensorRT on a GPU");
   try {
     impl_->net = cv::dnn::readNetFromONNX(path);
   } catch (const cv::Exception& e) {

@@ -32,6 +32,15 @@ int head_row_dim(const std::string& key, int detect_index) {
   return -1;
 }
 
+// Rows per anchor of head tensor `src` shaped like `dst` but for dimension
+// `d`, or -1 when the shapes cannot be head tensors of one architecture.
+int64_t head_rows(const torch::Tensor& src, const torch::Tensor& dst, int d, int64_t na) {
+  if (src.dim() != dst.dim() || src.size(d) % na != 0) return -1;
+  for (int64_t k = 0; k < src.dim(); ++k)
+    if (k != d && src.size(k) != dst.size(k)) return -1;
+  return src.size(d) / na;
+}
+
 }  // namespace
 
 std::string ImportReport::summary() const {
@@ -47,8 +56,28 @@ std::string ImportReport::summary() const {
   return os.str();
 }
 
-StateDict read_state_dict_file(const std::string& path, int* file_nc) {
-  if (file_nc) *file_nc = -1;
+namespace {
+
+// A dict's kHeadLayoutKey: an integer tensor [nc, extras], nc >= 0.
+HeadLayout parse_head_layout(const std::string& path, const torch::Tensor& t) {
+  if (t.is_floating_point() || t.is_complex() || t.numel() != 2)
+    throw InputError(path, 0,
+                     std::string("'") + kHeadLayoutKey + "' must be two integers [nc, extras], got a " +
+                         std::string(c10::toString(t.scalar_type())) + " tensor of " + std::to_string(t.numel()) +
+                         " values");
+  const auto v = t.to(torch::kLong).flatten();
+  HeadLayout l{v[0].item<int64_t>(), v[1].item<int64_t>()};
+  if (l.nc < 0 || l.extras < 0 || l.nc > 1000000 || l.extras > 1000)
+    throw InputError(path, 0,
+                     std::string("'") + kHeadLayoutKey + "' = [" + std::to_string(l.nc) + ", " +
+                         std::to_string(l.extras) + "] is not a head layout (nc >= 0, extras >= 0)");
+  return l;
+}
+
+}  // namespace
+
+StateDict read_state_dict_file(const std::string& path, HeadLayout* layout) {
+  if (layout) *layout = {};
   c10::IValue v;
   try {
     v = compat::pickle_load(read_pickle_bytes(path));
@@ -61,10 +90,10 @@ StateDict read_state_dict_file(const std::string& path, int* file_nc) {
   if (is_checkpoint(v)) {
     Checkpoint c = checkpoint_from_ivalue(v, path);
     // Our checkpoints record the class count (the head's row layout).
-    if (file_nc && !c.config_yaml.empty()) {
+    if (layout && !c.config_yaml.empty()) {
       try {
         YAML::Node n = YAML::Load(c.config_yaml)["model"]["nc"];
-        if (n && n.as<int>() > 0) *file_nc = n.as<int>();
+        if (n && n.as<int>() > 0) layout->nc = n.as<int>();
       } catch (const YAML::Exception&) {
       }
     }
@@ -78,17 +107,25 @@ StateDict read_state_dict_file(const std::string& path, int* file_nc) {
       throw InputError(path, 0, "value of '" + e.key().toStringRef() + "' is not a tensor (" + e.value().tagKind() + ")");
     sd[e.key().toStringRef()] = e.value().toTensor();
   }
+  if (auto it = sd.find(kHeadLayoutKey); it != sd.end()) {
+    const HeadLayout l = parse_head_layout(path, it->second);
+    if (layout) *layout = l;
+    sd.erase(it);
+  }
   return sd;
 }
 
-void save_state_dict_file(const std::string& path, const StateDict& sd) {
+void save_state_dict_file(const std::string& path, const StateDict& sd, const HeadLayout& layout) {
   c10::Dict<std::string, at::Tensor> d;
   for (const auto& [k, v] : sd) d.insert(k, v.detach().to(torch::kCPU).contiguous());
+  if (layout.known()) d.insert(kHeadLayoutKey, torch::tensor({layout.nc, std::max<int64_t>(layout.extras, 0)}, torch::kLong));
   const auto bytes = compat::pickle_save(d);
   write_file_atomic(path, std::string(bytes.begin(), bytes.end()));
 }
 
-ImportReport import_state_dict(YoloImpl& model, const StateDict& sd, int file_nc) {
+HeadLayout head_layout(const YoloImpl& model) { return {model.nc(), model.num_extras()}; }
+
+ImportReport import_state_dict(YoloImpl& model, const StateDict& sd, const HeadLayout& file) {
   ImportReport rep;
   torch::NoGradGuard ng;
   int detect_index = -1;
@@ -99,6 +136,24 @@ ImportReport import_state_dict(YoloImpl& model, const StateDict& sd, int file_nc
   std::map<std::string, torch::Tensor> ours;
   for (auto& p : model.named_parameters()) ours[p.key()] = p.value();
   for (auto& b : model.named_buffers()) ours[b.key()] = b.value();
+
+  // Before anything is copied: a head whose rows could be copied needs the
+  // file's class count, because 5 + nc + E rows read the same for every split
+  // of nc + E (a 2-class distance head is a 3-class official head).
+  if (!file.known())
+    for (auto& [key, dst] : ours) {
+      const int d = head_row_dim(key, detect_index);
+      auto it = sd.find(key);
+      if (d < 0 || it == sd.end()) continue;
+      const int64_t rows = head_rows(it->second, dst, d, na);
+      if (rows - 5 >= nc)
+        throw Error("the detection head's layout cannot be told apart: '" + key + "' has " + std::to_string(rows) +
+                    " rows per anchor, 5 + classes + extra outputs (an official head of " + std::to_string(rows - 5) +
+                    " classes, or " + std::to_string(nc) + " classes and " + std::to_string(rows - 5 - nc) +
+                    " extras such as distance, or any other split) and the file does not say which; give its class "
+                    "count with model.weights_nc=N (omnidist raw: --weights-nc N), or re-save it with "
+                    "scripts/convert_yolov7_weights.py, which records it");
+    }
 
   for (auto& [key, dst] : ours) {
     auto it = sd.find(key);
@@ -121,23 +176,23 @@ ImportReport import_state_dict(YoloImpl& model, const StateDict& sd, int file_nc
     // ...). Rows are mapped by meaning, never by position: equal row counts
     // with another class count (nc=1 + distance vs nc=2) must not copy the
     // distance row into a class row.
-    bool ok = src.dim() == dst.dim() && src.size(d) % na == 0;
-    for (int64_t k = 0; ok && k < src.dim(); ++k)
-      if (k != d && src.size(k) != dst.size(k)) ok = false;
-    const int64_t rows = ok ? src.size(d) / na : 0;
-    // A file without a recorded class count: a dict whose head has exactly our
-    // rows was saved from a model of this layout (raw/state_dict round trips);
-    // any other row count is read as an official dict (no extras).
-    const int64_t their_nc = file_nc >= 0 ? file_nc : rows == no_ours ? nc : rows - 5;
+    const int64_t rows = head_rows(src, dst, d, na);
+    const bool ok = rows >= 0;
+    // A head with fewer rows than 5 + our nc has another class count however
+    // it is read.
+    const int64_t their_nc = file.known() ? file.nc : rows - 5;
     const int64_t their_extras = rows - 5 - their_nc;
-    if (!ok || their_extras < 0) {
+    if (!ok || their_nc < 0 || their_extras < 0 || (file.known() && file.extras >= 0 && their_extras != file.extras)) {
       rep.mismatched.push_back({key, dst.sizes().vec(), src.sizes().vec()});
       continue;
     }
     if (their_nc != nc) {
       rep.mismatched.push_back({key, dst.sizes().vec(), src.sizes().vec()});
-      rep.class_count_change = "file has " + std::to_string(their_nc) + " classes, model " + std::to_string(nc) +
-                               ": detection head left at init";
+      rep.class_count_change =
+          file.known() ? "file has " + std::to_string(their_nc) + " classes, model " + std::to_string(nc) +
+                             ": detection head left at init"
+                       : "file's head has " + std::to_string(rows) + " rows per anchor, fewer than 5 + the model's " +
+                             std::to_string(nc) + " classes: detection head left at init";
       continue;
     }
     const int64_t extras_ours = no_ours - 5 - nc, shared = 5 + nc + std::min(their_extras, extras_ours);
@@ -150,10 +205,23 @@ ImportReport import_state_dict(YoloImpl& model, const StateDict& sd, int file_nc
   return rep;
 }
 
-ImportReport import_weights(YoloImpl& model, const std::string& path) {
-  int file_nc = -1;
-  const StateDict sd = read_state_dict_file(path, &file_nc);
-  return import_state_dict(model, sd, file_nc);
+ImportReport import_weights(YoloImpl& model, const std::string& path, int64_t weights_nc) {
+  HeadLayout layout;
+  const StateDict sd = read_state_dict_file(path, &layout);
+  if (weights_nc >= 0) {
+    if (layout.known() && layout.nc != weights_nc)
+      throw InputError(path, 0,
+                       "the file records a head of " + std::to_string(layout.nc) +
+                           " classes, model.weights_nc says " + std::to_string(weights_nc));
+    layout.nc = weights_nc;
+  }
+  try {
+    return import_state_dict(model, sd, layout);
+  } catch (const InputError&) {
+    throw;
+  } catch (const Error& e) {
+    throw InputError(path, 0, e.what());
+  }
 }
 
 torch::Tensor load_tensor_file(const std::string& path) {

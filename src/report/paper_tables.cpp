@@ -1,5 +1,7 @@
 #include "omnidist/report/paper_tables.hpp"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <set>
 
@@ -9,11 +11,16 @@ namespace {
 
 Cell name_cell(const ModelResult& m) { return Cell::label(m.name, m.baseline()); }
 
+// `detection_cols`: columns of box scores (P, R, mAP, matched). A baseline
+// that scores another model's boxes repeats that model's values there, so it
+// takes no part in their best.
 void finish(Table& t, const AblationResults& r, const std::vector<const ModelResult*>& rows,
-            const std::vector<std::pair<size_t, bool>>& best_cols) {
+            const std::vector<std::pair<size_t, bool>>& best_cols, const std::set<size_t>& detection_cols = {}) {
   for (size_t i = 0; i < rows.size(); ++i)
     if (rows[i]->baseline()) italicize_row(t, i);
-  for (auto [c, lower] : best_cols) mark_best(t, c, lower);
+  std::vector<bool> own_boxes;
+  for (const auto* m : rows) own_boxes.push_back(m->boxes_of.empty());
+  for (auto [c, lower] : best_cols) mark_best(t, c, lower, detection_cols.count(c) ? own_boxes : std::vector<bool>{});
   for (const auto* m : rows) {
     if (!m->ok()) t.notes.push_back(m->name + ": " + m->status);
     else if (!m->boxes_of.empty()) t.notes.push_back(m->name + ": distances on the boxes of " + m->boxes_of);
@@ -71,9 +78,11 @@ Table overall_table(const AblationResults& r) {
     t.add_row(std::move(cells), f ? f->path + config_note(m) : "");
     rows.push_back(&m);
   }
-  finish(t, r, rows, {{1, true}, {2, true}, {3, false}, {4, false}, {5, false}, {6, false}});
+  finish(t, r, rows, {{1, true}, {2, true}, {3, false}, {4, false}, {5, false}, {6, false}}, {3, 4, 5, 6});
   t.notes.push_back("W.Err: confidence-weighted relative error Σc·|d̂−d|/d / Σc; Abs.Err: mean |d̂−d| over matched "
-                    "detections (IoU > 0.5); Matched: the pairs those errors are over. Baselines in italics, best in bold.");
+                    "detections (IoU > 0.5); Matched: the pairs those errors are over. Baselines in italics; bold: "
+                    "the one best value of a column (none on a tie; box scores of a baseline on another model's "
+                    "boxes take no part).");
   return t;
 }
 
@@ -174,14 +183,27 @@ Table condition_table(const AblationResults& r) {
     rows.push_back(&m);
   }
   std::vector<std::pair<size_t, bool>> best;
-  for (size_t c = 1; c < header.size(); ++c) best.emplace_back(c, header[c].find("mAP") == std::string::npos);
-  finish(t, r, rows, best);
+  std::set<size_t> detection;
+  for (size_t c = 1; c < header.size(); ++c) {
+    const bool map = header[c].find("mAP") != std::string::npos;
+    best.emplace_back(c, !map);
+    if (map) detection.insert(c);
+  }
+  finish(t, r, rows, best, detection);
   return t;
+}
+
+// "301.2–315.8" from speed.json's min_ms / max_ms: how far one median can be
+// trusted (files written before they were recorded show "–").
+std::string spread(const Json* j) {
+  const double lo = j ? metric(*j, {"min_ms"}) : NAN, hi = j ? metric(*j, {"max_ms"}) : NAN;
+  if (!std::isfinite(lo) || !std::isfinite(hi)) return "–";
+  return fmt::format("{:.1f}–{:.1f}", lo, hi);
 }
 
 Table speed_table(const AblationResults& r) {
   Table t("speed", "Inference speed (forward + NMS, batch 1)",
-          {"Model", "Image size", "FPS", "Median (ms)", "Device", "Threads"});
+          {"Model", "Image size", "FPS", "Median (ms)", "Min–max (ms)", "Runs", "Device", "Threads"});
   std::vector<const ModelResult*> rows;
   for (const auto& m : r.models) {
     if (!m.speed && m.ok()) continue;  // e.g. Y7-Geo: the detector's speed plus geometry
@@ -191,12 +213,15 @@ Table speed_table(const AblationResults& r) {
                             Cell::label(std::isfinite(sz) ? shift_key(sz) + "×" + shift_key(sz) : "–"),
                             Cell::number(j ? metric(*j, {"fps"}) : NAN, 2),
                             Cell::number(j ? metric(*j, {"median_ms"}) : NAN, 1),
+                            Cell::label(spread(j)),
+                            Cell::number(j ? metric(*j, {"iters"}) : NAN, 0),
                             Cell::label(j && json_find(*j, "device") ? json_find(*j, "device")->get<std::string>() : "–"),
                             Cell::number(j ? metric(*j, {"threads"}) : NAN, 0)};
     t.add_row(std::move(cells), m.speed ? m.speed->path : "");
     rows.push_back(&m);
   }
   finish(t, r, rows, {{2, false}});
+  t.notes.push_back("Median of the timed runs after the warm-up; min–max: their spread on this machine.");
   return t;
 }
 

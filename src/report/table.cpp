@@ -38,17 +38,23 @@ void Table::add_row(std::vector<Cell> cells, const std::string& source) {
   sources.push_back(source);
 }
 
-void mark_best(Table& t, size_t col, bool lower_is_better) {
+void mark_best(Table& t, size_t col, bool lower_is_better, const std::vector<bool>& competes) {
+  auto in = [&](size_t i) {
+    const auto& r = t.rows[i];
+    return col < r.size() && r[col].has_value() && (competes.empty() || (i < competes.size() && competes[i]));
+  };
   double best = NAN;
-  for (const auto& r : t.rows) {
-    if (col >= r.size() || !r[col].has_value()) continue;
+  for (size_t i = 0; i < t.rows.size(); ++i) {
+    if (!in(i)) continue;
     // Compare the printed values: two cells that print alike are tied.
-    const double v = std::stod(r[col].text);
+    const double v = std::stod(t.rows[i][col].text);
     if (!std::isfinite(best) || (lower_is_better ? v < best : v > best)) best = v;
   }
   if (!std::isfinite(best)) return;
-  for (auto& r : t.rows)
-    if (col < r.size() && r[col].has_value() && std::stod(r[col].text) == best) r[col].bold = true;
+  std::vector<size_t> at;
+  for (size_t i = 0; i < t.rows.size(); ++i)
+    if (in(i) && std::stod(t.rows[i][col].text) == best) at.push_back(i);
+  if (at.size() == 1) t.rows[at[0]][col].bold = true;
 }
 
 void italicize_row(Table& t, size_t row) {

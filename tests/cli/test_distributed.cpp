@@ -37,7 +37,16 @@ TEST_CASE("2 Gloo processes train to the weights of 1 process on the same global
   auto d = omnidist::test::temp_dir("ddp");
   auto w1 = (d / "w1.pt").string(), w2 = (d / "w2.pt").string();
   REQUIRE(run(exe() + " ddp-check --nproc 1 --steps 12 --batch 8 --out " + w1 + " 2>/dev/null") == 0);
-  REQUIRE(run(exe() + " ddp-check --nproc 2 --steps 12 --batch 8 --out " + w2 + " 2>/dev/null") == 0);
+  {
+    // The command checks itself: rank 0 trains alone too and says the verdict.
+    auto [rc, out] = omnidist::test::run_watched(exe() + " ddp-check --nproc 2 --steps 12 --batch 8 --out " + w2);
+    INFO(out);
+    REQUIRE(rc == 0);
+    CHECK(out.find("ddp-check PASS: 2 processes match 1 (max |w_N - w_1| = ") != std::string::npos);
+    auto [rc1, out1] = omnidist::test::run_capture(exe() + " ddp-check --steps 2");
+    CHECK(rc1 == 0);
+    CHECK(out1.find("1 process, nothing to compare") != std::string::npos);
+  }
   auto a = load(w1), b = load(w2);
   REQUIRE(a.sizes() == b.sizes());
   CHECK(torch::allclose(a, b, 1e-5, 1e-6));

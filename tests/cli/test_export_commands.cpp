@@ -7,6 +7,9 @@
 
 #include <sys/wait.h>
 
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -111,6 +114,26 @@ TEST_CASE("portable runs: slim best.ckpt, eval/detect from another folder, expor
   REQUIRE(rd == 0);
   REQUIRE(fs::exists(elsewhere / "d_ckpt" / "detections.jsonl"));
   const long n_ckpt = count_lines(elsewhere / "d_ckpt" / "detections.jsonl");
+  // A video: the overlay video is read back before it is kept; one that comes
+  // out unreadable (a full disk) is an error naming it, and nothing is left.
+  {
+    const std::string clip = (elsewhere / "clip.avi").string();
+    cv::VideoWriter w(clip, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 5, {64, 64});
+    if (w.isOpened()) {
+      for (const auto& f : data::list_images(img_dir.string())) w.write(cv::imread(f));
+      w.release();
+      auto [rv, ov] = run(cd + exe() + " detect --weights " + best + " --source " + clip + " --out d_video");
+      INFO(ov);
+      CHECK(rv == 0);
+      CHECK(cv::VideoCapture((elsewhere / "d_video" / "clip.mp4").string()).isOpened());
+      auto [rf, of] = run(cd + "env OMNIDIST_FAULT=disk_full:clip.mp4 " + exe() + " detect --weights " + best +
+                          " --source " + clip + " --out d_full");
+      INFO(of);
+      CHECK(rf != 0);
+      CHECK(of.find("d_full/clip.mp4: the overlay video came out unreadable (disk full?)") != std::string::npos);
+      CHECK(fs::is_empty(elsewhere / "d_full"));
+    }
+  }
   auto [r1, o1] = run(cd + exe() + " detect --weights " + best + " --source " + one_img + " --out d_one --conf 0.001");
   REQUIRE(r1 == 0);
   const auto names = model::checkpoint_names(cb);
@@ -135,6 +158,13 @@ TEST_CASE("portable runs: slim best.ckpt, eval/detect from another folder, expor
     auto [rz, oz] = run(cd + exe() + " detect --weights n.onnx --source " + one_img + " --out d_nms");
     CHECK(rz != 0);
     CHECK(oz.find("NonMaxSuppression") != std::string::npos);
+    // An fp16 file says what to do instead of OpenCV's "Unsupported data type: FLOAT16".
+    auto [rh, oh] = run(cd + exe() + " export --weights " + best + " --format onnx --precision fp16 --out h.onnx");
+    CHECK(rh == 0);
+    auto [rd16, od16] = run(cd + exe() + " detect --weights h.onnx --source " + one_img + " --out d_h");
+    CHECK(rd16 != 0);
+    CHECK(od16.find("an fp16 ONNX file") != std::string::npos);
+    CHECK(od16.find("--precision fp32") != std::string::npos);
   }
   SECTION("export --format ckpt strips a training checkpoint; fp16 halves it") {
     auto [r32, o32] = run(cd + exe() + " export --weights " + last + " --format ckpt --out slim.ckpt");

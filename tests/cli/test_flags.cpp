@@ -26,6 +26,27 @@ TEST_CASE("an unknown flag is an error naming it", "[cli][flags]") {
   CHECK(out2.find("--batches is a flag of dataset bench") != std::string::npos);
 }
 
+TEST_CASE("a typo in a command, a flag, a config key or a split gets a suggestion", "[cli][flags]") {
+  auto [rc, out] = omnidist::test::run_capture(exe() + " trian");
+  CHECK(rc == 2);
+  CHECK(out.find("unknown command 'trian'; did you mean 'train'?") != std::string::npos);
+  auto [rc2, out2] = omnidist::test::run_capture(exe() + " info --model " + model_cfg() + " --nc 1 --fusee");
+  CHECK(rc2 == 1);
+  CHECK(out2.find("--fusee") != std::string::npos);
+  CHECK(out2.find("did you mean '--fuse'?") != std::string::npos);
+  auto [rc3, out3] = omnidist::test::run_capture(exe() + " info --model " + model_cfg() + " --nc 1 --zzzzzzzz");
+  CHECK(rc3 == 1);
+  CHECK(out3.find("did you mean") == std::string::npos);  // nothing close: no guess
+  auto [rc4, out4] = omnidist::test::run_capture(exe() + " train train.epochz=3");
+  CHECK(rc4 == 1);
+  CHECK(out4.find("config key 'train.epochz': unknown key (set in command line); did you mean 'epochs'?") !=
+        std::string::npos);
+  // predict is detect under the name YOLOv8 users type.
+  auto [rc5, out5] = omnidist::test::run_capture(exe() + " predict --help");
+  CHECK(rc5 == 0);
+  CHECK(out5.find("--source") != std::string::npos);
+}
+
 TEST_CASE("a flag takes its value whatever another command's flag of that name is", "[cli][flags]") {
   // `bench --train` takes no value; `convert --train ANN.json` does (the old global
   // list of value-less flags read ANN.json as an operand here).
@@ -60,6 +81,12 @@ TEST_CASE("a numeric flag takes the range of the config key it stands for, befor
   const std::string none = (d / "none.ckpt").string();
   const std::vector<std::pair<std::string, std::string>> cases = {
       {" train --nproc 0", "config key 'distributed.nproc': must be a whole number >= 1, got 0"},
+      // The Ultralytics-style shortcuts are the overrides of their keys.
+      {" train --epochs 0", "config key 'train.epochs': must be a whole number >= 1, got 0"},
+      {" train --batch 0", "config key 'train.batch': must be a whole number >= 1, got 0"},
+      {" train --imgsz 16", "config key 'data.imgsz': must be a whole number >= 32, got 16"},
+      {" train --name ''", "config key 'name': must be a folder name (not empty, no '/'), got ''"},
+      {" train --data " + none + " --project " + d.string(), none},
       {" detect --weights " + none + " --source " + d.string() + " --conf 1",
        "config key 'detect.conf': must be a number in [0, 1), got 1"},
       {" eval --predictions " + none + " eval.match_iou=1",
@@ -83,6 +110,13 @@ TEST_CASE("--help lists the declared flags with their help and defaults", "[cli]
   CHECK(out.find("rays per pixel side") != std::string::npos);  // the declaration's help text
   CHECK(out.find("--log-level") != std::string::npos);          // the common flags
   CHECK(out.find("Rig range") != std::string::npos);            // the command's own paragraph
+  // A required flag shows no default beside REQUIRED.
+  for (std::size_t at = out.find("REQUIRED"); at != std::string::npos; at = out.find("REQUIRED", at + 1)) {
+    const std::size_t bol = out.rfind('\n', at) + 1;
+    const std::string line = out.substr(bol, out.find('\n', at) - bol);
+    INFO(line);
+    CHECK(line.find("[") == std::string::npos);
+  }
   auto [rc2, out2] = omnidist::test::run_capture(exe() + " train --help");
   CHECK(rc2 == 0);
   CHECK(out2.find("--resume") != std::string::npos);

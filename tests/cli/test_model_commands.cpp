@@ -60,8 +60,17 @@ TEST_CASE("raw runs saved weights on a saved input and writes the decoded head o
     torch::NoGradGuard ng;
     ref = m->forward(x).decoded;
   }
-  for (std::string fuse : {"", " --fuse"}) {
+  {
+    // A dict that does not record its head layout: the 8 rows per anchor could
+    // be 3 official classes, so the class count must be given.
     auto [rc, out] = run(exe() + " raw --model " + model_cfg() + " --nc 2 --weights " + (d / "w.pt").string() +
+                         " --input " + (d / "x.pt").string() + " --out " + (d / "y.pt").string());
+    CHECK(rc != 0);
+    CHECK(out.find("cannot be told apart") != std::string::npos);
+    CHECK(out.find("--weights-nc N") != std::string::npos);
+  }
+  for (std::string fuse : {"", " --fuse"}) {
+    auto [rc, out] = run(exe() + " raw --model " + model_cfg() + " --nc 2 --weights-nc 2 --weights " + (d / "w.pt").string() +
                          " --input " + (d / "x.pt").string() + " --out " + (d / "y.pt").string() + fuse);
     INFO(out);
     REQUIRE(rc == 0);

@@ -6,6 +6,7 @@
 #include "omnidist/core/atomic_file.hpp"
 #include "omnidist/core/config.hpp"
 #include "omnidist/core/config_resume.hpp"
+#include "omnidist/core/text.hpp"
 
 namespace fs = std::filesystem;
 using omnidist::Config;
@@ -64,6 +65,40 @@ TEST_CASE("YAML syntax errors name file and line", "[config]") {
   write(d / "loop2.yaml", "base: loop1.yaml\n");
   CHECK_THROWS_AS(Config::load((d / "loop1.yaml").string()), omnidist::InputError);
   CHECK_THROWS_AS(Config::load((d / "missing.yaml").string()), omnidist::InputError);
+}
+
+TEST_CASE("did you mean: the closest name within a typo's distance, else nothing", "[config]") {
+  using omnidist::closest_match;
+  const std::vector<std::string> keys{"epochs", "batch", "nbs", "patience", "exist_ok"};
+  CHECK(closest_match("epochz", keys) == "epochs");
+  CHECK(closest_match("btach", keys) == "batch");    // a transposition is one edit
+  CHECK(closest_match("Epochs", keys) == "epochs");  // case does not count
+  CHECK(closest_match("nb", keys) == "nbs");
+  CHECK(closest_match("lr0", keys).empty());         // nothing close
+  CHECK(closest_match("xyz", keys).empty());
+  CHECK(closest_match("tst", {"train", "val", "test"}) == "test");
+  CHECK(omnidist::did_you_mean("paitence", keys) == "; did you mean 'patience'?");
+  CHECK(omnidist::did_you_mean("zzzzzz", keys).empty());
+  // Unknown config keys carry it.
+  CHECK_THROWS_WITH(Config::defaults({"train.epochz=3"}), Catch::Contains("unknown key (set in command line); did you mean 'epochs'?"));
+}
+
+TEST_CASE("a key given twice in one mapping is an error naming both lines", "[config]") {
+  auto d = tmpdir("cfgdup");
+  write(d / "dup.yaml", "train:\n  epochs: 3\n  batch: 4\n  epochs: 5\n");
+  try {
+    Config::load((d / "dup.yaml").string());
+    FAIL("expected an error");
+  } catch (const omnidist::InputError& e) {
+    CHECK(e.line() == 4);
+    CHECK(std::string(e.what()).find("key 'epochs' appears twice in one mapping (first at line 2)") !=
+          std::string::npos);
+  }
+  // The same key in two different sections is no repeat.
+  write(d / "ok.yaml", "train:\n  epochs: 3\nablation:\n  x:\n    epochs: 5\n");
+  CHECK(Config::load((d / "ok.yaml").string()).get<int>("train.epochs") == 3);
+  write(d / "top.yaml", "hyp:\n  lr0: 0.1\nhyp:\n  lrf: 0.2\n");
+  CHECK_THROWS_WITH(Config::load((d / "top.yaml").string()), Catch::Contains("key 'hyp' appears twice"));
 }
 
 TEST_CASE("typed getters, diff and dump round trip", "[config]") {

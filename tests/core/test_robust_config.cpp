@@ -31,8 +31,18 @@ TEST_CASE("numeric config values out of range are errors naming the key", "[core
   CHECK_THROWS_WITH(Config::defaults({"train.epochs=2.5"}), Catch::Contains("whole number"));
   CHECK_THROWS_WITH(Config::defaults({"eval.iou=abc"}), Catch::Contains("'eval.iou'"));
   CHECK_THROWS_WITH(Config::defaults({"hyp.fliplr=1.5"}), Catch::Contains("'hyp.fliplr'"));
+  // A class count the allocator would meet first (3 TB for 2e9) is a range error.
+  CHECK_THROWS_WITH(Config::defaults({"model.nc=2e9"}),
+                    Catch::Equals("config key 'model.nc': must be a whole number in [0, 10000], got 2e9"));
+  CHECK_THROWS_WITH(Config::defaults({"model.weights_nc=-2"}), Catch::Contains("'model.weights_nc'"));
+  // The run folder's name is a folder name.
+  CHECK_THROWS_WITH(Config::defaults({"name="}),
+                    Catch::Equals("config key 'name': must be a folder name (not empty, no '/'), got ''"));
+  CHECK_THROWS_WITH(Config::defaults({"name=a/b"}), Catch::Contains("'name'"));
+  CHECK_THROWS_WITH(Config::defaults({"name=.."}), Catch::Contains("'name'"));
   // The edges of a range are accepted.
   CHECK_NOTHROW(Config::defaults({"train.nbs=1", "hyp.fliplr=1", "hyp.dist_fraction=-1", "model.d_max=0"}));
+  CHECK_NOTHROW(Config::defaults({"model.nc=10000", "model.weights_nc=-1"}));
   // Through a file too, not only overrides.
   auto d = omnidist::test::temp_dir("cfg_range");
   omnidist::test::write_text(d / "exp.yaml", "train:\n  nbs: 0\n");

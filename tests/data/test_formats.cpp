@@ -41,7 +41,9 @@ TEST_CASE("dataset.yaml: round trip and key errors", "[data][formats]") {
   CHECK(r.info == c.info);
   CHECK(r.calibration_path() == (tmp.path / "calibration.yaml").lexically_normal().string());
   CHECK(r.split_path("val") == (tmp.path / "images/val").lexically_normal().string());
-  CHECK_THROWS_AS(r.split_path("test"), omnidist::ConfigError);
+  // A split the dataset lacks is named with those it has (not as a config key).
+  CHECK_THROWS_WITH(r.split_path("test"), Catch::StartsWith("the dataset has no 'test' split (it has train, val; root "));
+  CHECK_THROWS_WITH(r.split_path("tarin"), Catch::EndsWith("; did you mean 'train'?"));
 
   auto bad = [&](const std::string& text, const std::string& key) {
     try {

@@ -90,6 +90,8 @@ TEST_CASE("labels: malformed lines give warnings with line numbers", "[data][lab
     CHECK(e.line() == 2);
     CHECK(std::string(e.what()).rfind("lab.txt:2:", 0) == 0);
   }
+  // Each recorded problem says the image is left out.
+  for (auto& i : issues) CHECK(i.message.find("(image skipped)") != std::string::npos);
   // Clipping within tolerance.
   auto ok = parse_labels("0 0.995 0.5 0.02 0.2 3\n", "t.txt", {200, 100});
   REQUIRE(ok);
@@ -125,4 +127,36 @@ TEST_CASE("diagnostics report issues sorted by file and line, ties in recorded o
   CHECK(got == std::vector<std::string>{"a.txt:2: a2", "a.txt:5: a5", "b.txt:1: b1", "b.txt:3: first b3",
                                         "b.txt:3: second b3"});
   CHECK(diag.count() == 5);
+}
+
+TEST_CASE("labels: numbers beyond float32, absurd distances and runaway files are refused, named", "[data][labels]") {
+  auto msg = [](const std::string& text) {
+    try {
+      parse_labels(text, "l.txt", {100, 100});
+    } catch (const omnidist::InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  // 1e308 is a number, just not a float32 one.
+  CHECK(msg("0 0.5 0.5 0.2 0.2 1e308\n") == "l.txt:1: '1e308' is beyond the range of float32 (|x| < 3.4e38)");
+  CHECK(msg("0 0.5 0.5 0.2 0.2 inf\n") == "l.txt:1: not a finite number: 'inf'");
+  CHECK(msg("0 0.5 0.5 0.2 0.2 3m\n") == "l.txt:1: not a number: '3m'");
+  // 3.4e38 fits float32 but is no distance.
+  CHECK(msg("0 0.5 0.5 0.2 0.2 3.4e38\n") == "l.txt:1: distance 3.4e+38 m beyond 100000 m (a unit error?)");
+  CHECK(msg("0 0.5 0.5 0.2 0.2 100000\n") == "accepted");
+  // A file of more lines than objects an image can hold stops at the limit.
+  std::string many;
+  for (long i = 0; i < kMaxObjects; ++i) many += "0 0.5 0.5 0.2 0.2 3\n";
+  auto ok = parse_labels(many, "m.txt", {100, 100});
+  REQUIRE(ok);
+  CHECK(long(ok->size()) == kMaxObjects);
+  many += "0 0.5 0.5 0.2 0.2 3\n";
+  CHECK(msg(many) == "l.txt:" + std::to_string(kMaxObjects + 1) + ": more than " + std::to_string(kMaxObjects) +
+                         " lines (objects of one image); the rest is not read");
+  Diagnostics diag;
+  diag.set_quiet(true);
+  for (int i = 0; i < 5; ++i) many += "x\n";
+  CHECK_FALSE(parse_labels(many, "m.txt", {100, 100}, &diag));
+  CHECK(diag.count() == 1);
 }

@@ -40,10 +40,10 @@ TEST_CASE("label values that are not finite in float32 are rejected with file an
   Diagnostics diag;
   CHECK_FALSE(parse_labels("0 0.5 0.5 0.1 0.1 1e39\n", "l.txt", size, &diag));
   CHECK(diag.count() == 1);
-  // The largest float still parses (and is then a distance like any other).
-  auto ok = parse_labels("0 0.5 0.5 0.1 0.1 3.4e38\n", "l.txt", size);
-  REQUIRE(ok);
-  CHECK(std::isfinite((*ok)[0].distance));
+  // The largest float still parses as a number; as a distance it is then
+  // beyond kMaxDistance (it would make every distance error 3e38).
+  CHECK_THROWS_WITH(parse_labels("0 0.5 0.5 0.1 0.1 3.4e38\n", "l.txt", size),
+                    Catch::Contains("l.txt:1: distance 3.4e+38 m beyond 100000 m"));
   // Polygons use the same number reader.
   std::vector<Object> objs = *parse_labels("0 0.5 0.5 0.1 0.1 5\n", "l.txt", size);
   CHECK_THROWS_WITH(parse_polygons("0.4 0.4 0.6 0.4 1e300 0.6\n", "p.txt", size, objs), Catch::Contains("p.txt:1"));
@@ -102,6 +102,19 @@ TEST_CASE("a UTF-8 BOM at the start of label, polygon, list and yaml files is to
   Dataset ds(cfg, "train");
   CHECK(ds.size() == Dataset(read_dataset_config(d.string()), "train").size());
   CHECK(ds.load(0));
+}
+
+TEST_CASE("a dataset file's wrong-typed value names its key, a repeated key is an error", "[data][config][robust]") {
+  const std::string base = "names: [a]\ntrain: images/train\nd_max: 30\n";
+  CHECK_THROWS_WITH(parse_dataset_config(base + "nc: 99999999999999999999\n", "/r", "data.yaml"),
+                    Catch::Equals("config key 'nc': must be a whole number within int, got '99999999999999999999' "
+                                  "(in data.yaml)"));
+  CHECK_THROWS_WITH(parse_dataset_config(base + "val: [a, b]\n", "/r", "data.yaml"),
+                    Catch::StartsWith("config key 'val': must be a string"));
+  CHECK_THROWS_WITH(parse_dataset_config(base + "d_max: 40\n", "/r", "data.yaml"),
+                    Catch::Equals("data.yaml:4: key 'd_max' appears twice in one mapping (first at line 3); keep one"));
+  CHECK_THROWS_WITH(parse_dataset_config(base + "info:\n  n: 3\n  n: 4\n", "/r", "data.yaml"),
+                    Catch::Contains("key 'n' appears twice"));
 }
 
 TEST_CASE("d_max must be finite", "[data][config][robust]") {

@@ -264,7 +264,7 @@ TEST_CASE("weights missing tensors are an error unless model.weights_partial", "
   sd.erase("model.0.conv.weight");
   sd.erase("model.1.conv.weight");
   const std::string w = (proj / "partial.pt").string();
-  omnidist::model::save_state_dict_file(w, sd);
+  omnidist::model::save_state_dict_file(w, sd, omnidist::model::head_layout(*src));
   Trainer bad(Config::defaults(overrides("w", proj, dataset(), {"model.weights=" + w})));
   CHECK_THROWS_WITH(bad.train(), Catch::Contains("'model.weights'") && Catch::Contains("2 model tensors") &&
                                      Catch::Contains("weights_partial"));

@@ -99,7 +99,8 @@ TEST_CASE("Report files: metrics.json, per_image.csv and plots") {
   CHECK(csv.rfind("image,group,class,name,score,iou,d,d_hat\n", 0) == 0);
   CHECK(csv.find("i0,steady,0,person,0.9,1,10,11\n") != std::string::npos);
   CHECK(csv.find("i1,dynamic,1,car,0.8,1,15,18\n") != std::string::npos);
-  for (const char* f : {"pr_curve.png", "distance_scatter.png", "distance_bins.png"}) {
+  for (const char* f : {"pr_curve.png", "distance_scatter.png", "distance_bins.png", "confusion_matrix.png",
+                        "confusion_matrix_counts.png"}) {
     INFO(f);
     CHECK(std::filesystem::file_size(dir / f) > 1000);
   }

@@ -109,9 +109,13 @@ TEST_CASE("dict import round trip (torch::pickle_save)", "[model][import]") {
   Yolo src(YoloOptions(cfg_path("yolov7-tiny.yaml")).nc(2).distance(false));
   auto sd = state_dict(*src);
   sd["model.0.conv.weight"] = sd["model.0.conv.weight"].to(torch::kDouble);  // a foreign dtype still loads
-  save_state_dict_file(tmp("tiny_nc2.pt"), sd);
+  save_state_dict_file(tmp("tiny_nc2.pt"), sd, head_layout(*src));
 
   Yolo dst(YoloOptions(cfg_path("yolov7-tiny.yaml")).nc(2).distance(false));
+  HeadLayout recorded;
+  read_state_dict_file(tmp("tiny_nc2.pt"), &recorded);
+  CHECK(recorded.nc == 2);
+  CHECK(recorded.extras == 0);
   auto rep = import_weights(*dst, tmp("tiny_nc2.pt"));
   INFO(rep.summary());
   CHECK(rep.complete());
@@ -136,7 +140,7 @@ TEST_CASE("head rows are shared with the official head, extras left at init", "[
   auto sd = state_dict(*official);
   sd["model.77.stray"] = torch::zeros({1});
   sd["model.0.conv.weight"] = torch::zeros({1, 2, 3, 3});
-  auto rep = import_state_dict(*ours, sd);
+  auto rep = import_state_dict(*ours, sd, HeadLayout{2, 0});
   INFO(rep.summary());
   CHECK(rep.unexpected == std::vector<std::string>{"model.77.stray"});
   REQUIRE(rep.mismatched.size() == 1);
@@ -163,9 +167,83 @@ TEST_CASE("head rows are shared with the official head, extras left at init", "[
   CHECK(torch::equal(now["model.0.conv.weight"], before["model.0.conv.weight"]));
   // Another nc is a mismatch, never a partial copy.
   Yolo nc3(YoloOptions(cfg_path("yolov7-tiny.yaml")).nc(3).distance(true));
-  auto rep3 = import_state_dict(*nc3, state_dict(*official));
+  auto rep3 = import_state_dict(*nc3, state_dict(*official), head_layout(*official));
   CHECK(rep3.partially_loaded.empty());
   CHECK(rep3.mismatched.size() == 9);
+}
+
+TEST_CASE("a plain dict's head is mapped by the layout it records, or refused when it records none",
+          "[model][import]") {
+  torch::manual_seed(6);
+  auto nc_dist = [](int nc, bool dist) { return Yolo(YoloOptions(cfg_path("yolov7-tiny.yaml")).nc(nc).distance(dist)); };
+  const auto clone_all = [](StateDict sd) {
+    for (auto& [k, v] : sd) v = v.clone();
+    return sd;
+  };
+  const std::string w0 = "model.77.m.0.weight";
+  // A 2-class distance head (8 rows per anchor) has the rows of a 3-class
+  // official head: recorded, it is another class count and stays at init.
+  Yolo two_d = nc_dist(2, true);
+  save_state_dict_file(tmp("two_d.pt"), state_dict(*two_d), head_layout(*two_d));
+  save_state_dict_file(tmp("two_d_plain.pt"), state_dict(*two_d));
+  Yolo three = nc_dist(3, false);
+  const auto before = clone_all(state_dict(*three));
+  auto rep = import_weights(*three, tmp("two_d.pt"));
+  INFO(rep.summary());
+  CHECK(rep.class_count_change == "file has 2 classes, model 3: detection head left at init");
+  CHECK(rep.mismatched.size() == 9);
+  CHECK(torch::equal(state_dict(*three)[w0], before.at(w0)));
+  CHECK(torch::equal(state_dict(*three)["model.0.conv.weight"], state_dict(*two_d)["model.0.conv.weight"]));
+  // Unrecorded, it is refused before anything is copied, naming the key to set.
+  Yolo three_b = nc_dist(3, false);
+  const auto before_b = clone_all(state_dict(*three_b));
+  CHECK_THROWS_WITH(import_weights(*three_b, tmp("two_d_plain.pt")),
+                    Catch::StartsWith(tmp("two_d_plain.pt") + ": ") && Catch::Contains("cannot be told apart") &&
+                        Catch::Contains("'model.77.m.0.weight' has 8 rows per anchor") &&
+                        Catch::Contains("model.weights_nc=N"));
+  for (const auto& [k, v] : state_dict(*three_b)) CHECK(torch::equal(v, before_b.at(k)));
+  // model.weights_nc says it: the same file then maps by meaning.
+  auto rep_nc = import_weights(*three_b, tmp("two_d_plain.pt"), 2);
+  CHECK(rep_nc.class_count_change == "file has 2 classes, model 3: detection head left at init");
+  // ... and a wrong model.weights_nc against a recorded layout is an error naming both.
+  CHECK_THROWS_WITH(import_weights(*three_b, tmp("two_d.pt"), 3),
+                    Catch::Contains("records a head of 2 classes, model.weights_nc says 3"));
+  // Into a 2-class distance model, weights_nc = 2 copies every row in place.
+  Yolo two_d_b = nc_dist(2, true);
+  auto rep_same = import_weights(*two_d_b, tmp("two_d_plain.pt"), 2);
+  CHECK(rep_same.complete());
+  CHECK(rep_same.class_count_change.empty());
+  CHECK(torch::equal(state_dict(*two_d_b)[w0], state_dict(*two_d)[w0]));
+
+  // An official nc=2 head (7 rows) into nc=1 + distance (7 rows): the car row
+  // must not become the distance row.
+  Yolo two = nc_dist(2, false);
+  save_state_dict_file(tmp("two.pt"), state_dict(*two), head_layout(*two));
+  save_state_dict_file(tmp("two_plain.pt"), state_dict(*two));
+  Yolo one_d = nc_dist(1, true);
+  const auto before_one = clone_all(state_dict(*one_d));
+  auto rep1 = import_weights(*one_d, tmp("two.pt"));
+  CHECK(rep1.class_count_change == "file has 2 classes, model 1: detection head left at init");
+  CHECK(torch::equal(state_dict(*one_d)[w0], before_one.at(w0)));
+  CHECK_THROWS_WITH(import_weights(*one_d, tmp("two_plain.pt")), Catch::Contains("cannot be told apart"));
+
+  // A head with fewer rows than 5 + nc is another class count under any reading.
+  Yolo one = nc_dist(1, false);
+  save_state_dict_file(tmp("one_plain.pt"), state_dict(*one));
+  Yolo three_c = nc_dist(3, true);
+  auto rep_few = import_weights(*three_c, tmp("one_plain.pt"));
+  CHECK(rep_few.class_count_change ==
+        "file's head has 6 rows per anchor, fewer than 5 + the model's 3 classes: detection head left at init");
+
+  // A recorded layout that is not one is an error naming the file and the key.
+  StateDict bad = state_dict(*one);
+  bad[kHeadLayoutKey] = torch::tensor({1.5, 0.0});
+  save_state_dict_file(tmp("bad_layout.pt"), bad);
+  CHECK_THROWS_WITH(read_state_dict_file(tmp("bad_layout.pt")),
+                    Catch::StartsWith(tmp("bad_layout.pt") + ": 'omnidist.head_layout' must be two integers"));
+  bad[kHeadLayoutKey] = torch::tensor({int64_t(-1), int64_t(0)});
+  save_state_dict_file(tmp("bad_layout.pt"), bad);
+  CHECK_THROWS_WITH(read_state_dict_file(tmp("bad_layout.pt")), Catch::Contains("is not a head layout"));
 }
 
 TEST_CASE("dict written by Python torch.save imports", "[model][import][python]") {
@@ -211,7 +289,20 @@ TEST_CASE("dict written by Python torch.save imports", "[model][import][python]"
   const std::string out = tmp("py_dict.pt");
   const std::string cmd = std::string(py) + " " + script + " " + tmp("shapes.txt") + " " + out;
   REQUIRE(std::system(cmd.c_str()) == 0);
-  auto rep = import_weights(*ours, out);
+  // Unmarked, its 6 rows per anchor could be 1 class + 1 extra as well as the
+  // official 1 class: refused. The converter (which accepts a plain state dict
+  // with --nc) records the layout.
+  CHECK_THROWS_WITH(import_weights(*ours, out), Catch::Contains("cannot be told apart"));
+  const std::string converted = tmp("py_dict_converted.pt");
+  const std::string conv = std::string(py) + " " + OMNIDIST_SOURCE_DIR + "/scripts/convert_yolov7_weights.py " + out +
+                           " " + converted;
+  CHECK(std::system((conv + " >/dev/null 2>&1").c_str()) != 0);  // a plain dict needs --nc
+  REQUIRE(std::system((conv + " --nc 1 >/dev/null").c_str()) == 0);
+  HeadLayout layout;
+  read_state_dict_file(converted, &layout);
+  CHECK(layout.nc == 1);
+  CHECK(layout.extras == 0);
+  auto rep = import_weights(*ours, converted);
   INFO(rep.summary());
   CHECK(rep.complete());
   CHECK(rep.unexpected.empty());

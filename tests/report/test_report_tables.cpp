@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "omnidist/core/atomic_file.hpp"
 #include "omnidist/report/paper_tables.hpp"
 #include "omnidist/report/report_writer.hpp"
 #include "test_support.hpp"
@@ -44,8 +45,8 @@ fs::path make_fixture() {
   write_text(d / "y7-d/shift_1/metrics.json", metrics_json(0.07, 0.9, 0.91, 0.88, 0.93, 0.61, 1.6, groups_d));
   write_text(d / "y7-d/shift_5/metrics.json", metrics_json(0.08, 1.0, 0.90, 0.87, 0.92, 0.60, 2.0, groups_d));
   write_text(d / "y7-d/distance_scatter.png", "png");
-  write_text(d / "y7-d/speed.json", "{\"imgsz\": 1024, \"fps\": 3.25, \"median_ms\": 307.7, \"device\": \"cpu\", "
-                                    "\"threads\": 2}");
+  write_text(d / "y7-d/speed.json", "{\"imgsz\": 1024, \"fps\": 3.25, \"median_ms\": 307.7, \"min_ms\": 301.0, "
+                                    "\"max_ms\": 320.5, \"iters\": 20, \"device\": \"cpu\", \"threads\": 2}");
   write_text(d / "y7-wodist/metrics.json", "{\"overall\": {\"w_err\": null, \"abs_err\": null, \"precision\": 0.93, "
                                            "\"recall\": 0.88, \"map50\": 0.94, \"map50_95\": 0.62}, \"per_bin\": [], "
                                            "\"per_group\": {}}");
@@ -87,12 +88,12 @@ TEST_CASE("overall table: best in bold, baselines in italics, missing models not
   // mAP@50: w/oDist highest.
   CHECK(cell(t, 0, 5).bold);
   CHECK_FALSE(cell(t, 1, 5).bold);
-  // P: w/oDist best; R ties (0.880 for all three) are all bold.
+  // P: w/oDist the one best; R ties (0.880 for all three): bold says "better", so none.
   CHECK(cell(t, 0, 3).bold);
   CHECK_FALSE(cell(t, 1, 3).bold);
-  CHECK(cell(t, 0, 4).bold);
-  CHECK(cell(t, 1, 4).bold);
-  CHECK(cell(t, 2, 4).bold);
+  CHECK_FALSE(cell(t, 0, 4).bold);
+  CHECK_FALSE(cell(t, 1, 4).bold);
+  CHECK_FALSE(cell(t, 2, 4).bold);
   // Baselines italic, variants not.
   CHECK(cell(t, 2, 0).italic);
   CHECK(cell(t, 2, 2).italic);
@@ -104,6 +105,28 @@ TEST_CASE("overall table: best in bold, baselines in italics, missing models not
   CHECK(md.find("Y7-DA2: not run: no depth model given") != std::string::npos);
   CHECK(md.find("Y7-Geo: distances on the boxes of Y7-D") != std::string::npos);
   CHECK(md.find("y7-d/metrics.json") != std::string::npos);
+}
+
+TEST_CASE("a baseline on another model's boxes takes no part in the best box scores", "[report]") {
+  // Y7-D alone among the variants: its P/R/mAP are its own best, though Y7-Geo
+  // (on Y7-D's boxes) prints the same values.
+  const fs::path d = make_fixture();
+  std::string manifest = omnidist::read_file((d / "ablation.json").string());
+  const std::string wo = R"({"name": "Y7-w/oDist", "folder": "y7-wodist", "kind": "variant", "status": "ok",
+       "metrics": {"0": "y7-wodist/metrics.json"}, "speed": "y7-wodist/speed.json"},)";
+  const auto at = manifest.find(wo);
+  REQUIRE(at != std::string::npos);
+  omnidist::test::write_text(d / "ablation.json", manifest.erase(at, wo.size()));
+  const Table t = overall_table(load_ablation_results(d.string()));
+  REQUIRE(t.rows.size() == 3);
+  REQUIRE(cell(t, 0, 0).text == "Y7-D");
+  REQUIRE(cell(t, 1, 0).text == "Y7-Geo");
+  for (size_t c = 3; c <= 6; ++c) {
+    INFO("column " << t.header[c]);
+    CHECK(cell(t, 0, c).text == cell(t, 1, c).text);
+    CHECK(cell(t, 0, c).bold);
+    CHECK_FALSE(cell(t, 1, c).bold);
+  }
 }
 
 TEST_CASE("shift table: Δ vs 0 px overall and in the farthest bin", "[report]") {
@@ -150,6 +173,10 @@ TEST_CASE("bins, condition and speed tables", "[report]") {
   CHECK(cell(s, 0, 2).text == "3.50");
   CHECK(cell(s, 0, 2).bold);
   CHECK(cell(s, 2, 2).text == "–");
+  CHECK(s.header[4] == "Min–max (ms)");
+  CHECK(cell(s, 1, 4).text == "301.0–320.5");  // the spread of the timed runs
+  CHECK(cell(s, 1, 5).text == "20");
+  CHECK(cell(s, 0, 4).text == "–");            // a speed.json without min/max
 }
 
 TEST_CASE("LaTeX, CSV and HTML renderings", "[report]") {
@@ -195,6 +222,31 @@ TEST_CASE("missing manifest or metrics file is an error naming the file", "[repo
   omnidist::test::write_text(d / "ablation.json",
                              R"({"models": [{"name": "A", "metrics": {"0": "a/metrics.json"}}]})");
   CHECK_THROWS_WITH(load_ablation_results(d.string()), Catch::Contains("a/metrics.json"));
+}
+
+TEST_CASE("a metric of the wrong type is an error naming the file and the key, not a dash", "[report]") {
+  const fs::path d = make_fixture();
+  const std::string good = omnidist::read_file((d / "y7-d/metrics.json").string());
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string s = good;
+    const auto at = s.find(from);
+    REQUIRE(at != std::string::npos);
+    omnidist::test::write_text(d / "y7-d/metrics.json", s.replace(at, from.size(), to));
+  };
+  with("\"abs_err\": 0.874", "\"abs_err\": \"0.874\"");
+  CHECK_THROWS_WITH(load_ablation_results(d.string()),
+                    Catch::Contains("y7-d/metrics.json") && Catch::Contains("'overall.abs_err' must be a number, got \"0.874\""));
+  with("\"abs_err\": 1.5", "\"abs_err\": [1.5]");
+  CHECK_THROWS_WITH(load_ablation_results(d.string()), Catch::Contains("'per_bin[1].abs_err' must be a number"));
+  with("\"map50\": 0.9}", "\"map50\": true}");
+  CHECK_THROWS_WITH(load_ablation_results(d.string()), Catch::Contains("'per_group.dynamic.overall.map50' must be a number") ||
+                                                        Catch::Contains("'per_group.steady.overall.map50' must be a number"));
+  with("\"abs_err\": 0.874", "\"abs_err\": null");  // null is how NaN is written
+  CHECK_NOTHROW(load_ablation_results(d.string()));
+  omnidist::test::write_text(d / "y7-d/metrics.json", good);
+  omnidist::test::write_text(d / "y7-d/speed.json", "{\"imgsz\": 1024, \"fps\": \"fast\"}");
+  CHECK_THROWS_WITH(load_ablation_results(d.string()),
+                    Catch::Contains("y7-d/speed.json") && Catch::Contains("'fps' must be a number, got \"fast\""));
 }
 
 TEST_CASE("tables.tex: math-mode symbols, table* for wide tables, en dashes, backticks", "[report]") {

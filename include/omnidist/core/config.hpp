@@ -69,4 +69,9 @@ class Config {
 /// Deep merge: maps merge recursively, everything else in `over` replaces.
 YAML::Node merge_yaml(const YAML::Node& base, const YAML::Node& over);
 
+/// Throws InputError(origin, line, ...) when a mapping in `n`, at any depth,
+/// holds one key twice: yaml-cpp keeps both, and which one a reader sees
+/// depends on how it reads (lookup: the first, merge: the last).
+void check_unique_keys(const YAML::Node& n, const std::string& origin);
+
 }  // namespace omnidist

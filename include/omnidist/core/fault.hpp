@@ -5,7 +5,8 @@
 //   OMNIDIST_FAULT=<point>:<file>[:<n>]
 //     point: before_rename (temporary file complete, not yet renamed)
 //            after_rename  (renamed into place, folder not yet synced)
-//            disk_full     (the write fails as on a full disk, half written)
+//            disk_full     (the write fails as on a full disk, half written; for
+//                          detect's overlay video <stem>.mp4: the file comes out cut in half)
 //            sigint        (the trainer raises SIGINT before a step; file = step_<global iteration>)
 //            sigterm_parent (the trainer sends SIGTERM to its parent, e.g. the --nproc
 //                          launcher, before a step; file = step_<global iteration>)

@@ -13,7 +13,9 @@
 // recorded and the result is std::nullopt (the caller skips the sample).
 // Problems: unparsable or wrong column count, class < 0, w/h <= 0, box outside
 // the image by more than `kBoxTolerance` (smaller excursions are clipped),
-// distance < 0 other than -1, non-finite numbers.
+// distance < 0 other than -1 or beyond `kMaxDistance`, non-finite numbers or
+// numbers beyond float32, more than `kMaxObjects` lines. With a Diagnostics
+// each message ends "(image skipped)": the sample is left out whole.
 #include <optional>
 #include <string>
 #include <vector>
@@ -27,6 +29,12 @@ namespace omnidist::data {
 constexpr float kBoxTolerance = 0.01f;
 /// The largest class id a label may carry (ids are stored as int).
 constexpr int kMaxClassId = 1000000;
+/// The largest distance (m) a label may carry: beyond it a value is a unit or
+/// typing error (3.4e38 would make every distance error meaningless).
+constexpr double kMaxDistance = 1e5;
+/// The most lines a label or polygon file may have (objects of one image):
+/// a million-line file would cost gigabytes in targets and matching.
+constexpr long kMaxObjects = 10000;
 
 /// Parse label text (the file's content). `file` names it in messages.
 /// `num_classes` > 0 also makes a class id >= num_classes a problem.

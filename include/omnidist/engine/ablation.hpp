@@ -53,7 +53,7 @@ struct AblationPlan {
   std::vector<double> shift_pp{0, 1, 5};
   std::string group_by = "auto";  ///< auto (condition when the split has ≥ 2) | condition | none
   bool speed = true;
-  int speed_imgsz = 1024, speed_iters = 5, speed_warmup = 1;
+  int speed_imgsz = 1024, speed_iters = 20, speed_warmup = 2;  // enough runs for a stable median
   std::string speed_precision = "auto";  ///< speed.precision / --precision: auto | fp32 | bf16 | fp16
 
   /// From a loaded ablation file. `extra_overrides` (command line) are added

@@ -4,6 +4,7 @@
 // group, broadcast and gradient averaging as the trainer. Used by
 // `omnidist ddp-check` and the distributed tests: N processes on a global
 // batch must give the weights of 1 process on the same batch.
+#include <cstdint>
 #include <string>
 
 namespace omnidist::engine {
@@ -19,7 +20,17 @@ struct DdpSelftestOptions {
   int kill_after = -1;      ///< ... before this step (fault-injection tests)
 };
 
-/// Runs as the rank given by the environment (DistEnv::from_env()).
-void run_ddp_selftest(const DdpSelftestOptions& o);
+struct DdpSelftestResult {
+  int world_size = 1;
+  bool checked = false;    ///< rank 0 of a world of > 1 compared with 1 process
+  bool pass = false;       ///< checked, equal to 1 process within 1e-5 rel / 1e-6 abs, and moved
+  double max_diff = 0;     ///< max |w_N - w_1|
+  double moved = 0;        ///< max |w_1 - w_init|: the training did something
+  std::string summary() const;  ///< "ddp-check PASS: 2 processes match 1 (...)" / FAIL / nothing to compare
+};
+
+/// Runs as the rank given by the environment (DistEnv::from_env()). Rank 0 of
+/// a data-parallel world then trains the same steps alone and compares.
+DdpSelftestResult run_ddp_selftest(const DdpSelftestOptions& o);
 
 }  // namespace omnidist::engine

@@ -35,6 +35,7 @@ struct ClassMetrics {
   bool scored = false;  ///< has ground truth: part of the class means (YOLOv7)
   double precision = 0, recall = 0, map50 = 0, map50_95 = 0;
   DistanceErrors distance;
+  long n_images = 0;  ///< images with at least one label of the class
 };
 
 struct BinMetrics {
@@ -78,6 +79,7 @@ class DetectionEvaluator {
   std::vector<std::vector<bool>> tp_;
   std::vector<double> conf_;
   std::vector<int> pred_cls_, target_cls_;
+  std::vector<long> images_of_class_;  ///< per class: images with a label of it
 };
 
 /// Collects matched pairs and ground-truth distances; scores distance errors.

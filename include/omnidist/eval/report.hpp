@@ -2,7 +2,7 @@
 // Files of an evaluation (docs/metrics.md "Outputs"):
 //   metrics.json    settings, overall, per_class, per_bin, per_group
 //   per_image.csv   image,group,class,name,score,iou,d,d_hat for every matched pair
-//   pr_curve.png, P/R/F1_curve.png, confusion_matrix.png, distance_scatter.png,
+//   pr_curve.png, P/R/F1_curve.png, confusion_matrix(_counts).png, distance_scatter.png,
 //   distance_error_hist.png, distance_bins.png
 #include <string>
 
@@ -24,10 +24,12 @@ std::string write_report(const std::string& dir, const MetricsReport& r, const J
                          bool plots = true);
 
 /// pr_curve.png, P_curve.png, R_curve.png, F1_curve.png, confusion_matrix.png,
-/// distance_scatter.png, distance_error_hist.png and distance_bins.png into
+/// confusion_matrix_counts.png, distance_scatter.png, distance_error_hist.png and distance_bins.png into
 /// `dir`; `model` (e.g. "Y7-D" or the weights file) goes into the titles.
 void write_report_plots(const std::string& dir, const MetricsReport& r, const std::string& model = "");
 /// confusion_matrix.png alone (normalised per true class, background row/column).
 void write_confusion_plot(const std::string& path, const MetricsReport& r);
+/// confusion_matrix_counts.png: the same pairs as counts (how many, not which share).
+void write_confusion_counts_plot(const std::string& path, const MetricsReport& r);
 
 }  // namespace omnidist::eval

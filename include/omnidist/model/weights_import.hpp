@@ -2,8 +2,9 @@
 // Import of PyTorch weights saved as a plain dict of tensors with the official
 // YOLOv7 key names (`torch.save(dict(model.state_dict()), f)`, see
 // scripts/convert_yolov7_weights.py), or our checkpoints. Head tensors are
-// mapped row by row by meaning (box/obj, classes, extras); nothing that does
-// not fit is skipped silently: it is listed in the report.
+// mapped row by row by meaning (box/obj, classes, extras), from the head
+// layout the file records; nothing that does not fit is skipped silently: it
+// is listed in the report.
 //
 //   auto rep = import_weights(*net, "yolov7-tiny.dict.pt");
 //   spdlog::info("{}", rep.summary());
@@ -14,6 +15,20 @@
 #include "omnidist/model/yolo.hpp"
 
 namespace omnidist::model {
+
+/// A detection head's rows per anchor: box 4, objectness 1, `nc` classes,
+/// then `extras` more outputs (distance, ...). nc < 0: not known.
+struct HeadLayout {
+  int64_t nc = -1;
+  int64_t extras = -1;  ///< < 0 with nc known: whatever rows follow the classes
+  bool known() const { return nc >= 0; }
+};
+
+/// The key under which a plain dict records its head layout: an int64 tensor
+/// [nc, extras]. Written by save_state_dict_file and by
+/// scripts/convert_yolov7_weights.py; PyTorch's load_state_dict(strict=True)
+/// wants it popped first.
+inline constexpr const char* kHeadLayoutKey = "omnidist.head_layout";
 
 struct ShapeMismatch {
   std::string key;
@@ -35,19 +50,29 @@ struct ImportReport {
 
 /// Reads a file written by torch.save / torch::pickle_save: a plain dict of
 /// tensors, or our checkpoint (its EMA state when present, else its model).
-/// `file_nc` (optional) gets the class count the file's head was built for
-/// when it says so (our checkpoints), else -1.
-StateDict read_state_dict_file(const std::string& path, int* file_nc = nullptr);
-/// Writes `sd` as a plain dict (torch::pickle_save), atomically.
-void save_state_dict_file(const std::string& path, const StateDict& sd);
+/// `layout` (optional) gets the head layout the file records: a dict's
+/// kHeadLayoutKey (removed from the returned dict), a checkpoint's model.nc.
+StateDict read_state_dict_file(const std::string& path, HeadLayout* layout = nullptr);
+/// Writes `sd` as a plain dict (torch::pickle_save), atomically, recording
+/// `layout` under kHeadLayoutKey when it is known.
+void save_state_dict_file(const std::string& path, const StateDict& sd, const HeadLayout& layout = {});
+/// The head layout of `model` (what save_state_dict_file should record).
+HeadLayout head_layout(const YoloImpl& model);
 
 /// Copies `sd` into `model` by key. Detection-head rows are mapped by meaning
-/// (box 4, obj 1, classes nc, extras): `file_nc` is the class count the file's
-/// head was built for (-1: an official dict, 5 + nc rows, no extras). Another
-/// class count leaves the head at init and is named in `class_count_change`;
-/// extras the file lacks stay at init (partially_loaded).
-ImportReport import_state_dict(YoloImpl& model, const StateDict& sd, int file_nc = -1);
-ImportReport import_weights(YoloImpl& model, const std::string& path);
+/// (box 4, obj 1, classes nc, extras) from `file`, the layout the file's head
+/// was built with. Another class count leaves the head at init and is named in
+/// `class_count_change`; extras the file lacks stay at init (partially_loaded).
+/// An unknown layout is refused (omnidist::Error) whenever the head could be
+/// copied: 5 + nc + E rows per anchor read the same for every split of nc + E
+/// (a 2-class distance head is a 3-class official head), so only the file's
+/// class count can tell; a head with fewer rows than 5 + the model's nc is
+/// another class count under any reading and is left at init.
+ImportReport import_state_dict(YoloImpl& model, const StateDict& sd, const HeadLayout& file = {});
+/// read_state_dict_file + import_state_dict. `weights_nc` >= 0 gives the class
+/// count of a file that does not record it (config model.weights_nc); a file
+/// that records another one is an error naming both.
+ImportReport import_weights(YoloImpl& model, const std::string& path, int64_t weights_nc = -1);
 
 /// A single tensor saved by Python's torch.save(t, f) or torch::pickle_save.
 torch::Tensor load_tensor_file(const std::string& path);

@@ -44,8 +44,10 @@ struct Table {
   bool empty() const { return rows.empty(); }
 };
 
-/// Bold the best numeric cell of column `col` (all ties). Cells without a value are ignored.
-void mark_best(Table& t, size_t col, bool lower_is_better);
+/// Bold the best numeric cell of column `col` when one row alone holds it (a
+/// tie bolds nothing: bold says "this one is better"). Cells without a value,
+/// and rows `i` with `competes[i] == false` (when given), take no part.
+void mark_best(Table& t, size_t col, bool lower_is_better, const std::vector<bool>& competes = {});
 /// Italicise every cell of row `row` (the paper's baselines).
 void italicize_row(Table& t, size_t row);
 
