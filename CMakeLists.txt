@@ -23,6 +23,7 @@ option(OMNIDIST_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(OMNIDIST_BUILD_FUZZ "Build the libFuzzer targets in fuzz/ (clang; see fuzz/CMakeLists.txt)" OFF)
 
 find_package(Torch REQUIRED)
+include(${PROJECT_SOURCE_DIR}/cmake/torch_flavour.cmake)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d dnn)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
@@ -96,6 +97,11 @@ omnidist_layer(eval     DEPS omnidist_geometry omnidist_data omnidist_model)
 omnidist_layer(export   DEPS omnidist_model ${OpenCV_LIBS})
 target_link_libraries(omnidist_export PRIVATE onnx onnx_proto)
 omnidist_layer(engine   DEPS omnidist_loss omnidist_eval omnidist_data omnidist_export)
+# The NCCL process group where LibTorch has one (cmake/torch_flavour.cmake);
+# without it distributed.backend=nccl is an error naming the key.
+if(OMNIDIST_TORCH_NCCL)
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/src/engine/distributed.cpp PROPERTIES COMPILE_DEFINITIONS USE_C10D_NCCL)
+endif()
 # report reads run folders (JSON, via core) and writes tables: it needs no layer above core.
 omnidist_layer(report   DEPS omnidist_core)
 
@@ -122,6 +128,8 @@ if(OMNIDIST_BUILD_TESTS)
       if(layer STREQUAL "cli")
         target_link_libraries(test_${layer} PRIVATE omnidist Catch2::Catch2WithMain)
         add_dependencies(test_${layer} omnidist_cli)
+      elseif(layer STREQUAL "export")  # ONNX Runtime's in-graph NMS is checked against eval's
+        target_link_libraries(test_${layer} PRIVATE omnidist_export omnidist_eval Catch2::Catch2WithMain)
       elseif(layer STREQUAL "engine")  # the ablation test drives the real binary
         target_link_libraries(test_${layer} PRIVATE omnidist_${layer} Catch2::Catch2WithMain)
         add_dependencies(test_${layer} omnidist_cli)

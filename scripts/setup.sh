@@ -4,6 +4,11 @@
 #   BUILD_DIR=build  BUILD_TYPE=Release  OMNIDIST_SKIP_APT=1 (skip the install step)
 #   BUILD_TARGETS="omnidist_cli"  only these targets (default: everything, tests included)
 #   CI=true  compiler warnings in the project's sources are errors
+#   OMNIDIST_TORCH=pip  the second build: LibTorch 2.x with CUDA from PyPI's
+#     `torch` wheel (pinned below, in the virtual environment .venv-lt2), into
+#     build-lt2/ (docs/performance.md "LibTorch 2.x and CUDA"); the Debian
+#     packages are the same, Debian's LibTorch stays the default build.
+#     OMNIDIST_LT2_TORCH=torch==2.11.0  OMNIDIST_LT2_VENV=.venv-lt2
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -35,9 +40,29 @@ if [[ "${OMNIDIST_SKIP_APT:-0}" != "1" ]]; then
   fi
 fi
 
+CMAKE_ARGS=()
+if [[ "${OMNIDIST_TORCH:-debian}" == "pip" ]]; then
+  # torch 2.11 with CUDA 13: what GPU machines run today (docs/performance.md).
+  PIN="${OMNIDIST_LT2_TORCH:-torch==2.11.0}"
+  VENV="${OMNIDIST_LT2_VENV:-.venv-lt2}"
+  [[ -x "$VENV/bin/python" ]] || python3 -m venv "$VENV"
+  if ! "$VENV/bin/python" -c "import sys, torch; sys.exit(torch.__version__.split('+')[0] != '${PIN#torch==}')" 2>/dev/null; then
+    echo "[setup] installing $PIN from PyPI into $VENV (LibTorch with CUDA, ~3 GB)"
+    "$VENV/bin/pip" install -q --disable-pip-version-check "$PIN"
+  fi
+  TORCH_PREFIX=$("$VENV/bin/python" -c "import torch; print(torch.utils.cmake_prefix_path)" 2>/dev/null)
+  # The wheel's oneDNN is linked in statically, without a libdnnl.so to share:
+  # the fused conv+activation path stays off in this build (it declines and
+  # LibTorch's own kernels run).
+  # CMAKE_LIBRARY_PATH: TorchConfig's find_library(torch, c10) would otherwise
+  # take Debian's /usr/lib copies before the wheel's (cmake/torch_flavour.cmake checks).
+  CMAKE_ARGS+=(-DCMAKE_PREFIX_PATH="$TORCH_PREFIX" -DCMAKE_LIBRARY_PATH="$TORCH_PREFIX/../../lib"
+               -DOMNIDIST_WITH_ONEDNN=OFF)
+  BUILD_DIR="${BUILD_DIR:-build-lt2}"
+fi
 BUILD_DIR="${BUILD_DIR:-build}"
 BUILD_TYPE="${BUILD_TYPE:-Release}"
-cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE="$BUILD_TYPE" >/dev/null
+cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE="$BUILD_TYPE" "${CMAKE_ARGS[@]}" >/dev/null
 # Torch translation units need ~1.1 GB each; cap parallelism by memory too.
 JOBS=$(nproc)
 TARGETS=()

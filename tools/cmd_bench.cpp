@@ -4,6 +4,7 @@
 #include "cli.hpp"
 #include "omnidist/core/config_ranges.hpp"
 #include "omnidist/core/error.hpp"
+#include "omnidist/engine/device.hpp"
 #include "omnidist/eval/nms.hpp"
 #include "omnidist/model/benchmark.hpp"
 #include "omnidist/model/device_precision.hpp"
@@ -28,7 +29,9 @@ int run_bench(omnidist::cli::Args& a) {
   a.option("--variants", variants, "all: unfused/fused x NCHW/channels-last, interleaved");
   double conf = 0.25;
   a.option("--conf", conf, "NMS confidence threshold (the range of detect.conf)");
-  a.option("--precision", precisions, "fp32 | bf16 | bf16-autocast | auto, or a comma list");
+  std::string device = "cpu";
+  a.option("--device", device, "cpu | cuda | cuda:N | auto (the config key device's values)");
+  a.option("--precision", precisions, "fp32 | bf16 | fp16 | bf16-autocast | auto, or a comma list");
   a.flag("--autocast", autocast, "bf16 through CPU autocast on fp32 weights");
   a.option("--fp32-stem", o.fp32_stem, "bf16/fp16 model cast: leading layers kept fp32 (precision_fp32_stem)");
   a.flag("--train", o.train, "time a training step (forward, forward + backward) instead");
@@ -37,6 +40,7 @@ int run_bench(omnidist::cli::Args& a) {
   a.option("--profile", o.profile_dir, "write one profiled forward per variant as DIR/<variant>.json");
   a.parse();
   o.distance = !no_distance;
+  o.device = omnidist::engine::device_from_string(device);
   omnidist::check_range("detect.conf", conf);
   // bench reads no config: a stray positional or key=value would be silently ignored.
   if (!a.positionals().empty() || !a.user_overrides().empty())
@@ -57,7 +61,7 @@ int run_bench(omnidist::cli::Args& a) {
     const bool ac = autocast || (p.size() > suffix.size() && p.compare(p.size() - suffix.size(), suffix.size(), suffix) == 0);
     if (p.size() > suffix.size() && p.compare(p.size() - suffix.size(), suffix.size(), suffix) == 0)
       p.resize(p.size() - suffix.size());
-    const auto choice = resolve_precision(p, cpu_precision_target());
+    const auto choice = resolve_precision(p, precision_target(o.device));
     std::printf("precision %s%s\n", choice.reason.c_str(), ac ? " (autocast)" : "");
     for (auto v : o.variants) {
       v.precision = choice.precision;
@@ -82,8 +86,8 @@ int run_bench(omnidist::cli::Args& a) {
   o.postprocess = [&](const torch::Tensor& d) { omnidist::eval::non_max_suppression(d, o.nc, nms); };
 
   auto results = run_benchmark(o);
-  std::printf("model %s  nc %d  imgsz %d  batch %d  threads %d  iters %d (+%d warm-up)\n", o.cfg.c_str(), o.nc,
-              o.imgsz, o.batch, at::get_num_threads(), o.iters, o.warmup);
+  std::printf("model %s  nc %d  imgsz %d  batch %d  device %s  threads %d  iters %d (+%d warm-up)\n", o.cfg.c_str(),
+              o.nc, o.imgsz, o.batch, o.device.str().c_str(), at::get_num_threads(), o.iters, o.warmup);
   for (const auto& r : results) {
     std::printf("[%s]  GFLOPs/batch %.2f\n", r.variant.name().c_str(), r.gflops);
     std::printf("  forward      %s  FPS %.2f  GFLOP/s %.1f\n", format_timing(r.forward).c_str(),

@@ -1,5 +1,7 @@
 #include "omnidist/model/benchmark.hpp"
 
+#include <torch/cuda.h>
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -73,10 +75,11 @@ std::vector<BenchResult> run_benchmark(const BenchOptions& o) {
   };
   std::vector<Run> runs;
   std::vector<BenchResult> results;
-  auto input = torch::rand({o.batch, 3, o.imgsz, o.imgsz});
+  auto input = torch::rand({o.batch, 3, o.imgsz, o.imgsz}).to(o.device);
   for (const auto& v : o.variants) {
     Yolo m(opts);
     load_state_dict(*m, weights);
+    m->to(o.device);
     m->train(o.train);
     if (v.fuse && !o.train) m->fuse();
     auto x = input.clone();
@@ -98,10 +101,13 @@ std::vector<BenchResult> run_benchmark(const BenchOptions& o) {
   c10::optional<compat::InferenceGuard> guard;
   if (!o.train) guard.emplace();
   const bool fused_conv_was = fused_conv_enabled();
+  const bool sync = o.device.is_cuda();
   auto fwd = [&](Run& r) {
     set_fused_conv_enabled(fused_conv_was && r.fused_act);
     compat::AutocastGuard ac(r.autocast, r.x.device().type(), r.dtype);
-    return r.model->forward(r.x);
+    auto out = r.model->forward(r.x);
+    if (sync) torch::cuda::synchronize(o.device.has_index() ? o.device.index() : -1);
+    return out;
   };
   if (o.train) {
     auto step = [&](Run& r) {
@@ -109,6 +115,7 @@ std::vector<BenchResult> run_benchmark(const BenchOptions& o) {
       auto loss = torch::zeros({});
       for (const auto& l : out.levels) loss = loss + l.square().mean();
       loss.backward();
+      if (sync) torch::cuda::synchronize(o.device.has_index() ? o.device.index() : -1);
       for (auto& p : r.model->parameters()) p.mutable_grad() = torch::Tensor();
     };
     for (auto& r : runs)
@@ -133,6 +140,7 @@ std::vector<BenchResult> run_benchmark(const BenchOptions& o) {
       r.post.push_back(time_once([&] {
         auto out = fwd(r);
         if (o.postprocess) o.postprocess(out.decoded);
+        if (sync) torch::cuda::synchronize(o.device.has_index() ? o.device.index() : -1);
       }));
     }
   }

@@ -148,10 +148,11 @@ ImportReport import_state_dict(YoloImpl& model, const StateDict& sd, const HeadL
       const int64_t rows = head_rows(it->second, dst, d, na);
       if (rows - 5 >= nc)
         throw Error("the detection head's layout cannot be told apart: '" + key + "' has " + std::to_string(rows) +
-                    " rows per anchor, 5 + classes + extra outputs (an official head of " + std::to_string(rows - 5) +
-                    " classes, or " + std::to_string(nc) + " classes and " + std::to_string(rows - 5 - nc) +
-                    " extras such as distance, or any other split) and the file does not say which; give its class "
-                    "count with model.weights_nc=N (omnidist raw: --weights-nc N), or re-save it with "
+                    " rows per anchor, box 4 + objectness 1 + " + std::to_string(rows - 5) +
+                    " that are classes and extra outputs in any split (" + std::to_string(rows - 5) +
+                    " official classes, or " + std::to_string(rows - 6) +
+                    " classes and a distance, ...), and the file does not say which; give its class count with "
+                    "model.weights_nc=N (omnidist raw: --weights-nc N), or re-save it with "
                     "scripts/convert_yolov7_weights.py, which records it");
     }
 

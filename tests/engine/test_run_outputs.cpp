@@ -13,11 +13,13 @@
 #include "../core/tb_reader.hpp"
 #include "omnidist/core/atomic_file.hpp"
 #include "omnidist/core/config.hpp"
+#include "omnidist/core/json_io.hpp"
 #include "omnidist/core/runtime.hpp"
 #include "omnidist/data/synth.hpp"
 #include "omnidist/engine/run_outputs.hpp"
 #include "omnidist/engine/trainer.hpp"
 #include "engine_test_util.hpp"
+#include "python_clients.hpp"
 #include "test_support.hpp"
 
 namespace fs = std::filesystem;
@@ -105,6 +107,36 @@ TEST_CASE("one epoch on the micro dataset leaves every expected file; TensorBoar
       CHECK(scalars[keys[k]].second == Approx(want).epsilon(1e-5).margin(1e-12));
   }
   for (const char* lr : {"lr0", "lr1", "lr2"}) CHECK(scalars.count(lr));
+  // TensorBoard's own reader (PyPI tensorboard, event_accumulator) sees the
+  // same scalars and images.
+  if (const std::string py = omnidist::test::client_python("tensorboard"); py.empty()) {
+    OD_SKIP_MISSING("tensorboard in .venv-clients (bash scripts/setup_clients.sh)");
+  } else {
+    const std::string json_out = (proj / "tb.json").string();
+    const std::string cmd = "'" + py + "' '" + omnidist::test::client_script("tb_read.py") + "' '" +
+                            events[0].string() + "' > '" + json_out + "'";
+    REQUIRE(std::system(cmd.c_str()) == 0);
+    const auto tb = omnidist::read_json_file(json_out);
+    for (size_t k = 0; k < keys.size(); ++k) {
+      if (keys[k] == "epoch" || keys[k] == "precision") continue;
+      INFO("TensorBoard: " << keys[k] << " = " << cells[k]);
+      REQUIRE(tb.at("scalars").contains(keys[k]));
+      const auto& series = tb.at("scalars").at(keys[k]);
+      REQUIRE(series.size() == 1);
+      CHECK(series[0][0].get<int64_t>() == 0);
+      const double want = std::stod(cells[k]);
+      if (std::isnan(want))
+        CHECK(series[0][1].is_null());
+      else
+        CHECK(series[0][1].get<double>() == Approx(want).epsilon(1e-5).margin(1e-12));
+    }
+    CHECK(tb.at("scalars").size() == scalars.size());
+    for (const char* tag : {"val_batch0_pred", "val_batch0_labels", "train_batch0", "labels"}) {
+      INFO("TensorBoard image " << tag);
+      REQUIRE(tb.at("images").contains(tag));
+      CHECK(tb.at("images").at(tag)[0][1].get<int>() == images[tag].width);
+    }
+  }
   for (const char* tag : {"val_batch0_pred", "val_batch0_labels", "train_batch0", "labels"}) {
     INFO(tag);
     REQUIRE(images.count(tag));

@@ -199,7 +199,8 @@ TEST_CASE("a plain dict's head is mapped by the layout it records, or refused wh
   const auto before_b = clone_all(state_dict(*three_b));
   CHECK_THROWS_WITH(import_weights(*three_b, tmp("two_d_plain.pt")),
                     Catch::StartsWith(tmp("two_d_plain.pt") + ": ") && Catch::Contains("cannot be told apart") &&
-                        Catch::Contains("'model.77.m.0.weight' has 8 rows per anchor") &&
+                        Catch::Contains("' has 8 rows per anchor, box 4 + objectness 1 + 3 that are classes") &&
+                        Catch::Contains("(3 official classes, or 2 classes and a distance, ...)") &&
                         Catch::Contains("model.weights_nc=N"));
   for (const auto& [k, v] : state_dict(*three_b)) CHECK(torch::equal(v, before_b.at(k)));
   // model.weights_nc says it: the same file then maps by meaning.

@@ -44,6 +44,9 @@ struct BenchVariant {
 
 struct BenchOptions {
   std::string cfg;
+  /// Where the models and the input live. On CUDA every timed run ends with
+  /// a device synchronisation, so a time is the work's, not its launch's.
+  torch::Device device = torch::kCPU;
   int nc = 1;
   bool distance = true;
   int imgsz = 1024;
