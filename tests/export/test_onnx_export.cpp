@@ -3,6 +3,8 @@
 // the native (unfused) LibTorch forward's decoded output.
 #include "catch_torch.hpp"
 
+#include <unistd.h>
+
 #include <filesystem>
 #include <fstream>
 

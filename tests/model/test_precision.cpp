@@ -3,6 +3,8 @@
 #include "model_test_util.hpp"
 #include "bf16_tolerance.hpp"
 
+#include <dlfcn.h>
+
 #include <cstdlib>
 
 #include "omnidist/core/runtime.hpp"
@@ -75,8 +77,12 @@ TEST_CASE("OMNIDIST_CPU_BF16=0 simulates a CPU without bf16: auto resolves to fp
     CHECK(detect_cpu_bf16().native());
     CHECK(choose_precision("auto", torch::kCPU) == Precision::kBF16);
   }
-  // This build's oneDNN is loaded with LibTorch and reports an ISA.
-  CHECK_FALSE(detect_cpu_bf16().onednn_isa.empty());
+  // Where LibTorch loads oneDNN as a shared library (Debian's libdnnl.so.2),
+  // it reports its ISA; a wheel's LibTorch links it statically, hidden.
+  if (void* h = ::dlopen("libdnnl.so.2", RTLD_NOW | RTLD_NOLOAD)) {
+    CHECK_FALSE(detect_cpu_bf16().onednn_isa.empty());
+    ::dlclose(h);
+  }
 }
 
 namespace {
