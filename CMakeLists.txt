@@ -95,7 +95,8 @@ omnidist_layer(eval     DEPS omnidist_geometry omnidist_data omnidist_model)
 # ONNX export (model → ONNX graph, checker, OpenCV DNN runner). ONNX's
 # definitions stay private to this layer.
 omnidist_layer(export   DEPS omnidist_model ${OpenCV_LIBS})
-target_link_libraries(omnidist_export PRIVATE onnx onnx_proto)
+# protobuf by name: Debian's LibTorch brings it along, a wheel's does not.
+target_link_libraries(omnidist_export PRIVATE onnx onnx_proto protobuf)
 omnidist_layer(engine   DEPS omnidist_loss omnidist_eval omnidist_data omnidist_export)
 # The NCCL process group where LibTorch has one (cmake/torch_flavour.cmake);
 # without it distributed.backend=nccl is an error naming the key.

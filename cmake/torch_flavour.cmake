@@ -55,8 +55,9 @@ if(NOT _od_torch_prefix STREQUAL "/usr")
   # symbols, from the static libstdc++fs of its build compiler). Listed
   # before libstdc++.so.6 in a binary's NEEDED entries it wins the symbol
   # lookup, and its remove_all called a null pointer here: every target names
-  # libstdc++ first.
-  add_link_options("SHELL:-Wl,--push-state,--no-as-needed -lstdc++ -Wl,--pop-state")
+  # libstdc++ first. Likewise protobuf, of which it exports another version
+  # than the libprotobuf that libonnx (the ONNX export) is built against.
+  add_link_options("SHELL:-Wl,--push-state,--no-as-needed -lstdc++ -lprotobuf -Wl,--pop-state")
   message(STATUS "LibTorch ${Torch_VERSION} from ${_od_torch_prefix} (its bundled fmt/protobuf/oneDNN headers left out)")
 endif()
 message(STATUS "LibTorch: CUDA ${OMNIDIST_TORCH_CUDA}, NCCL ${OMNIDIST_TORCH_NCCL}")

@@ -36,6 +36,8 @@ PY="${OMNIDIST_DEVICE_PYTHON:-python3}"
 BUNDLE="${OMNIDIST_BUNDLE:-$ROOT/.device-bundle.tar.xz}"
 BUILD="${OMNIDIST_DEVICE_BUILD:-$ROOT/build-lt2}"
 JOBS="${OMNIDIST_DEVICE_JOBS:-$(nproc)}"
+# OMNIDIST_DEVICE_QUICK=1: small sizes and few runs, to rehearse every step on a CPU.
+if [[ "${OMNIDIST_DEVICE_QUICK:-0}" == 1 ]]; then SIZE=128 ITERS=2 WARM=1 EPOCHS=1 N=16; else SIZE=1024 ITERS=50 WARM=10 EPOCHS=2 N=64; fi
 T0=$(date +%s)
 
 say() { echo "$*" | tee -a "$REPORT"; }
@@ -98,8 +100,8 @@ bench() {
   for m in yolov7-tiny yolov7; do
     for p in fp32 fp16 bf16; do
       [[ "$DEV" == cpu && "$p" == fp16 ]] && continue
-      echo "-- $m 1024 $p"
-      "$B" bench --model "configs/models/$m.yaml" --imgsz 1024 --batch 1 --iters 50 --warmup 10 \
+      echo "-- $m $SIZE $p"
+      "$B" bench --model "configs/models/$m.yaml" --imgsz "$SIZE" --batch 1 --iters "$ITERS" --warmup "$WARM" \
         --device "$DEV" --precision "$p" --fuse --channels-last 2>&1 | grep -E "forward|FPS" || return 1
     done
   done
@@ -109,11 +111,11 @@ grep -E "^-- |forward" "$OUT_DIR/bench.log" | sed 's/^/   /' | tee -a "$REPORT" 
 
 # --- 4. training ---------------------------------------------------------------
 DATA="$OUT_DIR/data"
-synth() { "$B" synth --preset loaf --n 64 --imgsz 320 --seed 0 --out "$DATA" --overwrite --threads 4; }
+synth() { "$B" synth --preset loaf --n "$N" --imgsz 320 --seed 0 --out "$DATA" --overwrite --threads 4; }
 step synth synth
 train_in() {  # train_in PRECISION
   "$B" train data.dataset="$DATA/dataset.yaml" data.imgsz=320 device="$DEV" train.precision="$1" \
-    train.epochs=2 train.batch=16 train.nbs=16 hyp.warmup_epochs=0 project="$OUT_DIR/runs" name="$1" \
+    train.epochs="$EPOCHS" train.batch=16 train.nbs=16 hyp.warmup_epochs=0 project="$OUT_DIR/runs" name="$1" \
     train.exist_ok=true train.plots=false
 }
 for p in fp16 bf16; do
