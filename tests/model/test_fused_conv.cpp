@@ -3,6 +3,9 @@
 // stride 1 / 2, fp32 and bf16; when it declines; weight updates and clones;
 // whole fused models.
 #include "model_test_util.hpp"
+
+#include <dlfcn.h>
+
 #include "omnidist/core/runtime.hpp"
 #include "omnidist/model/fused_conv.hpp"
 #include "omnidist/model/precision.hpp"
@@ -71,7 +74,16 @@ TEST_CASE("fused conv + activation equals conv2d then the activation (fp32)", "[
 }
 
 TEST_CASE("fused conv in bf16: one rounding, within bf16 precision of exact fp32", "[model][fused_conv]") {
-  if (!fused_conv_available()) OD_SKIP_MISSING("oneDNN headers (libdnnl-dev): this build has no fused path");
+  if (!fused_conv_available()) {
+    // A wheel's LibTorch links oneDNN statically, with no shared library to
+    // reuse: that build leaves the path out (cmake/torch_flavour.cmake).
+    if (void* h = ::dlopen("libdnnl.so.2", RTLD_NOW | RTLD_NOLOAD)) {
+      ::dlclose(h);
+      OD_SKIP_MISSING("oneDNN headers (libdnnl-dev): this build has no fused path");
+    }
+    WARN("OMNIDIST-SKIPPED (this build): LibTorch shares no oneDNN library, so this build has no fused path");
+    return;
+  }
   // oneDNN's own word on the ISA it runs (ONEDNN_MAX_CPU_ISA=AVX2 lowers it):
   // without bf16 instructions it has no fast bf16 kernel, and the path declines.
   const std::string isa = detect_cpu_bf16().onednn_isa;
