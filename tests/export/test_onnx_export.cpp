@@ -12,29 +12,16 @@
 #include "omnidist/export/onnx_export.hpp"
 #include "omnidist/export/onnx_runner.hpp"
 #include "omnidist/model/yolo.hpp"
+#include "export_test_util.hpp"
 
 using namespace omnidist;
 namespace fs = std::filesystem;
 
 namespace {
 
-std::string cfg(const std::string& name) { return std::string(OMNIDIST_SOURCE_DIR) + "/configs/models/" + name; }
-
-// Non-trivial BN statistics, ImplicitA/M and head weights, so that fusing
-// and the decode are exercised (fresh BN layers are identities).
-void randomize(torch::nn::Module& m) {
-  torch::NoGradGuard ng;
-  for (auto& sub : m.modules(/*include_self=*/true)) {
-    if (auto* bn = sub->as<torch::nn::BatchNorm2dImpl>()) {
-      bn->running_mean.uniform_(-0.2, 0.2);
-      bn->running_var.uniform_(0.5, 2.0);
-      bn->weight.uniform_(0.5, 1.5);
-      bn->bias.uniform_(-0.2, 0.2);
-    }
-  }
-  for (auto& kv : m.named_parameters())
-    if (kv.key().find("implicit") != std::string::npos) kv.value().add_(torch::randn_like(kv.value()) * 0.1);
-}
+using test::max_rel;
+using test::randomize;
+std::string cfg(const std::string& name) { return test::model_cfg(name); }
 
 std::string tmp_file(const std::string& name) {
   auto d = fs::temp_directory_path() / ("omnidist_test_export_" + std::to_string(::getpid()));
@@ -48,11 +35,6 @@ struct Case {
   std::string dist_norm;
   int imgsz;
 };
-
-// max |a − b| / max(|b|, floor), per element.
-double max_rel(const torch::Tensor& a, const torch::Tensor& b, double floor = 1e-2) {
-  return ((a - b).abs() / b.abs().clamp_min(floor)).max().item<double>();
-}
 
 }  // namespace
 

@@ -15,6 +15,7 @@
 #include "omnidist/eval/nms.hpp"
 #include "omnidist/export/onnx_export.hpp"
 #include "omnidist/model/yolo.hpp"
+#include "export_test_util.hpp"
 #include "python_clients.hpp"
 #include "test_support.hpp"
 
@@ -23,21 +24,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string cfg(const std::string& name) { return std::string(OMNIDIST_SOURCE_DIR) + "/configs/models/" + name; }
-
-// Non-trivial BN statistics and implicit layers (fresh BN layers are identities).
-void randomize(torch::nn::Module& m) {
-  torch::NoGradGuard ng;
-  for (auto& sub : m.modules(/*include_self=*/true))
-    if (auto* bn = sub->as<torch::nn::BatchNorm2dImpl>()) {
-      bn->running_mean.uniform_(-0.2, 0.2);
-      bn->running_var.uniform_(0.5, 2.0);
-      bn->weight.uniform_(0.5, 1.5);
-      bn->bias.uniform_(-0.2, 0.2);
-    }
-  for (auto& kv : m.named_parameters())
-    if (kv.key().find("implicit") != std::string::npos) kv.value().add_(torch::randn_like(kv.value()) * 0.1);
-}
+using test::max_rel;
+using test::randomize;
+std::string cfg(const std::string& name) { return test::model_cfg(name); }
 
 // Every output of `model` on `x`, as ONNX Runtime computes them.
 std::map<std::string, torch::Tensor> run_ort(const std::string& py, const fs::path& dir, const std::string& model,
@@ -67,10 +56,6 @@ std::map<std::string, torch::Tensor> run_ort(const std::string& py, const fs::pa
     r[name] = t;
   }
   return r;
-}
-
-double max_rel(const torch::Tensor& a, const torch::Tensor& b, double floor = 1e-2) {
-  return ((a - b).abs() / b.abs().clamp_min(floor)).max().item<double>();
 }
 
 }  // namespace
