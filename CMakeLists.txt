@@ -9,9 +9,19 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
 endif()
 
+# LibTorch's torch/torch.h costs ~10 s of parsing in every translation unit
+# that includes it (a third of such a compile); with OMNIDIST_PCH (GCC) each
+# target with several of them parses it once into a precompiled header.
+option(OMNIDIST_PCH "precompile torch/torch.h once per target (GCC only)" ON)
+if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set(OMNIDIST_PCH OFF)
+endif()
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
-  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+  # pch_defines and time_macros: what ccache needs to cache compiles that use
+  # a precompiled header (its manual, "Precompiled headers").
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env
+      CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime ${CCACHE_PROGRAM})
 endif()
 
 file(READ ${PROJECT_SOURCE_DIR}/include/omnidist/core/version.hpp OMNIDIST_VERSION_HPP)
@@ -45,6 +55,79 @@ set(OMNIDIST_WARNINGS -Wall -Wextra -Wno-unused-parameter -Wno-sign-compare)
 # Under CI=true scripts/setup.sh fails on any warning in the project's own
 # sources (it reads the build log, so the compile lines, and ccache, stay the same).
 
+# Whether `file` includes torch/torch.h (or torch/nn, torch/optim) itself or
+# through the project's own headers; memoised per file.
+function(omnidist_includes_torch file out)
+  get_property(known GLOBAL PROPERTY "OMNIDIST_TORCH_${file}" SET)
+  if(known)
+    get_property(v GLOBAL PROPERTY "OMNIDIST_TORCH_${file}")
+    set(${out} ${v} PARENT_SCOPE)
+    return()
+  endif()
+  set_property(GLOBAL PROPERTY "OMNIDIST_TORCH_${file}" OFF)  # an include cycle ends here
+  file(STRINGS ${file} lines REGEX "^[ \t]*#[ \t]*include")
+  get_filename_component(dir ${file} DIRECTORY)
+  set(v OFF)
+  foreach(l IN LISTS lines)
+    if(l MATCHES "<torch/(torch|nn|optim)")
+      set(v ON)
+    elseif(l MATCHES "\"([^\"]+)\"")
+      set(name ${CMAKE_MATCH_1})
+      foreach(base ${dir} ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/tools)
+        if(EXISTS ${base}/${name})
+          omnidist_includes_torch(${base}/${name} sub)
+          if(sub)
+            set(v ON)
+          endif()
+          break()
+        endif()
+      endforeach()
+    endif()
+    if(v)
+      break()
+    endif()
+  endforeach()
+  set_property(GLOBAL PROPERTY "OMNIDIST_TORCH_${file}" ${v})
+  set(${out} ${v} PARENT_SCOPE)
+endfunction()
+
+# torch/torch.h precompiled once for `target`, used by its sources that
+# include it (loading the ~550 MB header costs a source without torch more
+# than it saves), where there are enough of them; FORCE_INCLUDE: a header every source of the target sees
+# (inside the precompiled header where there is one: a forced include before
+# it would keep it from being used). -fpch-preprocess lets ccache preprocess
+# such a compile without expanding the header again.
+function(omnidist_pch target)
+  cmake_parse_arguments(P "" "FORCE_INCLUDE" "" ${ARGN})
+  get_target_property(srcs ${target} SOURCES)
+  set(with_torch)
+  set(without_torch)
+  foreach(src IN LISTS srcs)
+    set(t OFF)
+    if(OMNIDIST_PCH AND src MATCHES "\\.cpp$" AND EXISTS ${src})
+      omnidist_includes_torch(${src} t)
+    endif()
+    if(t)
+      list(APPEND with_torch ${src})
+    else()
+      list(APPEND without_torch ${src})
+    endif()
+  endforeach()
+  list(LENGTH with_torch n)
+  # Building the header costs about what it saves three sources (~30 s of
+  # ~550 MB against ~10 s each).
+  if(n LESS 4)
+    set(without_torch ${srcs})
+  else()
+    target_precompile_headers(${target} PRIVATE <torch/torch.h> ${P_FORCE_INCLUDE})
+    target_compile_options(${target} PRIVATE -fpch-preprocess)
+    set_source_files_properties(${without_torch} TARGET_DIRECTORY ${target} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+  endif()
+  if(P_FORCE_INCLUDE)
+    set_source_files_properties(${without_torch} TARGET_DIRECTORY ${target} PROPERTIES COMPILE_OPTIONS "-include;${P_FORCE_INCLUDE}")
+  endif()
+endfunction()
+
 # One static library per layer (docs/architecture.md). A layer may only link the layers
 # below it, so an include of a higher layer fails to link/compile early.
 function(omnidist_layer name)
@@ -55,6 +138,7 @@ function(omnidist_layer name)
     target_include_directories(omnidist_${name} PUBLIC ${PROJECT_SOURCE_DIR}/include)
     target_link_libraries(omnidist_${name} PUBLIC ${L_DEPS})
     target_compile_options(omnidist_${name} PRIVATE ${OMNIDIST_WARNINGS})
+    omnidist_pch(omnidist_${name})
   else()
     add_library(omnidist_${name} INTERFACE)
     target_include_directories(omnidist_${name} INTERFACE ${PROJECT_SOURCE_DIR}/include)
@@ -115,6 +199,7 @@ add_executable(omnidist_cli ${cli_srcs})
 set_target_properties(omnidist_cli PROPERTIES OUTPUT_NAME omnidist)
 target_link_libraries(omnidist_cli PRIVATE omnidist CLI11::CLI11)
 target_compile_options(omnidist_cli PRIVATE ${OMNIDIST_WARNINGS})
+omnidist_pch(omnidist_cli)
 
 if(OMNIDIST_BUILD_TESTS)
   enable_testing()
@@ -139,7 +224,7 @@ if(OMNIDIST_BUILD_TESTS)
       endif()
       target_include_directories(test_${layer} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
       target_sources(test_${layer} PRIVATE ${PROJECT_BINARY_DIR}/generated/test_paths.cpp)
-      target_compile_options(test_${layer} PRIVATE -include ${PROJECT_SOURCE_DIR}/tests/test_paths.hpp)
+      omnidist_pch(test_${layer} FORCE_INCLUDE ${PROJECT_SOURCE_DIR}/tests/test_paths.hpp)
       target_compile_options(test_${layer} PRIVATE ${OMNIDIST_WARNINGS})
       # A test that cannot run here says so (tests/test_support.hpp OD_SKIP_*), and
       # ctest lists it as skipped.
@@ -153,12 +238,16 @@ if(OMNIDIST_BUILD_TESTS)
   add_test(NAME model_precision_as_avx2_cpu COMMAND test_model "[precision],[fused_conv]")
   set_tests_properties(model_precision_as_avx2_cpu PROPERTIES WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
     ENVIRONMENT "OMP_NUM_THREADS=1;OMNIDIST_CPU_BF16=0;ATEN_CPU_CAPABILITY=avx2;ONEDNN_MAX_CPU_ISA=AVX2")
-  # The engine's rule (docs/architecture.md): no function in src/engine/ over 60 lines.
+  # The length rule (docs/architecture.md): no function in src/ over 80 lines,
+  # none in src/engine/ over 60.
   find_package(Python3 COMPONENTS Interpreter)
   if(Python3_Interpreter_FOUND)
     add_test(NAME engine_function_length_max_60
       COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_function_length.py --max 60
               ${PROJECT_SOURCE_DIR}/src/engine)
+    add_test(NAME src_function_length_max_80
+      COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_function_length.py --max 80
+              ${PROJECT_SOURCE_DIR}/src)
   endif()
 endif()
 

@@ -3,8 +3,8 @@
 
   python3 scripts/check_function_length.py [--max 60] [DIR_OR_FILE ...]   (default: src/engine)
 
-A brace counter, not a parser: comments, strings and character literals are
-blanked out, then every `{` whose enclosing scope is a namespace, class or
+A brace counter, not a parser: comments, strings, character literals and
+preprocessor lines are blanked out, then every `{` whose enclosing scope is a namespace, class or
 struct (or the file) and whose header has a parameter list opens a function;
 its length runs from the header's first line to the closing brace. Lambdas
 and local classes count towards the function they are in.
@@ -53,6 +53,8 @@ def blank_comments_and_strings(text):
 def functions(path):
     """Yields (name, first_line, last_line) of each function defined in `path`."""
     text = blank_comments_and_strings(path.read_text())
+    # Preprocessor lines are no part of a header (`#if defined(X)` has a parameter list's look).
+    text = re.sub(r"(?m)^[ \t]*#.*$", lambda m: " " * len(m.group(0)), text)
     stack = []  # per open brace: "scope", "function" or "block"
     header_start = 0  # offset just after the last ; { or } at scope level
     starts = []

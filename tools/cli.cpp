@@ -11,8 +11,20 @@
 #include "omnidist/core/error.hpp"
 #include "omnidist/core/runtime.hpp"
 #include "omnidist/core/text.hpp"
+#include "omnidist/engine/launcher.hpp"
 
 namespace omnidist::cli {
+
+std::map<std::string, Command>& registry() {
+  static std::map<std::string, Command> r;
+  return r;
+}
+
+std::vector<std::string>& raw_argv() {
+  static std::vector<std::string> v;
+  return v;
+}
+
 namespace {
 
 // key.sub=value: a dotted identifier before the first '='.
@@ -87,6 +99,28 @@ std::string Args::suggest_flag() const {
 void Args::reject_group(const std::string& group, const std::string& why) const {
   for (const CLI::Option* o : app_.get_options())
     if (o->get_group() == group && o->count() > 0) throw Error(o->get_name() + " " + why);
+}
+
+int relaunch_workers(int nproc, const std::vector<std::string>& extra_args) {
+  engine::LaunchOptions lo;
+  lo.nproc = nproc;
+  lo.argv.push_back(engine::self_exe());
+  const auto& a = raw_argv();
+  for (size_t i = 1; i < a.size(); ++i) {
+    if (a[i] == "--nproc") {
+      ++i;
+      continue;
+    }
+    if (a[i].rfind("--nproc=", 0) == 0) continue;
+    lo.argv.push_back(a[i]);
+  }
+  lo.argv.insert(lo.argv.end(), extra_args.begin(), extra_args.end());
+  auto r = engine::launch_local(lo);
+  if (r.exit_code > 128)
+    std::fprintf(stderr, "omnidist: distributed run interrupted: %s\n", r.reason.c_str());
+  else if (r.exit_code != 0)
+    std::fprintf(stderr, "omnidist: distributed run failed: %s\n", r.reason.c_str());
+  return r.exit_code;
 }
 
 }  // namespace omnidist::cli

@@ -11,7 +11,7 @@
 #include "omnidist/core/logging.hpp"
 #include "omnidist/core/runtime.hpp"
 #include "omnidist/engine/resume.hpp"
-#include "omnidist/engine/run_checkpoint.hpp"
+#include "omnidist/engine/config_paths.hpp"
 #include "omnidist/engine/trainer.hpp"
 
 namespace {

@@ -39,6 +39,5 @@ InterruptGuard::~InterruptGuard() {
 }
 
 int interrupt_signal() { return g_signal.load(); }
-void clear_interrupt() { g_signal = 0; }
 
 }  // namespace omnidist

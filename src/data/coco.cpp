@@ -5,6 +5,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <functional>
+#include <optional>
 #include <set>
 
 #include "omnidist/core/atomic_file.hpp"
@@ -43,37 +45,13 @@ std::string id_str(const Json& j) {
   return "?";
 }
 
-}  // namespace
+using Report = std::function<void(const std::string&)>;
 
-cv::Rect2f rotated_box_bounds(float cx, float cy, float w, float h, float angle_deg,
-                              std::vector<cv::Point2f>* corners) {
-  const double a = angle_deg * kPi / 180, c = std::cos(a), s = std::sin(a);
-  std::vector<cv::Point2f> pts;
-  for (auto [dx, dy] : {std::pair{-w / 2., -h / 2.}, {w / 2., -h / 2.}, {w / 2., h / 2.},
-                        {-w / 2., h / 2.}})
-    pts.emplace_back(float(cx + c * dx + s * dy), float(cy - s * dx + c * dy));
-  if (corners) *corners = pts;
-  return polygon_bounds(pts);
-}
-
-CocoSet parse_coco(const std::string& text, const std::string& file, const std::string& image_dir,
-                   const CocoOptions& opt, Diagnostics* diag) {
-  auto report = [&](const std::string& msg) {
-    if (!diag) throw InputError(file, 0, msg);
-    diag->warn(file, 0, msg);
-  };
-  Json root = parse_json(text, file);
-  if (!root.is_object()) throw InputError(file, 1, "COCO file must hold a JSON object");
-  const Json* images = json_find(root, "images");
-  const Json* anns = json_find(root, "annotations");
-  const Json* cats = json_find(root, "categories");
-  if (!images || !images->is_array()) throw InputError(file, 0, "missing `images` array");
-  if (!anns || !anns->is_array()) throw InputError(file, 0, "missing `annotations` array");
-  if (!cats || !cats->is_array()) throw InputError(file, 0, "missing `categories` array");
-
-  CocoSet set;
+// Category ids in increasing order become the class indices 0..nc-1.
+std::map<int64_t, int> parse_categories(const Json& cats, const std::string& file,
+                                        std::vector<std::string>& names) {
   std::map<int64_t, std::string> cat_names;
-  for (const auto& c : *cats) {
+  for (const auto& c : cats) {
     const Json* id = json_find(c, "id");
     if (!id || !id->is_number() || !integral_id(id->get<double>()))
       throw InputError(file, 0, "category " + (id ? id_str(*id) : std::string("?")) + " without an integer id");
@@ -83,12 +61,17 @@ CocoSet parse_coco(const std::string& text, const std::string& file, const std::
   }
   std::map<int64_t, int> cat_index;
   for (auto& [id, name] : cat_names) {
-    cat_index[id] = int(set.names.size());
-    set.names.push_back(name);
+    cat_index[id] = int(names.size());
+    names.push_back(name);
   }
+  return cat_index;
+}
 
-  std::map<std::string, size_t> by_id;  // image id (as text) -> index
-  for (const auto& im : *images) {
+// Returns image id (as text) -> index into `images`; malformed entries are reported and skipped.
+std::map<std::string, size_t> parse_images(const Json& entries, const std::string& image_dir,
+                                           const Report& report, std::vector<CocoImage>& images) {
+  std::map<std::string, size_t> by_id;
+  for (const auto& im : entries) {
     const Json* id = json_find(im, "id");
     const Json* fn = json_find(im, "file_name");
     const Json* w = json_find(im, "width");
@@ -113,22 +96,106 @@ CocoSet parse_coco(const std::string& text, const std::string& file, const std::
       ci.sample.camera_height = float(ch->get<double>());
     if (const Json* cd = json_find(im, "condition"); cd && cd->is_string())
       ci.sample.condition = cd->get<std::string>();
-    by_id[id_str(*id)] = set.images.size();
-    set.images.push_back(std::move(ci));
+    by_id[id_str(*id)] = images.size();
+    images.push_back(std::move(ci));
   }
+  return by_id;
+}
 
+// Box (and rotated-rectangle polygon) from rotated_box or bbox; false when neither is usable.
+bool read_annotation_box(const Json& a, const CocoOptions& opt, Object& ob) {
+  auto rb = numbers(json_find(a, "rotated_box"));
+  auto bb = numbers(json_find(a, "bbox"));
+  if (opt.use_rotated && rb.size() == 5) {
+    std::vector<cv::Point2f> corners;
+    ob.box = rotated_box_bounds(float(rb[0]), float(rb[1]), float(rb[2]), float(rb[3]),
+                                float(rb[4]), &corners);
+    ob.angle = float(rb[4]);
+    if (opt.keep_polygons) ob.polygon = corners;
+  } else if (bb.size() == 4) {
+    ob.box = cv::Rect2f(float(bb[0]), float(bb[1]), float(bb[2]), float(bb[3]));
+  } else {
+    return false;
+  }
+  return true;
+}
+
+// Largest polygon part of the segmentation (by its bounds' area); empty when there is none.
+std::vector<cv::Point2f> largest_segment(const Json& a) {
+  std::vector<cv::Point2f> best;
+  if (const Json* seg = json_find(a, "segmentation"); seg && seg->is_array()) {
+    for (const auto& part : *seg) {
+      auto v = numbers(&part);
+      if (v.size() < 6 || v.size() % 2) continue;
+      std::vector<cv::Point2f> p;
+      for (size_t k = 0; k < v.size(); k += 2) p.emplace_back(float(v[k]), float(v[k + 1]));
+      if (best.empty() || polygon_bounds(p).area() > polygon_bounds(best).area()) best = p;
+    }
+  }
+  return best;
+}
+
+// The object an annotation describes on an image of `size`, or nullopt with `error` set.
+std::optional<Object> annotation_object(const Json& a, const CocoOptions& opt,
+                                        const std::map<int64_t, int>& cat_index, cv::Size size,
+                                        std::string& error) {
+  const Json* cid = json_find(a, "category_id");
+  // Range-checked as a double before the cast (a category_id of 1.6e126 was UB).
+  const double category = cid && cid->is_number() ? cid->get<double>() : -1.0;
+  if (!integral_id(category) || !cat_index.count(int64_t(category))) {
+    error = "unknown category_id";
+    return std::nullopt;
+  }
+  Object ob;
+  ob.cls = cat_index.at(int64_t(category));
+  if (!read_annotation_box(a, opt, ob)) {
+    error = "needs bbox [x, y, w, h] or rotated_box [cx, cy, w, h, angle]";
+    return std::nullopt;
+  }
+  if (!(ob.box.width > 0 && ob.box.height > 0)) {
+    error = "box with zero or negative size";
+    return std::nullopt;
+  }
+  if (opt.keep_polygons) {
+    auto best = largest_segment(a);
+    if (!best.empty()) ob.polygon = best;
+  }
+  // Clip to the image (rotated corners of edge objects may leave it a bit).
+  const cv::Rect2f frame(0, 0, float(size.width), float(size.height));
+  const float area = ob.box.area();
+  cv::Rect2f clipped = ob.box & frame;
+  if (clipped.area() < 0.5f * area) {
+    error = "box mostly outside the image";
+    return std::nullopt;
+  }
+  ob.box = clipped;
+  for (auto& p : ob.polygon) {
+    p.x = std::clamp(p.x, 0.f, frame.width);
+    p.y = std::clamp(p.y, 0.f, frame.height);
+  }
+  if (const Json* d = json_find(a, opt.distance_key); d && !d->is_null()) {
+    if (!d->is_number() || (d->get<double>() < 0 && d->get<double>() != -1)) {
+      error = "distance '" + opt.distance_key + "' must be a number >= 0 or -1";
+      return std::nullopt;
+    }
+    ob.distance = float(d->get<double>());
+  }
+  return ob;
+}
+
+// Adds each annotation's object to its image; returns the images with a bad annotation.
+std::set<size_t> parse_annotations(const Json& anns, const CocoOptions& opt,
+                                   const std::map<int64_t, int>& cat_index,
+                                   const std::map<std::string, size_t>& by_id, const Report& report,
+                                   CocoSet& set) {
   std::set<size_t> bad;
-  for (const auto& a : *anns) {
+  for (const auto& a : anns) {
     const Json* aj = json_find(a, "id");
     const std::string aid = aj ? id_str(*aj) : "?";
-    auto fail = [&](size_t img, const std::string& msg) {
-      report("annotation " + aid + ": " + msg);
-      if (img != size_t(-1)) bad.insert(img);
-    };
     const Json* iid = json_find(a, "image_id");
     auto it = iid ? by_id.find(id_str(*iid)) : by_id.end();
     if (it == by_id.end()) {
-      fail(size_t(-1), "unknown image_id");
+      report("annotation " + aid + ": unknown image_id");
       continue;
     }
     const size_t ii = it->second;
@@ -136,69 +203,51 @@ CocoSet parse_coco(const std::string& text, const std::string& file, const std::
       ++set.skipped_crowd;
       continue;
     }
-    const Json* cid = json_find(a, "category_id");
-    // Range-checked as a double before the cast (a category_id of 1.6e126 was UB).
-    const double cv = cid && cid->is_number() ? cid->get<double>() : -1.0;
-    if (!integral_id(cv) || !cat_index.count(int64_t(cv))) {
-      fail(ii, "unknown category_id");
-      continue;
-    }
     CocoImage& img = set.images[ii];
-    Object ob;
-    ob.cls = cat_index[int64_t(cv)];
-    auto rb = numbers(json_find(a, "rotated_box"));
-    auto bb = numbers(json_find(a, "bbox"));
-    if (opt.use_rotated && rb.size() == 5) {
-      std::vector<cv::Point2f> corners;
-      ob.box = rotated_box_bounds(float(rb[0]), float(rb[1]), float(rb[2]), float(rb[3]),
-                                  float(rb[4]), &corners);
-      ob.angle = float(rb[4]);
-      if (opt.keep_polygons) ob.polygon = corners;
-    } else if (bb.size() == 4) {
-      ob.box = cv::Rect2f(float(bb[0]), float(bb[1]), float(bb[2]), float(bb[3]));
-    } else {
-      fail(ii, "needs bbox [x, y, w, h] or rotated_box [cx, cy, w, h, angle]");
+    std::string error;
+    std::optional<Object> ob = annotation_object(a, opt, cat_index, img.size, error);
+    if (!ob) {
+      report("annotation " + aid + ": " + error);
+      bad.insert(ii);
       continue;
     }
-    if (!(ob.box.width > 0 && ob.box.height > 0)) {
-      fail(ii, "box with zero or negative size");
-      continue;
-    }
-    if (opt.keep_polygons) {
-      if (const Json* seg = json_find(a, "segmentation"); seg && seg->is_array()) {
-        std::vector<cv::Point2f> best;
-        for (const auto& part : *seg) {
-          auto v = numbers(&part);
-          if (v.size() < 6 || v.size() % 2) continue;
-          std::vector<cv::Point2f> p;
-          for (size_t k = 0; k < v.size(); k += 2) p.emplace_back(float(v[k]), float(v[k + 1]));
-          if (best.empty() || polygon_bounds(p).area() > polygon_bounds(best).area()) best = p;
-        }
-        if (!best.empty()) ob.polygon = best;
-      }
-    }
-    // Clip to the image (rotated corners of edge objects may leave it a bit).
-    const cv::Rect2f frame(0, 0, float(img.size.width), float(img.size.height));
-    const float area = ob.box.area();
-    cv::Rect2f clipped = ob.box & frame;
-    if (clipped.area() < 0.5f * area) {
-      fail(ii, "box mostly outside the image");
-      continue;
-    }
-    ob.box = clipped;
-    for (auto& p : ob.polygon) {
-      p.x = std::clamp(p.x, 0.f, frame.width);
-      p.y = std::clamp(p.y, 0.f, frame.height);
-    }
-    if (const Json* d = json_find(a, opt.distance_key); d && !d->is_null()) {
-      if (!d->is_number() || (d->get<double>() < 0 && d->get<double>() != -1)) {
-        fail(ii, "distance '" + opt.distance_key + "' must be a number >= 0 or -1");
-        continue;
-      }
-      ob.distance = float(d->get<double>());
-    }
-    img.sample.objects.push_back(std::move(ob));
+    img.sample.objects.push_back(std::move(*ob));
   }
+  return bad;
+}
+
+}  // namespace
+
+cv::Rect2f rotated_box_bounds(float cx, float cy, float w, float h, float angle_deg,
+                              std::vector<cv::Point2f>* corners) {
+  const double a = angle_deg * kPi / 180, c = std::cos(a), s = std::sin(a);
+  std::vector<cv::Point2f> pts;
+  for (auto [dx, dy] : {std::pair{-w / 2., -h / 2.}, {w / 2., -h / 2.}, {w / 2., h / 2.},
+                        {-w / 2., h / 2.}})
+    pts.emplace_back(float(cx + c * dx + s * dy), float(cy - s * dx + c * dy));
+  if (corners) *corners = pts;
+  return polygon_bounds(pts);
+}
+
+CocoSet parse_coco(const std::string& text, const std::string& file, const std::string& image_dir,
+                   const CocoOptions& opt, Diagnostics* diag) {
+  const Report report = [&](const std::string& msg) {
+    if (!diag) throw InputError(file, 0, msg);
+    diag->warn(file, 0, msg);
+  };
+  Json root = parse_json(text, file);
+  if (!root.is_object()) throw InputError(file, 1, "COCO file must hold a JSON object");
+  const Json* images = json_find(root, "images");
+  const Json* anns = json_find(root, "annotations");
+  const Json* cats = json_find(root, "categories");
+  if (!images || !images->is_array()) throw InputError(file, 0, "missing `images` array");
+  if (!anns || !anns->is_array()) throw InputError(file, 0, "missing `annotations` array");
+  if (!cats || !cats->is_array()) throw InputError(file, 0, "missing `categories` array");
+
+  CocoSet set;
+  const auto cat_index = parse_categories(*cats, file, set.names);
+  const auto by_id = parse_images(*images, image_dir, report, set.images);
+  const std::set<size_t> bad = parse_annotations(*anns, opt, cat_index, by_id, report, set);
   if (!bad.empty()) {
     std::vector<CocoImage> kept;
     for (size_t i = 0; i < set.images.size(); ++i)

@@ -21,6 +21,56 @@ namespace fs = std::filesystem;
 namespace omnidist::data {
 namespace {
 
+// Counts images with meta rows and label files, and warns about shared stems and label files
+// without an image.
+void check_files(const DatasetConfig& cfg, const std::string& split, const Dataset& ds,
+                 Diagnostics& diag, SplitSummary& s) {
+  auto meta = read_meta((fs::path(cfg.resolve(cfg.meta)) / (split + ".csv")).string(), nullptr);
+  // Two images with one stem share one label file.
+  std::map<std::string, std::string> stems;
+  for (const auto& r : ds.refs()) {
+    auto [it, fresh] = stems.emplace(r.stem, r.image);
+    if (!fresh) diag.warn(r.image, 0, "same stem as " + it->second + " (they share a label file)");
+    if (meta.count(r.stem)) ++s.with_meta;
+    if (!fs::exists(r.labels)) ++s.without_label_file;
+  }
+  // Label files without an image.
+  if (!ds.refs().empty()) {
+    auto dir = fs::path(ds.refs()[0].labels).parent_path();
+    if (fs::is_directory(dir))
+      for (const auto& e : fs::directory_iterator(dir))
+        if (e.path().extension() == ".txt" && !stems.count(e.path().stem().string()))
+          diag.warn(e.path().string(), 0, "label file without an image");
+  }
+}
+
+// Adds one loaded sample to the summary; `dsum` and `dn` collect the known distances' mean.
+void add_sample(const Sample& smp, double d_max, SplitSummary& s, double& dsum, size_t& dn) {
+  ++s.usable;
+  if (smp.objects.empty()) ++s.background;
+  bool poly = false;
+  for (const auto& o : smp.objects) {
+    ++s.objects;
+    poly = poly || !o.polygon.empty();
+    ++s.classes[size_t(o.cls)];  // ids were checked against the names on load
+    if (!o.has_distance()) {
+      ++s.unknown_distance;
+      continue;
+    }
+    double d = o.distance;
+    dsum += d, ++dn;
+    s.d_min = std::min(s.d_min, d);
+    s.d_max_seen = std::max(s.d_max_seen, d);
+    if (d > d_max) {
+      ++s.beyond_d_max;
+    } else {
+      size_t b = std::min<size_t>(9, size_t(d / d_max * 10));
+      ++s.distance_bins[b];
+    }
+  }
+  if (poly) ++s.with_polygons;
+}
+
 SplitSummary check_split(const DatasetConfig& cfg, const std::string& split, Diagnostics& diag,
                          int threads, bool progress) {
   SplitSummary s;
@@ -37,23 +87,7 @@ SplitSummary check_split(const DatasetConfig& cfg, const std::string& split, Dia
   s.images = ds->size();
   // Training refuses an empty train/val split; say it here first.
   if (s.images == 0) diag.warn(cfg.split_path(split), 0, "split '" + split + "' has no images");
-  auto meta = read_meta((fs::path(cfg.resolve(cfg.meta)) / (split + ".csv")).string(), nullptr);
-  // Two images with one stem share one label file.
-  std::map<std::string, std::string> stems;
-  for (const auto& r : ds->refs()) {
-    auto [it, fresh] = stems.emplace(r.stem, r.image);
-    if (!fresh) diag.warn(r.image, 0, "same stem as " + it->second + " (they share a label file)");
-    if (meta.count(r.stem)) ++s.with_meta;
-    if (!fs::exists(r.labels)) ++s.without_label_file;
-  }
-  // Label files without an image.
-  if (!ds->refs().empty()) {
-    auto dir = fs::path(ds->refs()[0].labels).parent_path();
-    if (fs::is_directory(dir))
-      for (const auto& e : fs::directory_iterator(dir))
-        if (e.path().extension() == ".txt" && !stems.count(e.path().stem().string()))
-          diag.warn(e.path().string(), 0, "label file without an image");
-  }
+  check_files(cfg, split, *ds, diag, s);
 
   std::mutex mu;
   double dsum = 0;
@@ -67,30 +101,7 @@ SplitSummary check_split(const DatasetConfig& cfg, const std::string& split, Dia
       auto smp = ds->load(i, &diag);
       std::lock_guard<std::mutex> lk(mu);
       if (bar) bar->update(1);
-      if (!smp) continue;
-      ++s.usable;
-      if (smp->objects.empty()) ++s.background;
-      bool poly = false;
-      for (const auto& o : smp->objects) {
-        ++s.objects;
-        poly = poly || !o.polygon.empty();
-        ++s.classes[size_t(o.cls)];  // ids were checked against the names on load
-        if (!o.has_distance()) {
-          ++s.unknown_distance;
-          continue;
-        }
-        double d = o.distance;
-        dsum += d, ++dn;
-        s.d_min = std::min(s.d_min, d);
-        s.d_max_seen = std::max(s.d_max_seen, d);
-        if (d > cfg.d_max) {
-          ++s.beyond_d_max;
-        } else {
-          size_t b = std::min<size_t>(9, size_t(d / cfg.d_max * 10));
-          ++s.distance_bins[b];
-        }
-      }
-      if (poly) ++s.with_polygons;
+      if (smp) add_sample(*smp, cfg.d_max, s, dsum, dn);
     }
   };
   std::vector<std::thread> pool;

@@ -16,9 +16,9 @@ void Diagnostics::warn(const std::string& file, long line, const std::string& me
   std::lock_guard<std::mutex> lk(mu_);
   issues_.push_back(Issue{file, line, message});
   if (quiet_) return;
-  if (issues_.size() <= log_limit_) {
+  if (issues_.size() <= kLogLimit) {
     spdlog::warn("{}", issues_.back().str());
-  } else if (issues_.size() == log_limit_ + 1) {
+  } else if (issues_.size() == kLogLimit + 1) {
     spdlog::warn("more data problems follow; not logging them one by one "
                  "(`omnidist dataset check` lists all)");
   }
@@ -44,11 +44,6 @@ std::vector<Issue> Diagnostics::issues() const {
 void Diagnostics::clear() {
   std::lock_guard<std::mutex> lk(mu_);
   issues_.clear();
-}
-
-void Diagnostics::set_log_limit(size_t n) {
-  std::lock_guard<std::mutex> lk(mu_);
-  log_limit_ = n;
 }
 
 void Diagnostics::set_quiet(bool q) {

@@ -83,22 +83,7 @@ void clear_output_folder(const SynthOptions& o) {
     fs::remove_all(fs::path(o.out) / entry);
 }
 
-}  // namespace
-
-SynthSummary generate_synth_dataset(const SynthOptions& o) {
-  OD_CHECK(o.n > 0, "synth: --n must be positive, got ", o.n);
-  OD_CHECK(!o.out.empty(), "synth: missing output folder (--out)");
-  OD_CHECK(o.ext == "png" || o.ext == "jpg", "synth: image format must be png or jpg, got '",
-           o.ext, "'");
-  OD_CHECK(o.perturb >= 0, "synth: --perturb must be >= 0, got ", o.perturb);
-  const SynthPreset p = synth_preset(o);
-  clear_output_folder(o);
-
-  for (const char* sub : {"images", "labels", "polygons"})
-    for (const char* split : kSplits) make_dirs(o.out + "/" + sub + "/" + split);
-  make_dirs(o.out + "/meta");
-  geometry::write_calibration(o.out + "/calibration.yaml", p.nominal);
-
+DatasetConfig synth_dataset_config(const SynthPreset& p, const SynthOptions& o) {
   DatasetConfig cfg;
   cfg.names = p.names;
   for (const char* split : kSplits) cfg.splits[split] = std::string("images/") + split;
@@ -112,17 +97,17 @@ SynthSummary generate_synth_dataset(const SynthOptions& o) {
               {"imgsz", std::to_string(o.imgsz)}, {"perturb", fmt_num(o.perturb)},
               {"supersample", std::to_string(o.supersample)},
               {"contact", "nearest footprint point"}};
-  write_dataset_config(o.out + "/dataset.yaml", cfg);
+  return cfg;
+}
 
-  // One worker more than cores by default: atomic writes wait on fsync (~25 ms
-  // an image here), and the extra thread renders meanwhile.
-  const int workers = std::max(1, std::min(o.workers > 0 ? o.workers : hardware_threads() + 1, o.n));
+// Renders and writes images 0..n-1 on `workers` threads; the first failure stops the others and
+// is rethrown.
+std::vector<ImageResult> write_images(const SynthPreset& p, const SynthOptions& o, int workers) {
   std::vector<ImageResult> results(o.n);
   std::atomic<int> next{0}, done{0};
   std::atomic<bool> failed{false};
   std::exception_ptr error;
   std::mutex error_mu;
-  auto t0 = std::chrono::steady_clock::now();
   auto work = [&]() {
     for (int i; !failed && (i = next++) < o.n;) {
       try {
@@ -150,6 +135,31 @@ SynthSummary generate_synth_dataset(const SynthOptions& o) {
   }
   for (auto& t : pool) t.join();
   if (error) std::rethrow_exception(error);
+  return results;
+}
+
+}  // namespace
+
+SynthSummary generate_synth_dataset(const SynthOptions& o) {
+  OD_CHECK(o.n > 0, "synth: --n must be positive, got ", o.n);
+  OD_CHECK(!o.out.empty(), "synth: missing output folder (--out)");
+  OD_CHECK(o.ext == "png" || o.ext == "jpg", "synth: image format must be png or jpg, got '",
+           o.ext, "'");
+  OD_CHECK(o.perturb >= 0, "synth: --perturb must be >= 0, got ", o.perturb);
+  const SynthPreset p = synth_preset(o);
+  clear_output_folder(o);
+
+  for (const char* sub : {"images", "labels", "polygons"})
+    for (const char* split : kSplits) make_dirs(o.out + "/" + sub + "/" + split);
+  make_dirs(o.out + "/meta");
+  geometry::write_calibration(o.out + "/calibration.yaml", p.nominal);
+  write_dataset_config(o.out + "/dataset.yaml", synth_dataset_config(p, o));
+
+  // One worker more than cores by default: atomic writes wait on fsync (~25 ms
+  // an image here), and the extra thread renders meanwhile.
+  const int workers = std::max(1, std::min(o.workers > 0 ? o.workers : hardware_threads() + 1, o.n));
+  auto t0 = std::chrono::steady_clock::now();
+  const std::vector<ImageResult> results = write_images(p, o, workers);
 
   SynthSummary sum;
   sum.per_split.assign(3, 0);

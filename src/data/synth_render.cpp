@@ -349,6 +349,129 @@ struct Shader {
   }
 };
 
+// The scene's objects (labelled by index) and props as ray-cast items, each with the pixel box it
+// can cover (the whole image when its bounding sphere holds the camera).
+std::vector<Item> scene_items(const SynthScene& s, const geometry::Camera& cam, double h) {
+  std::vector<Item> items;
+  for (size_t k = 0; k < s.objects.size(); ++k) items.push_back(make_item(s.objects[k].parts, int(k), h));
+  if (!s.props.empty()) items.push_back(make_item(s.props, -1, h));
+  for (auto& it : items)
+    if (!cull_box(cam, it)) it.px0 = 0, it.py0 = 0, it.px1 = cam.width(), it.py1 = cam.height();
+  return items;
+}
+
+// θ(r) look-up: sinθ/r and cosθ every 1/8 px (linear interpolation error
+// ~1e-6 rad, far below a pixel; tested against Camera::world_to_pixel).
+struct RadialLut {
+  double r_fov = 0;  ///< radius of the image circle (pixels)
+  double step = 0.125;
+  int n = 0;
+  std::vector<double> s, c, fp;  ///< sinθ/r, cosθ, radians per pixel (radial)
+};
+
+RadialLut make_radial_lut(const geometry::Lens& lens, double fov_deg) {
+  RadialLut lut;
+  const double theta_fov = std::min(0.5 * fov_deg * kPi / 180, lens.max_theta());
+  lut.r_fov = lens.radius(theta_fov);
+  lut.n = int(lut.r_fov / lut.step) + 3;
+  lut.s.resize(size_t(lut.n));
+  lut.c.resize(size_t(lut.n));
+  lut.fp.resize(size_t(lut.n));
+  for (int i = 0; i < lut.n; ++i) {
+    double r = std::min(i * lut.step, lens.max_radius());
+    double t = lens.theta(r);
+    lut.s[i] = r > 0 ? std::sin(t) / r : 1.0 / lens.dradius(0.0);
+    lut.c[i] = std::cos(t);
+    lut.fp[i] = 1.0 / lens.dradius(t);
+  }
+  return lut;
+}
+
+// Casts the ss×ss sample rays of each pixel; labelled hits are written to `ids` (one entry per
+// sample).
+struct ImageTracer {
+  const std::vector<Item>& items;
+  const Shader& sh;
+  const RadialLut& lut;
+  const Eigen::Matrix3d& R;
+  double cx, cy, h;  ///< principal point, camera height
+  int ss;
+
+  // Mean colour of pixel (i, j); `active` holds the items whose pixel box covers it.
+  cv::Vec3f pixel(int i, int j, const std::vector<int>& active, cv::Mat1s& ids) const {
+    const double inv = 1.0 / ss;
+    cv::Vec3f sum(0, 0, 0);
+    bool have_ground = false;
+    cv::Vec3f ground_rgb;
+    for (int b = 0; b < ss; ++b)
+      for (int a = 0; a < ss; ++a) {
+        double dx = i + (a + 0.5) * inv - cx, dy = j + (b + 0.5) * inv - cy;
+        double r = std::sqrt(dx * dx + dy * dy);
+        if (r > lut.r_fov) continue;  // outside the image circle: black
+        double fi = r / lut.step;
+        int k = std::min(int(fi), lut.n - 2);
+        double w = fi - k;
+        double sc = lut.s[k] + w * (lut.s[k + 1] - lut.s[k]);
+        double cz = lut.c[k] + w * (lut.c[k + 1] - lut.c[k]);
+        Vector3d d = R * Vector3d(dx * sc, dy * sc, cz);
+        Hit hit = trace(items, active.data(), int(active.size()), d);
+        double tg = d.z() > 1e-9 ? h / d.z() : kInf;
+        if (hit.t < tg) {
+          const Item& it = items[hit.item];
+          sum += sh.object(it.parts[hit.part], hit.n);
+          if (it.label >= 0) ids(j * ss + b, i * ss + a) = int16_t(it.label);
+        } else if (tg < 5e4) {
+          if (!have_ground) {  // texture once per pixel; geometry per sample
+            double fp = tg * (lut.fp[k] / ss) / std::max(d.z(), 0.05);
+            ground_rgb = sh.ground(items, d, tg, fp);
+            have_ground = true;
+          }
+          sum += ground_rgb;
+        } else {
+          sum += sh.sky(d);
+        }
+      }
+    return sum * float(inv * inv);
+  }
+
+  // Linear colours of a W×H image; only items whose pixel box covers a pixel are traced there.
+  cv::Mat3f image(int W, int H, cv::Mat1s& ids) const {
+    cv::Mat3f acc(H, W, cv::Vec3f(0, 0, 0));
+    std::vector<int> row_items, active;
+    for (int j = 0; j < H; ++j) {
+      row_items.clear();
+      for (int k = 0; k < int(items.size()); ++k)
+        if (j >= items[k].py0 && j <= items[k].py1) row_items.push_back(k);
+      for (int i = 0; i < W; ++i) {
+        active.clear();
+        for (int k : row_items)
+          if (i >= items[k].px0 && i <= items[k].px1) active.push_back(k);
+        acc(j, i) = pixel(i, j, active, ids);
+      }
+    }
+    return acc;
+  }
+};
+
+// Gentle vignetting and sensor noise (hash-based, deterministic), then RGB float -> BGR uint8.
+void develop_image(const cv::Mat3f& acc, double cx, double cy, double r_fov, uint64_t texture_seed,
+                   cv::Mat& image) {
+  const int H = acc.rows, W = acc.cols;
+  image.create(H, W, CV_8UC3);
+  for (int j = 0; j < H; ++j)
+    for (int i = 0; i < W; ++i) {
+      double ux = i + 0.5 - cx, uy = j + 0.5 - cy;
+      double r2 = std::min((ux * ux + uy * uy) / (r_fov * r_fov), 1.0);
+      float vig = float(1 - 0.25 * r2 * r2);
+      cv::Vec3f c = acc(j, i) * vig;
+      cv::Vec3b& o = image.at<cv::Vec3b>(j, i);
+      for (int ch = 0; ch < 3; ++ch) {
+        double noise = ((hash2(i, j * 3 + ch, uint32_t(texture_seed >> 32)) & 0xffff) / 65535.0 - 0.5) * 4.0;
+        o[2 - ch] = cv::saturate_cast<uint8_t>(c[ch] * 255.0 + noise);  // RGB -> BGR
+      }
+    }
+}
+
 }  // namespace
 
 SynthRendered render_synth_scene(const SynthScene& s, int ss, bool keep_masks, int min_samples) {
@@ -359,96 +482,18 @@ SynthRendered render_synth_scene(const SynthScene& s, int ss, bool keep_masks, i
   const Eigen::Matrix3d R = cam.rotation();
   const double cx = cam.cx(), cy = cam.cy();
 
-  std::vector<Item> items;
-  for (size_t k = 0; k < s.objects.size(); ++k) items.push_back(make_item(s.objects[k].parts, int(k), h));
-  if (!s.props.empty()) items.push_back(make_item(s.props, -1, h));
-  for (auto& it : items)
-    if (!cull_box(cam, it)) it.px0 = 0, it.py0 = 0, it.px1 = cam.width(), it.py1 = cam.height();
-
-  // θ(r) look-up: sinθ/r and cosθ every 1/8 px (linear interpolation error
-  // ~1e-6 rad, far below a pixel; tested against Camera::world_to_pixel).
-  const geometry::Lens& lens = cam.lens();
-  const double theta_fov = std::min(0.5 * s.fov_deg * kPi / 180, lens.max_theta());
-  const double r_fov = lens.radius(theta_fov);
-  const double step = 0.125;
-  const int nlut = int(r_fov / step) + 3;
-  std::vector<double> lut_s(nlut), lut_c(nlut), lut_fp(nlut);
-  for (int i = 0; i < nlut; ++i) {
-    double r = std::min(i * step, lens.max_radius());
-    double t = lens.theta(r);
-    lut_s[i] = r > 0 ? std::sin(t) / r : 1.0 / lens.dradius(0.0);
-    lut_c[i] = std::cos(t);
-    lut_fp[i] = 1.0 / lens.dradius(t);  // radians per pixel (radial)
-  }
-
+  const std::vector<Item> items = scene_items(s, cam, h);
+  const RadialLut lut = make_radial_lut(cam.lens(), s.fov_deg);
   Shader sh{s, uint32_t(s.texture_seed), {}, {}};
   sh.horizon = cv::Vec3f(0.78f, 0.83f, 0.88f);
   sh.zenith = cv::Vec3f(0.30f, 0.50f, 0.82f);
 
-  const int SW = W * ss, SH = H * ss;
-  cv::Mat1s ids(SH, SW, int16_t(-1));
-  cv::Mat3f acc(H, W, cv::Vec3f(0, 0, 0));
-  const double inv = 1.0 / ss;
-  std::vector<int> row_items, active;
-  for (int j = 0; j < H; ++j) {
-    row_items.clear();
-    for (int k = 0; k < int(items.size()); ++k)
-      if (j >= items[k].py0 && j <= items[k].py1) row_items.push_back(k);
-    for (int i = 0; i < W; ++i) {
-      active.clear();
-      for (int k : row_items)
-        if (i >= items[k].px0 && i <= items[k].px1) active.push_back(k);
-      cv::Vec3f sum(0, 0, 0);
-      bool have_ground = false;
-      cv::Vec3f ground_rgb;
-      for (int b = 0; b < ss; ++b)
-        for (int a = 0; a < ss; ++a) {
-          double dx = i + (a + 0.5) * inv - cx, dy = j + (b + 0.5) * inv - cy;
-          double r = std::sqrt(dx * dx + dy * dy);
-          if (r > r_fov) continue;  // outside the image circle: black
-          double fi = r / step;
-          int k = std::min(int(fi), nlut - 2);
-          double w = fi - k;
-          double sc = lut_s[k] + w * (lut_s[k + 1] - lut_s[k]);
-          double cz = lut_c[k] + w * (lut_c[k + 1] - lut_c[k]);
-          Vector3d d = R * Vector3d(dx * sc, dy * sc, cz);
-          Hit hit = trace(items, active.data(), int(active.size()), d);
-          double tg = d.z() > 1e-9 ? h / d.z() : kInf;
-          if (hit.t < tg) {
-            const Item& it = items[hit.item];
-            sum += sh.object(it.parts[hit.part], hit.n);
-            if (it.label >= 0) ids(j * ss + b, i * ss + a) = int16_t(it.label);
-          } else if (tg < 5e4) {
-            if (!have_ground) {  // texture once per pixel; geometry per sample
-              double fp = tg * (lut_fp[k] / ss) / std::max(d.z(), 0.05);
-              ground_rgb = sh.ground(items, d, tg, fp);
-              have_ground = true;
-            }
-            sum += ground_rgb;
-          } else {
-            sum += sh.sky(d);
-          }
-        }
-      acc(j, i) = sum * float(inv * inv);
-    }
-  }
+  cv::Mat1s ids(H * ss, W * ss, int16_t(-1));
+  const ImageTracer tracer{items, sh, lut, R, cx, cy, h, ss};
+  const cv::Mat3f acc = tracer.image(W, H, ids);
 
   SynthRendered out;
-  // Gentle vignetting and sensor noise (hash-based, deterministic).
-  out.image.create(H, W, CV_8UC3);
-  for (int j = 0; j < H; ++j)
-    for (int i = 0; i < W; ++i) {
-      double ux = i + 0.5 - cx, uy = j + 0.5 - cy;
-      double r2 = std::min((ux * ux + uy * uy) / (r_fov * r_fov), 1.0);
-      float vig = float(1 - 0.25 * r2 * r2);
-      cv::Vec3f c = acc(j, i) * vig;
-      cv::Vec3b& o = out.image.at<cv::Vec3b>(j, i);
-      for (int ch = 0; ch < 3; ++ch) {
-        double noise = ((hash2(i, j * 3 + ch, uint32_t(s.texture_seed >> 32)) & 0xffff) / 65535.0 - 0.5) * 4.0;
-        o[2 - ch] = cv::saturate_cast<uint8_t>(c[ch] * 255.0 + noise);  // RGB -> BGR
-      }
-    }
-
+  develop_image(acc, cx, cy, lut.r_fov, s.texture_seed, out.image);
   out.objects = synth_detail::extract_silhouettes(s, ids, ss, keep_masks, min_samples);
   return out;
 }

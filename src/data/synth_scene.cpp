@@ -225,16 +225,20 @@ SynthPreset synth_preset(const SynthOptions& o) {
   return p;
 }
 
-SynthScene sample_synth_scene(const SynthPreset& p, const SynthOptions& o, int index) {
-  uint64_t tag = p.name == "loaf" ? 1 : p.name == "ulm" ? 2 : 3;
-  Rng g(mix_seed(o.seed, uint64_t(index), tag));
-  const double k = std::max(0.0, o.perturb);
-  const double px_scale = o.imgsz / 512.0;
-  SynthScene s;
-  s.fov_deg = p.fov_deg;
-  s.texture_seed = g.next();
+namespace {
+
+// Camera pose and principal-point shift of one image.
+struct Rig {
   geometry::Pose pose;
-  double dcx = k * g.uniform(-3, 3) * px_scale, dcy = k * g.uniform(-3, 3) * px_scale;
+  double dcx = 0, dcy = 0;
+};
+
+// The preset's rig perturbed by `k`, and the scene's ground, condition and haze.
+Rig sample_rig(const SynthPreset& p, int index, double k, double px_scale, Rng& g, SynthScene& s) {
+  Rig rig;
+  geometry::Pose& pose = rig.pose;
+  rig.dcx = k * g.uniform(-3, 3) * px_scale;
+  rig.dcy = k * g.uniform(-3, 3) * px_scale;
   if (p.name == "loaf") {
     pose.height = p.nominal.camera_height + k * g.uniform(-3, 3);  // 2–8 m
     pose.pitch = k * g.normal(0, 0.7 * kDeg);
@@ -243,7 +247,7 @@ SynthScene sample_synth_scene(const SynthPreset& p, const SynthOptions& o, int i
     s.condition = "static";
     s.haze_m = 700;
   } else if (p.name == "ulm") {
-    dcx *= 2.0 / 3.0, dcy *= 2.0 / 3.0;
+    rig.dcx *= 2.0 / 3.0, rig.dcy *= 2.0 / 3.0;
     pose.height = p.nominal.camera_height + k * std::clamp(g.normal(0, 0.03), -0.1, 0.1);
     pose.pitch = k * g.normal(0, 0.8 * kDeg);
     pose.roll = k * g.normal(0, 0.8 * kDeg);
@@ -252,7 +256,7 @@ SynthScene sample_synth_scene(const SynthPreset& p, const SynthOptions& o, int i
     s.condition = "moving";
     s.haze_m = 500;
   } else {
-    dcx *= 2.0 / 3.0, dcy *= 2.0 / 3.0;
+    rig.dcx *= 2.0 / 3.0, rig.dcy *= 2.0 / 3.0;
     bool dynamic = (index + index / 10) % 2 == 1;  // alternates inside every split
     double a = dynamic ? 5.0 : 1.0;
     pose.height = p.nominal.camera_height + k * std::clamp(g.normal(0, dynamic ? 0.4 : 0.1), -1.0, 1.0);
@@ -262,26 +266,32 @@ SynthScene sample_synth_scene(const SynthPreset& p, const SynthOptions& o, int i
     s.condition = dynamic ? "dynamic" : "steady";
     s.haze_m = 3000;
   }
-  {
-    // Rig-range options: a stream of their own, always five draws, so that the
-    // scene's other draws do not move.
-    Rng rig(mix_seed(o.seed, uint64_t(index), tag + 100));
-    const double hu = rig.uniform(), pn = rig.normal(0, 1), rn = rig.normal(0, 1);
-    const double xu = rig.uniform(-1, 1), yu = rig.uniform(-1, 1);
-    if (!o.height_range.empty()) pose.height = o.height_range[0] + hu * (o.height_range[1] - o.height_range[0]);
-    if (o.tilt_deg >= 0) {
-      pose.pitch = std::clamp(pn, -3.0, 3.0) * o.tilt_deg * kDeg;
-      pose.roll = std::clamp(rn, -3.0, 3.0) * o.tilt_deg * kDeg;
-    }
-    if (o.pp_shift_px >= 0) dcx = xu * o.pp_shift_px * px_scale, dcy = yu * o.pp_shift_px * px_scale;
-  }
-  s.camera = geometry::Camera(p.nominal.lens, p.nominal.cx + dcx, p.nominal.cy + dcy,
-                              p.nominal.width, p.nominal.height, pose);
-  double elev = g.uniform(25, 70) * kDeg, az = g.uniform(0, 2 * kPi);
-  s.sun = Eigen::Vector3d(std::cos(elev) * std::cos(az), std::cos(elev) * std::sin(az), -std::sin(elev));
+  return rig;
+}
 
+// Rig-range options: a stream of their own, always five draws, so that the
+// scene's other draws do not move.
+void apply_rig_options(const SynthOptions& o, int index, uint64_t tag, double px_scale, Rig& r) {
+  Rng rig(mix_seed(o.seed, uint64_t(index), tag + 100));
+  const double hu = rig.uniform(), pn = rig.normal(0, 1), rn = rig.normal(0, 1);
+  const double xu = rig.uniform(-1, 1), yu = rig.uniform(-1, 1);
+  if (!o.height_range.empty()) r.pose.height = o.height_range[0] + hu * (o.height_range[1] - o.height_range[0]);
+  if (o.tilt_deg >= 0) {
+    r.pose.pitch = std::clamp(pn, -3.0, 3.0) * o.tilt_deg * kDeg;
+    r.pose.roll = std::clamp(rn, -3.0, 3.0) * o.tilt_deg * kDeg;
+  }
+  if (o.pp_shift_px >= 0) r.dcx = xu * o.pp_shift_px * px_scale, r.dcy = yu * o.pp_shift_px * px_scale;
+}
+
+// Adds objects to the scene where they overlap nothing placed so far.
+struct ScenePlacer {
+  const SynthPreset& p;
+  Rng& g;
+  SynthScene& s;
   Placer placer;
-  auto add = [&](int cls, std::vector<SynthPart> parts, const Eigen::Vector2d& c, double d_min) {
+
+  // Kept only when free and its contact distance lies in [d_min, d_max].
+  bool add(int cls, std::vector<SynthPart> parts, const Eigen::Vector2d& c, double d_min) {
     double br = bound_radius(parts, c);
     if (!placer.free(c, br, 0.3)) return false;
     Eigen::Vector2d contact = footprint_contact(parts);
@@ -290,59 +300,93 @@ SynthScene sample_synth_scene(const SynthPreset& p, const SynthOptions& o, int i
     placer.taken.emplace_back(c, br);
     s.objects.push_back(SynthObject{cls, std::move(parts), contact, d});
     return true;
-  };
+  }
   // Objects are placed by their contact distance, uniform in [d_min, d_max]
   // (every distance bin gets its share), at a uniform azimuth.
-  auto polar = [&](double d_min, double extra) {
+  Eigen::Vector2d polar(double d_min, double extra) {
     double d = g.uniform(d_min, p.d_max), phi = g.uniform(0, 2 * kPi);
     return Eigen::Vector2d((d + extra) * std::cos(phi), (d + extra) * std::sin(phi));
-  };
-  const int tries = 40;
-  if (p.name == "loaf") {
-    int n = 1 + g.index(12);
-    for (int i = 0; i < n; ++i)
-      for (int t = 0; t < tries; ++t) {
-        Eigen::Vector2d c = polar(0.5, 0.19);
-        if (add(0, person(g, c), c, 0.3)) break;
-      }
-  } else if (p.name == "ulm") {
-    // Ego car under the camera in the lane y = 0; a second lane at y = 3.5.
-    s.props = car(g, {0, 0}, 0);
-    placer.taken.emplace_back(Eigen::Vector2d(0, 0), 2.6);
-    int ncar = g.index(4), nped = 1 + g.index(7);
-    for (int i = 0; i < ncar; ++i)
-      for (int t = 0; t < tries; ++t) {
-        double lane = g.uniform() < 0.5 ? 0.0 : 3.5;
-        double yaw = (lane == 0.0 || g.uniform() < 0.3 ? 0.0 : kPi) + g.normal(0, 3 * kDeg);
-        Eigen::Vector2d c(g.uniform(-p.d_max - 2, p.d_max + 2), lane + g.normal(0, 0.2));
-        if (add(1, car(g, c, yaw), c, 1.0)) break;
-      }
-    for (int i = 0; i < nped; ++i)
-      for (int t = 0; t < tries; ++t) {
-        Eigen::Vector2d c;
-        if (g.uniform() < 0.8) {  // on a sidewalk
-          double side = g.uniform() < 0.5 ? g.uniform(-3.9, -2.0) : g.uniform(5.5, 7.4);
-          c = Eigen::Vector2d(g.uniform(-p.d_max, p.d_max), side);
-        } else {
-          c = polar(1.5, 0.19);
-        }
-        if (add(0, person(g, c), c, 1.0)) break;
-      }
-  } else {
-    s.props = {box({0, 0}, 5.0, 1.7, 0.0, 0.0, 1.0, {0.80f, 0.80f, 0.78f}, true)};  // own deck
-    placer.taken.emplace_back(Eigen::Vector2d(0, 0), 5.5);
-    int nboat = 1 + g.index(6), nbuoy = g.index(7);
-    for (int i = 0; i < nboat; ++i)
-      for (int t = 0; t < tries; ++t) {
-        Eigen::Vector2d c = polar(8.0, 3.0);
-        if (add(0, boat(g, c, g.uniform(0, 2 * kPi)), c, 6.0)) break;
-      }
-    for (int i = 0; i < nbuoy; ++i)
-      for (int t = 0; t < tries; ++t) {
-        Eigen::Vector2d c = polar(6.0, 0.45);
-        if (add(1, buoy(g, c), c, 6.0)) break;
-      }
   }
+};
+
+// Attempts per object before it is given up.
+constexpr int kTries = 40;
+
+void place_loaf(ScenePlacer& sp) {
+  Rng& g = sp.g;
+  int n = 1 + g.index(12);
+  for (int i = 0; i < n; ++i)
+    for (int t = 0; t < kTries; ++t) {
+      Eigen::Vector2d c = sp.polar(0.5, 0.19);
+      if (sp.add(0, person(g, c), c, 0.3)) break;
+    }
+}
+
+void place_ulm(ScenePlacer& sp) {
+  const SynthPreset& p = sp.p;
+  Rng& g = sp.g;
+  // Ego car under the camera in the lane y = 0; a second lane at y = 3.5.
+  sp.s.props = car(g, {0, 0}, 0);
+  sp.placer.taken.emplace_back(Eigen::Vector2d(0, 0), 2.6);
+  int ncar = g.index(4), nped = 1 + g.index(7);
+  for (int i = 0; i < ncar; ++i)
+    for (int t = 0; t < kTries; ++t) {
+      double lane = g.uniform() < 0.5 ? 0.0 : 3.5;
+      double yaw = (lane == 0.0 || g.uniform() < 0.3 ? 0.0 : kPi) + g.normal(0, 3 * kDeg);
+      Eigen::Vector2d c(g.uniform(-p.d_max - 2, p.d_max + 2), lane + g.normal(0, 0.2));
+      if (sp.add(1, car(g, c, yaw), c, 1.0)) break;
+    }
+  for (int i = 0; i < nped; ++i)
+    for (int t = 0; t < kTries; ++t) {
+      Eigen::Vector2d c;
+      if (g.uniform() < 0.8) {  // on a sidewalk
+        double side = g.uniform() < 0.5 ? g.uniform(-3.9, -2.0) : g.uniform(5.5, 7.4);
+        c = Eigen::Vector2d(g.uniform(-p.d_max, p.d_max), side);
+      } else {
+        c = sp.polar(1.5, 0.19);
+      }
+      if (sp.add(0, person(g, c), c, 1.0)) break;
+    }
+}
+
+void place_boat(ScenePlacer& sp) {
+  Rng& g = sp.g;
+  sp.s.props = {box({0, 0}, 5.0, 1.7, 0.0, 0.0, 1.0, {0.80f, 0.80f, 0.78f}, true)};  // own deck
+  sp.placer.taken.emplace_back(Eigen::Vector2d(0, 0), 5.5);
+  int nboat = 1 + g.index(6), nbuoy = g.index(7);
+  for (int i = 0; i < nboat; ++i)
+    for (int t = 0; t < kTries; ++t) {
+      Eigen::Vector2d c = sp.polar(8.0, 3.0);
+      if (sp.add(0, boat(g, c, g.uniform(0, 2 * kPi)), c, 6.0)) break;
+    }
+  for (int i = 0; i < nbuoy; ++i)
+    for (int t = 0; t < kTries; ++t) {
+      Eigen::Vector2d c = sp.polar(6.0, 0.45);
+      if (sp.add(1, buoy(g, c), c, 6.0)) break;
+    }
+}
+
+}  // namespace
+
+SynthScene sample_synth_scene(const SynthPreset& p, const SynthOptions& o, int index) {
+  uint64_t tag = p.name == "loaf" ? 1 : p.name == "ulm" ? 2 : 3;
+  Rng g(mix_seed(o.seed, uint64_t(index), tag));
+  const double k = std::max(0.0, o.perturb);
+  const double px_scale = o.imgsz / 512.0;
+  SynthScene s;
+  s.fov_deg = p.fov_deg;
+  s.texture_seed = g.next();
+  Rig rig = sample_rig(p, index, k, px_scale, g, s);
+  apply_rig_options(o, index, tag, px_scale, rig);
+  s.camera = geometry::Camera(p.nominal.lens, p.nominal.cx + rig.dcx, p.nominal.cy + rig.dcy,
+                              p.nominal.width, p.nominal.height, rig.pose);
+  double elev = g.uniform(25, 70) * kDeg, az = g.uniform(0, 2 * kPi);
+  s.sun = Eigen::Vector3d(std::cos(elev) * std::cos(az), std::cos(elev) * std::sin(az), -std::sin(elev));
+
+  ScenePlacer placer{p, g, s, {}};
+  if (p.name == "loaf") place_loaf(placer);
+  else if (p.name == "ulm") place_ulm(placer);
+  else place_boat(placer);
   return s;
 }
 

@@ -5,7 +5,7 @@
 #include <filesystem>
 
 #include "omnidist/core/error.hpp"
-#include "omnidist/engine/run_checkpoint.hpp"
+#include "omnidist/engine/config_paths.hpp"
 #include "omnidist/model/checkpoint.hpp"
 #include "omnidist/model/device_precision.hpp"
 #include "omnidist/model/fused_conv.hpp"

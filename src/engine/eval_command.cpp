@@ -10,6 +10,7 @@
 #include "omnidist/data/dataset.hpp"
 #include "omnidist/engine/checkpoint_loading.hpp"
 #include "omnidist/engine/device.hpp"
+#include "omnidist/engine/evaluate_predictions.hpp"
 #include "omnidist/engine/evaluator.hpp"
 #include "omnidist/eval/predictions.hpp"
 #include "omnidist/eval/report.hpp"

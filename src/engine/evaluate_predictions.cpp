@@ -1,4 +1,5 @@
-// Scoring an external predictions file (boxes in original pixels) on a split.
+#include "omnidist/engine/evaluate_predictions.hpp"
+
 #include <spdlog/spdlog.h>
 
 #include "omnidist/core/progress.hpp"

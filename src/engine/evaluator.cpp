@@ -1,4 +1,5 @@
 #include "omnidist/engine/evaluator.hpp"
+#include "omnidist/engine/principal_shift.hpp"
 
 #include <spdlog/spdlog.h>
 
@@ -16,67 +17,6 @@
 #include "omnidist/model/torch_compat.hpp"
 
 namespace omnidist::engine {
-
-EvalOptions EvalOptions::from_config(const Config& cfg) {
-  EvalOptions o;
-  o.conf = cfg.get<double>("eval.conf");
-  o.iou = cfg.get<double>("eval.iou");
-  o.max_det = cfg.get<int>("eval.max_det");
-  o.multi_label = cfg.get<bool>("eval.multi_label");
-  o.match_iou = cfg.get<double>("eval.match_iou");
-  o.distance_bins = cfg.get<std::vector<double>>("eval.distance_bins", {});
-  o.shift_pp = cfg.get<double>("eval.shift_pp");
-  o.group_by = cfg.get<std::string>("eval.group_by");
-  o.distance = cfg.get<std::string>("eval.distance");
-  const auto lo = data::LoaderOptions::from_config(cfg, /*train=*/false);
-  o.batch = lo.batch;
-  o.imgsz = lo.imgsz;
-  o.workers = lo.workers;
-  if (!o.group_by.empty() && o.group_by != "condition")
-    throw ConfigError("eval.group_by", "can group by `condition` (the meta column) only, not '" + o.group_by + "'");
-  if (o.distance != "learned" && o.distance != "geometric" && o.distance != "depth-model")
-    throw ConfigError("eval.distance", "must be learned, geometric or depth-model, not '" + o.distance + "'");
-  return o;
-}
-
-void EvalOptions::check_ranges() const {
-  check_range("eval.conf", conf);
-  check_range("eval.iou", iou);
-  check_range("eval.max_det", max_det);
-  check_range("eval.match_iou", match_iou);
-  check_range("eval.batch", batch);
-}
-
-eval::MetricsOptions metrics_options(const EvalOptions& o, const data::DatasetConfig& ds, double d_max) {
-  eval::MetricsOptions m;
-  m.names = ds.names;
-  m.match_iou = o.match_iou;
-  std::vector<double> bins = o.distance_bins;
-  if (bins.empty()) {
-    auto it = ds.info.find("preset");
-    if (it != ds.info.end()) bins = eval::paper_distance_bins(it->second);
-  }
-  m.distance_bins = eval::resolve_distance_bins(bins, d_max);
-  m.grouped = !o.group_by.empty();
-  return m;
-}
-
-Json settings_json(const EvalOptions& o) {
-  Json s = Json::object();
-  s["conf"] = Json(o.conf);
-  s["nms_iou"] = Json(o.iou);
-  s["max_det"] = Json(o.max_det);
-  s["multi_label"] = Json(o.multi_label);
-  s["shift_pp"] = Json(o.shift_pp);
-  s["group_by"] = Json(o.group_by);
-  s["distance"] = Json(o.distance);
-  s["imgsz"] = Json(o.imgsz);
-  return s;
-}
-
-std::string group_of(const std::string& group_by, const std::string& condition) {
-  return group_by.empty() ? std::string() : condition;
-}
 
 std::vector<eval::Detection> detections_from_nms(const torch::Tensor& dets_in, const data::LetterboxInfo& lb) {
   std::vector<eval::Detection> out;
@@ -97,33 +37,6 @@ std::vector<eval::Detection> detections_from_nms(const torch::Tensor& dets_in, c
     d.distance = dets.size(1) > 6 ? a[i][6] : -1.0f;
     out.push_back(d);
   }
-  return out;
-}
-
-torch::Tensor shift_images_x(const torch::Tensor& images, double dx) {
-  if (dx == 0) return images;
-  const int64_t W = images.size(-1);
-  auto shift_int = [&](int64_t k) {
-    auto out = torch::full_like(images, 114.0 / 255.0);
-    if (std::llabs(k) >= W) return out;
-    if (k >= 0)
-      out.narrow(-1, k, W - k).copy_(images.narrow(-1, 0, W - k));
-    else
-      out.narrow(-1, 0, W + k).copy_(images.narrow(-1, -k, W + k));
-    return out;
-  };
-  const double fl = std::floor(dx);
-  const double f = dx - fl;
-  auto a = shift_int(static_cast<int64_t>(fl));
-  if (f < 1e-9) return a;
-  return a * (1 - f) + shift_int(static_cast<int64_t>(fl) + 1) * f;
-}
-
-cv::Mat shift_image_x(const cv::Mat& bgr, double dx) {
-  if (dx == 0) return bgr;
-  cv::Mat out;
-  const cv::Matx23d M(1, 0, dx, 0, 1, 0);
-  cv::warpAffine(bgr, out, M, bgr.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(114, 114, 114));
   return out;
 }
 

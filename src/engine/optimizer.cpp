@@ -18,14 +18,14 @@ OptimizerOptions OptimizerOptions::from_config(const Config& cfg, const Schedule
   return oo;
 }
 
-std::array<std::vector<torch::Tensor>, 3> parameter_groups(torch::nn::Module& m, GroupCounts* counts) {
+std::array<std::vector<torch::Tensor>, kParamGroups> parameter_groups(torch::nn::Module& m, GroupCounts* counts) {
   std::set<const void*> bn_params;
   for (auto& item : m.named_modules("", /*include_self=*/false)) {
     auto* mod = item.value().get();
     if (dynamic_cast<torch::nn::BatchNorm2dImpl*>(mod) || dynamic_cast<torch::nn::BatchNorm1dImpl*>(mod))
       for (auto& p : mod->parameters(false)) bn_params.insert(p.unsafeGetTensorImpl());
   }
-  std::array<std::vector<torch::Tensor>, 3> g;
+  std::array<std::vector<torch::Tensor>, kParamGroups> g;
   for (auto& item : m.named_parameters(true)) {
     const auto& name = item.key();
     auto& p = item.value();
@@ -49,7 +49,7 @@ std::unique_ptr<torch::optim::Optimizer> make_optimizer(torch::nn::Module& m, co
   auto g = parameter_groups(m);
   std::vector<torch::optim::OptimizerParamGroup> groups;
   if (o.kind == "sgd") {
-    for (int j = 0; j < 3; ++j) {
+    for (int j = 0; j < kParamGroups; ++j) {
       auto opts = std::make_unique<torch::optim::SGDOptions>(o.lr0);
       opts->momentum(o.momentum).nesterov(true).weight_decay(j == 1 ? o.weight_decay : 0.0);
       groups.emplace_back(g[j], std::move(opts));
@@ -57,7 +57,7 @@ std::unique_ptr<torch::optim::Optimizer> make_optimizer(torch::nn::Module& m, co
     return std::make_unique<torch::optim::SGD>(groups, torch::optim::SGDOptions(o.lr0));
   }
   if (o.kind == "adam") {
-    for (int j = 0; j < 3; ++j) {
+    for (int j = 0; j < kParamGroups; ++j) {
       auto opts = std::make_unique<torch::optim::AdamOptions>(o.lr0);
       opts->betas({o.momentum, 0.999}).weight_decay(j == 1 ? o.weight_decay : 0.0);
       groups.emplace_back(g[j], std::move(opts));
@@ -65,7 +65,7 @@ std::unique_ptr<torch::optim::Optimizer> make_optimizer(torch::nn::Module& m, co
     return std::make_unique<torch::optim::Adam>(groups, torch::optim::AdamOptions(o.lr0));
   }
   if (o.kind == "adamw") {
-    for (int j = 0; j < 3; ++j) {
+    for (int j = 0; j < kParamGroups; ++j) {
       auto opts = std::make_unique<torch::optim::AdamWOptions>(o.lr0);
       opts->betas({o.momentum, 0.999}).weight_decay(j == 1 ? o.weight_decay : 0.0);
       groups.emplace_back(g[j], std::move(opts));
@@ -75,7 +75,7 @@ std::unique_ptr<torch::optim::Optimizer> make_optimizer(torch::nn::Module& m, co
   throw ConfigError("train.optimizer", "unknown optimizer '" + o.kind + "' (sgd|adam|adamw)");
 }
 
-void set_lr_momentum(torch::optim::Optimizer& opt, const double lr[3], double momentum) {
+void set_lr_momentum(torch::optim::Optimizer& opt, const double lr[kParamGroups], double momentum) {
   auto& groups = opt.param_groups();
   for (size_t j = 0; j < groups.size(); ++j) {
     auto& o = groups[j].options();

@@ -7,7 +7,7 @@
 #include "omnidist/core/config_resume.hpp"
 #include "omnidist/core/error.hpp"
 #include "omnidist/core/json_io.hpp"
-#include "omnidist/engine/run_checkpoint.hpp"
+#include "omnidist/engine/config_paths.hpp"
 
 namespace omnidist::engine {
 namespace fs = std::filesystem;

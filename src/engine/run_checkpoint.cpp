@@ -42,39 +42,15 @@ void add_run_info(model::Checkpoint& c, const Config& cfg, const std::vector<std
   }
 }
 
-void save_inference_checkpoint(Trainer& t, const std::string& path) {
+void save_inference_checkpoint(Trainer& t, const std::string& path, bool fp16) {
   model::Checkpoint c;
   c.model = model::state_dict(*t.eval_model());  // the EMA when on: what was validated
-  c.epoch = t.epoch + 1;
+  c.epoch = t.state.epoch + 1;
   c.config_yaml = t.cfg.dump();
   c.scalars["best_fitness"] = t.best.fitness();
   c.scalars["best_epoch"] = t.best.epoch();
   add_run_info(c, t.cfg, t.class_names(), /*training=*/false);
-  const std::string prec = t.cfg.get<std::string>("train.best_precision");
-  if (prec != "fp32" && prec != "fp16") throw ConfigError("train.best_precision", "must be fp32 or fp16, not '" + prec + "'");
-  model::save_checkpoint(path, model::inference_checkpoint(c, prec == "fp16"));
-}
-
-const std::vector<std::string>& path_keys() {
-  static const std::vector<std::string> k = {"data.dataset", "model.cfg", "model.weights"};
-  return k;
-}
-
-void absolutize_paths(Config& cfg, const std::vector<std::string>& bases, const std::vector<std::string>& overrides) {
-  for (const auto& key : path_keys()) {
-    bool overridden = false;
-    for (const auto& o : overrides) overridden = overridden || o.rfind(key + "=", 0) == 0;
-    if (overridden) continue;
-    const std::string v = cfg.get<std::string>(key, "");
-    if (v.empty() || fs::path(v).is_absolute()) continue;
-    for (const auto& b : bases) {
-      const fs::path p = b.empty() ? fs::path(v) : fs::path(b) / v;
-      if (fs::exists(p)) {
-        cfg.set(key, YAML::Node(fs::absolute(p).lexically_normal().string()));
-        break;
-      }
-    }
-  }
+  model::save_checkpoint(path, model::inference_checkpoint(c, fp16));
 }
 
 }  // namespace omnidist::engine

@@ -56,13 +56,14 @@ namespace {
 // csv's epoch), and the pictures as images when they are (re)drawn.
 class TensorBoardHook : public HookBase {
  public:
+  explicit TensorBoardHook(bool enabled) : enabled_(enabled) {}
   void before_train(Trainer& t) override {
-    if (t.is_main() && t.cfg.get<bool>("train.tensorboard")) tb_ = std::make_unique<TbWriter>(t.run_dir);
+    if (t.is_main() && enabled_) tb_ = std::make_unique<TbWriter>(t.run_dir);
   }
   void after_epoch(Trainer& t) override {
     if (!tb_) return;
     for (const auto& [k, v] : t.metrics.values())
-      if (k != "epoch") tb_->scalar(k, v, t.epoch);
+      if (k != "epoch") tb_->scalar(k, v, t.state.epoch);
     for (const char* name : {"val_batch0_labels.jpg", "val_batch0_pred.jpg", "train_batch0.jpg", "labels.jpg"})
       image(t, name);
     tb_->flush();
@@ -80,8 +81,9 @@ class TensorBoardHook : public HookBase {
     const std::string bytes = read_file(p.string());
     const cv::Mat img = cv::imdecode(std::vector<uchar>(bytes.begin(), bytes.end()), cv::IMREAD_COLOR);
     if (img.empty()) return;
-    tb_->image(fs::path(name).stem().string(), bytes, img.rows, img.cols, t.epoch);
+    tb_->image(fs::path(name).stem().string(), bytes, img.rows, img.cols, t.state.epoch);
   }
+  bool enabled_;
   std::unique_ptr<TbWriter> tb_;
   std::map<std::string, fs::file_time_type> sent_;
 };
@@ -89,8 +91,9 @@ class TensorBoardHook : public HookBase {
 // train_batch0..2.jpg: the first batches this process trains, after augmentation.
 class TrainBatchHook : public HookBase {
  public:
+  explicit TrainBatchHook(bool plots) : plots_(plots) {}
   void before_train(Trainer& t) override {
-    done_ = !t.is_main() || !t.cfg.get<bool>("train.plots");
+    done_ = !t.is_main() || !plots_;
     if (done_) return;
     try {
       const auto& ds = t.train_loader->dataset();
@@ -100,12 +103,13 @@ class TrainBatchHook : public HookBase {
     }
   }
   void after_step(Trainer& t) override {
-    if (done_ || !t.current_batch) return;
-    save_jpg(t.run_dir + "/train_batch" + std::to_string(n_) + ".jpg", batch_mosaic(*t.current_batch, t.class_names()));
+    if (done_ || !t.state.current_batch) return;
+    save_jpg(t.run_dir + "/train_batch" + std::to_string(n_) + ".jpg", batch_mosaic(*t.state.current_batch, t.class_names()));
     done_ = ++n_ >= 3;
   }
 
  private:
+  bool plots_;
   bool done_ = true;
   int n_ = 0;
 };
@@ -113,17 +117,17 @@ class TrainBatchHook : public HookBase {
 // After the last epoch: the final validation's plots and the summary.
 class FinalOutputsHook : public HookBase {
  public:
+  FinalOutputsHook(bool plots, std::string run_name) : plots_(plots), run_name_(std::move(run_name)) {}
   void after_train(Trainer& t) override {
     if (!t.is_main()) return;
-    const bool plots = t.cfg.get<bool>("train.plots");
-    if (plots && t.last_val.report) {
+    if (plots_ && t.last_val.report) {
       spdlog::info("writing validation plots (confusion matrix, P/R/F1/PR curves, distance) to {}", t.run_dir);
-      eval::write_report_plots(t.run_dir, *t.last_val.report, t.cfg.get<std::string>("name"));
+      eval::write_report_plots(t.run_dir, *t.last_val.report, run_name_);
     }
     const std::string best = t.run_dir + "/best.ckpt";
-    const std::string msg = fmt::format("training finished: {} epoch(s), best epoch {} (fitness {:.4f}){}", t.epoch,
+    const std::string msg = fmt::format("training finished: {} epoch(s), best epoch {} (fitness {:.4f}){}", t.state.epoch,
                       t.best.epoch() >= 0 ? std::to_string(t.best.epoch() + 1) : std::string("\xE2\x80\x93"),
-                      t.best.fitness() > BestFitness::kNone ? t.best.fitness() : 0.0, t.early_stopped ? ", stopped early" : "");
+                      t.best.fitness() > BestFitness::kNone ? t.best.fitness() : 0.0, t.state.early_stopped ? ", stopped early" : "");
     spdlog::info("{}", msg);
     if (t.last_val.report) spdlog::info("final validation:\n{}", eval::class_table(t.last_val.report->overall));
     auto line = [&](const char* what, const std::string& path) {
@@ -138,14 +142,18 @@ class FinalOutputsHook : public HookBase {
     spdlog::info("  {:<12} omnidist eval --weights {}   (metrics.json and plots)", "next", best);
     spdlog::info("  {:<12} omnidist report <ablation folder>   (index.html, tables.tex)", "report");
   }
+
+ private:
+  bool plots_;
+  std::string run_name_;
 };
 
 }  // namespace
 
-void add_output_hooks(Trainer&, std::vector<std::shared_ptr<HookBase>>& hooks) {
-  hooks.push_back(std::make_shared<TrainBatchHook>());
-  hooks.push_back(std::make_shared<TensorBoardHook>());
-  hooks.push_back(std::make_shared<FinalOutputsHook>());
+std::shared_ptr<HookBase> make_train_batch_hook(bool plots) { return std::make_shared<TrainBatchHook>(plots); }
+std::shared_ptr<HookBase> make_tensorboard_hook(bool enabled) { return std::make_shared<TensorBoardHook>(enabled); }
+std::shared_ptr<HookBase> make_final_outputs_hook(bool plots, std::string run_name) {
+  return std::make_shared<FinalOutputsHook>(plots, std::move(run_name));
 }
 
 }  // namespace omnidist::engine

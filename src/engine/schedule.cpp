@@ -51,7 +51,7 @@ StepSettings Schedule::at(int epoch, long ni) const {
   const double target = o_.lr0 * lr_factor(epoch);
   if (nw_ > 0 && ni <= nw_) {  // YOLOv7: `if ni <= nw`; nw = 0 turns warmup off
     s.accumulate = std::max(1, static_cast<int>(std::nearbyint(interp(ni, 0, nw_, 1, double(o_.nbs) / o_.batch))));
-    for (int j = 0; j < 3; ++j) s.lr[j] = interp(ni, 0, nw_, j == kBias ? o_.warmup_bias_lr : 0.0, target);
+    for (int j = 0; j < kParamGroups; ++j) s.lr[j] = interp(ni, 0, nw_, j == kBias ? o_.warmup_bias_lr : 0.0, target);
     s.momentum = interp(ni, 0, nw_, o_.warmup_momentum, o_.momentum);
   } else {
     s.accumulate = accumulate();

@@ -1,8 +1,7 @@
-// The standard hooks, one job each, in their order of execution at the end
-// of an epoch: train losses → BN sync → validation → timing → best fitness →
-// terminal row → results.csv → checkpoints → results.png → early stop. The
-// metrics hooks put into Trainer::metrics in that order, which is the order
-// of results.csv's columns.
+// The standard hooks, one job each, each built with its settings; build_hooks
+// at the end puts them, the user's and the output hooks in order and says
+// why each comes where it does. The metrics hooks put into Trainer::metrics
+// in that order, which is the order of results.csv's columns.
 #include "omnidist/engine/train_hooks.hpp"
 
 #include <spdlog/spdlog.h>
@@ -18,6 +17,7 @@
 #include "omnidist/engine/distributed.hpp"
 #include "omnidist/engine/optimizer.hpp"
 #include "omnidist/engine/results_plot.hpp"
+#include "omnidist/engine/run_outputs.hpp"
 #include "omnidist/engine/run_checkpoint.hpp"
 #include "omnidist/engine/trainer.hpp"
 #include "omnidist/eval/console_table.hpp"
@@ -37,9 +37,9 @@ class ScheduleHook : public HookBase {
 
  private:
   static void apply(Trainer& t) {
-    auto s = t.schedule->at(t.epoch, t.global_iter);
+    auto s = t.schedule->at(t.state.epoch, t.state.global_iter);
     set_lr_momentum(*t.optimizer, s.lr, s.momentum);
-    t.accumulate = s.accumulate;
+    t.state.accumulate = s.accumulate;
   }
 };
 
@@ -48,20 +48,24 @@ class ScheduleHook : public HookBase {
 // Reads epoch_loss, epoch_steps, the optimizer; writes metrics.
 class TrainLossHook : public HookBase {
  public:
+  explicit TrainLossHook(std::string precision) : precision_(std::move(precision)) {}
   void after_epoch(Trainer& t) override {
-    t.metrics.put("epoch", t.epoch);
-    loss::LossItems mean{t.epoch_steps ? t.epoch_loss.values / double(t.epoch_steps) : t.epoch_loss.values.clone()};
+    t.metrics.put("epoch", t.state.epoch);
+    loss::LossItems mean{t.state.epoch_steps ? t.state.epoch_loss.values / double(t.state.epoch_steps) : t.state.epoch_loss.values.clone()};
     if (t.pg) {  // the mean of the ranks' means, over the ranks that trained a step
-      auto both = torch::cat({mean.values.to(torch::kFloat), torch::ones({1}) * (t.epoch_steps > 0 ? 1.0f : 0.0f)});
-      if (t.epoch_steps == 0) both.zero_();
+      auto both = torch::cat({mean.values.to(torch::kFloat), torch::ones({1}) * (t.state.epoch_steps > 0 ? 1.0f : 0.0f)});
+      if (t.state.epoch_steps == 0) both.zero_();
       t.pg->allreduce_sum(both);
       const int64_t k = loss::LossItems::kCount;
       mean.values = both.slice(0, 0, k) / std::max(1.0f, both[k].item<float>());
     }
     t.metrics.put(mean.named("train/"));
-    t.metrics.put_text("precision", t.cfg.get<std::string>("train.precision"));  // resolved: what ran
-    for (int j = 0; j < 3; ++j) t.metrics.put("lr" + std::to_string(j), get_lr(*t.optimizer, j));
+    t.metrics.put_text("precision", precision_);  // resolved: what ran
+    for (int j = 0; j < kParamGroups; ++j) t.metrics.put("lr" + std::to_string(j), get_lr(*t.optimizer, j));
   }
+
+ private:
+  std::string precision_;
 };
 
 // Under DDP with distributed.sync_bn: averages the BatchNorm running
@@ -70,7 +74,7 @@ class TrainLossHook : public HookBase {
 class BatchNormSyncHook : public HookBase {
  public:
   void after_epoch(Trainer& t) override {
-    if (t.pg && t.cfg.get<bool>("distributed.sync_bn")) average_bn_stats(*t.pg, *t.model);
+    if (t.pg) average_bn_stats(*t.pg, *t.model);
   }
 };
 
@@ -82,9 +86,9 @@ class TrainingHealthHook : public HookBase {
  public:
   void after_epoch(Trainer& t) override {
     const double bad = double(non_finite_tensors(*t.model) + (t.ema ? non_finite_tensors(*t.ema->module()) : 0));
-    auto counts = torch::tensor({float(t.epoch_steps), float(bad)});
+    auto counts = torch::tensor({float(t.state.epoch_steps), float(bad)});
     if (t.pg) t.pg->allreduce_sum(counts);
-    const std::string epoch = "epoch " + std::to_string(t.epoch + 1);
+    const std::string epoch = "epoch " + std::to_string(t.state.epoch + 1);
     if (counts[0].item<float>() == 0)
       throw Error(epoch + " trained no step: every training sample was skipped (undecodable images or rejected "
                           "labels: see the warnings above); nothing was saved");
@@ -122,10 +126,10 @@ class RankAgreementHook : public HookBase {
     auto differ = torch::tensor({root.item<int64_t>() == sum ? 0.0f : 1.0f});
     t.pg->allreduce_sum(differ);
     if (differ.item<float>() > 0)
-      throw Error("data-parallel ranks hold different weights after epoch " + std::to_string(t.epoch + 1) + " (" +
+      throw Error("data-parallel ranks hold different weights after epoch " + std::to_string(t.state.epoch + 1) + " (" +
                   std::to_string(int(differ.item<float>())) + " of " + std::to_string(t.dist.world_size) +
                   " ranks differ from rank 0)");
-    checked_ = t.epoch + 1;
+    checked_ = t.state.epoch + 1;
   }
   void after_train(Trainer& t) override {
     if (t.pg && checked_ > 0)
@@ -141,14 +145,17 @@ class RankAgreementHook : public HookBase {
 // (absent on other epochs, so results.csv leaves their cells empty).
 class ValidationHook : public HookBase {
  public:
+  explicit ValidationHook(int val_interval) : every_(std::max(1, val_interval)) {}
   void after_epoch(Trainer& t) override {
-    const int every = std::max(1, t.cfg.get<int>("train.val_interval"));
-    const bool last = t.epoch + 1 == t.epochs;
-    if (!((t.epoch + 1) % every == 0 || last) || !t.is_main()) return;
+    const bool last = t.state.epoch + 1 == t.state.epochs;
+    if (!((t.state.epoch + 1) % every_ == 0 || last) || !t.is_main()) return;
     t.last_val = t.run_validation();
     t.metrics.put(t.last_val.values);
     t.metrics.put("fitness", t.last_val.fitness);
   }
+
+ private:
+  int every_;
 };
 
 // Puts the epoch's time, the time of each step phase and the throughput of
@@ -156,12 +163,12 @@ class ValidationHook : public HookBase {
 class ThroughputHook : public HookBase {
  public:
   void after_epoch(Trainer& t) override {
-    t.metrics.put("time_s", t.epoch_seconds);
-    for (size_t k = 0; k < t.phase_seconds.size() && k < size_t(kPhaseCount); ++k)
-      t.metrics.put(kPhaseNames[k], t.phase_seconds[k]);
+    t.metrics.put("time_s", t.state.epoch_seconds);
+    for (size_t k = 0; k < t.state.phase_seconds.size() && k < size_t(kPhaseCount); ++k)
+      t.metrics.put(kPhaseNames[k], t.state.phase_seconds[k]);
     // Each rank sees its shard of the global batch.
     t.metrics.put("images_per_s",
-                  t.epoch_seconds > 0 ? double(t.epoch_images) * t.dist.world_size / t.epoch_seconds : 0.0);
+                  t.state.epoch_seconds > 0 ? double(t.state.epoch_images) * t.dist.world_size / t.state.epoch_seconds : 0.0);
   }
 };
 
@@ -169,7 +176,7 @@ class ThroughputHook : public HookBase {
 // validation's). Reads last_val; writes best.
 class BestFitnessHook : public HookBase {
  public:
-  void after_epoch(Trainer& t) override { t.best.update(t.epoch, t.last_val.fitness); }
+  void after_epoch(Trainer& t) override { t.best.update(t.state.epoch, t.last_val.fitness); }
 };
 
 // Logs the epoch's fixed-column row (eval/console_table.hpp; "–" where this
@@ -178,7 +185,7 @@ class EpochTableHook : public HookBase {
  public:
   void after_epoch(Trainer& t) override {
     spdlog::info("\n{}\n{}", eval::epoch_header(),
-                 eval::epoch_row(t.metrics.values(), std::to_string(t.epoch + 1) + "/" + std::to_string(t.epochs)));
+                 eval::epoch_row(t.metrics.values(), std::to_string(t.state.epoch + 1) + "/" + std::to_string(t.state.epochs)));
   }
 };
 
@@ -213,14 +220,14 @@ class CsvHook : public HookBase {
         continue;
       }
       const bool keep = epoch_col >= 0 && size_t(epoch_col) < cells.size() &&
-                        std::atol(cells[size_t(epoch_col)].c_str()) < t.start_epoch;
+                        std::atol(cells[size_t(epoch_col)].c_str()) < t.state.start_epoch;
       if (keep)
         out += line + "\n";
       else
         ++dropped;
     }
     if (dropped) {
-      spdlog::info("results.csv: dropped {} row(s) of epochs after the checkpoint (epoch {})", dropped, t.start_epoch);
+      spdlog::info("results.csv: dropped {} row(s) of epochs after the checkpoint (epoch {})", dropped, t.state.start_epoch);
       write_file_atomic(path, out);
     }
   }
@@ -283,32 +290,34 @@ class CsvHook : public HookBase {
 
 // Saves best.ckpt (inference-only) when the fitness improved, then last.ckpt
 // (the full training state), and epoch_N.ckpt every train.save_period epochs;
-// rank 0 only. Reads best.improved(); writes start_epoch (what a resume
-// continues with) and the checkpoint files.
+// rank 0 only. Reads best.improved() and state.start_epoch (what a resume
+// continues with, the trainer's); writes the checkpoint files.
 class CheckpointHook : public HookBase {
  public:
+  CheckpointHook(int save_period, bool best_fp16) : period_(save_period), best_fp16_(best_fp16) {}
   void after_epoch(Trainer& t) override {
-    t.start_epoch = t.epoch + 1;
     if (!t.is_main()) return;
     // best before last: last.ckpt is the commit point. A kill before its
     // rename re-runs this epoch on resume, which improves again (bit-exact)
     // and rewrites best.ckpt; once last is committed, best already is.
-    if (t.best.improved()) save_inference_checkpoint(t, t.run_dir + "/best.ckpt");
+    if (t.best.improved()) save_inference_checkpoint(t, t.run_dir + "/best.ckpt", best_fp16_);
     t.save_checkpoint(t.run_dir + "/last.ckpt");
-    const int period = t.cfg.get<int>("train.save_period");
-    if (period > 0 && (t.epoch + 1) % period == 0)
-      write_atomic_via(t.run_dir + "/epoch_" + std::to_string(t.epoch + 1) + ".ckpt", [&](const std::string& tmp) {
+    if (period_ > 0 && (t.state.epoch + 1) % period_ == 0)
+      write_atomic_via(t.run_dir + "/epoch_" + std::to_string(t.state.epoch + 1) + ".ckpt", [&](const std::string& tmp) {
         fs::copy_file(t.run_dir + "/last.ckpt", tmp, fs::copy_options::overwrite_existing);
       });
   }
+
+ private:
+  int period_;
+  bool best_fp16_;
 };
 
-// Redraws results.png from results.csv (rank 0, train.plots). Reads results.csv.
+// Redraws results.png from results.csv (rank 0). Reads results.csv.
 class PlotHook : public HookBase {
  public:
   void after_epoch(Trainer& t) override {
-    if (!t.is_main() || !t.cfg.get<bool>("train.plots")) return;
-    plot_results(t.run_dir + "/results.csv", t.run_dir + "/results.png");
+    if (t.is_main()) plot_results(t.run_dir + "/results.csv", t.run_dir + "/results.png");
   }
 };
 
@@ -317,30 +326,49 @@ class PlotHook : public HookBase {
 // best; writes stop, early_stopped.
 class EarlyStopHook : public HookBase {
  public:
+  explicit EarlyStopHook(int patience) : patience_(patience) {}
   void after_epoch(Trainer& t) override {
-    const int patience = t.cfg.get<int>("train.patience");
-    if (patience > 0 && t.best.epochs_without_improvement() >= patience) {
-      spdlog::info("early stop: no better fitness for {} epochs (best epoch {})", patience, t.best.epoch() + 1);
-      t.stop = t.early_stopped = true;
+    if (patience_ > 0 && t.best.epochs_without_improvement() >= patience_) {
+      spdlog::info("early stop: no better fitness for {} epochs (best epoch {})", patience_, t.best.epoch() + 1);
+      t.state.stop = t.state.early_stopped = true;
     }
     if (t.pg) {
-      auto flag = torch::tensor({t.is_main() && t.stop ? 1.0f : 0.0f});
+      auto flag = torch::tensor({t.is_main() && t.state.stop ? 1.0f : 0.0f});
       t.pg->allreduce_sum(flag);
-      t.stop = t.early_stopped = flag.item<float>() > 0;
+      t.state.stop = t.state.early_stopped = flag.item<float>() > 0;
     }
   }
+
+ private:
+  int patience_;
 };
 
 }  // namespace
 
-void add_default_hooks(Trainer& t, std::vector<std::shared_ptr<HookBase>>& hooks) {
-  std::vector<std::shared_ptr<HookBase>> std_hooks{
-      std::make_shared<ScheduleHook>(),   std::make_shared<TrainLossHook>(),   std::make_shared<BatchNormSyncHook>(),
-      std::make_shared<TrainingHealthHook>(), std::make_shared<RankAgreementHook>(), std::make_shared<ValidationHook>(), std::make_shared<ThroughputHook>(),  std::make_shared<BestFitnessHook>(),
-      std::make_shared<EpochTableHook>(), std::make_shared<CsvHook>(),         std::make_shared<CheckpointHook>(),
-      std::make_shared<PlotHook>(),       std::make_shared<EarlyStopHook>()};
-  // Standard hooks first, so that user hooks see this epoch's metrics and checkpoint.
-  hooks.insert(hooks.begin(), std_hooks.begin(), std_hooks.end());
+std::vector<std::shared_ptr<HookBase>> build_hooks(const TrainSettings& s,
+                                                   const std::vector<std::shared_ptr<HookBase>>& user) {
+  std::vector<std::shared_ptr<HookBase>> h;
+  auto add = [&h](std::shared_ptr<HookBase> hook) { h.push_back(std::move(hook)); };
+  add(std::make_shared<ScheduleHook>());            // first: every step, and every later hook, sees this epoch's lr
+  add(std::make_shared<TrainLossHook>(s.precision));  // the row starts with the epoch and its train/ means
+  if (s.sync_bn) add(std::make_shared<BatchNormSyncHook>());  // before anything validates or saves the BN statistics
+  add(std::make_shared<TrainingHealthHook>());      // refuse a dead or diverged epoch before it is validated or saved
+  add(std::make_shared<RankAgreementHook>());       // likewise for ranks that drifted apart
+  add(std::make_shared<ValidationHook>(s.val_interval));  // val/ and metrics/ columns, and the fitness
+  add(std::make_shared<ThroughputHook>());          // time/ columns after the validation's
+  add(std::make_shared<BestFitnessHook>());         // needs this epoch's fitness
+  add(std::make_shared<EpochTableHook>());          // the terminal row: every column is in by now
+  add(std::make_shared<CsvHook>());                 // results.csv: the same row
+  add(std::make_shared<CheckpointHook>(s.save_period, s.best_fp16));  // after best; last.ckpt commits the epoch
+  if (s.plots) add(std::make_shared<PlotHook>());   // results.png from the row just written
+  add(std::make_shared<EarlyStopHook>(s.patience)); // last of the epoch's decisions
+  // The user's hooks see all of the above for this epoch; what they put into
+  // the metrics still reaches TensorBoard.
+  h.insert(h.end(), user.begin(), user.end());
+  add(make_train_batch_hook(s.plots));              // outputs for the user to look at, last
+  add(make_tensorboard_hook(s.tensorboard));
+  add(make_final_outputs_hook(s.plots, s.run_name));
+  return h;
 }
 
 }  // namespace omnidist::engine

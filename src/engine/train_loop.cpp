@@ -71,8 +71,7 @@ TrainSummary Trainer::train() {
     }
     throw;
   }
-  add_default_hooks(*this, hooks_);
-  add_output_hooks(*this, hooks_);
+  hooks_ = build_hooks(settings_, hooks_);
   set_status("running");
   try {
     run_epochs();
@@ -91,11 +90,12 @@ TrainSummary Trainer::train() {
 void Trainer::run_epochs() {
   for (auto& h : hooks_) h->before_train(*this);
   InterruptGuard on_signal;
-  for (epoch = start_epoch; epoch < epochs && !stop; ++epoch) {
+  for (state.epoch = state.start_epoch; state.epoch < state.epochs && !state.stop; ++state.epoch) {
     metrics.clear();
     for (auto& h : hooks_) h->before_epoch(*this);
     train_one_epoch();
     if (interrupted_at_ > 0) stop_interrupted();
+    state.start_epoch = state.epoch + 1;  // the epoch is trained: a checkpoint from here on resumes after it
     for (auto& h : hooks_) h->after_epoch(*this);
   }
   for (auto& h : hooks_) h->after_train(*this);
@@ -105,7 +105,7 @@ void Trainer::run_epochs() {
 void Trainer::set_status(const std::string& status) const {
   if (!is_main()) return;
   try {
-    write_run_status(run_dir, status, status == "running" ? start_epoch : epoch, epochs);
+    write_run_status(run_dir, status, status == "running" ? state.start_epoch : state.epoch, state.epochs);
   } catch (const std::exception& e) {  // the run itself must not fail on it
     spdlog::warn("status.json not written: {}", e.what());
   }
@@ -114,33 +114,33 @@ void Trainer::set_status(const std::string& status) const {
 void Trainer::train_one_epoch() {
   const int first_batch = begin_epoch();
   const auto t0 = std::chrono::steady_clock::now();
-  ProgressBar bar("epoch " + std::to_string(epoch + 1) + "/" + std::to_string(epochs), batches_per_epoch, "it");
+  ProgressBar bar("epoch " + std::to_string(state.epoch + 1) + "/" + std::to_string(state.epochs), state.batches_per_epoch, "it");
   if (first_batch > 0) bar.update(first_batch);
-  for (int i = first_batch; i < batches_per_epoch; ++i) {
+  for (int i = first_batch; i < state.batches_per_epoch; ++i) {
     lap_start_ = std::chrono::steady_clock::now();
     auto batch = train_loader->next();  // none: this rank's samples ran out (bad ones are left out)
     // On CUDA, page-locked host memory lets the copy overlap (non_blocking).
     if (batch && device.is_cuda()) batch->images = batch->images.pin_memory();
     lap(Phase::kData);
-    global_iter = i + static_cast<long>(batches_per_epoch) * epoch;
-    current_batch = batch ? &*batch : nullptr;
+    state.global_iter = i + static_cast<long>(state.batches_per_epoch) * state.epoch;
+    state.current_batch = batch ? &*batch : nullptr;
     for (const char* fault : {"sigint", "sigterm_parent"})  // test-only (core/fault.hpp)
-      fault_point(fault, "step_" + std::to_string(global_iter));
+      fault_point(fault, "step_" + std::to_string(state.global_iter));
     for (auto& h : hooks_) h->before_step(*this);
-    const StepResult r = run_step(current_batch, i);
+    const StepResult r = run_step(state.current_batch, i);
     if (r == StepResult::kTrained) for (auto& h : hooks_) h->after_step(*this);
-    current_batch = nullptr;
+    state.current_batch = nullptr;
     if (r == StepResult::kEnd) break;
     bar.update(1, r == StepResult::kTrained ? progress_text() : std::string());
     // SIGINT/SIGTERM on any rank: every rank stops at the same optimizer-step
     // boundary (accumulated gradients are not saved), so the checkpoint resumes exactly.
-    if (stop_signal_ && last_opt_step == global_iter) {
+    if (stop_signal_ && state.last_opt_step == state.global_iter) {
       interrupted_at_ = i + 1;
       break;
     }
   }
   bar.finish();
-  epoch_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  state.epoch_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 // Model mode, the loader at the epoch's first batch, fresh sums (or, on a
@@ -148,23 +148,23 @@ void Trainer::train_one_epoch() {
 // Returns the first batch to train.
 int Trainer::begin_epoch() {
   model->train();
-  if (cfg.get<bool>("train.freeze_bn")) freeze_batchnorm(*model);
+  if (settings_.freeze_bn) freeze_batchnorm(*model);
   const int first_batch = resume_batch_;
   resume_batch_ = 0;
-  train_loader->start_epoch(epoch);
+  train_loader->start_epoch(state.epoch);
   // Batches are a function of (seed, epoch, index): skipping is exact.
   for (int k = 0; k < first_batch; ++k) train_loader->next();
   if (first_batch == 0) {
-    epoch_loss = loss::LossItems::zeros();
-    epoch_steps = epoch_images = 0;
+    state.epoch_loss = loss::LossItems::zeros();
+    state.epoch_steps = state.epoch_images = 0;
   }
   optimizer->zero_grad();
   // Dynamic loss scaling, fp16 only (per epoch; the scale settles in a few steps).
   grad_scaler_ = GradScaler(precision_ == model::Precision::kFP16);
   // bf16 on the CPU: forward/backward on a bf16 copy of the fp32 masters, made
   // after the modes above are set (engine/low_precision_copy.hpp).
-  lp_copy_ = make_low_precision_copy(cfg, model, device, /*announce=*/epoch == start_epoch);
-  phase_seconds.assign(kPhaseCount, 0.0);
+  lp_copy_ = make_low_precision_copy(cfg, model, device, /*announce=*/state.epoch == state.start_epoch);
+  state.phase_seconds.assign(kPhaseCount, 0.0);
   return first_batch;
 }
 
@@ -184,7 +184,7 @@ Trainer::StepResult Trainer::run_step(const data::Batch* batch, int i) {
     r = (*criterion)(out.levels, batch->targets.to(device), out.height_logit, batch->heights.to(device));
     lap(Phase::kLoss);
   }
-  if (batch && fault_requested("nan_loss", "step_" + std::to_string(global_iter)))  // test-only (core/fault.hpp)
+  if (batch && fault_requested("nan_loss", "step_" + std::to_string(state.global_iter)))  // test-only (core/fault.hpp)
     r.total = r.total * std::numeric_limits<double>::quiet_NaN();
   const bool finite = !batch || std::isfinite(r.total.item<double>());
   const StepVote v = vote(batch != nullptr, finite);
@@ -195,7 +195,7 @@ Trainer::StepResult Trainer::run_step(const data::Batch* batch, int i) {
     skip_bad_step(batch, i, finite, v.non_finite);
     return StepResult::kSkipped;
   }
-  bad_steps = 0;
+  state.bad_steps = 0;
   if (batch) {
     // Gradients are averaged over ranks (average_gradients), and each rank's
     // loss is × its local batch; × world size makes N ranks' step that of one
@@ -204,12 +204,12 @@ Trainer::StepResult Trainer::run_step(const data::Batch* batch, int i) {
     if (lp_copy_) lp_copy_->accumulate_grads();  // onto the fp32 masters, before DDP averaging and clipping
   }
   lap(Phase::kBackward);
-  if (global_iter - last_opt_step >= accumulate) optimizer_step();
+  if (state.global_iter - state.last_opt_step >= state.accumulate) optimizer_step();
   lap(Phase::kStep);
   if (!batch) return StepResult::kNoBatch;
-  epoch_loss.add(r.items);
-  ++epoch_steps;
-  epoch_images += batch->images.size(0);
+  state.epoch_loss.add(r.items);
+  ++state.epoch_steps;
+  state.epoch_images += batch->images.size(0);
   return StepResult::kTrained;
 }
 
@@ -244,7 +244,7 @@ void Trainer::optimizer_step() {
   if (pg) average_gradients(*pg, *model);
   const bool grads_ok = grad_scaler_.unscale(model->parameters());  // fp16: inf/NaN → skip, scale backs off
   if (grads_ok) {
-    if (const double clip = cfg.get<double>("train.grad_clip"); clip > 0)
+    if (const double clip = settings_.grad_clip; clip > 0)
       torch::nn::utils::clip_grad_norm_(model->parameters(), clip);
     optimizer->step();
     if (lp_copy_) lp_copy_->pull_weights();
@@ -252,26 +252,26 @@ void Trainer::optimizer_step() {
   }
   grad_scaler_.update(grads_ok);
   optimizer->zero_grad();
-  last_opt_step = global_iter;
+  state.last_opt_step = state.global_iter;
 }
 
 // A non-finite loss on some rank: every rank skips the step and drops its
 // accumulated gradients; too many in a row stop the run with last.ckpt saved
 // (by rank 0). `finite`: this rank's own loss was finite.
 void Trainer::skip_bad_step(const data::Batch* batch, int i, bool finite, int ranks_bad) {
-  const int max_bad = cfg.get<int>("train.max_bad_steps");
-  ++bad_steps;  // consecutive: a finite step resets it
+  const int max_bad = settings_.max_bad_steps;
+  ++state.bad_steps;  // consecutive: a finite step resets it
   std::string files;
   for (size_t k = 0; batch && k < batch->info.size() && k < 4; ++k) files += (k ? ", " : "") + batch->info[k].path;
   if (batch && batch->info.size() > 4) files += ", ...";
   const std::string where = pg ? fmt::format(" on {} of {} ranks", ranks_bad, dist.world_size) : "";
   if (!finite || is_main())
-    spdlog::warn("non-finite loss{} at epoch {} iteration {} (bad step {}/{} in a row): step skipped{}{}", where, epoch,
-                 i, bad_steps, max_bad, finite ? "" : "; batch: ", finite ? "" : files);
+    spdlog::warn("non-finite loss{} at epoch {} iteration {} (bad step {}/{} in a row): step skipped{}{}", where, state.epoch,
+                 i, state.bad_steps, max_bad, finite ? "" : "; batch: ", finite ? "" : files);
   optimizer->zero_grad();
-  if (bad_steps > max_bad) {
+  if (state.bad_steps > max_bad) {
     const std::string saved = save_mid_epoch(i);
-    throw Error("training stopped: " + std::to_string(bad_steps) + " non-finite losses (train.max_bad_steps)" + saved);
+    throw Error("training stopped: " + std::to_string(state.bad_steps) + " non-finite losses (train.max_bad_steps)" + saved);
   }
 }
 
@@ -279,7 +279,7 @@ void Trainer::skip_bad_step(const data::Batch* batch, int i, bool finite, int ra
 // were gathered (a collective: every rank calls it). Returns the log's
 // "; last.ckpt saved in ..." on rank 0, "" elsewhere.
 std::string Trainer::save_mid_epoch(int resume_at) {
-  start_epoch = epoch;
+  state.start_epoch = state.epoch;
   resume_batch_ = resume_at;
   gather_epoch_sums();
   std::string said;
@@ -293,16 +293,14 @@ std::string Trainer::save_mid_epoch(int resume_at) {
 
 // The progress bar's running means of this epoch's loss terms.
 std::string Trainer::progress_text() const {
-  const loss::LossItems mean{epoch_loss.values / static_cast<double>(epoch_steps)};
-  return fmt::format("box {:.4f} obj {:.4f} cls {:.4f} dist {:.4f} h {:.4f}", mean[0], mean[1], mean[2], mean[3],
-                     mean[4]);
+  return loss::LossItems{state.epoch_loss.values / static_cast<double>(state.epoch_steps)}.text();
 }
 
 std::string Trainer::resume_command() const { return "omnidist train --resume " + run_dir; }
 
 void Trainer::lap(Phase p) {
   const auto now = std::chrono::steady_clock::now();
-  phase_seconds[static_cast<size_t>(p)] += std::chrono::duration<double>(now - lap_start_).count();
+  state.phase_seconds[static_cast<size_t>(p)] += std::chrono::duration<double>(now - lap_start_).count();
   lap_start_ = now;
 }
 
@@ -313,7 +311,7 @@ void Trainer::stop_interrupted() {
   const std::string saved = save_mid_epoch(interrupted_at_);
   remove_log_files();
   const std::string what = "interrupted by signal " + std::to_string(stop_signal_) + " at epoch " +
-                           std::to_string(epoch + 1) + " iteration " + std::to_string(interrupted_at_);
+                           std::to_string(state.epoch + 1) + " iteration " + std::to_string(interrupted_at_);
   if (!is_main()) throw Interrupted(stop_signal_, what + " (rank " + std::to_string(dist.rank) + "; rank 0 saves)");
   throw Interrupted(stop_signal_, what + saved + "; continue with: " + resume_command());
 }
@@ -323,37 +321,20 @@ TrainSummary Trainer::summary() const {
   s.run_dir = run_dir;
   s.last_ckpt = run_dir + "/last.ckpt";
   s.best_ckpt = run_dir + "/best.ckpt";
-  s.epochs_done = epoch;
+  s.epochs_done = state.epoch;
   s.best_epoch = best.epoch();
   s.best_fitness = best.fitness();
-  s.early_stopped = early_stopped;
-  if (epoch_loss.values.defined() && epoch_steps > 0) {
-    const loss::LossItems mean{epoch_loss.values / double(epoch_steps)};
+  s.early_stopped = state.early_stopped;
+  if (state.epoch_loss.values.defined() && state.epoch_steps > 0) {
+    const loss::LossItems mean{state.epoch_loss.values / double(state.epoch_steps)};
     for (int64_t k = 0; k < loss::LossItems::kCount; ++k) s.final_train_losses.push_back(mean[k]);
   }
   return s;
 }
 
-ValMetrics Trainer::run_validation() { return validator_ ? validator_(*this) : validate_loss(); }
-
-ValMetrics Trainer::validate_loss() {
-  auto m = eval_model();
-  const bool was_training = m->is_training();
-  m->eval();
-  torch::NoGradGuard ng;
-  auto sum = loss::LossItems::zeros();
-  long n = 0;
-  val_loader->start_epoch(0);
-  while (auto b = val_loader->next()) {
-    auto out = m->forward(b->images.to(device));
-    sum.add((*val_criterion)(out.levels, b->targets.to(device), out.height_logit, b->heights.to(device)).items);
-    ++n;
-  }
-  m->train(was_training);
-  ValMetrics v;
-  v.values = sum.named("val/", double(n));
-  v.fitness = -v.values.back().second;  // without detection metrics: lower validation loss is better
-  return v;
+ValMetrics Trainer::run_validation() {
+  OD_CHECK(validator_, "Trainer: no validator (set_validator was given an empty function)");
+  return validator_(*this);
 }
 
 }  // namespace omnidist::engine

@@ -27,9 +27,9 @@ void Trainer::gather_epoch_sums() {
   if (!pg) return;
   const int64_t k = loss::LossItems::kCount;
   auto all = torch::zeros({dist.world_size, k + 2}, torch::kDouble);
-  all[dist.rank].slice(0, 0, k).copy_(epoch_loss.values.detach().cpu().to(torch::kDouble));
-  all[dist.rank][k] = static_cast<double>(epoch_steps);
-  all[dist.rank][k + 1] = static_cast<double>(epoch_images);
+  all[dist.rank].slice(0, 0, k).copy_(state.epoch_loss.values.detach().cpu().to(torch::kDouble));
+  all[dist.rank][k] = static_cast<double>(state.epoch_steps);
+  all[dist.rank][k + 1] = static_cast<double>(state.epoch_images);
   pg->allreduce_sum(all);
   rank_sums_ = all;
 }
@@ -45,16 +45,16 @@ void Trainer::restore_rank_sums(const model::Checkpoint& c, const std::string& p
   if (it != c.tensors.end() && it->second.dim() == 2 && it->second.size(0) == dist.world_size &&
       it->second.size(1) == k + 2) {
     const auto row = it->second[dist.rank];
-    epoch_loss = loss::LossItems{row.slice(0, 0, k).to(torch::kFloat).clone()};
-    epoch_steps = static_cast<long>(row[k].item<double>());
-    epoch_images = static_cast<long>(row[k + 1].item<double>());
+    state.epoch_loss = loss::LossItems{row.slice(0, 0, k).to(torch::kFloat).clone()};
+    state.epoch_steps = static_cast<long>(row[k].item<double>());
+    state.epoch_images = static_cast<long>(row[k + 1].item<double>());
     return;
   }
   spdlog::warn("{}: saved mid-epoch by another number of processes: this epoch's train-loss means restart on rank {}",
                path, dist.rank);
   if (dist.rank != 0) {
-    epoch_loss = loss::LossItems::zeros();
-    epoch_steps = epoch_images = 0;
+    state.epoch_loss = loss::LossItems::zeros();
+    state.epoch_steps = state.epoch_images = 0;
   }
 }
 
@@ -64,12 +64,12 @@ void Trainer::save_checkpoint(const std::string& path) {
   c.model = model::state_dict(*model);
   if (ema) c.ema = model::state_dict(*ema->module());
   c.optimizer = model::serialize_optimizer(*optimizer);
-  c.epoch = start_epoch;
+  c.epoch = state.start_epoch;
   c.config_yaml = cfg.dump();
-  c.scalars["global_iter"] = static_cast<double>(global_iter);
-  c.scalars["last_opt_step"] = static_cast<double>(last_opt_step);
+  c.scalars["global_iter"] = static_cast<double>(state.global_iter);
+  c.scalars["last_opt_step"] = static_cast<double>(state.last_opt_step);
   c.scalars["ema_updates"] = ema ? static_cast<double>(ema->updates()) : 0.0;
-  c.scalars["bad_steps"] = bad_steps;
+  c.scalars["bad_steps"] = state.bad_steps;
   best.save(c);
   c.tensors["rng_cpu"] = at::detail::getDefaultCPUGenerator().get_state();
   add_run_info(c, cfg, names_, /*training=*/true);
@@ -77,9 +77,9 @@ void Trainer::save_checkpoint(const std::string& path) {
   // at this batch with its running sums.
   c.scalars["epoch_batch"] = resume_batch_;
   if (resume_batch_ > 0) {
-    c.tensors["epoch_loss_sum"] = epoch_loss.values.detach().cpu().clone();
-    c.scalars["epoch_steps"] = static_cast<double>(epoch_steps);
-    c.scalars["epoch_images"] = static_cast<double>(epoch_images);
+    c.tensors["epoch_loss_sum"] = state.epoch_loss.values.detach().cpu().clone();
+    c.scalars["epoch_steps"] = static_cast<double>(state.epoch_steps);
+    c.scalars["epoch_images"] = static_cast<double>(state.epoch_images);
     // Under DDP each rank resumes its own sums (results.csv averages the ranks' means).
     if (rank_sums_.defined()) c.tensors["epoch_sums_per_rank"] = rank_sums_.clone();
   }
@@ -95,17 +95,17 @@ void Trainer::load_checkpoint(const std::string& path) {
     ema->set_updates(static_cast<long>(scalar(c, "ema_updates", path)));
   }
   if (!c.optimizer.empty()) model::deserialize_optimizer(*optimizer, c.optimizer);
-  start_epoch = static_cast<int>(c.epoch);
-  global_iter = static_cast<long>(scalar(c, "global_iter", path));
-  last_opt_step = static_cast<long>(scalar(c, "last_opt_step", path));
-  bad_steps = static_cast<int>(scalar(c, "bad_steps", path));
+  state.start_epoch = static_cast<int>(c.epoch);
+  state.global_iter = static_cast<long>(scalar(c, "global_iter", path));
+  state.last_opt_step = static_cast<long>(scalar(c, "last_opt_step", path));
+  state.bad_steps = static_cast<int>(scalar(c, "bad_steps", path));
   best.load(c);
   resume_batch_ = c.scalars.count("epoch_batch") ? static_cast<int>(c.scalars.at("epoch_batch")) : 0;
   if (resume_batch_ > 0) {
     if (!c.tensors.count("epoch_loss_sum")) throw InputError(path, 0, "mid-epoch checkpoint lacks epoch_loss_sum");
-    epoch_loss = loss::LossItems{c.tensors.at("epoch_loss_sum").clone()};
-    epoch_steps = static_cast<long>(scalar(c, "epoch_steps", path));
-    epoch_images = static_cast<long>(scalar(c, "epoch_images", path));
+    state.epoch_loss = loss::LossItems{c.tensors.at("epoch_loss_sum").clone()};
+    state.epoch_steps = static_cast<long>(scalar(c, "epoch_steps", path));
+    state.epoch_images = static_cast<long>(scalar(c, "epoch_images", path));
     restore_rank_sums(c, path);
   }
   if (c.tensors.count("rng_cpu")) {

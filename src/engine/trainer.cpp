@@ -18,7 +18,7 @@
 #include "omnidist/engine/geo_prior_setup.hpp"
 #include "omnidist/engine/optimizer.hpp"
 #include "omnidist/engine/resume.hpp"
-#include "omnidist/engine/run_checkpoint.hpp"
+#include "omnidist/engine/config_paths.hpp"
 #include "omnidist/engine/run_outputs.hpp"
 #include "omnidist/engine/validator.hpp"
 #include "omnidist/model/device_precision.hpp"
@@ -56,9 +56,10 @@ void Trainer::setup(bool resume) {
     broadcast_module(*pg, *model);
     if (ema) broadcast_module(*pg, *ema->module());
   }
+  settings_ = TrainSettings::from_config(cfg);  // train.precision is resolved by now
   spdlog::info("model {}: {} parameters, {} classes, d_max {} m; {} train / {} val images, {} batches/epoch",
                cfg.get<std::string>("model.cfg"), model->num_parameters(), nc_, d_max_, splits.train.size(),
-               splits.val.size(), batches_per_epoch);
+               splits.val.size(), state.batches_per_epoch);
 }
 
 // <project>/<name> (name2, name3 ... when taken), its lock, and whether it
@@ -195,16 +196,16 @@ void Trainer::build_loaders(const Splits& splits) {
   train_opt.stride = max_stride;
   train_loader = std::make_unique<data::Loader>(splits.train, train_opt);
   val_loader = std::make_unique<data::Loader>(splits.val, val_opt);
-  batches_per_epoch = static_cast<int>(train_loader->batches_per_epoch());
-  if (int mi = cfg.get<int>("train.max_iters"); mi > 0) batches_per_epoch = std::min(batches_per_epoch, mi);
+  state.batches_per_epoch = static_cast<int>(train_loader->batches_per_epoch());
+  if (int mi = cfg.get<int>("train.max_iters"); mi > 0) state.batches_per_epoch = std::min(state.batches_per_epoch, mi);
 }
 
 // Schedule, optimizer, EMA and the training and validation losses.
 void Trainer::build_optimisation() {
   const auto so = ScheduleOptions::from_config(cfg);
-  epochs = so.epochs;
-  schedule = std::make_unique<Schedule>(so, batches_per_epoch);
-  accumulate = schedule->accumulate();
+  state.epochs = so.epochs;
+  schedule = std::make_unique<Schedule>(so, state.batches_per_epoch);
+  state.accumulate = schedule->accumulate();
   optimizer = make_optimizer(*model, OptimizerOptions::from_config(cfg, *schedule));
   if (cfg.get<bool>("train.ema"))
     ema = std::make_unique<ModelEma>(model->clone(), cfg.get<double>("train.ema_decay"), cfg.get<double>("train.ema_tau"));
@@ -216,13 +217,12 @@ void Trainer::build_optimisation() {
   auto vo = lo;
   vo.ota = false;
   val_criterion = std::make_unique<loss::YoloLoss>(vo, model->anchors(), model->strides());
-  spdlog::info("loss gains: box {:.4f} obj {:.4f} cls {:.4f} dist {:.4f} height {:.4f}", lo.weights.box,
-               lo.weights.obj, lo.weights.cls, lo.weights.dist, lo.weights.height);
+  spdlog::info("loss gains: {}", loss::LossItems::text(lo.weights.per_term()));
 }
 
 void Trainer::restore(const std::string& last) {
   load_checkpoint(last);
-  spdlog::info("resumed {} at epoch {}/{}", last, start_epoch, epochs);
+  spdlog::info("resumed {} at epoch {}/{}", last, state.start_epoch, state.epochs);
 }
 
 }  // namespace omnidist::engine

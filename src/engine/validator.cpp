@@ -28,7 +28,7 @@ ValMetrics validate_metrics(Trainer& t) {
   auto sum = loss::LossItems::zeros();
   long n = 0;
   // val_batch0..2_labels.jpg / _pred.jpg: ground truth and predictions side by side.
-  const bool mosaics = t.is_main() && t.cfg.get<bool>("train.plots") && !t.run_dir.empty();
+  const bool mosaics = t.is_main() && t.settings().plots && !t.run_dir.empty();
   const auto nms_opt =
       eval::NmsOptions().conf_thres(o.conf).iou_thres(o.iou).multi_label(o.multi_label).max_det(o.max_det);
   int batch_i = 0;
@@ -58,7 +58,7 @@ ValMetrics validate_metrics(Trainer& t) {
   v.values.emplace_back("metrics/map50_95", m.map50_95);
   v.values.emplace_back("metrics/abs_err", m.distance.abs_err);
   v.values.emplace_back("metrics/w_err", m.distance.w_err);
-  v.fitness = fitness(m, t.cfg.get<double>("train.fitness_dist_weight"), t.d_max());
+  v.fitness = fitness(m, t.settings().fitness_dist_weight, t.d_max());
   spdlog::info("validation ({} images, {} matched distance pairs):\n{}", m.n_images, m.distance.n_matched,
                eval::class_table(m));
   v.report = std::make_shared<const eval::MetricsReport>(rep);

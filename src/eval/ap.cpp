@@ -58,73 +58,69 @@ double compute_ap(const std::vector<double>& recall, const std::vector<double>& 
   return ap;
 }
 
-APResult ap_per_class(const std::vector<std::vector<bool>>& tp, const std::vector<double>& conf,
-                      const std::vector<int>& pred_cls, const std::vector<int>& target_cls) {
-  OD_CHECK(tp.size() == conf.size() && conf.size() == pred_cls.size(),
-           "ap_per_class: tp, conf and pred_cls differ in length");
-  const size_t nt = tp.empty() ? 1 : tp.front().size();
-  for (auto& row : tp) OD_CHECK(row.size() == nt, "ap_per_class: ragged tp rows");
+namespace {
 
-  APResult res;
-  res.grid = linspace(0, 1, 1000);
-  const auto& px = res.grid;
-
-  std::vector<size_t> order(conf.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return conf[a] > conf[b]; });
-
-  std::map<int, long> n_gt;
-  for (int c : target_cls) ++n_gt[c];
-  bool any_tp = false;
-  for (auto& row : tp)
-    for (bool b : row) any_tp = any_tp || b;
-
-  for (auto [c, n_l] : n_gt) {
-    ClassAP ca;
-    ca.cls = c;
-    ca.n_gt = n_l;
-    ca.ap.assign(nt, 0.0);
-    ca.p_curve.assign(px.size(), 0.0);
-    ca.r_curve.assign(px.size(), 0.0);
-    ca.pr_curve.assign(px.size(), 0.0);
-    std::vector<size_t> idx;
-    for (size_t k : order)
-      if (pred_cls[k] == c) idx.push_back(k);
-    ca.n_pred = static_cast<long>(idx.size());
-    if (!idx.empty()) {
-      const size_t m = idx.size();
-      std::vector<double> neg_conf(m);
-      for (size_t i = 0; i < m; ++i) neg_conf[i] = -conf[idx[i]];
-      std::vector<std::vector<double>> recall(nt, std::vector<double>(m)), precision(nt, std::vector<double>(m));
-      for (size_t t = 0; t < nt; ++t) {
-        double tpc = 0, fpc = 0;
-        for (size_t i = 0; i < m; ++i) {
-          const bool hit = tp[idx[i]][t];
-          tpc += hit;
-          fpc += !hit;
-          recall[t][i] = tpc / (n_l + 1e-16);
-          precision[t][i] = tpc / (tpc + fpc);
-        }
-      }
-      for (size_t g = 0; g < px.size(); ++g) {
-        ca.r_curve[g] = np_interp(-px[g], neg_conf, recall[0], 0.0, recall[0].back());
-        ca.p_curve[g] = np_interp(-px[g], neg_conf, precision[0], 1.0, precision[0].back());
-      }
-      for (size_t t = 0; t < nt; ++t) {
-        std::vector<double> mrec, mpre;
-        ca.ap[t] = compute_ap(recall[t], precision[t], &mrec, &mpre);
-        if (t == 0)
-          for (size_t g = 0; g < px.size(); ++g) ca.pr_curve[g] = np_interp(px[g], mrec, mpre, mpre.front(), mpre.back());
-      }
+// Descending-confidence cumulative recall and precision of one class's
+// detections `idx`, one curve per IoU threshold: [nt][m].
+void cumulative_pr(const std::vector<std::vector<bool>>& tp, const std::vector<size_t>& idx, size_t nt, long n_l,
+                   std::vector<std::vector<double>>& recall, std::vector<std::vector<double>>& precision) {
+  const size_t m = idx.size();
+  recall.assign(nt, std::vector<double>(m));
+  precision.assign(nt, std::vector<double>(m));
+  for (size_t t = 0; t < nt; ++t) {
+    double tpc = 0, fpc = 0;
+    for (size_t i = 0; i < m; ++i) {
+      const bool hit = tp[idx[i]][t];
+      tpc += hit;
+      fpc += !hit;
+      recall[t][i] = tpc / (n_l + 1e-16);
+      precision[t][i] = tpc / (tpc + fpc);
     }
-    ca.f1_curve.resize(px.size());
-    for (size_t g = 0; g < px.size(); ++g)
-      ca.f1_curve[g] = 2 * ca.p_curve[g] * ca.r_curve[g] / (ca.p_curve[g] + ca.r_curve[g] + 1e-16);
-    res.classes.push_back(std::move(ca));
   }
-  if (res.classes.empty()) return res;
+}
 
-  // Confidence of maximal mean F1 (first maximum, as numpy's argmax).
+// AP per threshold and the P, R, F1 and PR curves on the grid `px` of class
+// `c` with `n_l` ground truths; `order` sorts all detections by confidence.
+ClassAP score_class(int c, long n_l, const std::vector<size_t>& order, const std::vector<std::vector<bool>>& tp,
+                    const std::vector<double>& conf, const std::vector<int>& pred_cls, size_t nt,
+                    const std::vector<double>& px) {
+  ClassAP ca;
+  ca.cls = c;
+  ca.n_gt = n_l;
+  ca.ap.assign(nt, 0.0);
+  ca.p_curve.assign(px.size(), 0.0);
+  ca.r_curve.assign(px.size(), 0.0);
+  ca.pr_curve.assign(px.size(), 0.0);
+  std::vector<size_t> idx;
+  for (size_t k : order)
+    if (pred_cls[k] == c) idx.push_back(k);
+  ca.n_pred = static_cast<long>(idx.size());
+  if (!idx.empty()) {
+    const size_t m = idx.size();
+    std::vector<double> neg_conf(m);
+    for (size_t i = 0; i < m; ++i) neg_conf[i] = -conf[idx[i]];
+    std::vector<std::vector<double>> recall, precision;
+    cumulative_pr(tp, idx, nt, n_l, recall, precision);
+    for (size_t g = 0; g < px.size(); ++g) {
+      ca.r_curve[g] = np_interp(-px[g], neg_conf, recall[0], 0.0, recall[0].back());
+      ca.p_curve[g] = np_interp(-px[g], neg_conf, precision[0], 1.0, precision[0].back());
+    }
+    for (size_t t = 0; t < nt; ++t) {
+      std::vector<double> mrec, mpre;
+      ca.ap[t] = compute_ap(recall[t], precision[t], &mrec, &mpre);
+      if (t == 0)
+        for (size_t g = 0; g < px.size(); ++g) ca.pr_curve[g] = np_interp(px[g], mrec, mpre, mpre.front(), mpre.back());
+    }
+  }
+  ca.f1_curve.resize(px.size());
+  for (size_t g = 0; g < px.size(); ++g)
+    ca.f1_curve[g] = 2 * ca.p_curve[g] * ca.r_curve[g] / (ca.p_curve[g] + ca.r_curve[g] + 1e-16);
+  return ca;
+}
+
+// Confidence of maximal mean F1 (first maximum, as numpy's argmax).
+void pick_best_confidence(APResult& res) {
+  const auto& px = res.grid;
   double best = -1;
   for (size_t g = 0; g < px.size(); ++g) {
     double mean = 0;
@@ -136,6 +132,10 @@ APResult ap_per_class(const std::vector<std::vector<bool>>& tp, const std::vecto
     }
   }
   res.best_conf = px[res.best_index];
+}
+
+// Per-class P, R, F1 at the best confidence and the class means.
+void summarise_at_best(APResult& res, size_t nt, bool any_tp) {
   const double ncls = static_cast<double>(res.classes.size());
   for (auto& ca : res.classes) {
     ca.precision = ca.p_curve[res.best_index];
@@ -152,6 +152,35 @@ APResult ap_per_class(const std::vector<std::vector<bool>>& tp, const std::vecto
       ca.precision = ca.recall = ca.f1 = 0;
       std::fill(ca.ap.begin(), ca.ap.end(), 0.0);
     }
+}
+
+}  // namespace
+
+APResult ap_per_class(const std::vector<std::vector<bool>>& tp, const std::vector<double>& conf,
+                      const std::vector<int>& pred_cls, const std::vector<int>& target_cls) {
+  OD_CHECK(tp.size() == conf.size() && conf.size() == pred_cls.size(),
+           "ap_per_class: tp, conf and pred_cls differ in length");
+  const size_t nt = tp.empty() ? 1 : tp.front().size();
+  for (auto& row : tp) OD_CHECK(row.size() == nt, "ap_per_class: ragged tp rows");
+
+  APResult res;
+  res.grid = linspace(0, 1, 1000);
+
+  std::vector<size_t> order(conf.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return conf[a] > conf[b]; });
+
+  std::map<int, long> n_gt;
+  for (int c : target_cls) ++n_gt[c];
+  bool any_tp = false;
+  for (auto& row : tp)
+    for (bool b : row) any_tp = any_tp || b;
+
+  for (auto [c, n_l] : n_gt) res.classes.push_back(score_class(c, n_l, order, tp, conf, pred_cls, nt, res.grid));
+  if (res.classes.empty()) return res;
+
+  pick_best_confidence(res);
+  summarise_at_best(res, nt, any_tp);
   return res;
 }
 

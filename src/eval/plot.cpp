@@ -72,6 +72,199 @@ int legend_height(const std::vector<PlotSeries>& series, int /*font*/, double fs
   return n > 0 ? n * int(22 * fs) + 8 : 0;
 }
 
+const cv::Scalar kGridColor(230, 230, 230), kAxisColor(0, 0, 0), kTextColor(40, 40, 40);
+
+// The plot area and the data ranges it shows, with the data-to-pixel mapping.
+struct PlotFrame {
+  cv::Rect area;
+  double x0 = 0, x1 = 0, y0 = 0, y1 = 0;
+  double px(double x) const { return area.x + (x - x0) / (x1 - x0) * area.width; }
+  double py(double y) const { return area.y + area.height - (y - y0) / (y1 - y0) * area.height; }
+  cv::Point pt(double x, double y) const { return cv::Point(cvRound(px(x)), cvRound(py(y))); }
+};
+
+// Data ranges: the fixed ones from `opt`, the automatic ones from the data
+// with some room around it.
+PlotFrame plot_frame(const std::vector<PlotSeries>& series, const PlotOptions& opt, const cv::Rect& area, int font,
+                     double fs) {
+  PlotFrame f;
+  f.area = area;
+  double &x0 = f.x0, &x1 = f.x1, &y0 = f.y0, &y1 = f.y1;
+  x0 = opt.x_min, x1 = opt.x_max, y0 = opt.y_min, y1 = opt.y_max;
+  if (!opt.x_labels.empty()) {
+    if (std::isnan(x0)) x0 = -0.5;
+    if (std::isnan(x1)) x1 = opt.x_labels.size() - 0.5;
+  }
+  range_of(series, true, x0, x1);
+  range_of(series, false, y0, y1);
+  // Automatic ranges get 5% room, so low and high series stay off the frame.
+  const double span = y1 - y0;
+  if (std::isnan(opt.y_max)) y1 += span * 0.05;
+  bool bars = false;  // bars grow from 0: no room below
+  for (const auto& p : series) bars |= p.kind == PlotKind::Bar;
+  if (std::isnan(opt.y_min) && !bars) y0 -= span * 0.05;
+  // Automatic x ranges too: the first and last point (epoch) sit off the frame.
+  const double xspan = x1 - x0;
+  if (opt.x_labels.empty() && std::isnan(opt.x_min)) x0 -= xspan * 0.04;
+  if (opt.x_labels.empty() && std::isnan(opt.x_max)) x1 += xspan * 0.04;
+  // The legend sits top-right inside the plot: an automatic range of bars
+  // gets the headroom that keeps the tallest bar below it.
+  const int legend_h = legend_height(series, font, fs);
+  const double free = area.height - (legend_h + 16);
+  if (bars && std::isnan(opt.y_max) && legend_h > 0 && free > 0.3 * area.height)
+    y1 = y0 + (y1 - y0) * area.height / free;
+  return f;
+}
+
+// Grid, ticks and tick labels.
+void draw_ticks(cv::Mat& img, const PlotFrame& f, const PlotOptions& opt, int font, double fs) {
+  const cv::Rect& area = f.area;
+  std::vector<std::pair<double, std::string>> xt;
+  if (!opt.x_labels.empty())
+    for (size_t i = 0; i < opt.x_labels.size(); ++i) xt.emplace_back(double(i), opt.x_labels[i]);
+  else
+    for (double v : nice_ticks(f.x0, f.x1))
+      if (!opt.integer_x || std::fabs(v - std::round(v)) < 1e-9) xt.emplace_back(v, tick_text(v));
+  if (opt.integer_x && xt.empty())
+    for (double v = std::ceil(f.x0); v <= f.x1; v += 1) xt.emplace_back(v, tick_text(v));
+  for (const auto& [v, s] : xt) {
+    if (v < f.x0 || v > f.x1) continue;
+    const int X = cvRound(f.px(v));
+    cv::line(img, {X, area.y}, {X, area.y + area.height}, kGridColor, 1);
+    cv::line(img, {X, area.y + area.height}, {X, area.y + area.height + 5}, kAxisColor, 1);
+    int base = 0;
+    auto sz = cv::getTextSize(s, font, 0.5 * fs, 1, &base);
+    cv::putText(img, s, {X - sz.width / 2, area.y + area.height + int(24 * fs)}, font, 0.5 * fs, kTextColor, 1,
+                cv::LINE_AA);
+  }
+  for (double v : nice_ticks(f.y0, f.y1)) {
+    if (v < f.y0 || v > f.y1) continue;
+    const int Y = cvRound(f.py(v));
+    cv::line(img, {area.x, Y}, {area.x + area.width, Y}, kGridColor, 1);
+    cv::line(img, {area.x - 5, Y}, {area.x, Y}, kAxisColor, 1);
+    int base = 0;
+    const std::string s = tick_text(v);
+    auto sz = cv::getTextSize(s, font, 0.5 * fs, 1, &base);
+    cv::putText(img, s, {area.x - 8 - sz.width, Y + sz.height / 2}, font, 0.5 * fs, kTextColor, 1, cv::LINE_AA);
+  }
+}
+
+// Dashed y = x over the range both axes share.
+void draw_identity_line(cv::Mat& img, const PlotFrame& f) {
+  const double a = std::max(f.x0, f.y0), b = std::min(f.x1, f.y1);
+  for (double t = a; t < b; t += (b - a) / 40) {
+    const double u = std::min(t + (b - a) / 80, b);
+    cv::line(img, f.pt(t, t), f.pt(u, u), cv::Scalar(120, 120, 120), 1, cv::LINE_AA);
+  }
+}
+
+// A line series into `roi` (the plot area; `off` shifts image points into
+// it), broken at non-finite points.
+void draw_line_series(cv::Mat& roi, const PlotSeries& s, const cv::Scalar& col, const PlotFrame& f,
+                      const cv::Point& off) {
+  const size_t n = std::min(s.x.size(), s.y.size());
+  std::vector<cv::Point> run;
+  auto flush = [&] {
+    if (run.size() >= 2) cv::polylines(roi, run, false, col, s.thickness, cv::LINE_AA);
+    // A lone point (one epoch, or one between gaps) would vanish as a line: mark it.
+    if (run.size() == 1) cv::circle(roi, run[0], s.thickness + 2, col, -1, cv::LINE_AA);
+    run.clear();
+  };
+  for (size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) {
+      flush();
+      continue;
+    }
+    run.push_back(f.pt(s.x[i], s.y[i]) + off);
+  }
+  flush();
+}
+
+// Data, clipped to the plot area; bar series share each x slot side by side.
+void draw_series(cv::Mat& img, const std::vector<PlotSeries>& series, const PlotFrame& f) {
+  cv::Mat roi = img(f.area);
+  const cv::Point off(-f.area.x, -f.area.y);
+  int nbars = 0, bar_index = 0;
+  for (const auto& s : series) nbars += s.kind == PlotKind::Bar;
+  for (size_t k = 0; k < series.size(); ++k) {
+    const auto& s = series[k];
+    const cv::Scalar col = s.color[0] < 0 ? palette_color(static_cast<int>(k)) : s.color;
+    const size_t n = std::min(s.x.size(), s.y.size());
+    if (s.kind == PlotKind::Line) {
+      draw_line_series(roi, s, col, f, off);
+    } else if (s.kind == PlotKind::Scatter) {
+      for (size_t i = 0; i < n; ++i)
+        if (std::isfinite(s.x[i]) && std::isfinite(s.y[i]))
+          cv::circle(roi, f.pt(s.x[i], s.y[i]) + off, std::max(1, s.thickness), col, -1, cv::LINE_AA);
+    } else {
+      const double slot = 0.8 / std::max(nbars, 1);
+      for (size_t i = 0; i < n; ++i) {
+        if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
+        const double a = s.x[i] - 0.4 + slot * bar_index, b = a + slot;
+        cv::rectangle(roi, cv::Point(f.pt(a, std::max(f.y0, 0.0))) + off, cv::Point(f.pt(b, s.y[i])) + off, col,
+                      -1);
+      }
+      ++bar_index;
+    }
+  }
+}
+
+// Title and axis labels.
+void draw_titles(cv::Mat& img, const PlotOptions& opt, const cv::Rect& area, int font, double fs) {
+  int base = 0;
+  if (!opt.title.empty()) {
+    auto sz = cv::getTextSize(opt.title, font, 0.7 * fs, fs > 1.2 ? 2 : 1, &base);
+    cv::putText(img, opt.title, {(opt.width - sz.width) / 2, int(32 * fs)}, font, 0.7 * fs, kAxisColor,
+                fs > 1.2 ? 2 : 1, cv::LINE_AA);
+  }
+  if (!opt.xlabel.empty()) {
+    auto sz = cv::getTextSize(opt.xlabel, font, 0.6 * fs, 1, &base);
+    cv::putText(img, opt.xlabel, {area.x + (area.width - sz.width) / 2, opt.height - int(14 * fs)}, font, 0.6 * fs,
+                kAxisColor, 1, cv::LINE_AA);
+  }
+  if (!opt.ylabel.empty()) {
+    // Vertical text: draw horizontally, then rotate into place.
+    auto sz = cv::getTextSize(opt.ylabel, font, 0.6 * fs, 1, &base);
+    cv::Mat t(sz.height + base + 4, sz.width + 4, CV_8UC3, cv::Scalar(255, 255, 255));
+    cv::putText(t, opt.ylabel, {2, sz.height + 2}, font, 0.6 * fs, kAxisColor, 1, cv::LINE_AA);
+    cv::Mat r;
+    cv::rotate(t, r, cv::ROTATE_90_COUNTERCLOCKWISE);
+    const int y = std::max(0, area.y + (area.height - r.rows) / 2);
+    if (y + r.rows <= img.rows && 8 + r.cols <= img.cols) r.copyTo(img(cv::Rect(8, y, r.cols, r.rows)));
+  }
+}
+
+// Legend: top-right inside the plot, on a framed white box so that lines under it stay readable.
+void draw_legend(cv::Mat& img, const std::vector<PlotSeries>& series, const cv::Rect& area, int font, double fs) {
+  int base = 0;
+  const double lf = 0.5 * fs;
+  int lw = 0, n_leg = 0;
+  const int row_h = int(22 * fs);
+  for (const auto& p : series)
+    if (!p.label.empty()) {
+      lw = std::max(lw, cv::getTextSize(p.label, font, lf, 1, &base).width);
+      ++n_leg;
+    }
+  if (n_leg == 0) return;
+  const int box_w = lw + int(40 * fs), box_h = legend_height(series, font, fs);
+  const cv::Rect box(area.x + area.width - box_w - 8, area.y + 8, box_w, box_h);
+  cv::Mat sub = img(box & cv::Rect(0, 0, img.cols, img.rows));
+  cv::addWeighted(sub, 0.15, cv::Mat(sub.size(), sub.type(), cv::Scalar(255, 255, 255)), 0.85, 0, sub);
+  cv::rectangle(img, box, cv::Scalar(160, 160, 160), 1);
+  int ly = box.y + row_h - 4;
+  for (size_t k = 0; k < series.size(); ++k) {
+    if (series[k].label.empty()) continue;
+    const cv::Scalar col = series[k].color[0] < 0 ? palette_color(static_cast<int>(k)) : series[k].color;
+    const int lx = box.x + 8;
+    if (series[k].kind == PlotKind::Line)
+      cv::line(img, {lx, ly - int(6 * fs)}, {lx + int(20 * fs), ly - int(6 * fs)}, col, 2, cv::LINE_AA);
+    else
+      cv::rectangle(img, {lx + 4, ly - int(12 * fs)}, {lx + int(16 * fs), ly}, col, -1);
+    cv::putText(img, series[k].label, {lx + int(26 * fs), ly}, font, lf, kTextColor, 1, cv::LINE_AA);
+    ly += row_h;
+  }
+}
+
 }  // namespace
 
 cv::Mat render_plot(const std::vector<PlotSeries>& series, const PlotOptions& opt) {
@@ -81,165 +274,14 @@ cv::Mat render_plot(const std::vector<PlotSeries>& series, const PlotOptions& op
   const double fs = opt.font_scale;
   const int left = int(90 * fs), right = 25, top = opt.title.empty() ? 20 : int(50 * fs), bottom = int(65 * fs);
   const cv::Rect area(left, top, opt.width - left - right, opt.height - top - bottom);
+  const PlotFrame frame = plot_frame(series, opt, area, font, fs);
 
-  double x0 = opt.x_min, x1 = opt.x_max, y0 = opt.y_min, y1 = opt.y_max;
-  if (!opt.x_labels.empty()) {
-    if (std::isnan(x0)) x0 = -0.5;
-    if (std::isnan(x1)) x1 = opt.x_labels.size() - 0.5;
-  }
-  range_of(series, true, x0, x1);
-  range_of(series, false, y0, y1);
-  {  // automatic ranges get 5% room, so low and high series stay off the frame
-    const double span = y1 - y0;
-    if (std::isnan(opt.y_max)) y1 += span * 0.05;
-    bool bars = false;  // bars grow from 0: no room below
-    for (const auto& p : series) bars |= p.kind == PlotKind::Bar;
-    if (std::isnan(opt.y_min) && !bars) y0 -= span * 0.05;
-    // Automatic x ranges too: the first and last point (epoch) sit off the frame.
-    const double xspan = x1 - x0;
-    if (opt.x_labels.empty() && std::isnan(opt.x_min)) x0 -= xspan * 0.04;
-    if (opt.x_labels.empty() && std::isnan(opt.x_max)) x1 += xspan * 0.04;
-    // The legend sits top-right inside the plot: an automatic range of bars
-    // gets the headroom that keeps the tallest bar below it.
-    const int legend_h = legend_height(series, font, fs);
-    const double free = area.height - (legend_h + 16);
-    if (bars && std::isnan(opt.y_max) && legend_h > 0 && free > 0.3 * area.height)
-      y1 = y0 + (y1 - y0) * area.height / free;
-  }
-  auto px = [&](double x) { return area.x + (x - x0) / (x1 - x0) * area.width; };
-  auto py = [&](double y) { return area.y + area.height - (y - y0) / (y1 - y0) * area.height; };
-  auto pt = [&](double x, double y) { return cv::Point(cvRound(px(x)), cvRound(py(y))); };
-
-  // Grid, ticks and tick labels.
-  const cv::Scalar grid(230, 230, 230), axis(0, 0, 0), text(40, 40, 40);
-  std::vector<std::pair<double, std::string>> xt;
-  if (!opt.x_labels.empty())
-    for (size_t i = 0; i < opt.x_labels.size(); ++i) xt.emplace_back(double(i), opt.x_labels[i]);
-  else
-    for (double v : nice_ticks(x0, x1))
-      if (!opt.integer_x || std::fabs(v - std::round(v)) < 1e-9) xt.emplace_back(v, tick_text(v));
-  if (opt.integer_x && xt.empty())
-    for (double v = std::ceil(x0); v <= x1; v += 1) xt.emplace_back(v, tick_text(v));
-  for (const auto& [v, s] : xt) {
-    if (v < x0 || v > x1) continue;
-    const int X = cvRound(px(v));
-    cv::line(img, {X, area.y}, {X, area.y + area.height}, grid, 1);
-    cv::line(img, {X, area.y + area.height}, {X, area.y + area.height + 5}, axis, 1);
-    int base = 0;
-    auto sz = cv::getTextSize(s, font, 0.5 * fs, 1, &base);
-    cv::putText(img, s, {X - sz.width / 2, area.y + area.height + int(24 * fs)}, font, 0.5 * fs, text, 1, cv::LINE_AA);
-  }
-  for (double v : nice_ticks(y0, y1)) {
-    if (v < y0 || v > y1) continue;
-    const int Y = cvRound(py(v));
-    cv::line(img, {area.x, Y}, {area.x + area.width, Y}, grid, 1);
-    cv::line(img, {area.x - 5, Y}, {area.x, Y}, axis, 1);
-    int base = 0;
-    const std::string s = tick_text(v);
-    auto sz = cv::getTextSize(s, font, 0.5 * fs, 1, &base);
-    cv::putText(img, s, {area.x - 8 - sz.width, Y + sz.height / 2}, font, 0.5 * fs, text, 1, cv::LINE_AA);
-  }
-
-  if (opt.identity_line) {
-    const double a = std::max(x0, y0), b = std::min(x1, y1);
-    for (double t = a; t < b; t += (b - a) / 40) {
-      const double u = std::min(t + (b - a) / 80, b);
-      cv::line(img, pt(t, t), pt(u, u), cv::Scalar(120, 120, 120), 1, cv::LINE_AA);
-    }
-  }
-
-  // Data, clipped to the plot area.
-  cv::Mat roi = img(area);
-  const cv::Point off(-area.x, -area.y);
-  int nbars = 0, bar_index = 0;
-  for (const auto& s : series) nbars += s.kind == PlotKind::Bar;
-  for (size_t k = 0; k < series.size(); ++k) {
-    const auto& s = series[k];
-    const cv::Scalar col = s.color[0] < 0 ? palette_color(static_cast<int>(k)) : s.color;
-    const size_t n = std::min(s.x.size(), s.y.size());
-    if (s.kind == PlotKind::Line) {
-      std::vector<cv::Point> run;
-      auto flush = [&] {
-        if (run.size() >= 2) cv::polylines(roi, run, false, col, s.thickness, cv::LINE_AA);
-        // A lone point (one epoch, or one between gaps) would vanish as a line: mark it.
-        if (run.size() == 1) cv::circle(roi, run[0], s.thickness + 2, col, -1, cv::LINE_AA);
-        run.clear();
-      };
-      for (size_t i = 0; i < n; ++i) {
-        if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) {
-          flush();
-          continue;
-        }
-        run.push_back(pt(s.x[i], s.y[i]) + off);
-      }
-      flush();
-    } else if (s.kind == PlotKind::Scatter) {
-      for (size_t i = 0; i < n; ++i)
-        if (std::isfinite(s.x[i]) && std::isfinite(s.y[i]))
-          cv::circle(roi, pt(s.x[i], s.y[i]) + off, std::max(1, s.thickness), col, -1, cv::LINE_AA);
-    } else {
-      const double slot = 0.8 / std::max(nbars, 1);
-      for (size_t i = 0; i < n; ++i) {
-        if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
-        const double a = s.x[i] - 0.4 + slot * bar_index, b = a + slot;
-        cv::rectangle(roi, cv::Point(pt(a, std::max(y0, 0.0))) + off, cv::Point(pt(b, s.y[i])) + off, col,
-                      -1);
-      }
-      ++bar_index;
-    }
-  }
-  cv::rectangle(img, area, axis, 1);
-
-  // Labels, title, legend.
-  int base = 0;
-  if (!opt.title.empty()) {
-    auto sz = cv::getTextSize(opt.title, font, 0.7 * fs, fs > 1.2 ? 2 : 1, &base);
-    cv::putText(img, opt.title, {(opt.width - sz.width) / 2, int(32 * fs)}, font, 0.7 * fs, axis, fs > 1.2 ? 2 : 1,
-                cv::LINE_AA);
-  }
-  if (!opt.xlabel.empty()) {
-    auto sz = cv::getTextSize(opt.xlabel, font, 0.6 * fs, 1, &base);
-    cv::putText(img, opt.xlabel, {area.x + (area.width - sz.width) / 2, opt.height - int(14 * fs)}, font, 0.6 * fs,
-                axis, 1, cv::LINE_AA);
-  }
-  if (!opt.ylabel.empty()) {
-    // Vertical text: draw horizontally, then rotate into place.
-    auto sz = cv::getTextSize(opt.ylabel, font, 0.6 * fs, 1, &base);
-    cv::Mat t(sz.height + base + 4, sz.width + 4, CV_8UC3, cv::Scalar(255, 255, 255));
-    cv::putText(t, opt.ylabel, {2, sz.height + 2}, font, 0.6 * fs, axis, 1, cv::LINE_AA);
-    cv::Mat r;
-    cv::rotate(t, r, cv::ROTATE_90_COUNTERCLOCKWISE);
-    const int y = std::max(0, area.y + (area.height - r.rows) / 2);
-    if (y + r.rows <= img.rows && 8 + r.cols <= img.cols) r.copyTo(img(cv::Rect(8, y, r.cols, r.rows)));
-  }
-  // Legend: top-right inside the plot, on a framed white box so that lines under it stay readable.
-  const double lf = 0.5 * fs;
-  int lw = 0, n_leg = 0;
-  const int row_h = int(22 * fs);
-  for (const auto& p : series)
-    if (!p.label.empty()) {
-      lw = std::max(lw, cv::getTextSize(p.label, font, lf, 1, &base).width);
-      ++n_leg;
-    }
-  if (n_leg > 0) {
-    const int box_w = lw + int(40 * fs), box_h = legend_height(series, font, fs);
-    const cv::Rect box(area.x + area.width - box_w - 8, area.y + 8, box_w, box_h);
-    cv::Mat sub = img(box & cv::Rect(0, 0, img.cols, img.rows));
-    cv::addWeighted(sub, 0.15, cv::Mat(sub.size(), sub.type(), cv::Scalar(255, 255, 255)), 0.85, 0, sub);
-    cv::rectangle(img, box, cv::Scalar(160, 160, 160), 1);
-    int ly = box.y + row_h - 4;
-    for (size_t k = 0; k < series.size(); ++k) {
-      if (series[k].label.empty()) continue;
-      const cv::Scalar col = series[k].color[0] < 0 ? palette_color(static_cast<int>(k)) : series[k].color;
-      const int lx = box.x + 8;
-      if (series[k].kind == PlotKind::Line)
-        cv::line(img, {lx, ly - int(6 * fs)}, {lx + int(20 * fs), ly - int(6 * fs)}, col, 2, cv::LINE_AA);
-      else
-        cv::rectangle(img, {lx + 4, ly - int(12 * fs)}, {lx + int(16 * fs), ly}, col, -1);
-      cv::putText(img, series[k].label, {lx + int(26 * fs), ly}, font, lf, text, 1, cv::LINE_AA);
-      ly += row_h;
-    }
-  }
+  draw_ticks(img, frame, opt, font, fs);
+  if (opt.identity_line) draw_identity_line(img, frame);
+  draw_series(img, series, frame);
+  cv::rectangle(img, area, kAxisColor, 1);
+  draw_titles(img, opt, area, font, fs);
+  draw_legend(img, series, area, font, fs);
   return img;
 }
 

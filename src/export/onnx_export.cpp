@@ -177,10 +177,9 @@ std::string join(const std::vector<int64_t>& v) {
   return os.str();
 }
 
-}  // namespace
-
-std::string export_onnx(const model::YoloImpl& net_in, const OnnxExportOptions& o) {
-  const int64_t smax = net_in.strides().back();
+// Fails on options or a model this exporter cannot turn into a correct graph.
+void check_export_options(const model::YoloImpl& net, const OnnxExportOptions& o) {
+  const int64_t smax = net.strides().back();
   if (o.imgsz_h <= 0 || o.imgsz_w <= 0 || o.imgsz_h % smax || o.imgsz_w % smax)
     throw Error("export: image size " + std::to_string(o.imgsz_h) + "x" + std::to_string(o.imgsz_w) +
                 " must be a positive multiple of " + std::to_string(smax));
@@ -188,174 +187,203 @@ std::string export_onnx(const model::YoloImpl& net_in, const OnnxExportOptions& 
   // The hybrid head's distance is the learned correction times a lens-table
   // prior of the decoded box (model/geo_prior.hpp), which this graph does not
   // build: exporting the bare logit would give wrong distances silently.
-  if (!net_in.geo_prior.is_empty())
+  if (!net.geo_prior.is_empty())
     throw Error("export: model.distance_head 'geometric_prior' (Y7-D-Geo) cannot be exported to ONNX yet (the prior "
                 "is not in the graph); use --format ckpt, or a model with distance_head 'learned'");
-  // A fused float32 copy on the CPU; the caller's model stays as it is.
+}
+
+// A fused float32 copy on the CPU; the caller's model stays as it is.
+std::shared_ptr<model::YoloImpl> fused_float_copy(const model::YoloImpl& net_in) {
   auto net = std::dynamic_pointer_cast<model::YoloImpl>(net_in.clone(torch::kCPU));
   net->to(torch::kFloat);
   net->eval();
   net->fuse();
+  return net;
+}
 
-  onnx::ModelProto mp;
+void set_model_header(onnx::ModelProto& mp, int64_t opset_version) {
   mp.set_ir_version(onnx::IR_VERSION);  // 8 for ONNX 1.12
   mp.set_producer_name("omnidist");
   mp.set_producer_version(kVersion);
   mp.set_model_version(1);
   auto* opset = mp.add_opset_import();
   opset->set_domain("");
-  opset->set_version(o.opset);
-  auto* g = mp.mutable_graph();
-  g->set_name("omnidist_yolov7");
-  GraphBuilder b(g, o.fp16);
+  opset->set_version(opset_version);
+}
 
-  const int64_t B = o.dynamic_batch ? -1 : 1;
-  add_value(g->mutable_input(), "images", onnx::TensorProto_DataType_FLOAT, {B, 3, o.imgsz_h, o.imgsz_w},
-            o.dynamic_batch);
-  std::string input = "images";
-  if (o.fp16) input = b.node("Cast", {input}, "images_fp16", {Attr::i64("to", onnx::TensorProto_DataType_FLOAT16)});
+// The values the layers emitted so far: each layer's output and its spatial
+// size, which the detection head's grid constants depend on.
+struct LayerOutputs {
+  std::string input;  ///< the network input, after the fp16 cast
+  std::pair<int64_t, int64_t> input_hw;
+  std::vector<std::string> out;
+  std::vector<std::pair<int64_t, int64_t>> hw;
+  std::string decoded;  ///< the detection head's output
+  int64_t rows = 0;     ///< decoded rows (A)
+  std::string in(int j) const { return j < 0 ? input : out[j]; }
+  std::pair<int64_t, int64_t> in_hw(int j) const { return j < 0 ? input_hw : hw[j]; }
+};
 
-  const auto& layers = net->layers();
-  std::vector<std::string> out(layers.size());
-  std::vector<std::pair<int64_t, int64_t>> hw(layers.size());  // spatial size of each layer's output
-  auto in = [&](int j, int i) { return j < 0 ? input : out[j]; };
-  auto in_hw = [&](int j) { return j < 0 ? std::make_pair<int64_t, int64_t>(o.imgsz_h, o.imgsz_w) : hw[j]; };
-  std::string decoded;
-  int64_t A = 0;  // decoded rows
-  for (size_t i = 0; i < layers.size(); ++i) {
-    const LayerInfo& L = layers[i];
-    const std::string name = "model." + std::to_string(i);
-    nn::Module* mod = net->model->ptr(i).get();
-    const std::string x = in(L.from[0], int(i));
-    auto [h, w] = in_hw(L.from[0]);
-    switch (L.kind) {
-      case LayerInfo::kConv: {
-        auto* c = mod->as<model::ConvImpl>();
-        out[i] = conv_block(b, x, *c, name);
-        const int64_t s = c->options.s();
-        h = (h + s - 1) / s, w = (w + s - 1) / s;  // "same" padding: ceil(h / s)
-        break;
-      }
-      case LayerInfo::kRepConv: {
-        auto* r = mod->as<model::RepConvImpl>();
-        out[i] = repconv(b, x, *r, name);
-        const int64_t s = r->options.s();
-        h = (h + s - 1) / s, w = (w + s - 1) / s;
-        break;
-      }
-      case LayerInfo::kSequential: {
-        std::string cur = x;
-        int j = 0;
-        for (const auto& c : mod->children()) {
-          const std::string cn = name + "." + std::to_string(j++);
-          int64_t s = 1;
-          if (auto* cv = c->as<model::ConvImpl>()) {
-            cur = conv_block(b, cur, *cv, cn);
-            s = cv->options.s();
-          } else if (auto* rc = c->as<model::RepConvImpl>()) {
-            cur = repconv(b, cur, *rc, cn);
-            s = rc->options.s();
-          } else {
-            throw Error("export: unsupported module in repeated layer " + std::to_string(i) + " (" + L.module + ")");
-          }
-          h = (h + s - 1) / s, w = (w + s - 1) / s;
-        }
-        out[i] = cur;
-        break;
-      }
-      case LayerInfo::kSPPCSPC: out[i] = sppcspc(b, x, *mod->as<model::SPPCSPCImpl>(), name); break;
-      case LayerInfo::kMP: {
-        const int64_t k = mod->as<model::MPImpl>()->k();
-        out[i] = maxpool(b, x, k, k, 0, name);
-        h /= k, w /= k;
-        break;
-      }
-      case LayerInfo::kSP: {
-        auto* sp = mod->as<model::SPImpl>();
-        out[i] = maxpool(b, x, sp->k(), sp->s(), sp->k() / 2, name);
-        h = (h + 2 * (sp->k() / 2) - sp->k()) / sp->s() + 1, w = (w + 2 * (sp->k() / 2) - sp->k()) / sp->s() + 1;
-        break;
-      }
-      case LayerInfo::kUpsample: {
-        const int64_t s = mod->as<model::UpsampleImpl>()->scale();
-        out[i] = upsample(b, x, s, name);
-        h *= s, w *= s;
-        break;
-      }
-      case LayerInfo::kConcat: {
-        std::vector<std::string> xs;
-        for (int j : L.from) xs.push_back(in(j, int(i)));
-        out[i] = b.node("Concat", xs, name, {Attr::i64("axis", mod->as<model::ConcatImpl>()->dim())});
-        break;
-      }
-      case LayerInfo::kDetect: {
-        std::vector<std::string> xs;
-        std::vector<std::pair<int64_t, int64_t>> lhw;
-        for (int j : L.from) xs.push_back(in(j, int(i))), lhw.push_back(in_hw(j));
-        for (const auto& [lh, lw] : lhw) A += net->na() * lh * lw;
-        decoded = detect_head(b, xs, *net, lhw, name);
-        out[i] = decoded;
-        break;
-      }
-      default: throw Error("export: unsupported module '" + L.module + "' in layer " + std::to_string(i));
+// A Sequential of Conv / RepConv repeats ('number' > 1 in the YAML).
+std::string emit_repeated(GraphBuilder& b, const std::string& x, nn::Module& mod, const LayerInfo& L, size_t i,
+                          const std::string& name, int64_t& h, int64_t& w) {
+  std::string cur = x;
+  int j = 0;
+  for (const auto& c : mod.children()) {
+    const std::string cn = name + "." + std::to_string(j++);
+    int64_t s = 1;
+    if (auto* cv = c->as<model::ConvImpl>()) {
+      cur = conv_block(b, cur, *cv, cn);
+      s = cv->options.s();
+    } else if (auto* rc = c->as<model::RepConvImpl>()) {
+      cur = repconv(b, cur, *rc, cn);
+      s = rc->options.s();
+    } else {
+      throw Error("export: unsupported module in repeated layer " + std::to_string(i) + " (" + L.module + ")");
     }
-    hw[i] = {h, w};
+    h = (h + s - 1) / s, w = (w + s - 1) / s;
   }
-  OD_CHECK(!decoded.empty(), "export: the model has no detection head");
+  return cur;
+}
 
-  const int64_t no = net->no(), nc = net->nc();
-  auto to_f32 = [&](const std::string& x, const std::string& name) {
-    return o.fp16 ? b.node("Cast", {x}, name, {Attr::i64("to", onnx::TensorProto_DataType_FLOAT)}) : b.node("Identity", {x}, name);
-  };
-  to_f32(decoded, "detections");
-  add_value(g->mutable_output(), "detections", onnx::TensorProto_DataType_FLOAT, {B, A, no}, o.dynamic_batch);
-  if (!net->height_head.is_empty()) {
-    to_f32(height_head(b, out[net->spec().backbone_size - 1], *net), "camera_height");
+std::string emit_detect(GraphBuilder& b, const model::YoloImpl& net, const LayerInfo& L, const std::string& name,
+                        LayerOutputs& g) {
+  std::vector<std::string> xs;
+  std::vector<std::pair<int64_t, int64_t>> lhw;
+  for (int j : L.from) xs.push_back(g.in(j)), lhw.push_back(g.in_hw(j));
+  for (const auto& [lh, lw] : lhw) g.rows += net.na() * lh * lw;
+  g.decoded = detect_head(b, xs, net, lhw, name);
+  return g.decoded;
+}
+
+// Layer i's nodes; returns its output and updates h, w (its input's spatial
+// size on entry) to the output's.
+std::string emit_layer(GraphBuilder& b, model::YoloImpl& net, size_t i, LayerOutputs& g, int64_t& h, int64_t& w) {
+  const LayerInfo& L = net.layers()[i];
+  const std::string name = "model." + std::to_string(i);
+  nn::Module* mod = net.model->ptr(i).get();
+  const std::string x = g.in(L.from[0]);
+  switch (L.kind) {
+    case LayerInfo::kConv: {
+      auto* c = mod->as<model::ConvImpl>();
+      auto y = conv_block(b, x, *c, name);
+      const int64_t s = c->options.s();
+      h = (h + s - 1) / s, w = (w + s - 1) / s;  // "same" padding: ceil(h / s)
+      return y;
+    }
+    case LayerInfo::kRepConv: {
+      auto* r = mod->as<model::RepConvImpl>();
+      auto y = repconv(b, x, *r, name);
+      const int64_t s = r->options.s();
+      h = (h + s - 1) / s, w = (w + s - 1) / s;
+      return y;
+    }
+    case LayerInfo::kSequential: return emit_repeated(b, x, *mod, L, i, name, h, w);
+    case LayerInfo::kSPPCSPC: return sppcspc(b, x, *mod->as<model::SPPCSPCImpl>(), name);
+    case LayerInfo::kMP: {
+      const int64_t k = mod->as<model::MPImpl>()->k();
+      auto y = maxpool(b, x, k, k, 0, name);
+      h /= k, w /= k;
+      return y;
+    }
+    case LayerInfo::kSP: {
+      auto* sp = mod->as<model::SPImpl>();
+      auto y = maxpool(b, x, sp->k(), sp->s(), sp->k() / 2, name);
+      h = (h + 2 * (sp->k() / 2) - sp->k()) / sp->s() + 1, w = (w + 2 * (sp->k() / 2) - sp->k()) / sp->s() + 1;
+      return y;
+    }
+    case LayerInfo::kUpsample: {
+      const int64_t s = mod->as<model::UpsampleImpl>()->scale();
+      auto y = upsample(b, x, s, name);
+      h *= s, w *= s;
+      return y;
+    }
+    case LayerInfo::kConcat: {
+      std::vector<std::string> xs;
+      for (int j : L.from) xs.push_back(g.in(j));
+      return b.node("Concat", xs, name, {Attr::i64("axis", mod->as<model::ConcatImpl>()->dim())});
+    }
+    case LayerInfo::kDetect: return emit_detect(b, net, L, name, g);
+    default: throw Error("export: unsupported module '" + L.module + "' in layer " + std::to_string(i));
+  }
+}
+
+LayerOutputs emit_layers(GraphBuilder& b, model::YoloImpl& net, const OnnxExportOptions& o, const std::string& input) {
+  const size_t n = net.layers().size();
+  LayerOutputs g{input, {o.imgsz_h, o.imgsz_w}, std::vector<std::string>(n),
+                 std::vector<std::pair<int64_t, int64_t>>(n), "", 0};
+  for (size_t i = 0; i < n; ++i) {
+    auto [h, w] = g.in_hw(net.layers()[i].from[0]);
+    g.out[i] = emit_layer(b, net, i, g, h, w);
+    g.hw[i] = {h, w};
+  }
+  OD_CHECK(!g.decoded.empty(), "export: the model has no detection head");
+  return g;
+}
+
+// Graph outputs are float32 whatever the compute type.
+std::string to_f32(GraphBuilder& b, bool fp16, const std::string& x, const std::string& name) {
+  return fp16 ? b.node("Cast", {x}, name, {Attr::i64("to", onnx::TensorProto_DataType_FLOAT)})
+              : b.node("Identity", {x}, name);
+}
+
+// detections [B, A, no] and, with a height head, camera_height [B, 1].
+void add_outputs(GraphBuilder& b, onnx::GraphProto* g, const model::YoloImpl& net, const OnnxExportOptions& o,
+                 const LayerOutputs& layers, int64_t B) {
+  const int64_t no = net.no();
+  to_f32(b, o.fp16, layers.decoded, "detections");
+  add_value(g->mutable_output(), "detections", onnx::TensorProto_DataType_FLOAT, {B, layers.rows, no}, o.dynamic_batch);
+  if (!net.height_head.is_empty()) {
+    to_f32(b, o.fp16, height_head(b, layers.out[net.spec().backbone_size - 1], net), "camera_height");
     add_value(g->mutable_output(), "camera_height", onnx::TensorProto_DataType_FLOAT, {B, 1}, o.dynamic_batch);
   }
-  if (o.with_nms) {
-    // NonMaxSuppression wants boxes [B, A, 4] (centre form here) and scores
-    // [B, C, A]; the score is obj·cls as in eval::non_max_suppression (obj
-    // alone for nc = 1). Runs in float32 whatever the weights.
-    auto boxes = b.node("Slice", {"detections", b.ints("nms.b0", {0}), b.ints("nms.b1", {4}), b.ints("nms.ax", {2})}, "nms.boxes");
-    auto obj = b.node("Slice", {"detections", b.ints("nms.o0", {4}), b.ints("nms.o1", {5}), b.ints("nms.ax2", {2})}, "nms.obj");
-    std::string score = obj;
-    if (nc > 1) {
-      auto cls = b.node("Slice", {"detections", b.ints("nms.c0", {5}), b.ints("nms.c1", {5 + nc}), b.ints("nms.ax3", {2})}, "nms.cls");
-      score = b.node("Mul", {obj, cls}, "nms.score");
-    }
-    score = b.node("Transpose", {score}, "nms.scores", {Attr::list("perm", {0, 2, 1})});
-    auto sel = b.node("NonMaxSuppression",
-                      {boxes, score, b.ints("nms.max_det", {o.nms_max_det}), b.floats32("nms.iou", {float(o.nms_iou)}),
-                       b.floats32("nms.conf", {float(o.nms_conf)})},
-                      "nms", {Attr::i64("center_point_box", 1)}, "nms_indices");
-    // Rows of `detections` picked by (batch, row) = columns 0 and 2.
-    auto br = b.node("Gather", {sel, b.ints("nms.cols", {0, 2})}, "nms.batch_row", {Attr::i64("axis", 1)});
-    b.node("GatherND", {"detections", br}, "nms_detections");
-    add_value(g->mutable_output(), "nms_indices", onnx::TensorProto_DataType_INT64, {-1, 3}, false);
-    add_value(g->mutable_output(), "nms_detections", onnx::TensorProto_DataType_FLOAT, {-1, no}, false);
-  }
+}
 
-  // Metadata: what a deployment needs to interpret the outputs.
+// NonMaxSuppression wants boxes [B, A, 4] (centre form here) and scores
+// [B, C, A]; the score is obj·cls as in eval::non_max_suppression (obj
+// alone for nc = 1). Runs in float32 whatever the weights.
+void add_nms(GraphBuilder& b, onnx::GraphProto* g, const OnnxExportOptions& o, int64_t no, int64_t nc) {
+  auto boxes = b.node("Slice", {"detections", b.ints("nms.b0", {0}), b.ints("nms.b1", {4}), b.ints("nms.ax", {2})}, "nms.boxes");
+  auto obj = b.node("Slice", {"detections", b.ints("nms.o0", {4}), b.ints("nms.o1", {5}), b.ints("nms.ax2", {2})}, "nms.obj");
+  std::string score = obj;
+  if (nc > 1) {
+    auto cls = b.node("Slice", {"detections", b.ints("nms.c0", {5}), b.ints("nms.c1", {5 + nc}), b.ints("nms.ax3", {2})}, "nms.cls");
+    score = b.node("Mul", {obj, cls}, "nms.score");
+  }
+  score = b.node("Transpose", {score}, "nms.scores", {Attr::list("perm", {0, 2, 1})});
+  auto sel = b.node("NonMaxSuppression",
+                    {boxes, score, b.ints("nms.max_det", {o.nms_max_det}), b.floats32("nms.iou", {float(o.nms_iou)}),
+                     b.floats32("nms.conf", {float(o.nms_conf)})},
+                    "nms", {Attr::i64("center_point_box", 1)}, "nms_indices");
+  // Rows of `detections` picked by (batch, row) = columns 0 and 2.
+  auto br = b.node("Gather", {sel, b.ints("nms.cols", {0, 2})}, "nms.batch_row", {Attr::i64("axis", 1)});
+  b.node("GatherND", {"detections", br}, "nms_detections");
+  add_value(g->mutable_output(), "nms_indices", onnx::TensorProto_DataType_INT64, {-1, 3}, false);
+  add_value(g->mutable_output(), "nms_detections", onnx::TensorProto_DataType_FLOAT, {-1, no}, false);
+}
+
+// What a deployment needs to interpret the outputs.
+void add_metadata(onnx::ModelProto& mp, const model::YoloImpl& net, const OnnxExportOptions& o) {
   std::map<std::string, std::string> meta = o.metadata;
-  const auto& mo = net->options();
+  const auto& mo = net.options();
+  const int64_t nc = net.nc();
   meta["format"] = "omnidist-onnx-v1";
   meta["model_cfg"] = mo.cfg();
   meta["nc"] = std::to_string(nc);
-  meta["na"] = std::to_string(net->na());
-  meta["num_extras"] = std::to_string(net->num_extras());
-  meta["strides"] = join(net->strides());
+  meta["na"] = std::to_string(net.na());
+  meta["num_extras"] = std::to_string(net.num_extras());
+  meta["strides"] = join(net.strides());
   {
-    auto a = net->anchors().reshape({-1});
+    auto a = net.anchors().reshape({-1});
     std::ostringstream os;
     for (int64_t k = 0; k < a.numel(); ++k) os << (k ? "," : "") << a[k].item<double>();
     meta["anchors"] = os.str();
   }
   meta["imgsz"] = std::to_string(o.imgsz_h) + "," + std::to_string(o.imgsz_w);
-  meta["distance"] = net->num_extras() > 0 ? "true" : "false";
+  meta["distance"] = net.num_extras() > 0 ? "true" : "false";
   meta["d_max"] = std::to_string(mo.d_max());
   meta["dist_norm"] = mo.dist_norm();
-  meta["camera_height"] = net->height_head.is_empty() ? "false" : "true";
+  meta["camera_height"] = net.height_head.is_empty() ? "false" : "true";
   meta["h_max"] = std::to_string(mo.h_max());
   meta["precision"] = o.fp16 ? "fp16" : "fp32";
   meta["with_nms"] = o.with_nms ? "true" : "false";
@@ -366,6 +394,30 @@ std::string export_onnx(const model::YoloImpl& net_in, const OnnxExportOptions& 
     p->set_key(k);
     p->set_value(v);
   }
+}
+
+}  // namespace
+
+std::string export_onnx(const model::YoloImpl& net_in, const OnnxExportOptions& o) {
+  check_export_options(net_in, o);
+  const auto net = fused_float_copy(net_in);
+
+  onnx::ModelProto mp;
+  set_model_header(mp, o.opset);
+  auto* g = mp.mutable_graph();
+  g->set_name("omnidist_yolov7");
+  GraphBuilder b(g, o.fp16);
+
+  const int64_t B = o.dynamic_batch ? -1 : 1;
+  add_value(g->mutable_input(), "images", onnx::TensorProto_DataType_FLOAT, {B, 3, o.imgsz_h, o.imgsz_w},
+            o.dynamic_batch);
+  std::string input = "images";
+  if (o.fp16) input = b.node("Cast", {input}, "images_fp16", {Attr::i64("to", onnx::TensorProto_DataType_FLOAT16)});
+
+  const LayerOutputs layers = emit_layers(b, *net, o, input);
+  add_outputs(b, g, *net, o, layers, B);
+  if (o.with_nms) add_nms(b, g, o, net->no(), net->nc());
+  add_metadata(mp, *net, o);
   std::string bytes;
   OD_CHECK(mp.SerializeToString(&bytes), "export: protobuf serialisation failed");
   return bytes;

@@ -2,6 +2,8 @@
 
 #include <ATen/ATen.h>
 
+#include <cstdio>
+
 #include "omnidist/core/error.hpp"
 
 namespace omnidist::loss {
@@ -9,6 +11,24 @@ namespace omnidist::loss {
 const std::vector<std::string>& LossItems::names() {
   static const std::vector<std::string> n{"box", "obj", "cls", "dist", "height"};
   return n;
+}
+
+std::string LossItems::text(const std::vector<double>& per_term) {
+  OD_CHECK(per_term.size() == static_cast<size_t>(kCount), "LossItems::text: expected ", kCount, " values, got ",
+           per_term.size());
+  std::string s;
+  char buf[32];
+  for (int64_t k = 0; k < kCount; ++k) {
+    std::snprintf(buf, sizeof buf, "%.4f", per_term[k]);
+    s += (k ? " " : "") + names()[k] + " " + buf;
+  }
+  return s;
+}
+
+std::string LossItems::text() const {
+  std::vector<double> v;
+  for (int64_t k = 0; k < kCount; ++k) v.push_back((*this)[k]);
+  return text(v);
 }
 
 LossItems LossItems::zeros() { return LossItems{at::zeros({kCount})}; }

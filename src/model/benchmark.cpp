@@ -59,23 +59,31 @@ std::string BenchVariant::name() const {
   return n;
 }
 
-std::vector<BenchResult> run_benchmark(const BenchOptions& o) {
-  OD_CHECK(o.iters >= 1 && o.warmup >= 0 && o.batch >= 1 && o.imgsz >= 32, "bench: bad sizes");
-  OD_CHECK(!o.variants.empty(), "bench: no variants");
-  const auto opts = YoloOptions(o.cfg).nc(o.nc).distance(o.distance);
-  Yolo reference(opts);
-  const StateDict weights = state_dict(*reference);
-  struct Run {
-    Yolo model;
-    torch::Tensor x;
-    bool autocast = false;
-    torch::ScalarType dtype = torch::kFloat;
-    bool fused_act = true;
-    std::vector<double> fwd, post;
-  };
-  std::vector<Run> runs;
-  std::vector<BenchResult> results;
-  auto input = torch::rand({o.batch, 3, o.imgsz, o.imgsz}).to(o.device);
+namespace {
+
+// One variant's model and input, and its timings.
+struct BenchRun {
+  Yolo model;
+  torch::Tensor x;
+  bool autocast = false;
+  torch::ScalarType dtype = torch::kFloat;
+  bool fused_act = true;
+  std::vector<double> fwd, post;
+};
+
+torch::ScalarType compute_dtype(Precision p) {
+  return p == Precision::kBF16 ? torch::kBFloat16 : p == Precision::kFP16 ? torch::kHalf : torch::kFloat;
+}
+
+// Waits for the GPU, so that a timing covers the work and not just its launch.
+void synchronize(const torch::Device& device) {
+  if (device.is_cuda()) torch::cuda::synchronize(device.has_index() ? device.index() : -1);
+}
+
+// Every variant gets its own model with the reference weights, moved, fused
+// and cast as the variant asks, and its own copy of the input.
+void prepare_runs(const BenchOptions& o, const YoloOptions& opts, const StateDict& weights, const torch::Tensor& input,
+                  std::vector<BenchRun>& runs, std::vector<BenchResult>& results) {
   for (const auto& v : o.variants) {
     Yolo m(opts);
     load_state_dict(*m, weights);
@@ -87,9 +95,7 @@ std::vector<BenchResult> run_benchmark(const BenchOptions& o) {
       compat::module_to_channels_last(*m);
       x = compat::to_channels_last(x);
     }
-    const auto dtype = v.precision == Precision::kBF16 ? torch::kBFloat16
-                       : v.precision == Precision::kFP16 ? torch::kHalf
-                                                         : torch::kFloat;
+    const auto dtype = compute_dtype(v.precision);
     const bool autocast = v.autocast && dtype != torch::kFloat;
     if (!autocast && dtype != torch::kFloat) set_compute_dtype(*m, dtype, o.fp32_stem);
     runs.push_back({m, x, autocast, dtype, v.fused_act, {}, {}});
@@ -98,40 +104,44 @@ std::vector<BenchResult> run_benchmark(const BenchOptions& o) {
     r.gflops = m->gflops(o.imgsz) * o.batch;
     results.push_back(r);
   }
-  c10::optional<compat::InferenceGuard> guard;
-  if (!o.train) guard.emplace();
-  const bool fused_conv_was = fused_conv_enabled();
-  const bool sync = o.device.is_cuda();
-  auto fwd = [&](Run& r) {
+}
+
+// One forward of a variant, with its fused-conv and autocast settings.
+struct VariantForward {
+  const BenchOptions& o;
+  bool fused_conv_was;  ///< the fused-conv switch before the benchmark
+  ModelOutput operator()(BenchRun& r) const {
     set_fused_conv_enabled(fused_conv_was && r.fused_act);
     compat::AutocastGuard ac(r.autocast, r.x.device().type(), r.dtype);
     auto out = r.model->forward(r.x);
-    if (sync) torch::cuda::synchronize(o.device.has_index() ? o.device.index() : -1);
+    synchronize(o.device);
     return out;
-  };
-  if (o.train) {
-    auto step = [&](Run& r) {
-      auto out = fwd(r);
-      auto loss = torch::zeros({});
-      for (const auto& l : out.levels) loss = loss + l.square().mean();
-      loss.backward();
-      if (sync) torch::cuda::synchronize(o.device.has_index() ? o.device.index() : -1);
-      for (auto& p : r.model->parameters()) p.mutable_grad() = torch::Tensor();
-    };
-    for (auto& r : runs)
-      for (int i = 0; i < o.warmup; ++i) step(r);
-    for (int it = 0; it < o.iters; ++it)
-      for (auto& r : runs) {
-        r.fwd.push_back(time_once([&] { fwd(r); }));
-        r.post.push_back(time_once([&] { step(r); }));
-      }
-    for (std::size_t i = 0; i < runs.size(); ++i) {
-      results[i].forward = summarize(runs[i].fwd);
-      results[i].forward_post = summarize(runs[i].post);
-    }
-    set_fused_conv_enabled(fused_conv_was);
-    return results;
   }
+};
+
+// Training: the forward alone, and the forward with the backward of a
+// stand-in loss. The variants take turns so that drift hits them alike.
+void time_training(std::vector<BenchRun>& runs, const VariantForward& fwd, const BenchOptions& o) {
+  auto step = [&](BenchRun& r) {
+    auto out = fwd(r);
+    auto loss = torch::zeros({});
+    for (const auto& l : out.levels) loss = loss + l.square().mean();
+    loss.backward();
+    synchronize(o.device);
+    for (auto& p : r.model->parameters()) p.mutable_grad() = torch::Tensor();
+  };
+  for (auto& r : runs)
+    for (int i = 0; i < o.warmup; ++i) step(r);
+  for (int it = 0; it < o.iters; ++it)
+    for (auto& r : runs) {
+      r.fwd.push_back(time_once([&] { fwd(r); }));
+      r.post.push_back(time_once([&] { step(r); }));
+    }
+}
+
+// Inference: the forward alone, and the forward with the caller's
+// post-processing of the decoded output.
+void time_inference(std::vector<BenchRun>& runs, const VariantForward& fwd, const BenchOptions& o) {
   for (auto& r : runs)
     for (int i = 0; i < o.warmup; ++i) fwd(r);
   for (int it = 0; it < o.iters; ++it) {
@@ -140,23 +150,54 @@ std::vector<BenchResult> run_benchmark(const BenchOptions& o) {
       r.post.push_back(time_once([&] {
         auto out = fwd(r);
         if (o.postprocess) o.postprocess(out.decoded);
-        if (sync) torch::cuda::synchronize(o.device.has_index() ? o.device.index() : -1);
+        synchronize(o.device);
       }));
     }
   }
+}
+
+void summarize_runs(const std::vector<BenchRun>& runs, std::vector<BenchResult>& results) {
   for (std::size_t i = 0; i < runs.size(); ++i) {
     results[i].forward = summarize(runs[i].fwd);
     results[i].forward_post = summarize(runs[i].post);
   }
-  if (!o.profile_dir.empty()) {
-    std::filesystem::create_directories(o.profile_dir);
-    for (std::size_t i = 0; i < runs.size(); ++i) {
-      torch::autograd::profiler::RecordProfile prof(o.profile_dir + "/" + o.variants[i].name() + ".json");
-      auto out = fwd(runs[i]);
-      if (o.postprocess) o.postprocess(out.decoded);
-    }
+}
+
+// One profiler trace per variant, named after it, of one more inference.
+void write_profiles(std::vector<BenchRun>& runs, const VariantForward& fwd, const BenchOptions& o) {
+  std::filesystem::create_directories(o.profile_dir);
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    torch::autograd::profiler::RecordProfile prof(o.profile_dir + "/" + o.variants[i].name() + ".json");
+    auto out = fwd(runs[i]);
+    if (o.postprocess) o.postprocess(out.decoded);
   }
-  set_fused_conv_enabled(fused_conv_was);
+}
+
+}  // namespace
+
+std::vector<BenchResult> run_benchmark(const BenchOptions& o) {
+  OD_CHECK(o.iters >= 1 && o.warmup >= 0 && o.batch >= 1 && o.imgsz >= 32, "bench: bad sizes");
+  OD_CHECK(!o.variants.empty(), "bench: no variants");
+  const auto opts = YoloOptions(o.cfg).nc(o.nc).distance(o.distance);
+  Yolo reference(opts);
+  const StateDict weights = state_dict(*reference);
+  std::vector<BenchRun> runs;
+  std::vector<BenchResult> results;
+  auto input = torch::rand({o.batch, 3, o.imgsz, o.imgsz}).to(o.device);
+  prepare_runs(o, opts, weights, input, runs, results);
+  c10::optional<compat::InferenceGuard> guard;
+  if (!o.train) guard.emplace();
+  const VariantForward fwd{o, fused_conv_enabled()};
+  if (o.train) {
+    time_training(runs, fwd, o);
+    summarize_runs(runs, results);
+    set_fused_conv_enabled(fwd.fused_conv_was);
+    return results;
+  }
+  time_inference(runs, fwd, o);
+  summarize_runs(runs, results);
+  if (!o.profile_dir.empty()) write_profiles(runs, fwd, o);
+  set_fused_conv_enabled(fwd.fused_conv_was);
   return results;
 }
 

@@ -98,27 +98,32 @@ struct FusedConvCache::State {
   std::vector<dnnl::memory> reordered;
 };
 
-torch::Tensor FusedConvCache::try_forward(const torch::Tensor& x, const torch::nn::Conv2dImpl& conv,
-                                          const Activation& act) {
-  if (!fused_conv_enabled() || at::GradMode::is_enabled() || compat::cpu_autocast_enabled()) return {};
+namespace {
+
+using State = FusedConvCache::State;
+
+// The calls try_forward hands to oneDNN (the header lists why not the others).
+bool handled(const torch::Tensor& x, const torch::nn::Conv2dImpl& conv) {
+  if (!fused_conv_enabled() || at::GradMode::is_enabled() || compat::cpu_autocast_enabled()) return false;
   const auto& w = conv.weight;
   const auto dtype = x.scalar_type();
   if (x.dim() != 4 || !x.device().is_cpu() || !w.device().is_cpu() || w.scalar_type() != dtype ||
       (dtype != at::kFloat && dtype != at::kBFloat16) || !x.is_contiguous(at::MemoryFormat::ChannelsLast))
-    return {};
+    return false;
   const auto& o = conv.options;
-  if (o.groups() != 1 || !compat::conv_pads_zeros(o)) return {};
-  const auto k = *o.kernel_size(), s = *o.stride(), d = *o.dilation();
-  const auto pad = compat::conv_padding(o);
-  if (x.size(1) != o.in_channels()) return {};
+  if (o.groups() != 1 || !compat::conv_pads_zeros(o)) return false;
+  return x.size(1) == o.in_channels();
+}
 
-  if (!state_) state_ = std::make_shared<State>();
-  State& st = *state_;
-  std::lock_guard<std::mutex> lock(st.mu);
+int64_t version_of(const torch::Tensor& t) { return !t.defined() || t.is_inference() ? 0 : t._version(); }
+
+// Drops the cached primitives when the weights, the bias, the dtype or the
+// activation differ from what they were built from.
+void refresh_state(State& st, const torch::nn::Conv2dImpl& conv, at::ScalarType dtype, const Activation& act) {
   using md = dnnl::memory::desc;
   using tag = dnnl::memory::format_tag;
+  const auto& w = conv.weight;
   const auto& b = conv.bias;
-  auto version_of = [](const torch::Tensor& t) -> int64_t { return !t.defined() || t.is_inference() ? 0 : t._version(); };
   const void* bias_ptr = b.defined() ? b.data_ptr() : nullptr;
   if (st.weight_ptr != w.data_ptr() || st.weight_version != version_of(w) || st.bias_ptr != bias_ptr ||
       st.bias_version != version_of(b) || st.dtype != dtype || st.act_kind != act.kind || st.act_slope != act.slope) {
@@ -132,62 +137,113 @@ torch::Tensor FusedConvCache::try_forward(const torch::Tensor& x, const torch::n
     st.act_kind = act.kind;
     st.act_slope = act.slope;
     st.bias_f32 = b.defined() ? b.detach().to(at::kFloat).contiguous() : torch::Tensor();
-    st.bias = b.defined() ? dnnl::memory(md({o.out_channels()}, dnnl::memory::data_type::f32, tag::a), cpu_engine(),
-                                         st.bias_f32.data_ptr())
+    st.bias = b.defined() ? dnnl::memory(md({conv.options.out_channels()}, dnnl::memory::data_type::f32, tag::a),
+                                         cpu_engine(), st.bias_f32.data_ptr())
                           : dnnl::memory();
   }
+}
 
+// The activation as an eltwise post-op of the convolution.
+dnnl::primitive_attr activation_attr(const Activation& act) {
+  dnnl::post_ops po;
+  switch (act.kind) {
+    case Activation::kIdentity: break;
+    case Activation::kSiLU: po.append_eltwise(1.f, dnnl::algorithm::eltwise_swish, 1.f, 0.f); break;
+    case Activation::kReLU: po.append_eltwise(1.f, dnnl::algorithm::eltwise_relu, 0.f, 0.f); break;
+    case Activation::kLeakyReLU:
+      po.append_eltwise(1.f, dnnl::algorithm::eltwise_relu, static_cast<float>(act.slope), 0.f);
+      break;
+  }
+  dnnl::primitive_attr attr;
+  attr.set_post_ops(po);
+  return attr;
+}
+
+// The weights in the layout `pd` wants: a copy already reordered for another
+// input shape, else a new reorder of the plain (oihw) weights.
+dnnl::memory reordered_weights(State& st, const dnnl::convolution_forward::primitive_desc& pd, const torch::Tensor& w,
+                               const dnnl::memory::dims& dims, dnnl::memory::data_type dt) {
+  dnnl::memory weights;
+  for (const auto& r : st.reordered)
+    if (r.get_desc() == pd.weights_desc()) weights = r;
+  if (weights) return weights;
+  auto w_plain = w.detach().contiguous();  // oihw
+  dnnl::memory user_w(dnnl::memory::desc(dims, dt, dnnl::memory::format_tag::oihw), cpu_engine(), w_plain.data_ptr());
+  weights = dnnl::memory(pd.weights_desc(), cpu_engine());
+  dnnl::reorder(user_w, weights).execute(cpu_stream(), user_w, weights);
+  cpu_stream().wait();
+  st.reordered.push_back(weights);
+  return weights;
+}
+
+// The primitive for x's shape; not usable where oneDNN refuses the shape or
+// has only a reference kernel for it.
+State::Entry make_entry(State& st, const torch::Tensor& x, const torch::nn::Conv2dImpl& conv, const Activation& act) {
+  using md = dnnl::memory::desc;
+  using tag = dnnl::memory::format_tag;
+  const auto& o = conv.options;
+  const auto k = *o.kernel_size(), s = *o.stride(), d = *o.dilation();
+  const auto pad = compat::conv_padding(o);
   const int64_t n = x.size(0), c = x.size(1), h = x.size(2), wd = x.size(3);
-  auto key = std::make_tuple(n, c, h, wd);
+  State::Entry e;
+  const int64_t oc = o.out_channels();
+  int64_t oh = h, ow = wd;
+  conv2d_flops(conv, oh, ow);  // the output size, as the FLOP count computes it
+  e.out_dims = {n, oc, oh, ow};
+  const auto dt = dnnl_type(x.scalar_type());
+  e.src_md = md({n, c, h, wd}, dt, tag::nhwc);
+  e.dst_md = md({n, oc, oh, ow}, dt, tag::nhwc);
+  const md wei_any({oc, c, k[0], k[1]}, dt, tag::any);
+  const md bias_md = st.bias ? st.bias.get_desc() : md();
+  dnnl::primitive_attr attr = activation_attr(act);
+  try {
+    dnnl::convolution_forward::desc desc(dnnl::prop_kind::forward_inference, dnnl::algorithm::convolution_direct,
+                                         e.src_md, wei_any, bias_md, e.dst_md, {s[0], s[1]},
+                                         {d[0] - 1, d[1] - 1}, {pad[0], pad[1]}, {pad[0], pad[1]});
+    dnnl::convolution_forward::primitive_desc pd(desc, attr, cpu_engine());
+    const std::string impl = pd.impl_info_str();
+    e.usable = impl.rfind("ref", 0) != 0;  // oneDNN's reference kernels are far slower than LibTorch's
+    spdlog::debug("fused conv {}x{}x{}x{} -> {} k{}: oneDNN {}{}", n, c, h, wd, oc, k[0], impl,
+                  e.usable ? "" : " (not used)");
+    if (e.usable) {
+      e.prim = dnnl::convolution_forward(pd);
+      e.weights = reordered_weights(st, pd, conv.weight, {oc, c, k[0], k[1]}, dt);
+    }
+  } catch (const dnnl::error& err) {
+    spdlog::debug("fused conv {}x{}x{}x{} -> {} k{}: oneDNN refused ({})", n, c, h, wd, oc, k[0], err.what());
+    e.usable = false;
+  }
+  return e;
+}
+
+// act(conv(x)) by the entry's primitive, into a new channels-last tensor.
+torch::Tensor execute(const State::Entry& e, const dnnl::memory& bias, const torch::Tensor& x) {
+  RECORD_FUNCTION("omnidist::fused_conv", std::vector<c10::IValue>());
+  auto y = at::empty({e.out_dims[0], e.out_dims[1], e.out_dims[2], e.out_dims[3]},
+                     x.options().memory_format(at::MemoryFormat::ChannelsLast));
+  dnnl::memory src(e.src_md, cpu_engine(), x.data_ptr());
+  dnnl::memory dst(e.dst_md, cpu_engine(), y.data_ptr());
+  std::unordered_map<int, dnnl::memory> args{{DNNL_ARG_SRC, src}, {DNNL_ARG_WEIGHTS, e.weights}, {DNNL_ARG_DST, dst}};
+  if (bias) args.emplace(DNNL_ARG_BIAS, bias);
+  e.prim.execute(cpu_stream(), args);
+  cpu_stream().wait();
+  return y;
+}
+
+}  // namespace
+
+torch::Tensor FusedConvCache::try_forward(const torch::Tensor& x, const torch::nn::Conv2dImpl& conv,
+                                          const Activation& act) {
+  if (!handled(x, conv)) return {};
+  if (!state_) state_ = std::make_shared<State>();
+  State& st = *state_;
+  std::lock_guard<std::mutex> lock(st.mu);
+  refresh_state(st, conv, x.scalar_type(), act);
+
+  auto key = std::make_tuple(x.size(0), x.size(1), x.size(2), x.size(3));
   auto it = st.entries.find(key);
   if (it == st.entries.end()) {
-    State::Entry e;
-    const int64_t oc = o.out_channels();
-    int64_t oh = h, ow = wd;
-    conv2d_flops(conv, oh, ow);  // the output size, as the FLOP count computes it
-    e.out_dims = {n, oc, oh, ow};
-    const auto dt = dnnl_type(dtype);
-    e.src_md = md({n, c, h, wd}, dt, tag::nhwc);
-    e.dst_md = md({n, oc, oh, ow}, dt, tag::nhwc);
-    const md wei_any({oc, c, k[0], k[1]}, dt, tag::any);
-    const md bias_md = st.bias ? st.bias.get_desc() : md();
-    dnnl::post_ops po;
-    switch (act.kind) {
-      case Activation::kIdentity: break;
-      case Activation::kSiLU: po.append_eltwise(1.f, dnnl::algorithm::eltwise_swish, 1.f, 0.f); break;
-      case Activation::kReLU: po.append_eltwise(1.f, dnnl::algorithm::eltwise_relu, 0.f, 0.f); break;
-      case Activation::kLeakyReLU:
-        po.append_eltwise(1.f, dnnl::algorithm::eltwise_relu, static_cast<float>(act.slope), 0.f);
-        break;
-    }
-    dnnl::primitive_attr attr;
-    attr.set_post_ops(po);
-    try {
-      dnnl::convolution_forward::desc desc(dnnl::prop_kind::forward_inference, dnnl::algorithm::convolution_direct,
-                                           e.src_md, wei_any, bias_md, e.dst_md, {s[0], s[1]},
-                                           {d[0] - 1, d[1] - 1}, {pad[0], pad[1]}, {pad[0], pad[1]});
-      dnnl::convolution_forward::primitive_desc pd(desc, attr, cpu_engine());
-      const std::string impl = pd.impl_info_str();
-      e.usable = impl.rfind("ref", 0) != 0;  // oneDNN's reference kernels are far slower than LibTorch's
-      spdlog::debug("fused conv {}x{}x{}x{} -> {} k{}: oneDNN {}{}", n, c, h, wd, oc, k[0], impl,
-                    e.usable ? "" : " (not used)");
-      if (e.usable) {
-        e.prim = dnnl::convolution_forward(pd);
-        for (const auto& r : st.reordered)
-          if (r.get_desc() == pd.weights_desc()) e.weights = r;
-        if (!e.weights) {
-          auto w_plain = w.detach().contiguous();  // oihw
-          dnnl::memory user_w(md({oc, c, k[0], k[1]}, dt, tag::oihw), cpu_engine(), w_plain.data_ptr());
-          e.weights = dnnl::memory(pd.weights_desc(), cpu_engine());
-          dnnl::reorder(user_w, e.weights).execute(cpu_stream(), user_w, e.weights);
-          cpu_stream().wait();
-          st.reordered.push_back(e.weights);
-        }
-      }
-    } catch (const dnnl::error& err) {
-      spdlog::debug("fused conv {}x{}x{}x{} -> {} k{}: oneDNN refused ({})", n, c, h, wd, oc, k[0], err.what());
-      e.usable = false;
-    }
+    State::Entry e = make_entry(st, x, conv, act);
     if (st.entries.size() >= 16) {  // bounded: eval sizes vary with rect batches
       st.entries.clear();
       st.reordered.clear();
@@ -196,17 +252,7 @@ torch::Tensor FusedConvCache::try_forward(const torch::Tensor& x, const torch::n
   }
   const State::Entry& e = it->second;
   if (!e.usable) return {};
-
-  RECORD_FUNCTION("omnidist::fused_conv", std::vector<c10::IValue>());
-  auto y = at::empty({e.out_dims[0], e.out_dims[1], e.out_dims[2], e.out_dims[3]},
-                     x.options().memory_format(at::MemoryFormat::ChannelsLast));
-  dnnl::memory src(e.src_md, cpu_engine(), x.data_ptr());
-  dnnl::memory dst(e.dst_md, cpu_engine(), y.data_ptr());
-  std::unordered_map<int, dnnl::memory> args{{DNNL_ARG_SRC, src}, {DNNL_ARG_WEIGHTS, e.weights}, {DNNL_ARG_DST, dst}};
-  if (st.bias) args.emplace(DNNL_ARG_BIAS, st.bias);
-  e.prim.execute(cpu_stream(), args);
-  cpu_stream().wait();
-  return y;
+  return execute(e, st.bias, x);
 }
 
 #endif  // OMNIDIST_HAVE_ONEDNN

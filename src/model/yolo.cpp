@@ -46,14 +46,65 @@ torch::ScalarType layer_dtype(LayerInfo::Kind kind, nn::Module& mod) {
     default: return torch::ScalarType::Undefined;
   }
 }
+
+void check_image_tensor(const torch::Tensor& x, int64_t max_stride) {
+  OD_CHECK(x.dim() == 4 && x.size(1) == 3, "Yolo::forward: expected a B×3×H×W image tensor, got ", x.sizes());
+  OD_CHECK(x.size(2) % max_stride == 0 && x.size(3) % max_stride == 0, "Yolo::forward: H and W must be multiples of ",
+           max_stride, " (letterbox-pad the image), got ", x.size(2), "×", x.size(3));
+}
+
+// A concatenation of mixed inputs runs in the lower precision; autocast's
+// own cat policy promotes, so under autocast the inputs stay as they are.
+void cast_to_lowest_precision(std::vector<torch::Tensor>& xs) {
+  if (compat::any_autocast_enabled()) return;
+  auto low = xs.front().scalar_type();
+  for (const auto& t : xs)
+    if (t.scalar_type() != torch::kFloat) low = t.scalar_type();
+  for (auto& t : xs)
+    if (t.scalar_type() != low) t = t.to(low);
+}
+
+// One layer on its inputs (`in(j)`: layer j's output in this layer's dtype).
+// The detection head writes out.levels and leaves `cur` as it was.
+template <class Input>
+void run_layer(const LayerInfo& info, nn::Module& mod, Input& in, torch::Tensor& cur, ModelOutput& out) {
+  switch (info.kind) {
+    case LayerInfo::kConv: cur = mod.as<ConvImpl>()->forward(in(info.from[0])); break;
+    case LayerInfo::kRepConv: cur = mod.as<RepConvImpl>()->forward(in(info.from[0])); break;
+    case LayerInfo::kSPPCSPC: cur = mod.as<SPPCSPCImpl>()->forward(in(info.from[0])); break;
+    case LayerInfo::kMP: cur = mod.as<MPImpl>()->forward(in(info.from[0])); break;
+    case LayerInfo::kSP: cur = mod.as<SPImpl>()->forward(in(info.from[0])); break;
+    case LayerInfo::kUpsample: cur = mod.as<UpsampleImpl>()->forward(in(info.from[0])); break;
+    case LayerInfo::kSequential: cur = mod.as<nn::SequentialImpl>()->forward(in(info.from[0])); break;
+    case LayerInfo::kConcat: {
+      std::vector<torch::Tensor> xs;
+      for (int j : info.from) xs.push_back(in(j));
+      cast_to_lowest_precision(xs);
+      cur = mod.as<ConcatImpl>()->forward(xs);
+      break;
+    }
+    case LayerInfo::kDetect: {
+      std::vector<torch::Tensor> xs;
+      for (int j : info.from) xs.push_back(in(j));
+      out.levels = mod.as<DetectImpl>()->forward(xs);
+      break;
+    }
+  }
+}
+
+// The loss and the decode run in fp32 whatever the network ran in (autocast
+// or a bf16 model): logits are small tensors, the cast is cheap.
+void outputs_to_fp32(ModelOutput& out) {
+  for (auto& l : out.levels)
+    if (l.scalar_type() != torch::kFloat) l = l.to(torch::kFloat);
+  if (out.height_logit.defined() && out.height_logit.scalar_type() != torch::kFloat)
+    out.height_logit = out.height_logit.to(torch::kFloat);
+}
 }  // namespace
 
 ModelOutput YoloImpl::forward(torch::Tensor x) {
   const int L = int(layers_.size());
-  const auto max_stride = int64_t(std::lround(detect()->options.strides().back()));
-  OD_CHECK(x.dim() == 4 && x.size(1) == 3, "Yolo::forward: expected a B×3×H×W image tensor, got ", x.sizes());
-  OD_CHECK(x.size(2) % max_stride == 0 && x.size(3) % max_stride == 0, "Yolo::forward: H and W must be multiples of ",
-           max_stride, " (letterbox-pad the image), got ", x.size(2), "×", x.size(3));
+  check_image_tensor(x, int64_t(std::lround(detect()->options.strides().back())));
   // A model cast to bf16/fp16 for inference (set_compute_dtype) takes its
   // input in the first layer's dtype (fp32 where the stem stayed fp32); a
   // low-precision layer gets fp32 inputs cast down to its dtype (the stem's
@@ -76,34 +127,7 @@ ModelOutput YoloImpl::forward(torch::Tensor x) {
       cast = t.to(want);
       return cast;
     };
-    switch (info.kind) {
-      case LayerInfo::kConv: cur = mod->as<ConvImpl>()->forward(in(info.from[0])); break;
-      case LayerInfo::kRepConv: cur = mod->as<RepConvImpl>()->forward(in(info.from[0])); break;
-      case LayerInfo::kSPPCSPC: cur = mod->as<SPPCSPCImpl>()->forward(in(info.from[0])); break;
-      case LayerInfo::kMP: cur = mod->as<MPImpl>()->forward(in(info.from[0])); break;
-      case LayerInfo::kSP: cur = mod->as<SPImpl>()->forward(in(info.from[0])); break;
-      case LayerInfo::kUpsample: cur = mod->as<UpsampleImpl>()->forward(in(info.from[0])); break;
-      case LayerInfo::kSequential: cur = mod->as<nn::SequentialImpl>()->forward(in(info.from[0])); break;
-      case LayerInfo::kConcat: {
-        std::vector<torch::Tensor> xs;
-        for (int j : info.from) xs.push_back(in(j));
-        if (!compat::any_autocast_enabled()) {  // autocast's own cat policy promotes
-          auto low = xs.front().scalar_type();
-          for (const auto& t : xs)
-            if (t.scalar_type() != torch::kFloat) low = t.scalar_type();
-          for (auto& t : xs)
-            if (t.scalar_type() != low) t = t.to(low);
-        }
-        cur = mod->as<ConcatImpl>()->forward(xs);
-        break;
-      }
-      case LayerInfo::kDetect: {
-        std::vector<torch::Tensor> xs;
-        for (int j : info.from) xs.push_back(in(j));
-        out.levels = mod->as<DetectImpl>()->forward(xs);
-        break;
-      }
-    }
+    run_layer(info, *mod, in, cur, out);
     if (save_[i]) outs[i] = cur;
   }
   if (!height_head.is_empty()) {
@@ -112,12 +136,7 @@ ModelOutput YoloImpl::forward(torch::Tensor x) {
       feat = feat.to(w.front().scalar_type());  // the head stays fp32 in a bf16 model
     out.height_logit = height_head->forward(feat).squeeze(1);
   }
-  // The loss and the decode run in fp32 whatever the network ran in (autocast
-  // or a bf16 model): logits are small tensors, the cast is cheap.
-  for (auto& l : out.levels)
-    if (l.scalar_type() != torch::kFloat) l = l.to(torch::kFloat);
-  if (out.height_logit.defined() && out.height_logit.scalar_type() != torch::kFloat)
-    out.height_logit = out.height_logit.to(torch::kFloat);
+  outputs_to_fp32(out);
   if (!geo_prior.is_empty()) out.levels = apply_prior(out.levels, x.size(2), x.size(3), out.height_logit);
   if (!is_training()) {
     out.decoded = detect()->decode(out.levels);

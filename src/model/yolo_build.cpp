@@ -60,6 +60,173 @@ std::string join(const std::vector<int64_t>& v) {
   return os.str();
 }
 
+// What every row is built with: the model-wide sizes.
+struct ModelShape {
+  const ModelSpec& spec;
+  double gw;      ///< width multiple
+  int nc;         ///< classes
+  int extras;     ///< extra outputs per anchor
+  int64_t na;     ///< anchors per level
+  int64_t no;     ///< outputs per anchor
+};
+
+// One YAML row being built: its arguments, what the rows before it produced,
+// and the results (the module, its output channels and stride, which start
+// as the first input's).
+struct RowBuild {
+  RowBuild(ArgReader args, LayerInfo& layer, const std::vector<int64_t>& channels,
+           const std::vector<double>& layer_strides, int repeats)
+      : a(args), info(layer), ch(channels), strides(layer_strides), n(repeats), c2(ch_of(layer.from[0])),
+        stride(stride_of(layer.from[0])) {}
+  ArgReader a;
+  LayerInfo& info;
+  const std::vector<int64_t>& ch;      ///< output channels per earlier layer
+  const std::vector<double>& strides;  ///< output stride per earlier layer
+  int n;                               ///< repeats, after the depth multiple
+  std::shared_ptr<nn::Module> mod;
+  int64_t c2;
+  double stride;
+  int64_t ch_of(int j) const { return j < 0 ? int64_t(3) : ch[j]; }
+  double stride_of(int j) const { return j < 0 ? 1.0 : strides[j]; }
+};
+
+// `n` copies of make() in a Sequential (the layer becomes kSequential), or
+// the one module for n = 1.
+template <class Make>
+std::shared_ptr<nn::Module> repeat(int n, LayerInfo& info, Make make) {
+  if (n == 1) return make().ptr();
+  nn::Sequential seq;
+  for (int r = 0; r < n; ++r) seq->push_back(make());
+  info.kind = LayerInfo::kSequential;
+  return seq.ptr();
+}
+
+void build_conv(RowBuild& r, const ModelShape& m) {
+  const ArgReader& a = r.a;
+  LayerInfo& info = r.info;
+  if (info.from.size() != 1) a.fail("takes one input");
+  const int64_t c1 = r.ch_of(info.from[0]);
+  int64_t c2 = a.integer(0, -1);
+  if (c2 <= 0) a.fail("needs the output channels as first argument");
+  if (c2 != m.no) c2 = make_divisible(double(c2) * m.gw, 8);
+  const bool rep = a.row.module == "RepConv";
+  const int64_t k = a.integer(1, rep ? 3 : 1), s = a.integer(2, 1), g = a.integer(4, 1);
+  const Activation act = a.act(5);
+  if (rep && a.has(3)) a.fail("explicit padding is not supported for RepConv");
+  info.kind = rep ? LayerInfo::kRepConv : LayerInfo::kConv;
+  if (rep) {
+    r.mod = repeat(r.n, info, [&] { return RepConv(RepConvOptions(c1, c2, k, s).g(g).act(act)); });
+  } else {
+    const int64_t p = a.has(3) ? a.integer(3, -1) : -1;
+    r.mod = repeat(r.n, info, [&] { return Conv(ConvOptions(c1, c2, k, s).p(p).g(g).act(act)); });
+  }
+  r.c2 = c2;
+  r.stride *= double(s);
+  info.args = join({c1, c2, k, s}) + (act.kind == Activation::kSiLU ? "" : " " + act.str());
+}
+
+void build_sppcspc(RowBuild& r, const ModelShape& m) {
+  const ArgReader& a = r.a;
+  const int64_t c1 = r.ch_of(r.info.from[0]);
+  r.c2 = make_divisible(double(a.integer(0, -1)) * m.gw, 8);
+  if (r.c2 <= 0) a.fail("needs the output channels as first argument");
+  const double e = a.number(3, 0.5);
+  r.info.kind = LayerInfo::kSPPCSPC;
+  r.mod = SPPCSPC(SPPCSPCOptions(c1, r.c2).e(e)).ptr();
+  r.info.args = join({c1, r.c2});
+}
+
+void build_concat(RowBuild& r) {
+  const ArgReader& a = r.a;
+  const int64_t d = a.integer(0, 1);
+  if (d != 1) a.fail("only channel concatenation (dimension 1) is supported");
+  r.c2 = 0;
+  for (int j : r.info.from) r.c2 += r.ch_of(j);
+  for (int j : r.info.from)
+    if (r.stride_of(j) != r.stride) a.fail("inputs have different strides");
+  r.info.kind = LayerInfo::kConcat;
+  r.mod = Concat(d).ptr();
+  r.info.args = "[" + std::to_string(d) + "]";
+}
+
+void build_mp(RowBuild& r) {
+  const int64_t k = r.a.integer(0, 2);
+  r.info.kind = LayerInfo::kMP;
+  r.mod = MP(k).ptr();
+  r.stride *= double(k);
+  r.info.args = "[" + std::to_string(k) + "]";
+}
+
+void build_sp(RowBuild& r) {
+  const int64_t k = r.a.integer(0, 3), s = r.a.integer(1, 1);
+  r.info.kind = LayerInfo::kSP;
+  r.mod = SP(k, s).ptr();
+  r.stride *= double(s);
+  r.info.args = join({k, s});
+}
+
+void build_upsample(RowBuild& r) {
+  const ArgReader& a = r.a;
+  const auto& args = a.row.args;
+  const int64_t s = a.integer(1, 2);
+  if (args.size() > 2 && args[2] != "nearest" && args[2] != "'nearest'")
+    a.fail("only mode 'nearest' is supported, got " + args[2]);
+  if (a.has(0)) a.fail("an explicit output size is not supported; give [None, scale, 'nearest']");
+  r.info.kind = LayerInfo::kUpsample;
+  r.mod = Upsample(s).ptr();
+  r.stride /= double(s);
+  r.info.args = "[None, " + std::to_string(s) + ", 'nearest']";
+}
+
+void build_detect(RowBuild& r, const ModelShape& m, bool last) {
+  const ArgReader& a = r.a;
+  const LayerInfo& info = r.info;
+  if (!last) a.fail("the detection head must be the last layer");
+  if (int64_t(info.from.size()) != int64_t(m.spec.anchors.size()))
+    a.fail("has " + std::to_string(info.from.size()) + " inputs for " + std::to_string(m.spec.anchors.size()) +
+           " anchor levels");
+  std::vector<int64_t> chs;
+  std::vector<double> ss;
+  for (int j : info.from) {
+    chs.push_back(r.ch_of(j));
+    ss.push_back(r.stride_of(j));
+  }
+  for (std::size_t l = 1; l < ss.size(); ++l)
+    if (ss[l] <= ss[l - 1]) a.fail("inputs must be ordered by increasing stride");
+  r.info.kind = LayerInfo::kDetect;
+  r.mod = Detect(DetectOptions(m.nc, m.spec.anchors, chs)
+                     .strides(ss)
+                     .extras(m.extras)
+                     .implicit(a.row.module == "IDetect"))
+              .ptr();
+  r.c2 = m.no * m.na;
+  r.info.args = "[nc=" + std::to_string(m.nc) + ", E=" + std::to_string(m.extras) + ", ch=" + join(chs) + "]";
+}
+
+// The module of one row, by its YAML module name.
+void build_row(RowBuild& r, const ModelShape& m, bool last) {
+  const std::string& module = r.a.row.module;
+  if (module == "Conv" || module == "RepConv") {
+    build_conv(r, m);
+  } else if (module == "SPPCSPC") {
+    build_sppcspc(r, m);
+  } else if (module == "Concat") {
+    build_concat(r);
+  } else if (module == "MP") {
+    build_mp(r);
+  } else if (module == "SP") {
+    build_sp(r);
+  } else if (module == "nn.Upsample" || module == "Upsample") {
+    build_upsample(r);
+  } else if (module == "Detect" || module == "IDetect") {
+    build_detect(r, m, last);
+  } else {
+    throw InputError(m.spec.source, r.a.row.line,
+                     "unsupported module '" + module +
+                         "' (supported: Conv, RepConv, Concat, MP, SP, SPPCSPC, nn.Upsample, Detect, IDetect)");
+  }
+}
+
 }  // namespace
 
 YoloImpl::YoloImpl(YoloOptions o) : options_(std::move(o)) {
@@ -80,10 +247,10 @@ void YoloImpl::reset() {
 
 void YoloImpl::build() {
   const auto& spec = spec_;
-  const double gd = spec.depth_multiple, gw = spec.width_multiple;
+  const double gd = spec.depth_multiple;
   const int nc = options_.nc();
   const int64_t na = int64_t(spec.anchors[0].size() / 2);
-  const int64_t no = 5 + nc + num_extras();
+  const ModelShape shape{spec, spec.width_multiple, nc, num_extras(), na, 5 + nc + num_extras()};
   model = register_module("model", nn::ModuleList());
   std::vector<int64_t> ch;       // output channels per layer
   std::vector<double> strides;   // output stride per layer
@@ -91,7 +258,6 @@ void YoloImpl::build() {
   save_.assign(L, false);
   for (int i = 0; i < L; ++i) {
     const LayerSpec& row = spec.layers[i];
-    ArgReader a{row, spec};
     LayerInfo info;
     info.module = row.module;
     for (int f : row.from) {
@@ -99,112 +265,17 @@ void YoloImpl::build() {
       info.from.push_back(j);
       if (f != -1) save_[j] = true;
     }
-    auto ch_of = [&](int j) { return j < 0 ? int64_t(3) : ch[j]; };
-    auto stride_of = [&](int j) { return j < 0 ? 1.0 : strides[j]; };
-    const int j0 = info.from[0];
     int n = row.number > 1 ? std::max(int(std::lround(row.number * gd)), 1) : row.number;
     info.number = n;
-    std::shared_ptr<nn::Module> mod;
-    int64_t c2 = ch_of(j0);
-    double stride = stride_of(j0);
-    auto repeat = [&](auto make) -> std::shared_ptr<nn::Module> {
-      if (n == 1) return make().ptr();
-      nn::Sequential seq;
-      for (int r = 0; r < n; ++r) seq->push_back(make());
-      info.kind = LayerInfo::kSequential;
-      return seq.ptr();
-    };
-    if (row.module == "Conv" || row.module == "RepConv") {
-      if (info.from.size() != 1) a.fail("takes one input");
-      const int64_t c1 = ch_of(j0);
-      c2 = a.integer(0, -1);
-      if (c2 <= 0) a.fail("needs the output channels as first argument");
-      if (c2 != no) c2 = make_divisible(double(c2) * gw, 8);
-      const bool rep = row.module == "RepConv";
-      const int64_t k = a.integer(1, rep ? 3 : 1), s = a.integer(2, 1), g = a.integer(4, 1);
-      const Activation act = a.act(5);
-      if (rep && a.has(3)) a.fail("explicit padding is not supported for RepConv");
-      info.kind = rep ? LayerInfo::kRepConv : LayerInfo::kConv;
-      if (rep) {
-        mod = repeat([&] { return RepConv(RepConvOptions(c1, c2, k, s).g(g).act(act)); });
-      } else {
-        const int64_t p = a.has(3) ? a.integer(3, -1) : -1;
-        mod = repeat([&] { return Conv(ConvOptions(c1, c2, k, s).p(p).g(g).act(act)); });
-      }
-      stride *= double(s);
-      info.args = join({c1, c2, k, s}) + (act.kind == Activation::kSiLU ? "" : " " + act.str());
-    } else if (row.module == "SPPCSPC") {
-      const int64_t c1 = ch_of(j0);
-      c2 = make_divisible(double(a.integer(0, -1)) * gw, 8);
-      if (c2 <= 0) a.fail("needs the output channels as first argument");
-      const double e = a.number(3, 0.5);
-      info.kind = LayerInfo::kSPPCSPC;
-      mod = SPPCSPC(SPPCSPCOptions(c1, c2).e(e)).ptr();
-      info.args = join({c1, c2});
-    } else if (row.module == "Concat") {
-      const int64_t d = a.integer(0, 1);
-      if (d != 1) a.fail("only channel concatenation (dimension 1) is supported");
-      c2 = 0;
-      for (int j : info.from) c2 += ch_of(j);
-      for (int j : info.from)
-        if (stride_of(j) != stride) a.fail("inputs have different strides");
-      info.kind = LayerInfo::kConcat;
-      mod = Concat(d).ptr();
-      info.args = "[" + std::to_string(d) + "]";
-    } else if (row.module == "MP") {
-      const int64_t k = a.integer(0, 2);
-      info.kind = LayerInfo::kMP;
-      mod = MP(k).ptr();
-      stride *= double(k);
-      info.args = "[" + std::to_string(k) + "]";
-    } else if (row.module == "SP") {
-      const int64_t k = a.integer(0, 3), s = a.integer(1, 1);
-      info.kind = LayerInfo::kSP;
-      mod = SP(k, s).ptr();
-      stride *= double(s);
-      info.args = join({k, s});
-    } else if (row.module == "nn.Upsample" || row.module == "Upsample") {
-      const int64_t s = a.integer(1, 2);
-      if (row.args.size() > 2 && row.args[2] != "nearest" && row.args[2] != "'nearest'")
-        a.fail("only mode 'nearest' is supported, got " + row.args[2]);
-      if (a.has(0)) a.fail("an explicit output size is not supported; give [None, scale, 'nearest']");
-      info.kind = LayerInfo::kUpsample;
-      mod = Upsample(s).ptr();
-      stride /= double(s);
-      info.args = "[None, " + std::to_string(s) + ", 'nearest']";
-    } else if (row.module == "Detect" || row.module == "IDetect") {
-      if (i != L - 1) a.fail("the detection head must be the last layer");
-      if (int64_t(info.from.size()) != int64_t(spec.anchors.size()))
-        a.fail("has " + std::to_string(info.from.size()) + " inputs for " + std::to_string(spec.anchors.size()) +
-               " anchor levels");
-      std::vector<int64_t> chs;
-      std::vector<double> ss;
-      for (int j : info.from) {
-        chs.push_back(ch_of(j));
-        ss.push_back(stride_of(j));
-      }
-      for (std::size_t l = 1; l < ss.size(); ++l)
-        if (ss[l] <= ss[l - 1]) a.fail("inputs must be ordered by increasing stride");
-      info.kind = LayerInfo::kDetect;
-      mod = Detect(DetectOptions(nc, spec.anchors, chs)
-                       .strides(ss)
-                       .extras(num_extras())
-                       .implicit(row.module == "IDetect"))
-                .ptr();
-      c2 = no * na;
-      info.args = "[nc=" + std::to_string(nc) + ", E=" + std::to_string(num_extras()) + ", ch=" + join(chs) + "]";
-      detect_index_ = i;
-    } else {
-      throw InputError(spec.source, row.line,
-                       "unsupported module '" + row.module +
-                           "' (supported: Conv, RepConv, Concat, MP, SP, SPPCSPC, nn.Upsample, Detect, IDetect)");
-    }
-    if (n > 1 && info.kind != LayerInfo::kSequential) a.fail("'number' > 1 is only supported for Conv and RepConv");
-    info.c2 = c2;
-    info.stride = stride;
-    ch.push_back(c2);
-    strides.push_back(stride);
-    model->push_back(mod);
+    RowBuild r(ArgReader{row, spec}, info, ch, strides, n);
+    build_row(r, shape, i == L - 1);
+    if (info.kind == LayerInfo::kDetect) detect_index_ = i;
+    if (n > 1 && info.kind != LayerInfo::kSequential) r.a.fail("'number' > 1 is only supported for Conv and RepConv");
+    info.c2 = r.c2;
+    info.stride = r.stride;
+    ch.push_back(r.c2);
+    strides.push_back(r.stride);
+    model->push_back(r.mod);
     layers_.push_back(std::move(info));
   }
   if (detect_index_ < 0) throw InputError(spec.source, 0, "no Detect/IDetect layer");

@@ -3,6 +3,7 @@
 // non-empty and decodable, and TensorBoard scalars equal to results.csv.
 #include "catch_torch.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -165,4 +166,54 @@ TEST_CASE("run folders: a taken name is numbered, exist_ok reuses it, resume kee
   CHECK(resolve_run_dir(proj.string(), name, true, false) == (proj / "exp").string());
   CHECK(resolve_run_dir(proj.string(), name, false, true) == (proj / "exp").string());
   CHECK(name == "exp");
+}
+
+namespace {
+// A user hook (Trainer::register_hook): what it finds at the end of each
+// epoch, and a metric of its own for the output hooks after it.
+struct UserHook : omnidist::engine::HookBase {
+  void after_epoch(Trainer& t) override {
+    const fs::path run(t.run_dir);
+    const auto& v = t.metrics.values();
+    auto has = [&](const std::string& k) {
+      return std::any_of(v.begin(), v.end(), [&](const auto& kv) { return kv.first == k; });
+    };
+    saw_fitness.push_back(has("fitness") && has("val/total"));
+    std::ifstream f(run / "results.csv");
+    long lines = 0;
+    for (std::string l; std::getline(f, l);) ++lines;
+    saw_csv_rows.push_back(lines - 1);
+    saw_last_epoch.push_back(fs::exists(run / "last.ckpt") ? t.state.start_epoch : -1);
+    t.metrics.put("user/epoch_seen", t.state.epoch + 1);
+  }
+  std::vector<bool> saw_fitness;
+  std::vector<long> saw_csv_rows, saw_last_epoch;
+};
+}  // namespace
+
+TEST_CASE("user hooks run after the standard hooks and before the output hooks", "[engine][outputs][hooks]") {
+  omnidist::setup_threads(0);
+  const auto proj = omnidist::test::temp_dir("run_outputs_user_hook");
+  Trainer t(micro_config(proj, {"train.epochs=2", "train.plots=false"}));
+  auto hook = std::make_shared<UserHook>();
+  t.register_hook(hook);
+  t.train();
+  REQUIRE(hook->saw_fitness.size() == 2);
+  for (int e = 0; e < 2; ++e) {
+    INFO("epoch " << e + 1);
+    CHECK(hook->saw_fitness[e]);               // validated and put (ValidationHook)
+    CHECK(hook->saw_csv_rows[e] == e + 1);     // this epoch's row written (CsvHook)
+    CHECK(hook->saw_last_epoch[e] == e + 1);   // last.ckpt committed this epoch (CheckpointHook)
+  }
+  // What it put reaches TensorBoard (written after it) but not results.csv (before it).
+  std::vector<fs::path> events;
+  for (auto& e : fs::directory_iterator(proj / "exp"))
+    if (e.path().filename().string().rfind("events.out.tfevents.", 0) == 0) events.push_back(e.path());
+  REQUIRE(events.size() == 1);
+  std::map<int64_t, float> seen;
+  for (const auto& e : tbtest::read_events(events[0].string()))
+    for (const auto& v : e.values)
+      if (v.has_simple && v.tag == "user/epoch_seen") seen[e.step] = v.simple;
+  CHECK(seen == std::map<int64_t, float>{{0, 1.0f}, {1, 2.0f}});
+  CHECK(omnidist::read_file((proj / "exp" / "results.csv").string()).find("user/") == std::string::npos);
 }

@@ -9,6 +9,7 @@
 #include "omnidist/core/atomic_file.hpp"
 #include "omnidist/core/config.hpp"
 #include "omnidist/core/runtime.hpp"
+#include "omnidist/data/loader.hpp"
 #include "omnidist/data/synth.hpp"
 #include "omnidist/engine/trainer.hpp"
 #include "omnidist/model/checkpoint.hpp"
@@ -75,19 +76,38 @@ std::vector<std::vector<double>> read_csv(const std::string& path, std::vector<s
   return rows;
 }
 
+// The validation losses over the val split with the model as it is (what
+// the validator's val/ columns hold, without the detection metrics).
+std::vector<std::pair<std::string, double>> validation_losses(Trainer& t) {
+  auto m = t.eval_model();
+  const bool was_training = m->is_training();
+  m->eval();
+  torch::NoGradGuard ng;
+  auto sum = omnidist::loss::LossItems::zeros();
+  long n = 0;
+  t.val_loader->start_epoch(0);
+  while (auto b = t.val_loader->next()) {
+    auto out = m->forward(b->images.to(t.device));
+    sum.add((*t.val_criterion)(out.levels, b->targets.to(t.device), out.height_logit, b->heights.to(t.device)).items);
+    ++n;
+  }
+  m->train(was_training);
+  return sum.named("val/", double(n));
+}
+
 struct RecordInitialLoss : omnidist::engine::HookBase {
-  void before_train(Trainer& t) override { values = t.validate_loss().values; }
+  void before_train(Trainer& t) override { values = validation_losses(t); }
   std::vector<std::pair<std::string, double>> values;
 };
 
 struct StopAfterFirstEpoch : omnidist::engine::HookBase {
-  void after_epoch(Trainer& t) override { t.stop = true; }
+  void after_epoch(Trainer& t) override { t.state.stop = true; }
 };
 
 struct PoisonWeights : omnidist::engine::HookBase {
   void before_step(Trainer& t) override {
     torch::NoGradGuard ng;
-    if (t.global_iter == 1) t.model->parameters().front().fill_(std::numeric_limits<float>::quiet_NaN());
+    if (t.state.global_iter == 1) t.model->parameters().front().fill_(std::numeric_limits<float>::quiet_NaN());
   }
 };
 
@@ -169,7 +189,7 @@ TEST_CASE("non-finite losses are skipped, counted and stop the run with a checkp
   Trainer t(base_config("nan", proj, {"train.max_bad_steps=2", "train.epochs=3"}));
   t.register_hook(std::make_shared<PoisonWeights>());
   CHECK_THROWS_WITH(t.train(), Catch::Contains("non-finite"));
-  CHECK(t.bad_steps == 3);
+  CHECK(t.state.bad_steps == 3);
   CHECK(fs::exists(proj / "nan" / "last.ckpt"));
 }
 
@@ -234,7 +254,7 @@ TEST_CASE("a bf16 training step gives finite losses and keeps fp32 master weight
   CHECK(t.cfg.get<std::string>("train.precision") == "bf16");
   REQUIRE(s.final_train_losses.size() == 5);
   for (double v : s.final_train_losses) CHECK(std::isfinite(v));
-  CHECK(t.bad_steps == 0);
+  CHECK(t.state.bad_steps == 0);
   CHECK(omnidist::model::compute_dtype(*t.model) == torch::kFloat);
   const auto params = t.model->parameters();
   REQUIRE(params.size() == watch->before.size());

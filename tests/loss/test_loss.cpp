@@ -221,4 +221,10 @@ TEST_CASE("LossItems names its terms, sums steps and averages them", "[loss][ite
   CHECK(v.back().second == Approx(5.5));
   CHECK(LossItems::zeros().named("val/", 0).back().second == 0.0);  // no batches: zeros, not NaN
   CHECK_THROWS(sum.add(torch::zeros({4})));
+  // One text for the progress bar and the gains log, its names and order the items'.
+  CHECK(sum.text() == "box 4.0000 obj 2.0000 cls 0.0000 dist 4.0000 height 1.0000");
+  LossWeights w;
+  w.box = 0.125, w.obj = 1, w.cls = 0, w.dist = 0.5, w.height = 2;
+  CHECK(LossItems::text(w.per_term()) == "box 0.1250 obj 1.0000 cls 0.0000 dist 0.5000 height 2.0000");
+  CHECK_THROWS(LossItems::text({1.0, 2.0}));
 }

@@ -15,7 +15,5 @@ class InterruptGuard {
 
 /// The signal received since the guard was installed (0: none).
 int interrupt_signal();
-/// Tests: forget a received signal.
-void clear_interrupt();
 
 }  // namespace omnidist

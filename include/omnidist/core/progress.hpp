@@ -14,7 +14,6 @@ class ProgressBar {
   ~ProgressBar();
   /// Advance by n and set a free-form suffix (e.g. current losses).
   void update(int64_t n = 1, const std::string& suffix = "");
-  void set_suffix(const std::string& suffix) { suffix_ = suffix; }
   void finish();
   double rate() const;  ///< units per second so far
   double elapsed_s() const;

@@ -53,7 +53,6 @@ class Dataset {
   /// Principal point in pixels of an image of `image_size`: the calibration's
   /// (scaled from its image size) when the dataset has one, else the centre.
   cv::Point2f principal_point(cv::Size image_size) const;
-  bool has_calibration() const { return calib_size_.width > 0; }
   /// Use only the first n samples (0 = all).
   void truncate(size_t n);
 

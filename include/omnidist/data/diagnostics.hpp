@@ -22,22 +22,21 @@ class Diagnostics {
   Diagnostics(const Diagnostics&) = delete;
   Diagnostics& operator=(const Diagnostics&) = delete;
 
-  /// Record a problem. Logged at warn level for the first `log_limit` issues.
+  /// Record a problem. Logged at warn level for the first kLogLimit issues;
+  /// the rest are counted and kept but not logged.
   void warn(const std::string& file, long line, const std::string& message);
   size_t count() const;
   /// A copy, sorted by file then line (stable): loader workers record in
   /// whatever order they finish, the report is the same every run.
   std::vector<Issue> issues() const;
   void clear();
-  /// Issues beyond this many are counted and kept but not logged (default 20).
-  void set_log_limit(size_t n);
   /// Do not log at all (dataset check prints the list itself).
   void set_quiet(bool q);
 
  private:
   mutable std::mutex mu_;
   std::vector<Issue> issues_;
-  size_t log_limit_ = 20;
+  static constexpr size_t kLogLimit = 20;
   bool quiet_ = false;
 };
 

@@ -8,13 +8,14 @@
 #include <memory>
 #include <string>
 
+#include "omnidist/engine/schedule.hpp"
+
 namespace omnidist {
 class Config;
 }
 
 namespace omnidist::engine {
 
-class Schedule;
 
 struct OptimizerOptions {
   std::string kind = "sgd";  ///< sgd (Nesterov) | adam | adamw
@@ -30,10 +31,10 @@ struct GroupCounts {
 };
 
 /// Split a module's parameters into the three groups (by module type and name).
-std::array<std::vector<torch::Tensor>, 3> parameter_groups(torch::nn::Module& m, GroupCounts* counts = nullptr);
+std::array<std::vector<torch::Tensor>, kParamGroups> parameter_groups(torch::nn::Module& m, GroupCounts* counts = nullptr);
 std::unique_ptr<torch::optim::Optimizer> make_optimizer(torch::nn::Module& m, const OptimizerOptions& o);
 /// Set lr of group j and the momentum (SGD momentum, Adam beta1) of all groups.
-void set_lr_momentum(torch::optim::Optimizer& opt, const double lr[3], double momentum);
+void set_lr_momentum(torch::optim::Optimizer& opt, const double lr[kParamGroups], double momentum);
 double get_lr(torch::optim::Optimizer& opt, int group);
 
 }  // namespace omnidist::engine

@@ -1,9 +1,9 @@
 #pragma once
-// What a training run leaves for its user besides checkpoints and
-// results.csv (docs/training.md "Run folder"): the per-epoch table on the
-// terminal, TensorBoard events, train_batchN.jpg, labels.jpg, the final
-// validation plots (confusion matrix, P/R/F1/PR curves, distance plots) and
-// an end-of-run summary. Hooks appended after the standard ones.
+// What a training run leaves for its user besides checkpoints, results.csv
+// and the terminal's epoch rows (docs/training.md "Run folder"): TensorBoard
+// events, train_batchN.jpg, labels.jpg, the final validation plots (confusion
+// matrix, P/R/F1/PR curves, distance plots) and an end-of-run summary; the
+// run folder's name and its stale temporary files.
 #include <memory>
 #include <string>
 #include <vector>
@@ -12,8 +12,15 @@
 
 namespace omnidist::engine {
 
-class Trainer;
-void add_output_hooks(Trainer& t, std::vector<std::shared_ptr<HookBase>>& hooks);
+/// labels.jpg and train_batch0..2.jpg (the first batches trained, after
+/// augmentation) when `plots`.
+std::shared_ptr<HookBase> make_train_batch_hook(bool plots);
+/// Every metric of each epoch as a TensorBoard scalar, and the run's pictures
+/// as images when they are (re)drawn, when `enabled`.
+std::shared_ptr<HookBase> make_tensorboard_hook(bool enabled);
+/// After the last epoch: the final validation's plots (when `plots`, titled
+/// `run_name`) and the summary of what the run left where.
+std::shared_ptr<HookBase> make_final_outputs_hook(bool plots, std::string run_name);
 
 /// <project>/<name>, or — when that folder exists and is not empty, and
 /// neither `exist_ok` nor `resume` is set — the first free <name>2, <name>3, …

@@ -26,11 +26,12 @@ struct ScheduleOptions {
   static ScheduleOptions from_config(const Config& cfg);
 };
 
-/// Parameter groups in YOLOv7 order.
+/// Parameter groups in YOLOv7 order (engine/optimizer.hpp builds them).
 enum ParamGroup { kNoDecay = 0, kDecay = 1, kBias = 2 };
+inline constexpr int kParamGroups = 3;
 
 struct StepSettings {
-  double lr[3];
+  double lr[kParamGroups];
   double momentum;
   int accumulate;
 };

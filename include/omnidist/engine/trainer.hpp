@@ -29,6 +29,7 @@
 #include "omnidist/engine/grad_scaler.hpp"
 #include "omnidist/engine/hooks.hpp"
 #include "omnidist/engine/schedule.hpp"
+#include "omnidist/engine/train_settings.hpp"
 #include "omnidist/loss/yolo_loss.hpp"
 #include "omnidist/engine/low_precision_copy.hpp"
 #include "omnidist/model/precision.hpp"
@@ -56,11 +57,30 @@ struct TrainSummary {
   std::vector<double> final_train_losses;  ///< the last epoch's mean of each loss::LossItems term
 };
 
-/// Metrics a validation pass returns (loss-only until an evaluator is plugged in).
+/// Metrics a validation pass returns (engine/validator.hpp: the default one).
 struct ValMetrics {
   std::vector<std::pair<std::string, double>> values;  ///< ordered, e.g. val/box ..., metrics/map50
   double fitness = 0;
   std::shared_ptr<const eval::MetricsReport> report;  ///< the full evaluation, when the validator made one
+};
+
+/// Where the run is: the loop's counters and this epoch's running sums. The
+/// trainer moves them; hooks read them (ScheduleHook sets `accumulate`,
+/// EarlyStopHook `stop`).
+struct TrainState {
+  int epoch = 0;              ///< the epoch being trained (0-based)
+  int start_epoch = 0;        ///< the first epoch to run; a resume continues here (last.ckpt)
+  int epochs = 0, batches_per_epoch = 0;
+  long global_iter = 0;       ///< optimizer-visible iteration count (ni in YOLOv7)
+  long last_opt_step = -1;
+  int accumulate = 1;         ///< batches per optimizer step (the schedule's)
+  int bad_steps = 0;          ///< consecutive non-finite steps
+  bool stop = false, early_stopped = false;
+  loss::LossItems epoch_loss;  ///< running sum of this epoch's loss items
+  long epoch_steps = 0, epoch_images = 0;
+  double epoch_seconds = 0;
+  std::vector<double> phase_seconds;  ///< this epoch, by Phase
+  const data::Batch* current_batch = nullptr;  ///< the batch being trained (valid in before/after_step)
 };
 
 /// Where a training step's time goes (Trainer::phase_seconds; results.csv time/*).
@@ -80,7 +100,9 @@ class Trainer {
   using ValidateFn = std::function<ValMetrics(Trainer&)>;
   void set_validator(ValidateFn fn) { validator_ = std::move(fn); }
 
-  // State read and written by hooks.
+  // The parts hooks work with: the run's config and folder, the model with
+  // its EMA, optimizer, losses and schedule, the loaders, the state, the
+  // best-fitness tracker, the latest validation and this epoch's metrics.
   Config cfg;
   std::string run_dir;
   torch::Device device{torch::kCPU};
@@ -91,31 +113,21 @@ class Trainer {
   std::unique_ptr<loss::YoloLoss> val_criterion;  ///< 3-positive, for the validation loss
   std::unique_ptr<data::Loader> train_loader, val_loader;
   std::unique_ptr<Schedule> schedule;
-  int epoch = 0, start_epoch = 0, epochs = 0, batches_per_epoch = 0;
-  long global_iter = 0;       ///< optimizer-visible iteration count (ni in YOLOv7)
-  long last_opt_step = -1;
-  int accumulate = 1;
-  int bad_steps = 0;
+  TrainState state;
   BestFitness best;           ///< best fitness so far and the patience count (saved in last.ckpt)
-  bool stop = false, early_stopped = false;
-  loss::LossItems epoch_loss;  ///< running sum of this epoch's loss items
-  long epoch_steps = 0, epoch_images = 0;
-  double epoch_seconds = 0;
-  std::vector<double> phase_seconds;  ///< this epoch, by Phase
-  ValMetrics last_val;                ///< the latest validation (of this epoch or an earlier one)
-  EpochMetrics metrics;               ///< this epoch's values: hooks put, writers read
-  const data::Batch* current_batch = nullptr;  ///< the batch being trained (valid in before/after_step)
+  ValMetrics last_val;        ///< the latest validation (of this epoch or an earlier one)
+  EpochMetrics metrics;       ///< this epoch's values: hooks put, writers read
   DistEnv dist;                         ///< rank and world size (1 process: rank 0 of 1)
   std::shared_ptr<ProcessGroup> pg;     ///< set when world_size > 1
   bool is_main() const { return dist.rank == 0; }
 
   /// Model used for validation and saving as "best": the EMA when on.
   model::Yolo eval_model();
-  /// Loss-only validation over the val split (the default validator).
-  ValMetrics validate_loss();
   ValMetrics run_validation();
   void save_checkpoint(const std::string& path);
   void load_checkpoint(const std::string& path);
+  /// The train.* settings, resolved at the end of setup (engine/train_settings.hpp).
+  const TrainSettings& settings() const { return settings_; }
   int nc() const { return nc_; }
   double d_max() const { return d_max_; }
   const std::vector<std::string>& class_names() const { return names_; }
@@ -160,8 +172,9 @@ class Trainer {
   void run_epochs();
   void set_status(const std::string& status) const;
 
-  std::vector<std::shared_ptr<HookBase>> hooks_;
+  std::vector<std::shared_ptr<HookBase>> hooks_;  ///< the user's until train(), then build_hooks' list
   ValidateFn validator_;
+  TrainSettings settings_;
   int nc_ = 1;
   double d_max_ = 100;
   std::vector<std::string> names_;

@@ -25,6 +25,10 @@ struct LossItems {
   /// "<prefix><name>" = values[k] / divisor for each term (0 when divisor is
   /// 0), then "<prefix>total" = their sum: a results.csv group (train/, val/).
   std::vector<std::pair<std::string, double>> named(const std::string& prefix, double divisor = 1.0) const;
+  /// "box 0.0123 obj 0.0456 ...": one value per term, in names() order (the
+  /// progress bar's losses, the log's gains).
+  static std::string text(const std::vector<double>& per_term);
+  std::string text() const;
 };
 
 }  // namespace omnidist::loss

@@ -4,6 +4,7 @@
 // camera-height terms, either as absolute gains or as the paper's fractions
 // of the total weight. See docs/training.md for the formulas.
 #include <string>
+#include <vector>
 
 namespace omnidist {
 class Config;
@@ -15,6 +16,8 @@ struct LossWeights {
   double box = 0.05, obj = 0.7, cls = 0.3, dist = 0.05, height = 0.05;
   /// Sum of the gains of the terms that are active.
   double total(bool cls_active, bool dist_active, bool height_active) const;
+  /// The gains in LossItems::names() order (box, obj, cls, dist, height).
+  std::vector<double> per_term() const { return {box, obj, cls, dist, height}; }
 };
 
 struct WeightInputs {

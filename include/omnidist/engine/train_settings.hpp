@@ -1,0 +1,38 @@
+#pragma once
+// The settings the training loop, its hooks and the validator act on: the
+// train.* keys (and distributed.sync_bn) read from the config once, at the
+// end of the trainer's setup, when train.precision holds what runs. No hook
+// and no step reads the config itself (docs/architecture.md "a key is read
+// in one place").
+#include <string>
+
+namespace omnidist {
+class Config;
+}
+
+namespace omnidist::engine {
+
+struct TrainSettings {
+  // the loop
+  bool freeze_bn = false;     ///< train.freeze_bn: BatchNorm in eval mode while training
+  double grad_clip = 0;       ///< train.grad_clip: max gradient norm (0: off)
+  int max_bad_steps = 0;      ///< train.max_bad_steps: non-finite steps skipped before the run stops
+  // the hooks
+  int val_interval = 1;       ///< train.val_interval (validated every N epochs and the last)
+  int save_period = -1;       ///< train.save_period: epoch_N.ckpt every N epochs (<= 0: never)
+  int patience = 0;           ///< train.patience: early stop after N epochs without a better fitness (0: off)
+  bool sync_bn = false;       ///< distributed.sync_bn: average BatchNorm statistics over ranks each epoch
+  bool plots = true;          ///< train.plots: mosaics, results.png, the final validation plots
+  bool tensorboard = true;    ///< train.tensorboard: events.out.tfevents.*
+  std::string precision;      ///< train.precision as resolved (what runs: fp32, bf16 or fp16)
+  bool best_fp16 = false;     ///< train.best_precision == fp16: best.ckpt's weights in half precision
+  std::string run_name;       ///< name: the run's title on its plots
+  // the validator
+  double fitness_dist_weight = 0;  ///< train.fitness_dist_weight
+
+  /// ConfigError naming the key for a value outside its choices
+  /// (train.best_precision: fp32 or fp16).
+  static TrainSettings from_config(const Config& cfg);
+};
+
+}  // namespace omnidist::engine
