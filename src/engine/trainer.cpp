@@ -147,7 +147,11 @@ void Trainer::record_config(bool resume) {
   }
   Config saved = Config::from_string(read_file(run_dir + "/config.yaml"), run_dir + "/config.yaml");
   absolutize_paths(saved, {""});  // runs saved before paths were stored absolute
-  auto d = resume_config_diff(saved, cfg, resumable_keys());
+  // project and name say where the folder was when the run started; the run
+  // is this folder, wherever it lies now and however the command named it.
+  std::vector<std::string> ignore = resumable_keys();
+  ignore.insert(ignore.end(), {"project", "name"});
+  auto d = resume_config_diff(saved, cfg, ignore);
   if (!d.empty())
     throw ConfigError(d.front(), "--resume: the config differs from the run's: " +
                                      describe_config_difference(saved, cfg, d, run_dir));

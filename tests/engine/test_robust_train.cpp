@@ -414,3 +414,34 @@ TEST_CASE("resume picks exactly the named run, or the newest unfinished one, and
   CHECK(std::system(cmd.c_str()) == 0);
   CHECK(omnidist::engine::run_status((proj / "r2").string()) == "finished");
 }
+
+TEST_CASE("a run in a relative project folder resumes by its folder and by its config", "[engine][robust][resume]") {
+  // README's way: `project` left at its relative default, the command run
+  // from the folder that holds runs/. The saved config says `project: runs`;
+  // the resumed run's folder is absolute: the two name the same run.
+  const auto work = omnidist::test::temp_dir("robust_resume_relative");
+  auto ov = overrides("rel", "runs", dataset(), {"train.epochs=2", "data.imgsz=64"});
+  auto in_work = [&](const std::string& fault, const std::string& args) {
+    const std::string env = fault.empty() ? "env -u OMNIDIST_FAULT " : "env OMNIDIST_FAULT=" + quote(fault) + " ";
+    const std::string log = (work / "log.txt").string();
+    const int status = std::system(("cd " + quote(work.string()) + " && " + env + args + " > " + quote(log) + " 2>&1").c_str());
+    return std::make_pair(WIFEXITED(status) ? WEXITSTATUS(status) : -1, omnidist::read_file(log));
+  };
+  const auto [cut_code, cut_log] = in_work("sigint:step_1", command_line(ov, false));
+  INFO(cut_log);
+  REQUIRE(cut_code == 128 + SIGINT);
+  CHECK(omnidist::engine::run_status((work / "runs" / "rel").string()) == "interrupted");
+  const std::string bin = quote((fs::path(OMNIDIST_BINARY_DIR) / "omnidist").string());
+  {  // by its folder, relative to the working directory
+    const auto [code, log] = in_work("sigint:step_4", bin + " train --resume runs/rel");
+    INFO(log);
+    CHECK(code == 128 + SIGINT);  // resumed and trained on to the second cut
+    CHECK(log.find("resumed") != std::string::npos);
+  }
+  {  // by the experiment's config: the newest unfinished run of that name
+    const auto [code, log] = in_work("", command_line(ov, true));
+    INFO(log);
+    CHECK(code == 0);
+  }
+  CHECK(omnidist::engine::run_status((work / "runs" / "rel").string()) == "finished");
+}
