@@ -36,6 +36,46 @@ std::string describe_outputs(const OnnxCheckReport& rep) {
   return join(outs, ", ");
 }
 
+ExportResult write_ckpt(const ExportOptions& eo, const std::string& weights, const std::string& out) {
+  const model::Checkpoint ckpt = model::load_checkpoint(weights);  // refuses files of another format
+  model::save_checkpoint(out, model::inference_checkpoint(ckpt, eo.precision == "fp16"));
+  return {out, fmt::format("{} ({}) → inference-only {} ({}, {} weights)", weights, size_mb(weights), out,
+                           size_mb(out), eo.precision)};
+}
+
+ExportResult write_onnx_file(const ExportOptions& eo, const std::string& weights, const std::string& out) {
+  const model::Checkpoint ckpt = model::load_checkpoint(weights);
+  // fp32 as stored: the saved config's inference precision is not applied.
+  const auto cm = model::rebuild_checkpoint_model(ckpt, weights);
+  OnnxExportOptions o;
+  std::tie(o.imgsz_h, o.imgsz_w) = eo.imgsz ? *eo.imgsz : std::pair{cm.cfg.get<int>("data.imgsz"), cm.cfg.get<int>("data.imgsz")};
+  o.fp16 = eo.precision == "fp16";
+  o.dynamic_batch = eo.dynamic_batch;
+  o.with_nms = eo.with_nms;
+  o.nms_iou = eo.nms_iou, o.nms_conf = eo.nms_conf, o.nms_max_det = eo.nms_max_det;
+  o.metadata["names"] = model::join_names(cm.names);
+  for (const char* k : {model::kCalibrationKey, model::kCalibrationFileKey})
+    if (auto it = ckpt.strings.find(k); it != ckpt.strings.end()) o.metadata[k] = it->second;
+  o.metadata["source_checkpoint"] = fs::path(weights).filename().string();
+  o.metadata["epoch"] = std::to_string(ckpt.epoch);
+  write_onnx(out, *cm.model, o);  // checker + shape inference before writing
+  const auto rep = check_onnx_file(out);
+  return {out, fmt::format("{} → {} ({}, opset {}, {}): checker and shape inference passed; outputs {}", weights, out,
+                           size_mb(out), rep.opset, eo.precision, describe_outputs(rep))};
+}
+
+std::vector<ExportFormat>& format_table() {
+  static std::vector<ExportFormat> t = {
+      {"onnx",
+       "the fused graph with the decode (boxes px, scores, distance m, camera height); class names, d_max, "
+       "strides and calibration as metadata (docs/deploy.md)",
+       {"fp32", "fp16"}, true, write_onnx_file},
+      {"ckpt", "an inference-only checkpoint (EMA weights, config, names, calibration)", {"fp32", "fp16"}, false,
+       write_ckpt},
+  };
+  return t;
+}
+
 }  // namespace
 
 std::pair<int, int> parse_imgsz(const std::string& s) {
@@ -49,29 +89,29 @@ std::pair<int, int> parse_imgsz(const std::string& s) {
   throw Error("export: --imgsz expects N or H,W (positive), got '" + s + "'");
 }
 
-const std::vector<ExportFormat>& Exporter::formats() {
-  static const std::vector<ExportFormat> t = {
-      {"onnx",
-       "the fused graph with the decode (boxes px, scores, distance m, camera height); class names, d_max, "
-       "strides and calibration as metadata (docs/deploy.md)",
-       {"fp32", "fp16"}, true},
-      {"ckpt", "an inference-only checkpoint (EMA weights, config, names, calibration)", {"fp32", "fp16"}, false},
-  };
-  return t;
+const std::vector<ExportFormat>& Exporter::formats() { return format_table(); }
+
+void Exporter::add_format(ExportFormat f) {
+  if (!f.write) throw Error("export: format '" + f.name + "' has no writer");
+  for (const auto& g : format_table())
+    if (g.name == f.name) throw Error("export: format '" + f.name + "' is already in the table");
+  format_table().push_back(std::move(f));
 }
 
 Exporter::Exporter(ExportOptions o) : o_(std::move(o)) {
   std::vector<std::string> names;
+  const ExportFormat* found = nullptr;
   for (const auto& f : formats()) {
     names.push_back(f.name);
-    if (f.name == o_.format) format_ = &f;
+    if (f.name == o_.format) found = &f;
   }
-  if (!format_) throw Error("export: --format must be one of " + join(names, ", ") + ", not '" + o_.format + "'");
-  const auto& ps = format_->precisions;
+  if (!found) throw Error("export: --format must be one of " + join(names, ", ") + ", not '" + o_.format + "'");
+  format_ = *found;
+  const auto& ps = format_.precisions;
   if (std::find(ps.begin(), ps.end(), o_.precision) == ps.end())
     throw Error("export --format " + o_.format + ": --precision must be " + join(ps, " or ") + ", not '" +
                 o_.precision + "'");
-  if (!format_->graph_options && (o_.imgsz || o_.dynamic_batch || o_.with_nms))
+  if (!format_.graph_options && (o_.imgsz || o_.dynamic_batch || o_.with_nms))
     throw Error("export --format " + o_.format + ": --imgsz, --dynamic-batch and --with-nms are ONNX options");
   // The graph's NMS is detect's: the same rules as those keys.
   check_range("detect.iou", o_.nms_iou);
@@ -80,35 +120,7 @@ Exporter::Exporter(ExportOptions o) : o_(std::move(o)) {
 }
 
 ExportResult Exporter::run(const std::string& weights, const std::string& out) const {
-  return o_.format == "ckpt" ? run_ckpt(weights, out) : run_onnx(weights, out);
-}
-
-ExportResult Exporter::run_ckpt(const std::string& weights, const std::string& out) const {
-  const model::Checkpoint ckpt = model::load_checkpoint(weights);  // refuses files of another format
-  model::save_checkpoint(out, model::inference_checkpoint(ckpt, o_.precision == "fp16"));
-  return {out, fmt::format("{} ({}) → inference-only {} ({}, {} weights)", weights, size_mb(weights), out,
-                           size_mb(out), o_.precision)};
-}
-
-ExportResult Exporter::run_onnx(const std::string& weights, const std::string& out) const {
-  const model::Checkpoint ckpt = model::load_checkpoint(weights);
-  // fp32 as stored: the saved config's inference precision is not applied.
-  const auto cm = model::rebuild_checkpoint_model(ckpt, weights);
-  OnnxExportOptions o;
-  std::tie(o.imgsz_h, o.imgsz_w) = o_.imgsz ? *o_.imgsz : std::pair{cm.cfg.get<int>("data.imgsz"), cm.cfg.get<int>("data.imgsz")};
-  o.fp16 = o_.precision == "fp16";
-  o.dynamic_batch = o_.dynamic_batch;
-  o.with_nms = o_.with_nms;
-  o.nms_iou = o_.nms_iou, o.nms_conf = o_.nms_conf, o.nms_max_det = o_.nms_max_det;
-  o.metadata["names"] = model::join_names(cm.names);
-  for (const char* k : {model::kCalibrationKey, model::kCalibrationFileKey})
-    if (auto it = ckpt.strings.find(k); it != ckpt.strings.end()) o.metadata[k] = it->second;
-  o.metadata["source_checkpoint"] = fs::path(weights).filename().string();
-  o.metadata["epoch"] = std::to_string(ckpt.epoch);
-  write_onnx(out, *cm.model, o);  // checker + shape inference before writing
-  const auto rep = check_onnx_file(out);
-  return {out, fmt::format("{} → {} ({}, opset {}, {}): checker and shape inference passed; outputs {}", weights, out,
-                           size_mb(out), rep.opset, o_.precision, describe_outputs(rep))};
+  return format_.write(o_, weights, out);
 }
 
 }  // namespace omnidist::exporter

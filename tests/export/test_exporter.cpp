@@ -3,6 +3,7 @@
 // on the inference precision the checkpoint's config asks for.
 #include "catch_torch.hpp"
 
+#include <algorithm>
 #include <filesystem>
 
 #include "omnidist/core/atomic_file.hpp"
@@ -88,4 +89,42 @@ TEST_CASE("export: the format table and option checks", "[export][exporter]") {
   CHECK(exporter::parse_imgsz("480x640") == std::pair{480, 640});
   CHECK_THROWS_WITH(exporter::parse_imgsz("big"), Catch::Contains("'big'"));
   CHECK_THROWS_WITH(exporter::parse_imgsz("0"), Catch::Contains("'0'"));
+}
+
+TEST_CASE("export: a format added to the table is listed, checked and run like the built-in ones",
+          "[export][exporter]") {
+  // docs/architecture.md "How to extend": an export format is a row of the
+  // table with its writer. This one writes the checkpoint's tensor names.
+  exporter::ExportFormat names_format;
+  names_format.name = "names";
+  names_format.description = "the checkpoint's tensor names, one a line";
+  names_format.precisions = {"fp32"};
+  names_format.write = [](const exporter::ExportOptions&, const std::string& weights, const std::string& out) {
+    std::string text;
+    for (const auto& [name, tensor] : model::load_checkpoint(weights).model) text += name + "\n";
+    write_file_atomic(out, text);
+    return exporter::ExportResult{out, weights + " → " + out};
+  };
+  exporter::Exporter::add_format(names_format);
+  CHECK(exporter::Exporter::formats().back().name == "names");
+  CHECK_THROWS_WITH(exporter::Exporter::add_format(names_format), Catch::Contains("already in the table"));
+  exporter::ExportFormat no_writer;
+  no_writer.name = "nothing";
+  CHECK_THROWS_WITH(exporter::Exporter::add_format(no_writer), Catch::Contains("has no writer"));
+
+  exporter::ExportOptions o;
+  o.format = "names";
+  o.precision = "fp16";
+  CHECK_THROWS_WITH(exporter::Exporter(o), Catch::Contains("--precision must be fp32, not 'fp16'"));
+  o.precision = "fp32";
+  o.dynamic_batch = true;
+  CHECK_THROWS_WITH(exporter::Exporter(o), Catch::Contains("are ONNX options"));
+  o.dynamic_batch = false;
+  const auto root = test::temp_dir("exporter_added_format");
+  write_checkpoint(root / "w.ckpt", "fp32");
+  const auto r = exporter::Exporter(o).run((root / "w.ckpt").string(), (root / "w.txt").string());
+  CHECK(r.path == (root / "w.txt").string());
+  const std::string text = read_file(r.path);
+  CHECK(text.find("model.0.conv.weight\n") != std::string::npos);
+  CHECK(std::count(text.begin(), text.end(), '\n') == long(model::load_checkpoint((root / "w.ckpt").string()).model.size()));
 }

@@ -10,6 +10,7 @@
 //   o.format = "onnx";
 //   o.precision = "fp16";
 //   auto r = exporter::Exporter(o).run("runs/y7-d/best.ckpt", "y7-d.onnx");
+#include <functional>
 #include <optional>
 #include <string>
 #include <utility>
@@ -27,16 +28,20 @@ struct ExportOptions {
   int nms_max_det = 300;
 };
 
+struct ExportResult {
+  std::string path;
+  std::string summary;  ///< one line for the log: what was written and checked
+};
+
 struct ExportFormat {
+  /// Writes `out` (atomically) from the checkpoint `weights` with options the
+  /// Exporter has checked against this format's row.
+  using Writer = std::function<ExportResult(const ExportOptions&, const std::string& weights, const std::string& out)>;
   std::string name;
   std::string description;
   std::vector<std::string> precisions;
   bool graph_options = false;  ///< takes imgsz, dynamic_batch and with_nms
-};
-
-struct ExportResult {
-  std::string path;
-  std::string summary;  ///< one line for the log: what was written and checked
+  Writer write;
 };
 
 class Exporter {
@@ -45,14 +50,17 @@ class Exporter {
   explicit Exporter(ExportOptions o);
   /// Writes `out` from the checkpoint `weights` (atomically).
   ExportResult run(const std::string& weights, const std::string& out) const;
+  /// The format table: onnx and ckpt, then those added.
   static const std::vector<ExportFormat>& formats();
+  /// Adds a row to the table (a program's own format, before any Exporter is
+  /// built; not thread-safe). omnidist::Error for a name already there or a
+  /// row without a writer.
+  static void add_format(ExportFormat f);
   const ExportOptions& options() const { return o_; }
 
  private:
-  ExportResult run_onnx(const std::string& weights, const std::string& out) const;
-  ExportResult run_ckpt(const std::string& weights, const std::string& out) const;
   ExportOptions o_;
-  const ExportFormat* format_ = nullptr;
+  ExportFormat format_;  ///< a copy: add_format may move the table's rows
 };
 
 /// "N or H,W" (also HxW) as (H, W); omnidist::Error naming the text otherwise.
