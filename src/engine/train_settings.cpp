@@ -22,6 +22,7 @@ TrainSettings TrainSettings::from_config(const Config& cfg) {
   s.best_fp16 = best == "fp16";
   s.run_name = cfg.get<std::string>("name");
   s.fitness_dist_weight = cfg.get<double>("train.fitness_dist_weight");
+  s.eval = EvalOptions::from_config(cfg);
   return s;
 }
 

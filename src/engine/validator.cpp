@@ -21,7 +21,7 @@ double fitness(const eval::Metrics& m, double dist_weight, double d_max) {
 
 ValMetrics validate_metrics(Trainer& t) {
   OD_CHECK(t.val_loader, "validate_metrics: the trainer has no validation loader");
-  EvalOptions o = EvalOptions::from_config(t.cfg);
+  EvalOptions o = t.settings().eval;
   o.shift_pp = 0;  // validation scores the plain images with the learned head
   o.progress = true;
   Evaluator ev(t.eval_model(), o, t.device);

@@ -1,10 +1,12 @@
 #pragma once
 // The settings the training loop, its hooks and the validator act on: the
-// train.* keys (and distributed.sync_bn) read from the config once, at the
-// end of the trainer's setup, when train.precision holds what runs. No hook
-// and no step reads the config itself (docs/architecture.md "a key is read
-// in one place").
+// train.* keys (and distributed.sync_bn, and the eval.* keys validation
+// scores with) read from the config once, at the end of the trainer's setup,
+// when train.precision holds what runs. No hook, no step and no validation
+// reads the config itself (docs/architecture.md "a key is read in one place").
 #include <string>
+
+#include "omnidist/engine/eval_options.hpp"
 
 namespace omnidist {
 class Config;
@@ -29,6 +31,7 @@ struct TrainSettings {
   std::string run_name;       ///< name: the run's title on its plots
   // the validator
   double fitness_dist_weight = 0;  ///< train.fitness_dist_weight
+  EvalOptions eval;                ///< eval.*, data.imgsz / workers: how validation scores
 
   /// ConfigError naming the key for a value outside its choices
   /// (train.best_precision: fp32 or fp16).
