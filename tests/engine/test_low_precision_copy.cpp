@@ -162,13 +162,16 @@ TEST_CASE("a bf16 copy: bf16 weights, fp32 BatchNorm on the masters' statistics,
 TEST_CASE("a bf16-copy training run resumes bit-for-bit", "[engine][trainer][precision][resume]") {
   omnidist::setup_threads(0);
   auto proj = omnidist::test::temp_dir("lowp_resume");
-  { Trainer(run_config("straight", proj)).train(); }
+  // 64 px: bit-exactness does not depend on the image size, and bf16 is slow
+  // where the CPU emulates it.
+  const std::vector<std::string> small{"data.imgsz=64"};
+  { Trainer(run_config("straight", proj, small)).train(); }
   {
-    Trainer first(run_config("split", proj));
+    Trainer first(run_config("split", proj, small));
     first.register_hook(std::make_shared<StopAfterFirstEpoch>());
     CHECK(first.train().epochs_done == 1);
   }
-  { Trainer(run_config("split", proj), /*resume=*/true).train(); }
+  { Trainer(run_config("split", proj, small), /*resume=*/true).train(); }
   auto a = omnidist::model::load_checkpoint((proj / "straight" / "last.ckpt").string());
   auto b = omnidist::model::load_checkpoint((proj / "split" / "last.ckpt").string());
   CHECK(a.epoch == 2);
