@@ -10,10 +10,12 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 B="${SAN_BUILD:-build-asan}"
 LAYERS=(${SAN_LAYERS:-core geometry data loss eval})
+# -g1 (line tables): all a report's stack trace needs, and 40 % less compile
+# time than -g for a LibTorch source (src/core/runtime.cpp: 19 s against 32 s).
 # bool is off too: LibTorch 1.13's at::indexing::TensorIndex leaves its bool
 # member uninitialised and copies it (TensorIndexing.h:108, "load of value
 # 144, which is not a valid value for type 'bool'"), a header's, not ours.
-FLAGS="-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize=vptr,bool -fno-sanitize-recover=undefined"
+FLAGS="-O1 -g1 -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize=vptr,bool -fno-sanitize-recover=undefined"
 if [[ ! -f "$B/build.ninja" ]]; then
   cmake -S . -B "$B" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="" \
     -DCMAKE_CXX_FLAGS="$FLAGS" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
