@@ -2,7 +2,7 @@
 
 #include <ATen/ATen.h>
 
-#include <cstdio>
+#include <fmt/format.h>
 
 #include "omnidist/core/error.hpp"
 
@@ -17,11 +17,7 @@ std::string LossItems::text(const std::vector<double>& per_term) {
   OD_CHECK(per_term.size() == static_cast<size_t>(kCount), "LossItems::text: expected ", kCount, " values, got ",
            per_term.size());
   std::string s;
-  char buf[32];
-  for (int64_t k = 0; k < kCount; ++k) {
-    std::snprintf(buf, sizeof buf, "%.4f", per_term[k]);
-    s += (k ? " " : "") + names()[k] + " " + buf;
-  }
+  for (int64_t k = 0; k < kCount; ++k) s += fmt::format("{}{} {:.4f}", k ? " " : "", names()[k], per_term[k]);
   return s;
 }
 
