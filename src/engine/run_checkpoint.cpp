@@ -45,11 +45,11 @@ void add_run_info(model::Checkpoint& c, const Config& cfg, const std::vector<std
 void save_inference_checkpoint(Trainer& t, const std::string& path, bool fp16) {
   model::Checkpoint c;
   c.model = model::state_dict(*t.eval_model());  // the EMA when on: what was validated
-  c.epoch = t.state.epoch + 1;
-  c.config_yaml = t.cfg.dump();
-  c.scalars["best_fitness"] = t.best.fitness();
-  c.scalars["best_epoch"] = t.best.epoch();
-  add_run_info(c, t.cfg, t.class_names(), /*training=*/false);
+  c.epoch = t.state().epoch + 1;
+  c.config_yaml = t.config().dump();
+  c.scalars["best_fitness"] = t.record().best.fitness();
+  c.scalars["best_epoch"] = t.record().best.epoch();
+  add_run_info(c, t.config(), t.class_names(), /*training=*/false);
   model::save_checkpoint(path, model::inference_checkpoint(c, fp16));
 }
 

@@ -58,12 +58,12 @@ class TensorBoardHook : public HookBase {
  public:
   explicit TensorBoardHook(bool enabled) : enabled_(enabled) {}
   void before_train(Trainer& t) override {
-    if (t.is_main() && enabled_) tb_ = std::make_unique<TbWriter>(t.run_dir);
+    if (t.is_main() && enabled_) tb_ = std::make_unique<TbWriter>(t.run().dir);
   }
   void after_epoch(Trainer& t) override {
     if (!tb_) return;
-    for (const auto& [k, v] : t.metrics.values())
-      if (k != "epoch") tb_->scalar(k, v, t.state.epoch);
+    for (const auto& [k, v] : t.record().metrics.values())
+      if (k != "epoch") tb_->scalar(k, v, t.state().epoch);
     for (const char* name : {"val_batch0_labels.jpg", "val_batch0_pred.jpg", "train_batch0.jpg", "labels.jpg"})
       image(t, name);
     tb_->flush();
@@ -72,7 +72,7 @@ class TensorBoardHook : public HookBase {
 
  private:
   void image(Trainer& t, const std::string& name) {
-    const fs::path p = fs::path(t.run_dir) / name;
+    const fs::path p = fs::path(t.run().dir) / name;
     if (!fs::exists(p)) return;
     const auto mtime = fs::last_write_time(p);
     auto& seen = sent_[name];
@@ -81,7 +81,7 @@ class TensorBoardHook : public HookBase {
     const std::string bytes = read_file(p.string());
     const cv::Mat img = cv::imdecode(std::vector<uchar>(bytes.begin(), bytes.end()), cv::IMREAD_COLOR);
     if (img.empty()) return;
-    tb_->image(fs::path(name).stem().string(), bytes, img.rows, img.cols, t.state.epoch);
+    tb_->image(fs::path(name).stem().string(), bytes, img.rows, img.cols, t.state().epoch);
   }
   bool enabled_;
   std::unique_ptr<TbWriter> tb_;
@@ -96,15 +96,15 @@ class TrainBatchHook : public HookBase {
     done_ = !t.is_main() || !plots_;
     if (done_) return;
     try {
-      const auto& ds = t.train_loader->dataset();
-      save_jpg(t.run_dir + "/labels.jpg", label_statistics(ds, t.d_max()));
+      const auto& ds = t.loaders().train->dataset();
+      save_jpg(t.run().dir + "/labels.jpg", label_statistics(ds, t.d_max()));
     } catch (const std::exception& e) {
       spdlog::warn("labels.jpg not written: {}", e.what());
     }
   }
   void after_step(Trainer& t) override {
-    if (done_ || !t.state.current_batch) return;
-    save_jpg(t.run_dir + "/train_batch" + std::to_string(n_) + ".jpg", batch_mosaic(*t.state.current_batch, t.class_names()));
+    if (done_ || !t.state().current_batch) return;
+    save_jpg(t.run().dir + "/train_batch" + std::to_string(n_) + ".jpg", batch_mosaic(*t.state().current_batch, t.class_names()));
     done_ = ++n_ >= 3;
   }
 
@@ -120,25 +120,25 @@ class FinalOutputsHook : public HookBase {
   FinalOutputsHook(bool plots, std::string run_name) : plots_(plots), run_name_(std::move(run_name)) {}
   void after_train(Trainer& t) override {
     if (!t.is_main()) return;
-    if (plots_ && t.last_val.report) {
-      spdlog::info("writing validation plots (confusion matrix, P/R/F1/PR curves, distance) to {}", t.run_dir);
-      eval::write_report_plots(t.run_dir, *t.last_val.report, run_name_);
+    if (plots_ && t.record().last_val.report) {
+      spdlog::info("writing validation plots (confusion matrix, P/R/F1/PR curves, distance) to {}", t.run().dir);
+      eval::write_report_plots(t.run().dir, *t.record().last_val.report, run_name_);
     }
-    const std::string best = t.run_dir + "/best.ckpt";
-    const std::string msg = fmt::format("training finished: {} epoch(s), best epoch {} (fitness {:.4f}){}", t.state.epoch,
-                      t.best.epoch() >= 0 ? std::to_string(t.best.epoch() + 1) : std::string("\xE2\x80\x93"),
-                      t.best.fitness() > BestFitness::kNone ? t.best.fitness() : 0.0, t.state.early_stopped ? ", stopped early" : "");
+    const std::string best = t.run().dir + "/best.ckpt";
+    const std::string msg = fmt::format("training finished: {} epoch(s), best epoch {} (fitness {:.4f}){}", t.state().epoch,
+                      t.record().best.epoch() >= 0 ? std::to_string(t.record().best.epoch() + 1) : std::string("\xE2\x80\x93"),
+                      t.record().best.fitness() > BestFitness::kNone ? t.record().best.fitness() : 0.0, t.state().early_stopped ? ", stopped early" : "");
     spdlog::info("{}", msg);
-    if (t.last_val.report) spdlog::info("final validation:\n{}", eval::class_table(t.last_val.report->overall));
+    if (t.record().last_val.report) spdlog::info("final validation:\n{}", eval::class_table(t.record().last_val.report->overall));
     auto line = [&](const char* what, const std::string& path) {
       if (fs::exists(path)) spdlog::info("  {:<12} {}", what, path);
     };
     line("best", best);
-    line("last", t.run_dir + "/last.ckpt");
-    line("results", t.run_dir + "/results.csv");
-    line("curves", t.run_dir + "/results.png");
-    line("log", t.run_dir + "/train.log");
-    spdlog::info("  {:<12} tensorboard --logdir {}", "tensorboard", fs::path(t.run_dir).parent_path().string());
+    line("last", t.run().dir + "/last.ckpt");
+    line("results", t.run().dir + "/results.csv");
+    line("curves", t.run().dir + "/results.png");
+    line("log", t.run().dir + "/train.log");
+    spdlog::info("  {:<12} tensorboard --logdir {}", "tensorboard", fs::path(t.run().dir).parent_path().string());
     spdlog::info("  {:<12} omnidist eval --weights {}   (metrics.json and plots)", "next", best);
     spdlog::info("  {:<12} omnidist report <ablation folder>   (index.html, tables.tex)", "report");
   }

@@ -37,9 +37,9 @@ class ScheduleHook : public HookBase {
 
  private:
   static void apply(Trainer& t) {
-    auto s = t.schedule->at(t.state.epoch, t.state.global_iter);
-    set_lr_momentum(*t.optimizer, s.lr, s.momentum);
-    t.state.accumulate = s.accumulate;
+    auto s = t.modules().schedule->at(t.state().epoch, t.state().global_iter);
+    set_lr_momentum(*t.modules().optimizer, s.lr, s.momentum);
+    t.state().accumulate = s.accumulate;
   }
 };
 
@@ -50,18 +50,18 @@ class TrainLossHook : public HookBase {
  public:
   explicit TrainLossHook(std::string precision) : precision_(std::move(precision)) {}
   void after_epoch(Trainer& t) override {
-    t.metrics.put("epoch", t.state.epoch);
-    loss::LossItems mean{t.state.epoch_steps ? t.state.epoch_loss.values / double(t.state.epoch_steps) : t.state.epoch_loss.values.clone()};
-    if (t.pg) {  // the mean of the ranks' means, over the ranks that trained a step
-      auto both = torch::cat({mean.values.to(torch::kFloat), torch::ones({1}) * (t.state.epoch_steps > 0 ? 1.0f : 0.0f)});
-      if (t.state.epoch_steps == 0) both.zero_();
-      t.pg->allreduce_sum(both);
+    t.record().metrics.put("epoch", t.state().epoch);
+    loss::LossItems mean{t.state().epoch_steps ? t.state().epoch_loss.values / double(t.state().epoch_steps) : t.state().epoch_loss.values.clone()};
+    if (t.run().pg) {  // the mean of the ranks' means, over the ranks that trained a step
+      auto both = torch::cat({mean.values.to(torch::kFloat), torch::ones({1}) * (t.state().epoch_steps > 0 ? 1.0f : 0.0f)});
+      if (t.state().epoch_steps == 0) both.zero_();
+      t.run().pg->allreduce_sum(both);
       const int64_t k = loss::LossItems::kCount;
       mean.values = both.slice(0, 0, k) / std::max(1.0f, both[k].item<float>());
     }
-    t.metrics.put(mean.named("train/"));
-    t.metrics.put_text("precision", precision_);  // resolved: what ran
-    for (int j = 0; j < kParamGroups; ++j) t.metrics.put("lr" + std::to_string(j), get_lr(*t.optimizer, j));
+    t.record().metrics.put(mean.named("train/"));
+    t.record().metrics.put_text("precision", precision_);  // resolved: what ran
+    for (int j = 0; j < kParamGroups; ++j) t.record().metrics.put("lr" + std::to_string(j), get_lr(*t.modules().optimizer, j));
   }
 
  private:
@@ -74,7 +74,7 @@ class TrainLossHook : public HookBase {
 class BatchNormSyncHook : public HookBase {
  public:
   void after_epoch(Trainer& t) override {
-    if (t.pg) average_bn_stats(*t.pg, *t.model);
+    if (t.run().pg) average_bn_stats(*t.run().pg, *t.modules().model);
   }
 };
 
@@ -85,10 +85,10 @@ class BatchNormSyncHook : public HookBase {
 class TrainingHealthHook : public HookBase {
  public:
   void after_epoch(Trainer& t) override {
-    const double bad = double(non_finite_tensors(*t.model) + (t.ema ? non_finite_tensors(*t.ema->module()) : 0));
-    auto counts = torch::tensor({float(t.state.epoch_steps), float(bad)});
-    if (t.pg) t.pg->allreduce_sum(counts);
-    const std::string epoch = "epoch " + std::to_string(t.state.epoch + 1);
+    const double bad = double(non_finite_tensors(*t.modules().model) + (t.modules().ema ? non_finite_tensors(*t.modules().ema->module()) : 0));
+    auto counts = torch::tensor({float(t.state().epoch_steps), float(bad)});
+    if (t.run().pg) t.run().pg->allreduce_sum(counts);
+    const std::string epoch = "epoch " + std::to_string(t.state().epoch + 1);
     if (counts[0].item<float>() == 0)
       throw Error(epoch + " trained no step: every training sample was skipped (undecodable images or rejected "
                           "labels: see the warnings above); nothing was saved");
@@ -115,25 +115,25 @@ class TrainingHealthHook : public HookBase {
 class RankAgreementHook : public HookBase {
  public:
   void after_epoch(Trainer& t) override {
-    if (!t.pg) return;
+    if (!t.run().pg) return;
     int64_t sum = 0;
-    for (const auto& p : t.model->parameters()) {
+    for (const auto& p : t.modules().model->parameters()) {
       const auto bits = p.detach().contiguous().cpu();
       sum += bits.view({-1}).view(torch::kInt32).to(torch::kLong).sum().item<int64_t>();
     }
     auto mine = torch::tensor({sum}, torch::kLong), root = mine.clone();
-    t.pg->broadcast({root}, 0);
+    t.run().pg->broadcast({root}, 0);
     auto differ = torch::tensor({root.item<int64_t>() == sum ? 0.0f : 1.0f});
-    t.pg->allreduce_sum(differ);
+    t.run().pg->allreduce_sum(differ);
     if (differ.item<float>() > 0)
-      throw Error("data-parallel ranks hold different weights after epoch " + std::to_string(t.state.epoch + 1) + " (" +
-                  std::to_string(int(differ.item<float>())) + " of " + std::to_string(t.dist.world_size) +
+      throw Error("data-parallel ranks hold different weights after epoch " + std::to_string(t.state().epoch + 1) + " (" +
+                  std::to_string(int(differ.item<float>())) + " of " + std::to_string(t.run().dist.world_size) +
                   " ranks differ from rank 0)");
-    checked_ = t.state.epoch + 1;
+    checked_ = t.state().epoch + 1;
   }
   void after_train(Trainer& t) override {
-    if (t.pg && checked_ > 0)
-      spdlog::info("weights identical on all {} ranks (checked after each of {} epoch(s))", t.dist.world_size, checked_);
+    if (t.run().pg && checked_ > 0)
+      spdlog::info("weights identical on all {} ranks (checked after each of {} epoch(s))", t.run().dist.world_size, checked_);
   }
 
  private:
@@ -147,11 +147,11 @@ class ValidationHook : public HookBase {
  public:
   explicit ValidationHook(int val_interval) : every_(std::max(1, val_interval)) {}
   void after_epoch(Trainer& t) override {
-    const bool last = t.state.epoch + 1 == t.state.epochs;
-    if (!((t.state.epoch + 1) % every_ == 0 || last) || !t.is_main()) return;
-    t.last_val = t.run_validation();
-    t.metrics.put(t.last_val.values);
-    t.metrics.put("fitness", t.last_val.fitness);
+    const bool last = t.state().epoch + 1 == t.state().epochs;
+    if (!((t.state().epoch + 1) % every_ == 0 || last) || !t.is_main()) return;
+    t.record().last_val = t.run_validation();
+    t.record().metrics.put(t.record().last_val.values);
+    t.record().metrics.put("fitness", t.record().last_val.fitness);
   }
 
  private:
@@ -163,12 +163,12 @@ class ValidationHook : public HookBase {
 class ThroughputHook : public HookBase {
  public:
   void after_epoch(Trainer& t) override {
-    t.metrics.put("time_s", t.state.epoch_seconds);
-    for (size_t k = 0; k < t.state.phase_seconds.size() && k < size_t(kPhaseCount); ++k)
-      t.metrics.put(kPhaseNames[k], t.state.phase_seconds[k]);
+    t.record().metrics.put("time_s", t.state().epoch_seconds);
+    for (size_t k = 0; k < t.state().phase_seconds.size() && k < size_t(kPhaseCount); ++k)
+      t.record().metrics.put(kPhaseNames[k], t.state().phase_seconds[k]);
     // Each rank sees its shard of the global batch.
-    t.metrics.put("images_per_s",
-                  t.state.epoch_seconds > 0 ? double(t.state.epoch_images) * t.dist.world_size / t.state.epoch_seconds : 0.0);
+    t.record().metrics.put("images_per_s",
+                  t.state().epoch_seconds > 0 ? double(t.state().epoch_images) * t.run().dist.world_size / t.state().epoch_seconds : 0.0);
   }
 };
 
@@ -176,7 +176,7 @@ class ThroughputHook : public HookBase {
 // validation's). Reads last_val; writes best.
 class BestFitnessHook : public HookBase {
  public:
-  void after_epoch(Trainer& t) override { t.best.update(t.state.epoch, t.last_val.fitness); }
+  void after_epoch(Trainer& t) override { t.record().best.update(t.state().epoch, t.record().last_val.fitness); }
 };
 
 // Logs the epoch's fixed-column row (eval/console_table.hpp; "–" where this
@@ -185,7 +185,7 @@ class EpochTableHook : public HookBase {
  public:
   void after_epoch(Trainer& t) override {
     spdlog::info("\n{}\n{}", eval::epoch_header(),
-                 eval::epoch_row(t.metrics.values(), std::to_string(t.state.epoch + 1) + "/" + std::to_string(t.state.epochs)));
+                 eval::epoch_row(t.record().metrics.values(), std::to_string(t.state().epoch + 1) + "/" + std::to_string(t.state().epochs)));
   }
 };
 
@@ -205,7 +205,7 @@ std::vector<std::string> split_csv_line(const std::string& line) {
 class CsvHook : public HookBase {
  public:
   void before_train(Trainer& t) override {
-    const std::string path = t.run_dir + "/results.csv";
+    const std::string path = t.run().dir + "/results.csv";
     if (!t.is_main() || !fs::exists(path)) return;
     std::istringstream in(read_file(path));
     std::string line, out;
@@ -220,20 +220,20 @@ class CsvHook : public HookBase {
         continue;
       }
       const bool keep = epoch_col >= 0 && size_t(epoch_col) < cells.size() &&
-                        std::atol(cells[size_t(epoch_col)].c_str()) < t.state.start_epoch;
+                        std::atol(cells[size_t(epoch_col)].c_str()) < t.state().start_epoch;
       if (keep)
         out += line + "\n";
       else
         ++dropped;
     }
     if (dropped) {
-      spdlog::info("results.csv: dropped {} row(s) of epochs after the checkpoint (epoch {})", dropped, t.state.start_epoch);
+      spdlog::info("results.csv: dropped {} row(s) of epochs after the checkpoint (epoch {})", dropped, t.state().start_epoch);
       write_file_atomic(path, out);
     }
   }
   void after_epoch(Trainer& t) override {
     if (!t.is_main()) return;
-    const std::string path = t.run_dir + "/results.csv";
+    const std::string path = t.run().dir + "/results.csv";
     std::vector<std::string> header;
     std::vector<std::vector<std::string>> rows;  // old rows, cells by the old header
     if (fs::exists(path)) {
@@ -245,8 +245,8 @@ class CsvHook : public HookBase {
     const std::vector<std::string> old_header = header;
     size_t pos = 0;  // insert new keys after the row's previous key
     std::vector<std::string> keys;
-    for (const auto& kv : t.metrics.values()) keys.push_back(kv.first);
-    for (const auto& kv : t.metrics.texts()) keys.push_back(kv.first);
+    for (const auto& kv : t.record().metrics.values()) keys.push_back(kv.first);
+    for (const auto& kv : t.record().metrics.texts()) keys.push_back(kv.first);
     for (const auto& key : keys) {
       auto it = std::find(header.begin(), header.end(), key);
       if (it == header.end()) it = header.insert(header.begin() + long(pos), key);
@@ -260,7 +260,7 @@ class CsvHook : public HookBase {
       for (size_t k = 0; k < r.size() && k < old_header.size(); ++k) cell[old_header[k]] = r[k];
       write_row(os, header, cell);
     }
-    write_row(os, header, cells_of(t.metrics));
+    write_row(os, header, cells_of(t.record().metrics));
     write_file_atomic(path, os.str());
   }
 
@@ -300,11 +300,11 @@ class CheckpointHook : public HookBase {
     // best before last: last.ckpt is the commit point. A kill before its
     // rename re-runs this epoch on resume, which improves again (bit-exact)
     // and rewrites best.ckpt; once last is committed, best already is.
-    if (t.best.improved()) save_inference_checkpoint(t, t.run_dir + "/best.ckpt", best_fp16_);
-    t.save_checkpoint(t.run_dir + "/last.ckpt");
-    if (period_ > 0 && (t.state.epoch + 1) % period_ == 0)
-      write_atomic_via(t.run_dir + "/epoch_" + std::to_string(t.state.epoch + 1) + ".ckpt", [&](const std::string& tmp) {
-        fs::copy_file(t.run_dir + "/last.ckpt", tmp, fs::copy_options::overwrite_existing);
+    if (t.record().best.improved()) save_inference_checkpoint(t, t.run().dir + "/best.ckpt", best_fp16_);
+    t.save_checkpoint(t.run().dir + "/last.ckpt");
+    if (period_ > 0 && (t.state().epoch + 1) % period_ == 0)
+      write_atomic_via(t.run().dir + "/epoch_" + std::to_string(t.state().epoch + 1) + ".ckpt", [&](const std::string& tmp) {
+        fs::copy_file(t.run().dir + "/last.ckpt", tmp, fs::copy_options::overwrite_existing);
       });
   }
 
@@ -317,7 +317,7 @@ class CheckpointHook : public HookBase {
 class PlotHook : public HookBase {
  public:
   void after_epoch(Trainer& t) override {
-    if (t.is_main()) plot_results(t.run_dir + "/results.csv", t.run_dir + "/results.png");
+    if (t.is_main()) plot_results(t.run().dir + "/results.csv", t.run().dir + "/results.png");
   }
 };
 
@@ -328,14 +328,14 @@ class EarlyStopHook : public HookBase {
  public:
   explicit EarlyStopHook(int patience) : patience_(patience) {}
   void after_epoch(Trainer& t) override {
-    if (patience_ > 0 && t.best.epochs_without_improvement() >= patience_) {
-      spdlog::info("early stop: no better fitness for {} epochs (best epoch {})", patience_, t.best.epoch() + 1);
-      t.state.stop = t.state.early_stopped = true;
+    if (patience_ > 0 && t.record().best.epochs_without_improvement() >= patience_) {
+      spdlog::info("early stop: no better fitness for {} epochs (best epoch {})", patience_, t.record().best.epoch() + 1);
+      t.state().stop = t.state().early_stopped = true;
     }
-    if (t.pg) {
-      auto flag = torch::tensor({t.is_main() && t.state.stop ? 1.0f : 0.0f});
-      t.pg->allreduce_sum(flag);
-      t.state.stop = t.state.early_stopped = flag.item<float>() > 0;
+    if (t.run().pg) {
+      auto flag = torch::tensor({t.is_main() && t.state().stop ? 1.0f : 0.0f});
+      t.run().pg->allreduce_sum(flag);
+      t.state().stop = t.state().early_stopped = flag.item<float>() > 0;
     }
   }
 

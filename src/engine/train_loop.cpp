@@ -63,11 +63,11 @@ TrainSummary Trainer::train() {
   try {
     setup(resume_);
   } catch (...) {
-    if (created_run_dir_ && is_main() && !run_dir.empty() && fs::exists(run_dir)) {
+    if (created_run_dir_ && is_main() && !run_.dir.empty() && fs::exists(run_.dir)) {
       remove_log_files();
       run_lock_.reset();
       std::error_code ec;
-      fs::remove_all(run_dir, ec);
+      fs::remove_all(run_.dir, ec);
     }
     throw;
   }
@@ -90,12 +90,12 @@ TrainSummary Trainer::train() {
 void Trainer::run_epochs() {
   for (auto& h : hooks_) h->before_train(*this);
   InterruptGuard on_signal;
-  for (state.epoch = state.start_epoch; state.epoch < state.epochs && !state.stop; ++state.epoch) {
-    metrics.clear();
+  for (state_.epoch = state_.start_epoch; state_.epoch < state_.epochs && !state_.stop; ++state_.epoch) {
+    record_.metrics.clear();
     for (auto& h : hooks_) h->before_epoch(*this);
     train_one_epoch();
     if (interrupted_at_ > 0) stop_interrupted();
-    state.start_epoch = state.epoch + 1;  // the epoch is trained: a checkpoint from here on resumes after it
+    state_.start_epoch = state_.epoch + 1;  // the epoch is trained: a checkpoint from here on resumes after it
     for (auto& h : hooks_) h->after_epoch(*this);
   }
   for (auto& h : hooks_) h->after_train(*this);
@@ -105,7 +105,7 @@ void Trainer::run_epochs() {
 void Trainer::set_status(const std::string& status) const {
   if (!is_main()) return;
   try {
-    write_run_status(run_dir, status, status == "running" ? state.start_epoch : state.epoch, state.epochs);
+    write_run_status(run_.dir, status, status == "running" ? state_.start_epoch : state_.epoch, state_.epochs);
   } catch (const std::exception& e) {  // the run itself must not fail on it
     spdlog::warn("status.json not written: {}", e.what());
   }
@@ -114,57 +114,57 @@ void Trainer::set_status(const std::string& status) const {
 void Trainer::train_one_epoch() {
   const int first_batch = begin_epoch();
   const auto t0 = std::chrono::steady_clock::now();
-  ProgressBar bar("epoch " + std::to_string(state.epoch + 1) + "/" + std::to_string(state.epochs), state.batches_per_epoch, "it");
+  ProgressBar bar("epoch " + std::to_string(state_.epoch + 1) + "/" + std::to_string(state_.epochs), state_.batches_per_epoch, "it");
   if (first_batch > 0) bar.update(first_batch);
-  for (int i = first_batch; i < state.batches_per_epoch; ++i) {
+  for (int i = first_batch; i < state_.batches_per_epoch; ++i) {
     lap_start_ = std::chrono::steady_clock::now();
-    auto batch = train_loader->next();  // none: this rank's samples ran out (bad ones are left out)
+    auto batch = loaders_.train->next();  // none: this rank's samples ran out (bad ones are left out)
     // On CUDA, page-locked host memory lets the copy overlap (non_blocking).
-    if (batch && device.is_cuda()) batch->images = batch->images.pin_memory();
+    if (batch && run_.device.is_cuda()) batch->images = batch->images.pin_memory();
     lap(Phase::kData);
-    state.global_iter = i + static_cast<long>(state.batches_per_epoch) * state.epoch;
-    state.current_batch = batch ? &*batch : nullptr;
+    state_.global_iter = i + static_cast<long>(state_.batches_per_epoch) * state_.epoch;
+    state_.current_batch = batch ? &*batch : nullptr;
     for (const char* fault : {"sigint", "sigterm_parent"})  // test-only (core/fault.hpp)
-      fault_point(fault, "step_" + std::to_string(state.global_iter));
+      fault_point(fault, "step_" + std::to_string(state_.global_iter));
     for (auto& h : hooks_) h->before_step(*this);
-    const StepResult r = run_step(state.current_batch, i);
+    const StepResult r = run_step(state_.current_batch, i);
     if (r == StepResult::kTrained) for (auto& h : hooks_) h->after_step(*this);
-    state.current_batch = nullptr;
+    state_.current_batch = nullptr;
     if (r == StepResult::kEnd) break;
     bar.update(1, r == StepResult::kTrained ? progress_text() : std::string());
     // SIGINT/SIGTERM on any rank: every rank stops at the same optimizer-step
     // boundary (accumulated gradients are not saved), so the checkpoint resumes exactly.
-    if (stop_signal_ && state.last_opt_step == state.global_iter) {
+    if (stop_signal_ && state_.last_opt_step == state_.global_iter) {
       interrupted_at_ = i + 1;
       break;
     }
   }
   bar.finish();
-  state.epoch_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  state_.epoch_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 // Model mode, the loader at the epoch's first batch, fresh sums (or, on a
 // mid-epoch resume, those load_checkpoint restored), the fp16 loss scale.
 // Returns the first batch to train.
 int Trainer::begin_epoch() {
-  model->train();
-  if (settings_.freeze_bn) freeze_batchnorm(*model);
+  modules_.model->train();
+  if (settings_.freeze_bn) freeze_batchnorm(*modules_.model);
   const int first_batch = resume_batch_;
   resume_batch_ = 0;
-  train_loader->start_epoch(state.epoch);
+  loaders_.train->start_epoch(state_.epoch);
   // Batches are a function of (seed, epoch, index): skipping is exact.
-  for (int k = 0; k < first_batch; ++k) train_loader->next();
+  for (int k = 0; k < first_batch; ++k) loaders_.train->next();
   if (first_batch == 0) {
-    state.epoch_loss = loss::LossItems::zeros();
-    state.epoch_steps = state.epoch_images = 0;
+    state_.epoch_loss = loss::LossItems::zeros();
+    state_.epoch_steps = state_.epoch_images = 0;
   }
-  optimizer->zero_grad();
+  modules_.optimizer->zero_grad();
   // Dynamic loss scaling, fp16 only (per epoch; the scale settles in a few steps).
   grad_scaler_ = GradScaler(precision_ == model::Precision::kFP16);
   // bf16 on the CPU: forward/backward on a bf16 copy of the fp32 masters, made
   // after the modes above are set (engine/low_precision_copy.hpp).
-  lp_copy_ = make_low_precision_copy(cfg, model, device, /*announce=*/state.epoch == state.start_epoch);
-  state.phase_seconds.assign(kPhaseCount, 0.0);
+  lp_copy_ = make_low_precision_copy(cfg_, modules_.model, run_.device, /*announce=*/state_.epoch == state_.start_epoch);
+  state_.phase_seconds.assign(kPhaseCount, 0.0);
   return first_batch;
 }
 
@@ -177,39 +177,39 @@ Trainer::StepResult Trainer::run_step(const data::Batch* batch, int i) {
   loss::LossResult r;
   // A skipped step leaves no trace: its forward already moved BatchNorm's
   // running statistics (with NaN, when the input or the weights were bad).
-  const std::vector<torch::Tensor> bn_before = batchnorm_state(*model, /*snapshot=*/true);
+  const std::vector<torch::Tensor> bn_before = batchnorm_state(*modules_.model, /*snapshot=*/true);
   if (batch) {
     const model::ModelOutput out = forward(batch->images);
     lap(Phase::kForward);
-    r = (*criterion)(out.levels, batch->targets.to(device), out.height_logit, batch->heights.to(device));
+    r = (*modules_.criterion)(out.levels, batch->targets.to(run_.device), out.height_logit, batch->heights.to(run_.device));
     lap(Phase::kLoss);
   }
-  if (batch && fault_requested("nan_loss", "step_" + std::to_string(state.global_iter)))  // test-only (core/fault.hpp)
+  if (batch && fault_requested("nan_loss", "step_" + std::to_string(state_.global_iter)))  // test-only (core/fault.hpp)
     r.total = r.total * std::numeric_limits<double>::quiet_NaN();
   const bool finite = !batch || std::isfinite(r.total.item<double>());
   const StepVote v = vote(batch != nullptr, finite);
   if (v.with_batch == 0) return StepResult::kEnd;
   if (v.signal) stop_signal_ = v.signal;
   if (v.non_finite > 0) {  // on any rank: every rank skips this step
-    restore_batchnorm_state(*model, bn_before);
+    restore_batchnorm_state(*modules_.model, bn_before);
     skip_bad_step(batch, i, finite, v.non_finite);
     return StepResult::kSkipped;
   }
-  state.bad_steps = 0;
+  state_.bad_steps = 0;
   if (batch) {
     // Gradients are averaged over ranks (average_gradients), and each rank's
     // loss is × its local batch; × world size makes N ranks' step that of one
     // process on the global batch (official YOLOv7: loss *= WORLD_SIZE).
-    grad_scaler_.scale(pg ? r.total * static_cast<double>(dist.world_size) : r.total).backward();
+    grad_scaler_.scale(run_.pg ? r.total * static_cast<double>(run_.dist.world_size) : r.total).backward();
     if (lp_copy_) lp_copy_->accumulate_grads();  // onto the fp32 masters, before DDP averaging and clipping
   }
   lap(Phase::kBackward);
-  if (state.global_iter - state.last_opt_step >= state.accumulate) optimizer_step();
+  if (state_.global_iter - state_.last_opt_step >= state_.accumulate) optimizer_step();
   lap(Phase::kStep);
   if (!batch) return StepResult::kNoBatch;
-  state.epoch_loss.add(r.items);
-  ++state.epoch_steps;
-  state.epoch_images += batch->images.size(0);
+  state_.epoch_loss.add(r.items);
+  ++state_.epoch_steps;
+  state_.epoch_images += batch->images.size(0);
   return StepResult::kTrained;
 }
 
@@ -218,10 +218,10 @@ Trainer::StepResult Trainer::run_step(const data::Batch* batch, int i) {
 Trainer::StepVote Trainer::vote(bool has_batch, bool finite) const {
   const int sig = interrupt_signal();
   StepVote v{has_batch ? 1 : 0, finite ? 0 : 1, sig};
-  if (!pg) return v;
+  if (!run_.pg) return v;
   auto t = torch::tensor({float(v.with_batch), float(v.non_finite), sig == SIGINT ? 1.0f : 0.0f,
                           sig != 0 && sig != SIGINT ? float(sig) : 0.0f});
-  pg->allreduce_sum(t);
+  run_.pg->allreduce_sum(t);
   const auto c = t.accessor<float, 1>();
   v.with_batch = static_cast<int>(c[0]);
   v.non_finite = static_cast<int>(c[1]);
@@ -233,26 +233,26 @@ Trainer::StepVote Trainer::vote(bool has_batch, bool finite) const {
 // bf16/fp16: the forward runs on the low-precision copy, or through autocast
 // on the fp32 weights; the loss runs in fp32 (the head casts its outputs).
 model::ModelOutput Trainer::forward(const torch::Tensor& images) {
-  model::compat::AutocastGuard amp(precision_ != model::Precision::kFP32 && !lp_copy_, device.type(),
+  model::compat::AutocastGuard amp(precision_ != model::Precision::kFP32 && !lp_copy_, run_.device.type(),
                                    model::to_dtype(precision_));
-  auto x = images.to(device, /*non_blocking=*/true);
-  model::Yolo& net = lp_copy_ ? lp_copy_->working() : model;
+  auto x = images.to(run_.device, /*non_blocking=*/true);
+  model::Yolo& net = lp_copy_ ? lp_copy_->working() : modules_.model;
   return net->forward(channels_last_ ? model::compat::to_channels_last(x) : x);
 }
 
 void Trainer::optimizer_step() {
-  if (pg) average_gradients(*pg, *model);
-  const bool grads_ok = grad_scaler_.unscale(model->parameters());  // fp16: inf/NaN → skip, scale backs off
+  if (run_.pg) average_gradients(*run_.pg, *modules_.model);
+  const bool grads_ok = grad_scaler_.unscale(modules_.model->parameters());  // fp16: inf/NaN → skip, scale backs off
   if (grads_ok) {
     if (const double clip = settings_.grad_clip; clip > 0)
-      torch::nn::utils::clip_grad_norm_(model->parameters(), clip);
-    optimizer->step();
+      torch::nn::utils::clip_grad_norm_(modules_.model->parameters(), clip);
+    modules_.optimizer->step();
     if (lp_copy_) lp_copy_->pull_weights();
-    if (ema) ema->update(*model);
+    if (modules_.ema) modules_.ema->update(*modules_.model);
   }
   grad_scaler_.update(grads_ok);
-  optimizer->zero_grad();
-  state.last_opt_step = state.global_iter;
+  modules_.optimizer->zero_grad();
+  state_.last_opt_step = state_.global_iter;
 }
 
 // A non-finite loss on some rank: every rank skips the step and drops its
@@ -260,18 +260,18 @@ void Trainer::optimizer_step() {
 // (by rank 0). `finite`: this rank's own loss was finite.
 void Trainer::skip_bad_step(const data::Batch* batch, int i, bool finite, int ranks_bad) {
   const int max_bad = settings_.max_bad_steps;
-  ++state.bad_steps;  // consecutive: a finite step resets it
+  ++state_.bad_steps;  // consecutive: a finite step resets it
   std::string files;
   for (size_t k = 0; batch && k < batch->info.size() && k < 4; ++k) files += (k ? ", " : "") + batch->info[k].path;
   if (batch && batch->info.size() > 4) files += ", ...";
-  const std::string where = pg ? fmt::format(" on {} of {} ranks", ranks_bad, dist.world_size) : "";
+  const std::string where = run_.pg ? fmt::format(" on {} of {} ranks", ranks_bad, run_.dist.world_size) : "";
   if (!finite || is_main())
-    spdlog::warn("non-finite loss{} at epoch {} iteration {} (bad step {}/{} in a row): step skipped{}{}", where, state.epoch,
-                 i, state.bad_steps, max_bad, finite ? "" : "; batch: ", finite ? "" : files);
-  optimizer->zero_grad();
-  if (state.bad_steps > max_bad) {
+    spdlog::warn("non-finite loss{} at epoch {} iteration {} (bad step {}/{} in a row): step skipped{}{}", where, state_.epoch,
+                 i, state_.bad_steps, max_bad, finite ? "" : "; batch: ", finite ? "" : files);
+  modules_.optimizer->zero_grad();
+  if (state_.bad_steps > max_bad) {
     const std::string saved = save_mid_epoch(i);
-    throw Error("training stopped: " + std::to_string(state.bad_steps) + " non-finite losses (train.max_bad_steps)" + saved);
+    throw Error("training stopped: " + std::to_string(state_.bad_steps) + " non-finite losses (train.max_bad_steps)" + saved);
   }
 }
 
@@ -279,28 +279,28 @@ void Trainer::skip_bad_step(const data::Batch* batch, int i, bool finite, int ra
 // were gathered (a collective: every rank calls it). Returns the log's
 // "; last.ckpt saved in ..." on rank 0, "" elsewhere.
 std::string Trainer::save_mid_epoch(int resume_at) {
-  state.start_epoch = state.epoch;
+  state_.start_epoch = state_.epoch;
   resume_batch_ = resume_at;
   gather_epoch_sums();
   std::string said;
   if (is_main()) {
-    save_checkpoint(run_dir + "/last.ckpt");
-    said = "; " + run_dir + "/last.ckpt saved";
+    save_checkpoint(run_.dir + "/last.ckpt");
+    said = "; " + run_.dir + "/last.ckpt saved";
   }
-  if (pg) pg->barrier();  // no rank exits (and ends the launcher's wait) before the file is in place
+  if (run_.pg) run_.pg->barrier();  // no rank exits (and ends the launcher's wait) before the file is in place
   return said;
 }
 
 // The progress bar's running means of this epoch's loss terms.
 std::string Trainer::progress_text() const {
-  return loss::LossItems{state.epoch_loss.values / static_cast<double>(state.epoch_steps)}.text();
+  return loss::LossItems{state_.epoch_loss.values / static_cast<double>(state_.epoch_steps)}.text();
 }
 
-std::string Trainer::resume_command() const { return "omnidist train --resume " + run_dir; }
+std::string Trainer::resume_command() const { return "omnidist train --resume " + run_.dir; }
 
 void Trainer::lap(Phase p) {
   const auto now = std::chrono::steady_clock::now();
-  state.phase_seconds[static_cast<size_t>(p)] += std::chrono::duration<double>(now - lap_start_).count();
+  state_.phase_seconds[static_cast<size_t>(p)] += std::chrono::duration<double>(now - lap_start_).count();
   lap_start_ = now;
 }
 
@@ -311,22 +311,22 @@ void Trainer::stop_interrupted() {
   const std::string saved = save_mid_epoch(interrupted_at_);
   remove_log_files();
   const std::string what = "interrupted by signal " + std::to_string(stop_signal_) + " at epoch " +
-                           std::to_string(state.epoch + 1) + " iteration " + std::to_string(interrupted_at_);
-  if (!is_main()) throw Interrupted(stop_signal_, what + " (rank " + std::to_string(dist.rank) + "; rank 0 saves)");
+                           std::to_string(state_.epoch + 1) + " iteration " + std::to_string(interrupted_at_);
+  if (!is_main()) throw Interrupted(stop_signal_, what + " (rank " + std::to_string(run_.dist.rank) + "; rank 0 saves)");
   throw Interrupted(stop_signal_, what + saved + "; continue with: " + resume_command());
 }
 
 TrainSummary Trainer::summary() const {
   TrainSummary s;
-  s.run_dir = run_dir;
-  s.last_ckpt = run_dir + "/last.ckpt";
-  s.best_ckpt = run_dir + "/best.ckpt";
-  s.epochs_done = state.epoch;
-  s.best_epoch = best.epoch();
-  s.best_fitness = best.fitness();
-  s.early_stopped = state.early_stopped;
-  if (state.epoch_loss.values.defined() && state.epoch_steps > 0) {
-    const loss::LossItems mean{state.epoch_loss.values / double(state.epoch_steps)};
+  s.run_dir = run_.dir;
+  s.last_ckpt = run_.dir + "/last.ckpt";
+  s.best_ckpt = run_.dir + "/best.ckpt";
+  s.epochs_done = state_.epoch;
+  s.best_epoch = record_.best.epoch();
+  s.best_fitness = record_.best.fitness();
+  s.early_stopped = state_.early_stopped;
+  if (state_.epoch_loss.values.defined() && state_.epoch_steps > 0) {
+    const loss::LossItems mean{state_.epoch_loss.values / double(state_.epoch_steps)};
     for (int64_t k = 0; k < loss::LossItems::kCount; ++k) s.final_train_losses.push_back(mean[k]);
   }
   return s;

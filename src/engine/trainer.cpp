@@ -35,12 +35,12 @@ struct Trainer::Splits {
 };
 
 // The full evaluator (mAP, P/R, distance errors) validates by default.
-Trainer::Trainer(Config c, bool resume) : cfg(std::move(c)), validator_(metrics_validator()), resume_(resume) {}
+Trainer::Trainer(Config c, bool resume) : cfg_(std::move(c)), validator_(metrics_validator()), resume_(resume) {}
 Trainer::~Trainer() = default;
 
 model::Yolo Trainer::eval_model() {
-  if (ema) return model::Yolo(std::dynamic_pointer_cast<model::YoloImpl>(ema->module()));
-  return model;
+  if (modules_.ema) return model::Yolo(std::dynamic_pointer_cast<model::YoloImpl>(modules_.ema->module()));
+  return modules_.model;
 }
 
 void Trainer::setup(bool resume) {
@@ -51,15 +51,15 @@ void Trainer::setup(bool resume) {
   build_model(splits.train, resume);
   build_loaders(splits);
   build_optimisation();
-  if (resume) restore(run_dir + "/last.ckpt");
-  if (pg) {  // every rank starts from rank 0's weights (and EMA)
-    broadcast_module(*pg, *model);
-    if (ema) broadcast_module(*pg, *ema->module());
+  if (resume) restore(run_.dir + "/last.ckpt");
+  if (run_.pg) {  // every rank starts from rank 0's weights (and EMA)
+    broadcast_module(*run_.pg, *modules_.model);
+    if (modules_.ema) broadcast_module(*run_.pg, *modules_.ema->module());
   }
-  settings_ = TrainSettings::from_config(cfg);  // train.precision is resolved by now
+  settings_ = TrainSettings::from_config(cfg_);  // train.precision is resolved by now
   spdlog::info("model {}: {} parameters, {} classes, d_max {} m; {} train / {} val images, {} batches/epoch",
-               cfg.get<std::string>("model.cfg"), model->num_parameters(), nc_, d_max_, splits.train.size(),
-               splits.val.size(), state.batches_per_epoch);
+               cfg_.get<std::string>("model.cfg"), modules_.model->num_parameters(), nc_, d_max_, splits.train.size(),
+               splits.val.size(), state_.batches_per_epoch);
 }
 
 // <project>/<name> (name2, name3 ... when taken), its lock, and whether it
@@ -67,59 +67,59 @@ void Trainer::setup(bool resume) {
 void Trainer::open_run_folder(bool resume) {
   // Under DDP every rank must agree on the folder, so the numbering is left
   // to single-process runs (train.exist_ok reuses the folder).
-  std::string name = cfg.get<std::string>("name");
+  std::string name = cfg_.get<std::string>("name");
   const bool ddp = DistEnv::from_env().enabled();
-  run_dir = resolve_run_dir(cfg.get<std::string>("project"), name, cfg.get<bool>("train.exist_ok") || ddp, resume);
-  if (name != cfg.get<std::string>("name")) {
-    spdlog::info("{}/{} is taken: this run goes to {}", cfg.get<std::string>("project"), cfg.get<std::string>("name"),
-                 run_dir);
-    cfg.set("name", YAML::Node(name));
+  run_.dir = resolve_run_dir(cfg_.get<std::string>("project"), name, cfg_.get<bool>("train.exist_ok") || ddp, resume);
+  if (name != cfg_.get<std::string>("name")) {
+    spdlog::info("{}/{} is taken: this run goes to {}", cfg_.get<std::string>("project"), cfg_.get<std::string>("name"),
+                 run_.dir);
+    cfg_.set("name", YAML::Node(name));
   }
-  const std::string last = run_dir + "/last.ckpt";
-  created_run_dir_ = !fs::exists(run_dir);  // a setup that fails removes only what it made
+  const std::string last = run_.dir + "/last.ckpt";
+  created_run_dir_ = !fs::exists(run_.dir);  // a setup that fails removes only what it made
   // One training per run folder: the lock comes before any check or write, so
   // a second run (or a --resume while the first still runs) is refused.
   if (DistEnv::from_env().rank == 0) {
-    run_lock_ = std::make_unique<RunLock>(run_dir);
-    remove_stale_temp_files(run_dir);
+    run_lock_ = std::make_unique<RunLock>(run_.dir);
+    remove_stale_temp_files(run_.dir);
   }
   if (resume) {
     if (!fs::exists(last)) throw InputError(last, 0, "--resume: no checkpoint to resume from");
   } else if (fs::exists(last)) {
-    throw InputError(run_dir, 0, "run folder already holds a checkpoint; pass --resume or choose another name=...");
+    throw InputError(run_.dir, 0, "run folder already holds a checkpoint; pass --resume or choose another name=...");
   }
 }
 
 // The process group (DDP), the log file, the seed and the device.
 void Trainer::join_processes() {
-  dist = DistEnv::from_env();
-  if (dist.enabled()) {
-    const int batch = cfg.get<int>("train.batch");
-    if (batch % dist.world_size)
+  run_.dist = DistEnv::from_env();
+  if (run_.dist.enabled()) {
+    const int batch = cfg_.get<int>("train.batch");
+    if (batch % run_.dist.world_size)
       throw ConfigError("train.batch", "global batch " + std::to_string(batch) + " is not divisible by the " +
-                                           std::to_string(dist.world_size) + " processes");
-    pg = ProcessGroup::create(dist, cfg.get<std::string>("distributed.backend"),
-                              std::chrono::seconds(cfg.get<int>("distributed.timeout_s")));
-    spdlog::info("rank {}/{} joined ({} backend)", dist.rank, dist.world_size, pg->backend());
+                                           std::to_string(run_.dist.world_size) + " processes");
+    run_.pg = ProcessGroup::create(run_.dist, cfg_.get<std::string>("distributed.backend"),
+                              std::chrono::seconds(cfg_.get<int>("distributed.timeout_s")));
+    spdlog::info("rank {}/{} joined ({} backend)", run_.dist.rank, run_.dist.world_size, run_.pg->backend());
   }
   if (is_main()) {  // only rank 0 writes the run folder
-    make_dirs(run_dir);
-    add_log_file(run_dir + "/train.log");
+    make_dirs(run_.dir);
+    add_log_file(run_.dir + "/train.log");
   }
-  seed_everything(cfg.get<uint64_t>("seed"));
-  device = device_from_string(cfg.get<std::string>("device"));
-  if (device.is_cuda() && dist.enabled()) device = torch::Device(torch::kCUDA, dist.local_rank);
+  seed_everything(cfg_.get<uint64_t>("seed"));
+  run_.device = device_from_string(cfg_.get<std::string>("device"));
+  if (run_.device.is_cuda() && run_.dist.enabled()) run_.device = torch::Device(torch::kCUDA, run_.dist.local_rank);
 }
 
 // The train and val splits; the class count and d_max they imply are
 // recorded in the config so that eval/detect rebuild the same model.
 Trainer::Splits Trainer::open_datasets() {
-  absolutize_paths(cfg, {""});  // config.yaml and checkpoints then work from any folder
-  const std::string ds_path = cfg.get<std::string>("data.dataset");
+  absolutize_paths(cfg_, {""});  // config.yaml and checkpoints then work from any folder
+  const std::string ds_path = cfg_.get<std::string>("data.dataset");
   if (ds_path.empty()) throw ConfigError("data.dataset", "no dataset given (data.dataset=path/to/dataset.yaml)");
-  auto train_ds = data::Dataset::open(ds_path, cfg.get<std::string>("data.train_split"));
-  auto val_ds = data::Dataset::open(ds_path, cfg.get<std::string>("data.val_split"));
-  if (int mi = cfg.get<int>("data.max_images"); mi > 0) {  // smoke runs: the first N of each split
+  auto train_ds = data::Dataset::open(ds_path, cfg_.get<std::string>("data.train_split"));
+  auto val_ds = data::Dataset::open(ds_path, cfg_.get<std::string>("data.val_split"));
+  if (int mi = cfg_.get<int>("data.max_images"); mi > 0) {  // smoke runs: the first N of each split
     train_ds.truncate(static_cast<size_t>(mi));
     val_ds.truncate(static_cast<size_t>(mi));
   }
@@ -130,11 +130,11 @@ Trainer::Splits Trainer::open_datasets() {
                        "split '" + ds->split() + "' has no images (data." + (ds == &train_ds ? "train" : "val") +
                            "_split); nothing to train or validate on");
   names_ = train_ds.config().names;
-  nc_ = cfg.get<int>("model.nc") > 0 ? cfg.get<int>("model.nc") : static_cast<int>(names_.size());
+  nc_ = cfg_.get<int>("model.nc") > 0 ? cfg_.get<int>("model.nc") : static_cast<int>(names_.size());
   OD_CHECK(nc_ > 0, "dataset ", ds_path, " has no class names");
-  d_max_ = cfg.get<double>("model.d_max") > 0 ? cfg.get<double>("model.d_max") : train_ds.config().d_max;
-  cfg.set("model.nc", YAML::Node(nc_));
-  cfg.set("model.d_max", YAML::Node(d_max_));
+  d_max_ = cfg_.get<double>("model.d_max") > 0 ? cfg_.get<double>("model.d_max") : train_ds.config().d_max;
+  cfg_.set("model.nc", YAML::Node(nc_));
+  cfg_.set("model.d_max", YAML::Node(d_max_));
   return Splits{std::move(train_ds), std::move(val_ds)};
 }
 
@@ -142,32 +142,32 @@ Trainer::Splits Trainer::open_datasets() {
 // run and machine settings changed.
 void Trainer::record_config(bool resume) {
   if (!resume) {
-    if (is_main()) write_file_atomic(run_dir + "/config.yaml", cfg.dump());
+    if (is_main()) write_file_atomic(run_.dir + "/config.yaml", cfg_.dump());
     return;
   }
-  Config saved = Config::from_string(read_file(run_dir + "/config.yaml"), run_dir + "/config.yaml");
+  Config saved = Config::from_string(read_file(run_.dir + "/config.yaml"), run_.dir + "/config.yaml");
   absolutize_paths(saved, {""});  // runs saved before paths were stored absolute
   // project and name say where the folder was when the run started; the run
   // is this folder, wherever it lies now and however the command named it.
   std::vector<std::string> ignore = resumable_keys();
   ignore.insert(ignore.end(), {"project", "name"});
-  auto d = resume_config_diff(saved, cfg, ignore);
+  auto d = resume_config_diff(saved, cfg_, ignore);
   if (!d.empty())
     throw ConfigError(d.front(), "--resume: the config differs from the run's: " +
-                                     describe_config_difference(saved, cfg, d, run_dir));
+                                     describe_config_difference(saved, cfg_, d, run_.dir));
 }
 
 // The architecture, its initial weights (model.weights, not on resume), the
 // device, the memory layout and the training precision.
 void Trainer::build_model(const data::Dataset& train_ds, bool resume) {
-  model = model::Yolo(model::yolo_options_from_config(cfg, nc_, d_max_));
-  set_geo_prior_from_dataset(*model, train_ds);
-  const std::string init = cfg.get<std::string>("model.weights");
+  modules_.model = model::Yolo(model::yolo_options_from_config(cfg_, nc_, d_max_));
+  set_geo_prior_from_dataset(*modules_.model, train_ds);
+  const std::string init = cfg_.get<std::string>("model.weights");
   if (!init.empty() && !resume) {
-    auto rep = model::import_weights(*model, init, cfg.get<int>("model.weights_nc"));
+    auto rep = model::import_weights(*modules_.model, init, cfg_.get<int>("model.weights_nc"));
     // Missing tensors would train from init unnoticed (yolov7-tiny weights
     // into yolov7): an error unless asked for.
-    if (!rep.missing.empty() && !cfg.get<bool>("model.weights_partial"))
+    if (!rep.missing.empty() && !cfg_.get<bool>("model.weights_partial"))
       throw ConfigError("model.weights", init + ": " + std::to_string(rep.missing.size()) +
                                              " model tensors are not in the file (another architecture?); set "
                                              "model.weights_partial=true to train with them at init. " +
@@ -177,56 +177,56 @@ void Trainer::build_model(const data::Dataset& train_ds, bool resume) {
     else
       spdlog::warn("initialised PARTIALLY from {}: {}", init, rep.summary());
   }
-  model->to(device);
-  channels_last_ = cfg.get<bool>("train.channels_last");
-  if (channels_last_) model::compat::module_to_channels_last(*model);
+  modules_.model->to(run_.device);
+  channels_last_ = cfg_.get<bool>("train.channels_last");
+  if (channels_last_) model::compat::module_to_channels_last(*modules_.model);
   // The resolved precision replaces `auto` in the live config (config.yaml
   // on disk keeps what was asked for, so --resume compares like with like).
-  precision_ = model::choose_precision(cfg.get<std::string>("train.precision"), device, "train");
-  cfg.set("train.precision", YAML::Node(std::string(model::precision_name(precision_))));
+  precision_ = model::choose_precision(cfg_.get<std::string>("train.precision"), run_.device, "train");
+  cfg_.set("train.precision", YAML::Node(std::string(model::precision_name(precision_))));
 }
 
 void Trainer::build_loaders(const Splits& splits) {
-  const int max_stride = static_cast<int>(model->strides().back());
-  auto val_opt = data::LoaderOptions::from_config(cfg, /*train=*/false);
+  const int max_stride = static_cast<int>(modules_.model->strides().back());
+  auto val_opt = data::LoaderOptions::from_config(cfg_, /*train=*/false);
   if (val_opt.imgsz % max_stride)
     throw ConfigError("data.imgsz", "must be a multiple of the largest stride " + std::to_string(max_stride));
   val_opt.stride = max_stride;
-  auto train_opt = data::LoaderOptions::from_config(cfg, /*train=*/true);
+  auto train_opt = data::LoaderOptions::from_config(cfg_, /*train=*/true);
   // train.batch is the global batch; each rank takes its share (as YOLOv7).
-  train_opt.batch /= dist.world_size;
-  train_opt.rank = dist.rank;
-  train_opt.world_size = dist.world_size;
+  train_opt.batch /= run_.dist.world_size;
+  train_opt.rank = run_.dist.rank;
+  train_opt.world_size = run_.dist.world_size;
   train_opt.stride = max_stride;
-  train_loader = std::make_unique<data::Loader>(splits.train, train_opt);
-  val_loader = std::make_unique<data::Loader>(splits.val, val_opt);
-  state.batches_per_epoch = static_cast<int>(train_loader->batches_per_epoch());
-  if (int mi = cfg.get<int>("train.max_iters"); mi > 0) state.batches_per_epoch = std::min(state.batches_per_epoch, mi);
+  loaders_.train = std::make_unique<data::Loader>(splits.train, train_opt);
+  loaders_.val = std::make_unique<data::Loader>(splits.val, val_opt);
+  state_.batches_per_epoch = static_cast<int>(loaders_.train->batches_per_epoch());
+  if (int mi = cfg_.get<int>("train.max_iters"); mi > 0) state_.batches_per_epoch = std::min(state_.batches_per_epoch, mi);
 }
 
 // Schedule, optimizer, EMA and the training and validation losses.
 void Trainer::build_optimisation() {
-  const auto so = ScheduleOptions::from_config(cfg);
-  state.epochs = so.epochs;
-  schedule = std::make_unique<Schedule>(so, state.batches_per_epoch);
-  state.accumulate = schedule->accumulate();
-  optimizer = make_optimizer(*model, OptimizerOptions::from_config(cfg, *schedule));
-  if (cfg.get<bool>("train.ema"))
-    ema = std::make_unique<ModelEma>(model->clone(), cfg.get<double>("train.ema_decay"), cfg.get<double>("train.ema_tau"));
+  const auto so = ScheduleOptions::from_config(cfg_);
+  state_.epochs = so.epochs;
+  modules_.schedule = std::make_unique<Schedule>(so, state_.batches_per_epoch);
+  state_.accumulate = modules_.schedule->accumulate();
+  modules_.optimizer = make_optimizer(*modules_.model, OptimizerOptions::from_config(cfg_, *modules_.schedule));
+  if (cfg_.get<bool>("train.ema"))
+    modules_.ema = std::make_unique<ModelEma>(modules_.model->clone(), cfg_.get<double>("train.ema_decay"), cfg_.get<double>("train.ema_tau"));
 
-  const auto lo = loss::YoloLossOptions::from_config(cfg, model->options(), model->nl(), train_loader->options().imgsz);
-  criterion = std::make_unique<loss::YoloLoss>(lo, model->anchors(), model->strides());
+  const auto lo = loss::YoloLossOptions::from_config(cfg_, modules_.model->options(), modules_.model->nl(), loaders_.train->options().imgsz);
+  modules_.criterion = std::make_unique<loss::YoloLoss>(lo, modules_.model->anchors(), modules_.model->strides());
   // The validation loss uses 3-positive assignment whatever the training one,
   // as official test.py (ComputeLoss): comparable across assignments.
   auto vo = lo;
   vo.ota = false;
-  val_criterion = std::make_unique<loss::YoloLoss>(vo, model->anchors(), model->strides());
+  modules_.val_criterion = std::make_unique<loss::YoloLoss>(vo, modules_.model->anchors(), modules_.model->strides());
   spdlog::info("loss gains: {}", loss::LossItems::text(lo.weights.per_term()));
 }
 
 void Trainer::restore(const std::string& last) {
   load_checkpoint(last);
-  spdlog::info("resumed {} at epoch {}/{}", last, state.start_epoch, state.epochs);
+  spdlog::info("resumed {} at epoch {}/{}", last, state_.start_epoch, state_.epochs);
 }
 
 }  // namespace omnidist::engine

@@ -20,35 +20,35 @@ double fitness(const eval::Metrics& m, double dist_weight, double d_max) {
 }
 
 ValMetrics validate_metrics(Trainer& t) {
-  OD_CHECK(t.val_loader, "validate_metrics: the trainer has no validation loader");
+  OD_CHECK(t.loaders().val, "validate_metrics: the trainer has no validation loader");
   EvalOptions o = t.settings().eval;
   o.shift_pp = 0;  // validation scores the plain images with the learned head
   o.progress = true;
-  Evaluator ev(t.eval_model(), o, t.device);
+  Evaluator ev(t.eval_model(), o, t.run().device);
   auto sum = loss::LossItems::zeros();
   long n = 0;
   // val_batch0..2_labels.jpg / _pred.jpg: ground truth and predictions side by side.
-  const bool mosaics = t.is_main() && t.settings().plots && !t.run_dir.empty();
+  const bool mosaics = t.is_main() && t.settings().plots && !t.run().dir.empty();
   const auto nms_opt =
       eval::NmsOptions().conf_thres(o.conf).iou_thres(o.iou).multi_label(o.multi_label).max_det(o.max_det);
   int batch_i = 0;
   auto hook = [&](const data::Batch& b, const model::ModelOutput& out) {
     if (mosaics && batch_i < 3) {
       const auto preds = eval::non_max_suppression(out.decoded, t.nc(), nms_opt);
-      const std::string stem = t.run_dir + "/val_batch" + std::to_string(batch_i);
+      const std::string stem = t.run().dir + "/val_batch" + std::to_string(batch_i);
       save_jpg(stem + "_labels.jpg", batch_mosaic(b, t.class_names()));
       save_jpg(stem + "_pred.jpg", batch_mosaic(b, t.class_names(), &preds));
     }
     ++batch_i;
-    if (!t.val_criterion) return;
-    auto r = (*t.val_criterion)(out.levels, b.targets.to(t.device), out.height_logit, b.heights.to(t.device));
+    if (!t.modules().val_criterion) return;
+    auto r = (*t.modules().val_criterion)(out.levels, b.targets.to(t.run().device), out.height_logit, b.heights.to(t.run().device));
     sum.add(r.items);
     ++n;
   };
-  const auto rep = ev.run(*t.val_loader, nullptr, hook);
+  const auto rep = ev.run(*t.loaders().val, nullptr, hook);
   const auto& m = rep.overall;
   if (m.n_images == 0)
-    throw Error("validation read no image of the val split (" + std::to_string(t.val_loader->dataset().size()) +
+    throw Error("validation read no image of the val split (" + std::to_string(t.loaders().val->dataset().size()) +
                 " listed; every one was skipped, see the warnings above): the run cannot be judged");
   ValMetrics v;
   v.values = sum.named("val/", double(n));

@@ -166,12 +166,12 @@ TEST_CASE("Trainer validator, checkpoint evaluation, predictor and detect round 
   t.set_validator(engine::metrics_validator());
   auto s = t.train();
   std::set<std::string> keys;
-  for (const auto& kv : t.last_val.values) keys.insert(kv.first);
+  for (const auto& kv : t.record().last_val.values) keys.insert(kv.first);
   for (const char* k : {"val/total", "metrics/precision", "metrics/recall", "metrics/map50", "metrics/map50_95",
                         "metrics/abs_err", "metrics/w_err"})
     CHECK(keys.count(k) == 1);
-  CHECK(std::isfinite(t.last_val.fitness));
-  CHECK(t.last_val.fitness >= 0);
+  CHECK(std::isfinite(t.record().last_val.fitness));
+  CHECK(t.record().last_val.fitness >= 0);
 
   const std::string ckpt = s.last_ckpt;
   REQUIRE(fs::exists(ckpt));

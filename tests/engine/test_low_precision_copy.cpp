@@ -70,7 +70,7 @@ Config run_config(const std::string& name, const fs::path& project, std::vector<
 }
 
 struct StopAfterFirstEpoch : omnidist::engine::HookBase {
-  void after_epoch(Trainer& t) override { t.state.stop = true; }
+  void after_epoch(Trainer& t) override { t.state().stop = true; }
 };
 
 }  // namespace

@@ -281,12 +281,12 @@ struct PoisonOnce : omnidist::engine::HookBase {
   void before_step(Trainer& t) override {
     torch::NoGradGuard ng;
     if (!saved.empty()) {
-      for (auto& p : t.model->named_parameters()) p.value().copy_(saved.at(p.key()));
+      for (auto& p : t.modules().model->named_parameters()) p.value().copy_(saved.at(p.key()));
       saved.clear();
     }
-    if (at.count(t.state.global_iter)) {
-      for (auto& p : t.model->named_parameters()) saved[p.key()] = p.value().clone();
-      t.model->parameters().front().fill_(std::numeric_limits<float>::quiet_NaN());
+    if (at.count(t.state().global_iter)) {
+      for (auto& p : t.modules().model->named_parameters()) saved[p.key()] = p.value().clone();
+      t.modules().model->parameters().front().fill_(std::numeric_limits<float>::quiet_NaN());
     }
   }
 };
@@ -300,7 +300,7 @@ TEST_CASE("isolated non-finite steps do not add up across epochs", "[engine][rob
   Trainer t(Config::defaults(overrides("b", proj, dataset(), {"train.max_bad_steps=1", "train.epochs=2"})));
   t.register_hook(std::make_shared<PoisonOnce>());
   CHECK(t.train().epochs_done == 2);
-  CHECK(t.state.bad_steps == 0);
+  CHECK(t.state().bad_steps == 0);
 }
 
 namespace {
@@ -309,7 +309,7 @@ struct Diverge : omnidist::engine::HookBase {
   long at = 2;
   void after_step(Trainer& t) override {
     torch::NoGradGuard ng;
-    if (t.state.global_iter == at) t.model->parameters().front().fill_(std::numeric_limits<float>::infinity());
+    if (t.state().global_iter == at) t.modules().model->parameters().front().fill_(std::numeric_limits<float>::infinity());
   }
 };
 

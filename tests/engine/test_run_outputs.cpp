@@ -173,8 +173,8 @@ namespace {
 // epoch, and a metric of its own for the output hooks after it.
 struct UserHook : omnidist::engine::HookBase {
   void after_epoch(Trainer& t) override {
-    const fs::path run(t.run_dir);
-    const auto& v = t.metrics.values();
+    const fs::path run(t.run().dir);
+    const auto& v = t.record().metrics.values();
     auto has = [&](const std::string& k) {
       return std::any_of(v.begin(), v.end(), [&](const auto& kv) { return kv.first == k; });
     };
@@ -183,8 +183,8 @@ struct UserHook : omnidist::engine::HookBase {
     long lines = 0;
     for (std::string l; std::getline(f, l);) ++lines;
     saw_csv_rows.push_back(lines - 1);
-    saw_last_epoch.push_back(fs::exists(run / "last.ckpt") ? t.state.start_epoch : -1);
-    t.metrics.put("user/epoch_seen", t.state.epoch + 1);
+    saw_last_epoch.push_back(fs::exists(run / "last.ckpt") ? t.state().start_epoch : -1);
+    t.record().metrics.put("user/epoch_seen", t.state().epoch + 1);
   }
   std::vector<bool> saw_fitness;
   std::vector<long> saw_csv_rows, saw_last_epoch;

@@ -85,10 +85,10 @@ std::vector<std::pair<std::string, double>> validation_losses(Trainer& t) {
   torch::NoGradGuard ng;
   auto sum = omnidist::loss::LossItems::zeros();
   long n = 0;
-  t.val_loader->start_epoch(0);
-  while (auto b = t.val_loader->next()) {
-    auto out = m->forward(b->images.to(t.device));
-    sum.add((*t.val_criterion)(out.levels, b->targets.to(t.device), out.height_logit, b->heights.to(t.device)).items);
+  t.loaders().val->start_epoch(0);
+  while (auto b = t.loaders().val->next()) {
+    auto out = m->forward(b->images.to(t.run().device));
+    sum.add((*t.modules().val_criterion)(out.levels, b->targets.to(t.run().device), out.height_logit, b->heights.to(t.run().device)).items);
     ++n;
   }
   m->train(was_training);
@@ -101,13 +101,13 @@ struct RecordInitialLoss : omnidist::engine::HookBase {
 };
 
 struct StopAfterFirstEpoch : omnidist::engine::HookBase {
-  void after_epoch(Trainer& t) override { t.state.stop = true; }
+  void after_epoch(Trainer& t) override { t.state().stop = true; }
 };
 
 struct PoisonWeights : omnidist::engine::HookBase {
   void before_step(Trainer& t) override {
     torch::NoGradGuard ng;
-    if (t.state.global_iter == 1) t.model->parameters().front().fill_(std::numeric_limits<float>::quiet_NaN());
+    if (t.state().global_iter == 1) t.modules().model->parameters().front().fill_(std::numeric_limits<float>::quiet_NaN());
   }
 };
 
@@ -189,7 +189,7 @@ TEST_CASE("non-finite losses are skipped, counted and stop the run with a checkp
   Trainer t(base_config("nan", proj, {"train.max_bad_steps=2", "train.epochs=3"}));
   t.register_hook(std::make_shared<PoisonWeights>());
   CHECK_THROWS_WITH(t.train(), Catch::Contains("non-finite"));
-  CHECK(t.state.bad_steps == 3);
+  CHECK(t.state().bad_steps == 3);
   CHECK(fs::exists(proj / "nan" / "last.ckpt"));
 }
 
@@ -236,7 +236,7 @@ namespace {
 // weights stay fp32, and records the weights before training.
 struct WatchPrecision : omnidist::engine::HookBase {
   void before_train(Trainer& t) override {
-    for (const auto& p : t.model->parameters()) before.push_back(p.detach().clone());
+    for (const auto& p : t.modules().model->parameters()) before.push_back(p.detach().clone());
   }
   std::vector<torch::Tensor> before;
 };
@@ -251,12 +251,12 @@ TEST_CASE("a bf16 training step gives finite losses and keeps fp32 master weight
   auto watch = std::make_shared<WatchPrecision>();
   t.register_hook(watch);
   auto s = t.train();
-  CHECK(t.cfg.get<std::string>("train.precision") == "bf16");
+  CHECK(t.config().get<std::string>("train.precision") == "bf16");
   REQUIRE(s.final_train_losses.size() == 5);
   for (double v : s.final_train_losses) CHECK(std::isfinite(v));
-  CHECK(t.state.bad_steps == 0);
-  CHECK(omnidist::model::compute_dtype(*t.model) == torch::kFloat);
-  const auto params = t.model->parameters();
+  CHECK(t.state().bad_steps == 0);
+  CHECK(omnidist::model::compute_dtype(*t.modules().model) == torch::kFloat);
+  const auto params = t.modules().model->parameters();
   REQUIRE(params.size() == watch->before.size());
   double moved = 0;
   for (std::size_t i = 0; i < params.size(); ++i) {
@@ -265,8 +265,8 @@ TEST_CASE("a bf16 training step gives finite losses and keeps fp32 master weight
     moved += (params[i].detach() - watch->before[i]).abs().sum().item<double>();
   }
   CHECK(moved > 0);  // the bf16 backward reached the fp32 masters
-  for (const auto& p : t.ema->module()->parameters()) CHECK(p.scalar_type() == torch::kFloat);
-  for (const auto& group : t.optimizer->param_groups())
+  for (const auto& p : t.modules().ema->module()->parameters()) CHECK(p.scalar_type() == torch::kFloat);
+  for (const auto& group : t.modules().optimizer->param_groups())
     for (const auto& p : group.params()) CHECK(p.scalar_type() == torch::kFloat);
   // Under the same autocast the network's convolutions really produce bf16.
   {

@@ -83,6 +83,38 @@ struct TrainState {
   const data::Batch* current_batch = nullptr;  ///< the batch being trained (valid in before/after_step)
 };
 
+/// Where the run writes, on which device, among which processes.
+struct RunContext {
+  std::string dir;                      ///< <project>/<name>
+  torch::Device device{torch::kCPU};
+  DistEnv dist;                         ///< rank and world size (1 process: rank 0 of 1)
+  std::shared_ptr<ProcessGroup> pg;     ///< set when world_size > 1
+  bool is_main() const { return dist.rank == 0; }
+};
+
+/// What is trained and how: the model with its EMA, the optimizer, the losses
+/// and the schedule.
+struct TrainModules {
+  model::Yolo model{nullptr};
+  std::unique_ptr<ModelEma> ema;        ///< null when train.ema is off
+  std::unique_ptr<torch::optim::Optimizer> optimizer;
+  std::unique_ptr<loss::YoloLoss> criterion;
+  std::unique_ptr<loss::YoloLoss> val_criterion;  ///< 3-positive, for the validation loss
+  std::unique_ptr<Schedule> schedule;
+};
+
+/// The data the run reads.
+struct TrainLoaders {
+  std::unique_ptr<data::Loader> train, val;
+};
+
+/// What the run has measured: hooks put, writers read.
+struct RunRecord {
+  BestFitness best;     ///< best fitness so far and the patience count (saved in last.ckpt)
+  ValMetrics last_val;  ///< the latest validation (of this epoch or an earlier one)
+  EpochMetrics metrics; ///< this epoch's values
+};
+
 /// Where a training step's time goes (Trainer::phase_seconds; results.csv time/*).
 enum class Phase { kData, kForward, kLoss, kBackward, kStep };
 inline constexpr int kPhaseCount = 5;
@@ -100,26 +132,20 @@ class Trainer {
   using ValidateFn = std::function<ValMetrics(Trainer&)>;
   void set_validator(ValidateFn fn) { validator_ = std::move(fn); }
 
-  // The parts hooks work with: the run's config and folder, the model with
-  // its EMA, optimizer, losses and schedule, the loaders, the state, the
-  // best-fitness tracker, the latest validation and this epoch's metrics.
-  Config cfg;
-  std::string run_dir;
-  torch::Device device{torch::kCPU};
-  model::Yolo model{nullptr};
-  std::unique_ptr<ModelEma> ema;
-  std::unique_ptr<torch::optim::Optimizer> optimizer;
-  std::unique_ptr<loss::YoloLoss> criterion;
-  std::unique_ptr<loss::YoloLoss> val_criterion;  ///< 3-positive, for the validation loss
-  std::unique_ptr<data::Loader> train_loader, val_loader;
-  std::unique_ptr<Schedule> schedule;
-  TrainState state;
-  BestFitness best;           ///< best fitness so far and the patience count (saved in last.ckpt)
-  ValMetrics last_val;        ///< the latest validation (of this epoch or an earlier one)
-  EpochMetrics metrics;       ///< this epoch's values: hooks put, writers read
-  DistEnv dist;                         ///< rank and world size (1 process: rank 0 of 1)
-  std::shared_ptr<ProcessGroup> pg;     ///< set when world_size > 1
-  bool is_main() const { return dist.rank == 0; }
+  // The parts hooks work with. The resolved config is read-only: hooks get
+  // their settings when they are built (engine/train_settings.hpp).
+  const Config& config() const { return cfg_; }
+  RunContext& run() { return run_; }
+  const RunContext& run() const { return run_; }
+  TrainModules& modules() { return modules_; }
+  const TrainModules& modules() const { return modules_; }
+  TrainLoaders& loaders() { return loaders_; }
+  const TrainLoaders& loaders() const { return loaders_; }
+  TrainState& state() { return state_; }
+  const TrainState& state() const { return state_; }
+  RunRecord& record() { return record_; }
+  const RunRecord& record() const { return record_; }
+  bool is_main() const { return run_.is_main(); }
 
   /// Model used for validation and saving as "best": the EMA when on.
   model::Yolo eval_model();
@@ -172,6 +198,12 @@ class Trainer {
   void run_epochs();
   void set_status(const std::string& status) const;
 
+  Config cfg_;
+  RunContext run_;
+  TrainModules modules_;
+  TrainLoaders loaders_;
+  TrainState state_;
+  RunRecord record_;
   std::vector<std::shared_ptr<HookBase>> hooks_;  ///< the user's until train(), then build_hooks' list
   ValidateFn validator_;
   TrainSettings settings_;
