@@ -1,10 +1,14 @@
 #include "omnidist/model/weights_import.hpp"
 
+#include <caffe2/serialize/inline_container.h>
+#include <torch/csrc/jit/serialization/unpickler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cstring>
 #include <regex>
 #include <sstream>
+#include <tuple>
 
 #include "omnidist/core/atomic_file.hpp"
 #include "omnidist/core/error.hpp"
@@ -76,11 +80,41 @@ HeadLayout parse_head_layout(const std::string& path, const torch::Tensor& t) {
 
 }  // namespace
 
+namespace {
+
+// torch.save(model.state_dict()): an OrderedDict root (pickle_file.hpp,
+// plain_dict_root_pickle) read through the rewritten data.pkl; the tensors
+// come from the archive's records as torch::pickle_load takes them.
+// Undefined when the archive's root is not an OrderedDict.
+c10::IValue load_ordered_dict_archive(const std::vector<char>& bytes) {
+  std::istringstream in(std::string(bytes.begin(), bytes.end()));
+  caffe2::serialize::PyTorchStreamReader reader(&in);
+  if (!reader.hasRecord("data.pkl")) return {};
+  auto [data, size] = reader.getRecord("data.pkl");
+  const std::string pkl = plain_dict_root_pickle(std::string(static_cast<const char*>(data.get()), size));
+  if (pkl.empty()) return {};
+  size_t pos = 0;
+  auto read = [&](char* buf, size_t n) {
+    const size_t k = std::min(n, pkl.size() - pos);
+    std::memcpy(buf, pkl.data() + pos, k);
+    pos += k;
+    return k;
+  };
+  auto record = [&](const std::string& name) { return std::get<0>(reader.getRecord("data/" + name)); };
+  torch::jit::Unpickler u(read, /*type_resolver=*/nullptr, /*obj_loader=*/nullptr, record, /*device=*/c10::nullopt);
+  u.set_version(reader.version());
+  return u.parse_ivalue();
+}
+
+}  // namespace
+
 StateDict read_state_dict_file(const std::string& path, HeadLayout* layout) {
   if (layout) *layout = {};
   c10::IValue v;
   try {
-    v = compat::pickle_load(read_pickle_bytes(path));
+    const std::vector<char> bytes = read_pickle_bytes(path);
+    v = load_ordered_dict_archive(bytes);
+    if (v.isNone()) v = compat::pickle_load(bytes);
   } catch (const c10::Error& e) {
     throw InputError(path, 0,
                      std::string("cannot unpickle (expected a plain dict of tensors saved by torch.save; an official "

@@ -19,3 +19,17 @@ std::vector<char> read_pickle_bytes(const std::string& path);
 void check_pickle_bytes(const std::vector<char>& bytes, const std::string& source);
 
 }  // namespace omnidist::model
+
+namespace omnidist::model {
+
+/// torch.save(model.state_dict()) pickles an OrderedDict, which LibTorch's
+/// unpickler reads as None (it knows OrderedDict only as a tensor's unused
+/// backward-hooks argument), and its `_metadata` attribute with SETITEM and
+/// BUILD, which it does not read at all. Given such a data.pkl, returns the
+/// same stream with every empty OrderedDict built as a plain dict and the
+/// root's attribute state (`_metadata`, module versions) left out: a plain
+/// dict of the same tensors. "" when `pkl` does not start with an OrderedDict
+/// or holds anything this rewrite does not know.
+std::string plain_dict_root_pickle(const std::string& pkl);
+
+}  // namespace omnidist::model
