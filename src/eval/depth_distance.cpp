@@ -10,6 +10,8 @@
 
 #include "omnidist/core/error.hpp"
 #include "omnidist/data/dataset.hpp"
+#include "omnidist/model/depth_anything.hpp"
+#include "omnidist/model/device_precision.hpp"
 
 namespace omnidist::eval {
 
@@ -41,13 +43,23 @@ void triple(const YAML::Node& n, const std::string& key, double* out) {
 
 DepthModelOptions DepthModelOptions::from_yaml(const YAML::Node& node) {
   DepthModelOptions o;
-  if (!node || node.IsNull()) throw ConfigError("eval.depth_model.path", "missing: the depth model needs a TorchScript file");
+  if (!node || node.IsNull() || (node.IsMap() && node.size() == 0))
+    throw ConfigError("eval.depth_model", "missing: give arch + weights (native Depth-Anything-V2) or path (TorchScript)");
   if (!node.IsMap()) throw ConfigError("eval.depth_model", "must be a map of options");
   for (const auto& kv : node) {
     const auto key = kv.first.as<std::string>();
     const YAML::Node& v = kv.second;
     if (key == "path") o.path = get<std::string>(node, key);
-    else if (key == "input_size") {
+    else if (key == "arch") o.arch = get<std::string>(node, key);
+    else if (key == "weights") o.weights = get<std::string>(node, key);
+    else if (key == "max_depth") {
+      o.max_depth = get<double>(node, key);
+      if (!(o.max_depth > 0)) throw ConfigError("eval.depth_model.max_depth", "must be > 0");
+    } else if (key == "input_size" && v.IsScalar()) {
+      o.input_size = get<int>(node, key);
+      if (o.input_size < 14) throw ConfigError("eval.depth_model.input_size", "must be >= 14 (one patch)");
+      o.input_w = o.input_h = -1;  // a scalar is the native model's; checked below
+    } else if (key == "input_size") {
       auto s = get<std::vector<int>>(node, key);
       if (s.size() != 2 || s[0] <= 0 || s[1] <= 0)
         throw ConfigError("eval.depth_model.input_size", "needs [width, height], both > 0");
@@ -72,34 +84,102 @@ DepthModelOptions DepthModelOptions::from_yaml(const YAML::Node& node) {
       if (!v.IsNull()) o.shift = get<double>(node, key);
     } else {
       throw ConfigError("eval.depth_model." + key,
-                        "unknown option (path, input_size, mean, std, output, n_lowest, fit_split, fit_images, "
-                        "scale, shift)");
+                        "unknown option (arch, weights, max_depth, path, input_size, mean, std, output, n_lowest, "
+                        "fit_split, fit_images, scale, shift)");
     }
   }
-  if (o.path.empty()) throw ConfigError("eval.depth_model.path", "missing: the depth model needs a TorchScript file");
+  if (o.path.empty() == o.arch.empty())
+    throw ConfigError(o.path.empty() ? "eval.depth_model" : "eval.depth_model.path",
+                      o.path.empty() ? "missing: give arch + weights (native Depth-Anything-V2) or path (TorchScript)"
+                                     : "give either path (TorchScript) or arch (native), not both");
+  if (o.native()) {
+    model::DepthAnythingOptions::preset(o.arch, "eval.depth_model.arch");  // a known size
+    if (o.weights.empty())
+      throw ConfigError("eval.depth_model.weights", "missing: the native model needs the official state dict (.pth)");
+    if (node["input_size"] && !node["input_size"].IsScalar())
+      throw ConfigError("eval.depth_model.input_size", "the native model takes one number (the shorter side, e.g. 518)");
+  } else {
+    if (!o.weights.empty()) throw ConfigError("eval.depth_model.weights", "belongs to arch (native); a TorchScript path holds its weights");
+    if (o.input_w < 0) throw ConfigError("eval.depth_model.input_size", "a TorchScript model needs [width, height]");
+  }
   if (o.scale.has_value() != o.shift.has_value())
     throw ConfigError("eval.depth_model.scale", "give both scale and shift, or neither (then they are fitted)");
   return o;
 }
 
+std::pair<int, int> depth_anything_input_size(int width, int height, int input_size) {
+  const double scale = std::max(static_cast<double>(input_size) / height, static_cast<double>(input_size) / width);
+  auto side = [&](double x) {
+    // np.round: half to even, which std::nearbyint does in the default rounding mode.
+    int y = static_cast<int>(std::nearbyint(x / 14) * 14);
+    if (y < input_size) y = static_cast<int>(std::ceil(x / 14) * 14);
+    return y;
+  };
+  return {side(scale * width), side(scale * height)};
+}
+
 struct DepthModelDistance::Net {
-  torch::jit::Module module;
+  torch::jit::Module script;
+  model::DepthAnything native{nullptr};
+  torch::Device device{torch::kCPU};
+  torch::Dtype dtype = torch::kFloat32;
 };
 
 DepthModelDistance::DepthModelDistance(DepthModelOptions opt, double d_max)
     : net_(std::make_unique<Net>()), opt_(std::move(opt)), d_max_(d_max) {
+  if (opt_.native()) {
+    auto mo = model::DepthAnythingOptions::preset(opt_.arch, "eval.depth_model.arch");
+    mo.metric(opt_.output == "metric").max_depth(opt_.max_depth);
+    net_->native = model::DepthAnything(mo);
+    model::load_depth_anything_weights(*net_->native, opt_.weights);
+    net_->native->eval();
+    net_->device = model::device_from_string(opt_.device);
+    const auto p = model::choose_precision(opt_.precision, net_->device, "depth model");
+    net_->dtype = model::to_dtype(p);
+    net_->native->to(net_->device, net_->dtype);
+    return;
+  }
   try {
-    net_->module = torch::jit::load(opt_.path);
+    net_->script = torch::jit::load(opt_.path);
   } catch (const c10::Error& e) {
     throw InputError(opt_.path, 0, std::string("cannot load the TorchScript depth model: ") + e.what_without_backtrace());
   }
-  net_->module.eval();
+  net_->script.eval();
 }
 
 DepthModelDistance::~DepthModelDistance() = default;
 
+cv::Mat DepthModelDistance::predict_native(const cv::Mat& bgr) {
+  cv::Mat rgb, unit, sized;
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  rgb.convertTo(unit, CV_64FC3, 1.0 / 255);  // the official code resizes and normalises in float64
+  const auto [w, h] = depth_anything_input_size(bgr.cols, bgr.rows, opt_.input_size);
+  cv::resize(unit, sized, {w, h}, 0, 0, cv::INTER_CUBIC);
+  cv::Mat f(sized.size(), CV_32FC3);
+  for (int r = 0; r < sized.rows; ++r) {
+    const double* in = sized.ptr<double>(r);
+    float* out = f.ptr<float>(r);
+    for (int k = 0; k < 3 * sized.cols; ++k) out[k] = static_cast<float>((in[k] - opt_.mean[k % 3]) / opt_.stdev[k % 3]);
+  }
+  auto x = torch::from_blob(f.data, {1, f.rows, f.cols, 3}, torch::kFloat32).permute({0, 3, 1, 2});
+  x = x.to(net_->device, net_->dtype).contiguous();
+  torch::Tensor y;
+  {
+    c10::InferenceMode guard;
+    y = net_->native->forward(x).to(torch::kFloat32).unsqueeze(1);
+    namespace F = torch::nn::functional;
+    y = F::interpolate(y, F::InterpolateFuncOptions()
+                              .size(std::vector<int64_t>{bgr.rows, bgr.cols})
+                              .mode(torch::kBilinear)
+                              .align_corners(true));
+    y = y.reshape({bgr.rows, bgr.cols}).to(torch::kCPU).contiguous();
+  }
+  return cv::Mat(bgr.rows, bgr.cols, CV_32F, y.data_ptr<float>()).clone();
+}
+
 cv::Mat DepthModelDistance::predict_map(const cv::Mat& bgr) {
   OD_CHECK(!bgr.empty() && bgr.type() == CV_8UC3, "depth model: expects a BGR uint8 image");
+  if (opt_.native()) return predict_native(bgr);
   cv::Mat rgb, small;
   cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
   if (rgb.cols != opt_.input_w || rgb.rows != opt_.input_h)
@@ -114,7 +194,7 @@ cv::Mat DepthModelDistance::predict_map(const cv::Mat& bgr) {
   torch::jit::IValue out;
   {
     c10::InferenceMode guard;
-    out = net_->module.forward({x});
+    out = net_->script.forward({x});
   }
   if (!out.isTensor())
     throw Error("depth model " + opt_.path + ": output for input " + shape_str(x.sizes()) + " is " +

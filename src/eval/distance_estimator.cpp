@@ -52,6 +52,8 @@ std::unique_ptr<DistanceEstimator> make_distance_estimator(const std::string& ki
   }
   if (kind == "depth-model") {
     auto opt = DepthModelOptions::from_yaml(cfg.node("eval.depth_model"));
+    opt.device = cfg.get<std::string>("device");
+    opt.precision = cfg.get<std::string>("precision");
     auto est = std::make_unique<DepthModelDistance>(opt, d_max);
     if (opt.output == "disparity" && !est->fitted()) {
       data::Dataset fit_ds(ds.config(), opt.fit_split);

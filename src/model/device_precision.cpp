@@ -1,12 +1,24 @@
 #include "omnidist/model/device_precision.hpp"
 
 #include <spdlog/spdlog.h>
+#include <torch/cuda.h>
 
 #include <sstream>
 
+#include "omnidist/core/error.hpp"
 #include "omnidist/model/torch_compat.hpp"
 
 namespace omnidist::model {
+
+c10::Device device_from_string(const std::string& want) {
+  if (want == "cpu") return c10::kCPU;
+  if (want == "auto") return torch::cuda::is_available() ? c10::Device(c10::kCUDA) : c10::Device(c10::kCPU);
+  if (want.rfind("cuda", 0) == 0) {
+    if (!torch::cuda::is_available()) throw ConfigError("device", "CUDA requested but this LibTorch/machine has none");
+    return c10::Device(want);
+  }
+  throw ConfigError("device", "unknown device '" + want + "' (auto|cpu|cuda|cuda:N)");
+}
 
 PrecisionTarget precision_target(const torch::Device& device) {
   PrecisionTarget t;

@@ -8,6 +8,9 @@
 
 #include "omnidist/core/error.hpp"
 #include "omnidist/eval/depth_distance.hpp"
+#include "omnidist/model/checkpoint.hpp"
+#include "omnidist/model/depth_anything.hpp"
+#include "omnidist/model/weights_import.hpp"
 #include "test_support.hpp"
 
 using namespace omnidist;
@@ -109,7 +112,82 @@ TEST_CASE("Depth model options from YAML") {
                     Catch::Contains("eval.depth_model.colour"));
   CHECK_THROWS_WITH(DepthModelOptions::from_yaml(YAML::Load("{path: m.pt, output: relative}")),
                     Catch::Contains("eval.depth_model.output"));
-  CHECK_THROWS_WITH(DepthModelOptions::from_yaml(YAML::Load("{}")), Catch::Contains("eval.depth_model.path"));
+  CHECK_THROWS_WITH(DepthModelOptions::from_yaml(YAML::Load("{}")),
+                    Catch::Contains("eval.depth_model") && Catch::Contains("arch + weights") && Catch::Contains("path"));
+  // The native model: arch + weights; a scalar input size.
+  o = DepthModelOptions::from_yaml(YAML::Load("{arch: vitb, weights: w.pth, input_size: 700, output: metric, max_depth: 80}"));
+  CHECK(o.native());
+  CHECK(o.arch == "vitb");
+  CHECK(o.input_size == 700);
+  CHECK(o.max_depth == 80);
+  CHECK(DepthModelOptions::from_yaml(YAML::Load("{arch: vits, weights: w.pth}")).input_size == 518);
+  CHECK_THROWS_WITH(DepthModelOptions::from_yaml(YAML::Load("{arch: vitz, weights: w.pth}")),
+                    Catch::Contains("eval.depth_model.arch"));
+  CHECK_THROWS_WITH(DepthModelOptions::from_yaml(YAML::Load("{arch: vits}")), Catch::Contains("eval.depth_model.weights"));
+  CHECK_THROWS_WITH(DepthModelOptions::from_yaml(YAML::Load("{arch: vits, weights: w.pth, path: m.pt}")),
+                    Catch::Contains("not both"));
+  CHECK_THROWS_WITH(DepthModelOptions::from_yaml(YAML::Load("{arch: vits, weights: w.pth, input_size: [64, 48]}")),
+                    Catch::Contains("eval.depth_model.input_size"));
+  CHECK_THROWS_WITH(DepthModelOptions::from_yaml(YAML::Load("{path: m.pt, input_size: 518}")),
+                    Catch::Contains("[width, height]"));
+  CHECK_THROWS_WITH(DepthModelOptions::from_yaml(YAML::Load("{arch: vits, weights: w.pth, max_depth: 0}")),
+                    Catch::Contains("eval.depth_model.max_depth"));
   CHECK_THROWS_WITH(DepthModelOptions::from_yaml(YAML::Load("{path: m.pt, scale: 1}")),
                     Catch::Contains("both scale and shift"));
+}
+
+TEST_CASE("Depth-Anything input size: the official keep-aspect, multiple-of-14 rule") {
+  using P = std::pair<int, int>;
+  CHECK(depth_anything_input_size(640, 480) == P{686, 518});   // 690.67 → 49·14
+  CHECK(depth_anything_input_size(518, 518) == P{518, 518});
+  CHECK(depth_anything_input_size(480, 640) == P{518, 686});
+  CHECK(depth_anything_input_size(539, 518) == P{532, 518});   // 38.5 patches: half to even → 38
+  CHECK(depth_anything_input_size(525, 518) == P{532, 518});   // 37.5 → 38
+  CHECK(depth_anything_input_size(100, 50) == P{1036, 518});   // the shorter side reaches input_size
+  CHECK(depth_anything_input_size(520, 520, 520) == P{532, 532});  // 37.14 → 37 = 518 < 520: up to 38
+  CHECK(depth_anything_input_size(1024, 1024, 1024) == P{1036, 1036});  // 73.14 → 73 = 1022 < 1024: up to 74
+}
+
+TEST_CASE("Depth model (native Depth-Anything-V2): the official preprocessing, the map at the image size") {
+  const auto dir = test::temp_dir("depth_native");
+  // vits with its own (random) initial weights, saved as a state dict.
+  model::DepthAnything net(model::DepthAnythingOptions::preset("vits").metric(true).max_depth(50));
+  net->eval();
+  const std::string weights = (dir / "vits.pth").string();
+  model::save_state_dict_file(weights, model::state_dict(*net));
+  DepthModelOptions o;
+  o.arch = "vits";
+  o.weights = weights;
+  o.input_size = 28;  // 2 × 2 patches: a fast forward
+  o.output = "metric";
+  o.max_depth = 50;
+  DepthModelDistance est(o, 100);
+  // An image already at the network's size: no resampling either way, so the
+  // map is the network's output on (RGB/255 − mean)/std, exactly.
+  cv::Mat img(28, 28, CV_8UC3);
+  cv::randu(img, 0, 255);
+  const cv::Mat map = est.predict_map(img);
+  REQUIRE(map.size() == img.size());
+  auto x = torch::empty({1, 3, 28, 28});
+  const double mean[3] = {0.485, 0.456, 0.406}, sd[3] = {0.229, 0.224, 0.225};
+  for (int r = 0; r < 28; ++r)
+    for (int c = 0; c < 28; ++c)
+      for (int k = 0; k < 3; ++k)  // k: RGB; the image is BGR
+        x[0][k][r][c] = static_cast<float>((img.at<cv::Vec3b>(r, c)[2 - k] / 255.0 - mean[k]) / sd[k]);
+  torch::NoGradGuard ng;
+  const auto want = net->forward(x)[0];
+  const auto got = torch::from_blob(const_cast<float*>(map.ptr<float>()), {28, 28}, torch::kFloat32);
+  CHECK(torch::allclose(got, want, 1e-5, 1e-5));
+  // Another size: resized to 686 × 518-like proportions and back; the map
+  // still covers the image, metres in (0, max_depth).
+  cv::Mat wide(30, 40, CV_8UC3, cv::Scalar(90, 120, 200));
+  const cv::Mat m2 = est.predict_map(wide);
+  CHECK(m2.size() == wide.size());
+  double lo = 0, hi = 0;
+  cv::minMaxLoc(m2, &lo, &hi);
+  CHECK(lo > 0);
+  CHECK(hi < 50);
+  // A missing weights file is an input error naming it.
+  o.weights = (dir / "none.pth").string();
+  CHECK_THROWS_WITH(DepthModelDistance(o, 100), Catch::Contains(o.weights));
 }

@@ -14,6 +14,9 @@
 
 namespace omnidist::model {
 
+/// `device` config value → torch device (auto | cpu | cuda | cuda:N);
+/// ConfigError naming `device` for an unknown value or CUDA without CUDA.
+c10::Device device_from_string(const std::string& want);
 /// Facts about `device` for resolve_precision (CPU: CPUID + oneDNN ISA;
 /// CUDA: native bf16 from compute capability).
 PrecisionTarget precision_target(const torch::Device& device);
