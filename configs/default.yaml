@@ -115,7 +115,7 @@ eval:
   batch: 8
   shift_pp: 0             # shift the image by N px along x before inference
   group_by: ""            # meta column to group errors by (e.g. condition)
-  depth_model: {}         # options of the depth-model estimator (see docs/metrics.md)
+  depth_model: {}         # the depth-model estimator: {arch: vits, weights: FILE.pth} (native Depth-Anything-V2) or {path: FILE.pt} (TorchScript); docs/metrics.md
 
 detect:
   conf: 0.25              # as eval.conf, in [0, 1)

@@ -5,6 +5,7 @@
 #include "omnidist/core/config_ranges.hpp"
 #include "omnidist/core/error.hpp"
 #include "omnidist/engine/device.hpp"
+#include "omnidist/eval/depth_distance.hpp"
 #include "omnidist/eval/nms.hpp"
 #include "omnidist/model/benchmark.hpp"
 #include "omnidist/model/device_precision.hpp"
@@ -12,10 +13,45 @@
 
 namespace {
 
+int bench_depth_model(const omnidist::model::BenchOptions& b, const std::string& arch, const std::string& weights,
+                      int input_size, const std::string& precisions) {
+  using namespace omnidist::model;
+  if (input_size < 14) throw omnidist::Error("--depth-input-size: must be >= 14 (one patch), got " + std::to_string(input_size));
+  DepthBenchOptions o;
+  o.arch = arch;
+  o.weights = weights;
+  o.device = b.device;
+  std::tie(o.width, o.height) = omnidist::eval::depth_anything_input_size(b.imgsz, b.imgsz, input_size);
+  o.batch = b.batch;
+  o.iters = b.iters;
+  o.warmup = b.warmup;
+  o.precisions.clear();
+  for (const auto& p : split_precisions(precisions)) {
+    const auto choice = resolve_precision(p, precision_target(o.device));
+    std::printf("precision %s\n", choice.reason.c_str());
+    o.precisions.push_back(choice.precision);
+  }
+  const auto results = run_depth_benchmark(o);
+  std::printf("depth model Depth-Anything-V2 %s%s  image %dx%d → input %dx%d  batch %d  device %s  threads %d  iters %d (+%d warm-up)\n",
+              arch.c_str(), weights.empty() ? " (initial weights)" : "", b.imgsz, b.imgsz, o.width, o.height, o.batch,
+              o.device.str().c_str(), at::get_num_threads(), o.iters, o.warmup);
+  for (const auto& r : results) {
+    std::printf("[%s]  GFLOPs/batch %.1f\n", precision_name(r.precision), r.gflops);
+    std::printf("  forward      %s  FPS %.2f  GFLOP/s %.1f\n", format_timing(r.forward).c_str(), r.forward.fps(o.batch),
+                r.gflop_per_s());
+  }
+  return 0;
+}
+
 int run_bench(omnidist::cli::Args& a) {
   using namespace omnidist::model;
   BenchOptions o;  // its defaults are the flags' defaults
-  a.option("--model", o.cfg, "model YAML (configs/models/*.yaml)")->required();
+  a.option("--model", o.cfg, "model YAML (configs/models/*.yaml)");
+  std::string depth_arch, depth_weights;
+  int depth_input = 518;
+  a.option("--depth-model", depth_arch, "time Depth-Anything-V2 instead: vits | vitb | vitl | vitg");
+  a.option("--depth-weights", depth_weights, "its official state dict (default: its initial weights; timing only)");
+  a.option("--depth-input-size", depth_input, "its input_size (eval.depth_model.input_size): the --imgsz image's shorter side becomes this, a multiple of 14");
   a.option("--nc", o.nc, "number of classes");
   bool no_distance = false, fuse = false, cl = false, autocast = false;
   a.flag("--no-distance", no_distance, "without the distance output");
@@ -47,6 +83,9 @@ int run_bench(omnidist::cli::Args& a) {
     throw omnidist::Error("bench: unexpected argument '" +
                           (a.positionals().empty() ? a.user_overrides()[0] : a.positionals()[0]) +
                           "' (bench takes only --flags; see omnidist bench --help)");
+  if (o.cfg.empty() == depth_arch.empty())
+    throw omnidist::Error("bench: give --model (a detector) or --depth-model (Depth-Anything-V2)");
+  if (!depth_arch.empty()) return bench_depth_model(o, depth_arch, depth_weights, depth_input, precisions);
   if (variants == "all")
     o.variants = {{false, false}, {true, false}, {false, true}, {true, true}};
   else if (variants.empty())
@@ -107,6 +146,10 @@ cast to bf16; with --autocast, fp32 weights under CPU autocast instead).
 loss, train mode, unfused) instead; images/s = batch / that time.
 `--profile DIR` writes one profiled forward (+ NMS) per variant as a Chrome
 trace (DIR/<variant>.json); `python3 bench/profile_summary.py DIR/*.json`.
+`--depth-model vits` times the Depth-Anything-V2 baseline's forward instead
+(the paper's Y7-DA2 row): an --imgsz square image as eval feeds it, its
+shorter side at --depth-input-size (518, the official input_size), in each
+--precision; add the detector's time from a --model run for the pipeline.
 `--fused-act both` times each fused variant with the conv + activation as one
 oneDNN primitive (the default where built) and as separate LibTorch ops.
 )";

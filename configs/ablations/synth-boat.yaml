@@ -27,8 +27,8 @@ ablation:
     - {name: Y7-D-Geo+C, folder: y7-d-geo-c, config: configs/experiments/synth-boat/y7-d-geo-c.yaml}
   baselines:
     - {name: Y7-Geo, folder: y7-geo, estimator: geometric, boxes_of: Y7-D}
-    # Give a TorchScript Depth-Anything-V2 export to score Y7-DA2 (docs/metrics.md):
-    # depth_model: {path: models/da2_small.pt, input_size: [518, 518], output: disparity, n_lowest: 20}
+    # Give the official Depth-Anything-V2 weights to score and time Y7-DA2 (docs/metrics.md):
+    # depth_model: {arch: vits, weights: models/depth_anything_v2_vits.pth, output: disparity, n_lowest: 20}
     - {name: Y7-DA2, folder: y7-da2, estimator: depth-model, boxes_of: Y7-D, depth_model: {path: ""}}
   eval: {split: test, shift_pp: [0, 1, 5], group_by: auto}
   speed: {imgsz: 1024, iters: 20, warmup: 2}

@@ -296,8 +296,7 @@ std::string write_manifest(const AblationPlan& p, std::map<std::string, std::str
     models.push_back(model_entry(p, v.name, v.folder, "variant", shifts_for(p, v.equirect), status[v.name], ""));
   for (const auto& b : p.baselines) {
     std::string st = status[b.name];
-    const YAML::Node path = b.depth_model ? b.depth_model["path"] : YAML::Node();
-    if (st.empty() && b.estimator == "depth-model" && (!path || path.as<std::string>().empty()))
+    if (st.empty() && b.estimator == "depth-model" && depth_model_file(b.depth_model).empty())
       st = "not run: no depth model given";
     models.push_back(model_entry(p, b.name, b.folder, "baseline", shifts_for(p, false), st, b.boxes_of));
   }
@@ -346,6 +345,9 @@ AblationOutcome run_ablation(const AblationPlan& p, const AblationOptions& o) {
     try {
       const bool fresh = std::find(res.trained.begin(), res.trained.end(), b.boxes_of) != res.trained.end();
       status[b.name] = evaluate_baseline(p, b, o.reeval || fresh);
+      if (p.speed && b.estimator == "depth-model" && status[b.name].empty())
+        if (const std::string why = time_depth_baseline(p, b, o.reeval || fresh); !why.empty())
+          spdlog::warn("ablation: {} speed {}", b.name, why);
     } catch (const std::exception& e) {
       spdlog::error("ablation: {} failed: {}", b.name, e.what());
       res.failed.push_back(b.name + ": " + e.what());

@@ -1,8 +1,10 @@
 // Evaluation, baselines and speed of the ablation runner (ablation.cpp has
 // the plan, datasets, training and manifest).
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
+#include <tuple>
 
 #include "ablation_internal.hpp"
 #include "omnidist/core/atomic_file.hpp"
@@ -10,6 +12,7 @@
 #include "omnidist/engine/checkpoint_loading.hpp"
 #include "omnidist/engine/device.hpp"
 #include "omnidist/engine/evaluator.hpp"
+#include "omnidist/eval/depth_distance.hpp"
 #include "omnidist/eval/distance_estimator.hpp"
 #include "omnidist/eval/nms.hpp"
 #include "omnidist/model/device_precision.hpp"
@@ -73,12 +76,13 @@ void evaluate_variant(const AblationPlan& p, const AblationVariant& v, bool reev
 
 std::string evaluate_baseline(const AblationPlan& p, const AblationBaseline& b, bool reeval) {
   if (b.estimator == "depth-model") {
-    const YAML::Node path = b.depth_model ? b.depth_model["path"] : YAML::Node();
-    if (!path || path.as<std::string>().empty()) {
-      spdlog::warn("ablation: {} not run: no depth model given (ablation.baselines[].depth_model.path)", b.name);
+    const std::string file = depth_model_file(b.depth_model);
+    if (file.empty()) {
+      spdlog::warn("ablation: {} not run: no depth model given (ablation.baselines[].depth_model: arch + weights, or path)",
+                   b.name);
       return "not run: no depth model given";
     }
-    if (!fs::exists(path.as<std::string>())) return "not run: depth model " + path.as<std::string>() + " not found";
+    if (!fs::exists(file)) return "not run: depth model " + file + " not found";
   }
   const AblationVariant* v = p.variant(b.boxes_of);
   const std::string weights = join(join(p.out, v->folder), "best.ckpt");
@@ -134,6 +138,51 @@ void time_variant(const AblationPlan& p, const AblationVariant& v, bool reeval) 
   j["model_cfg"] = Json(o.cfg);
   j["note"] = Json(std::string("forward + NMS under InferenceMode on random input of the variant's architecture"));
   write_json_file(path, j);
+}
+
+std::string depth_model_file(const YAML::Node& dm) {
+  if (!dm || !dm.IsMap()) return "";
+  for (const char* key : {"path", "weights"})
+    if (dm[key] && dm[key].IsScalar() && !dm[key].as<std::string>().empty()) return dm[key].as<std::string>();
+  return "";
+}
+
+std::string time_depth_baseline(const AblationPlan& p, const AblationBaseline& b, bool reeval) {
+  const std::string path = join(join(p.out, b.folder), "speed.json");
+  if (!reeval && fs::exists(path)) return "";
+  const auto opt = eval::DepthModelOptions::from_yaml(b.depth_model);
+  if (!opt.native()) return "not timed: a TorchScript depth model (the native arch is timed)";
+  const AblationVariant* v = p.variant(b.boxes_of);
+  const std::string det_path = join(join(p.out, v->folder), "speed.json");
+  if (!fs::exists(det_path)) return "not timed: " + v->name + " has no speed.json";
+  Json j = read_json_file(det_path);
+  model::DepthBenchOptions o;
+  o.arch = opt.arch;
+  o.weights = opt.weights;
+  std::tie(o.width, o.height) = eval::depth_anything_input_size(p.speed_imgsz, p.speed_imgsz, opt.input_size);
+  o.iters = p.speed_iters;
+  o.warmup = p.speed_warmup;
+  o.precisions = {model::choose_precision(p.speed_precision, torch::kCPU, "speed test")};
+  spdlog::info("ablation: timing {}: Depth-Anything-V2 {} at {}x{} ({} iterations) + {}", b.name, o.arch, o.width,
+               o.height, o.iters, v->name);
+  const auto r = model::run_depth_benchmark(o).at(0);
+  auto num = [&](const char* k) { return j.contains(k) ? j[k].get<double>() : 0.0; };
+  const double det_ms = num("median_ms");
+  j["detector_median_ms"] = Json(det_ms);
+  j["depth_model_median_ms"] = Json(r.forward.median_ms);
+  j["median_ms"] = Json(det_ms + r.forward.median_ms);
+  j["min_ms"] = Json(num("min_ms") + r.forward.min_ms);
+  j["max_ms"] = Json(num("max_ms") + r.forward.max_ms);
+  j["fps"] = Json(1000.0 / (det_ms + r.forward.median_ms));
+  j["gflops"] = Json(num("gflops") + r.gflops);
+  j["depth_model"] = Json(fmt::format("Depth-Anything-V2 {} at {}x{}, {}", o.arch, o.width, o.height,
+                                      model::precision_name(r.precision)));
+  j["depth_model_precision"] = Json(std::string(model::precision_name(r.precision)));
+  j["note"] = Json(std::string("the detector's forward + NMS (") + v->name +
+                   ") plus the depth model's forward on the whole image, medians added");
+  make_dirs(join(p.out, b.folder));
+  write_json_file(path, j);
+  return "";
 }
 
 }  // namespace omnidist::engine::ablation_detail

@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include <yaml-cpp/yaml.h>
+
 #include "omnidist/engine/ablation.hpp"
 
 namespace omnidist::engine::ablation_detail {
@@ -20,5 +22,13 @@ void evaluate_variant(const AblationPlan& p, const AblationVariant& v, bool reev
 std::string evaluate_baseline(const AblationPlan& p, const AblationBaseline& b, bool reeval);
 /// <folder>/speed.json for a variant.
 void time_variant(const AblationPlan& p, const AblationVariant& v, bool reeval);
+/// The file a depth-model baseline needs (depth_model.path, or .weights of a
+/// native arch); "" when none is given.
+std::string depth_model_file(const YAML::Node& depth_model);
+/// <folder>/speed.json for a depth-model baseline: its variant's detector
+/// (forward + NMS, from the variant's speed.json) plus the native
+/// Depth-Anything-V2 forward on the speed.imgsz image at the baseline's
+/// input_size; returns "" or why it was not timed.
+std::string time_depth_baseline(const AblationPlan& p, const AblationBaseline& b, bool reeval);
 
 }  // namespace omnidist::engine::ablation_detail

@@ -59,21 +59,25 @@ void DptHeadImpl::reset() {
   resize_layers->push_back(torch::nn::Identity());
   resize_layers->push_back(Conv2d(Conv2dOptions(oc[3], oc[3], 3).stride(2).padding(1)));
 
-  scratch = register_module("scratch", std::make_shared<torch::nn::Module>());
-  const int64_t f = o.features();
+  scratch = register_module("scratch", DptScratch(o));
+}
+
+void DptScratchImpl::reset() {
+  const auto& oc = options.out_channels();
+  const int64_t f = options.features();
   for (int i = 0; i < 4; ++i) {
     const std::string n = std::to_string(i + 1);
-    layer_rn[i] = scratch->register_module("layer" + n + "_rn", conv3x3(oc[i], f, /*bias=*/false));
-    refinenet[i] = scratch->register_module("refinenet" + n, FeatureFusionBlock(f));
+    layer_rn[i] = register_module("layer" + n + "_rn", conv3x3(oc[i], f, /*bias=*/false));
+    refinenet[i] = register_module("refinenet" + n, FeatureFusionBlock(f));
   }
-  output_conv1 = scratch->register_module("output_conv1", conv3x3(f, f / 2));
+  output_conv1 = register_module("output_conv1", conv3x3(f, f / 2));
   // Indices as the official Sequential: 0 conv, 1 ReLU, 2 conv, 3 ReLU (relative) or Sigmoid (metric).
   output_conv2 = torch::nn::Sequential(conv3x3(f / 2, 32), torch::nn::ReLU(), Conv2d(Conv2dOptions(32, 1, 1)));
-  if (o.metric())
+  if (options.metric())
     output_conv2->push_back(torch::nn::Sigmoid());
   else
     output_conv2->push_back(torch::nn::ReLU());
-  scratch->register_module("output_conv2", output_conv2);
+  register_module("output_conv2", output_conv2);
 }
 
 torch::Tensor DptHeadImpl::forward(const std::vector<torch::Tensor>& tokens, int64_t rows, int64_t cols,
@@ -87,16 +91,17 @@ torch::Tensor DptHeadImpl::forward(const std::vector<torch::Tensor>& tokens, int
     if (i == 0) x = resize_layers[0]->as<torch::nn::ConvTranspose2d>()->forward(x);
     if (i == 1) x = resize_layers[1]->as<torch::nn::ConvTranspose2d>()->forward(x);
     if (i == 3) x = resize_layers[3]->as<Conv2d>()->forward(x);
-    layer[i] = layer_rn[i](x);
+    layer[i] = scratch->layer_rn[i](x);
   }
   auto size_of = [](const torch::Tensor& t) { return std::vector<int64_t>{t.size(2), t.size(3)}; };
-  auto path = refinenet[3](layer[3], torch::Tensor(), size_of(layer[2]));
-  path = refinenet[2](path, layer[2], size_of(layer[1]));
-  path = refinenet[1](path, layer[1], size_of(layer[0]));
-  path = refinenet[0](path, layer[0]);
-  auto out = output_conv1(path);
+  auto& s = *scratch;
+  auto path = s.refinenet[3](layer[3], torch::Tensor(), size_of(layer[2]));
+  path = s.refinenet[2](path, layer[2], size_of(layer[1]));
+  path = s.refinenet[1](path, layer[1], size_of(layer[0]));
+  path = s.refinenet[0](path, layer[0]);
+  auto out = s.output_conv1(path);
   out = bilinear(out, {rows * patch, cols * patch});
-  return output_conv2->forward(out);
+  return s.output_conv2->forward(out);
 }
 
 }  // namespace omnidist::model

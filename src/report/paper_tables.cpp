@@ -205,6 +205,7 @@ Table speed_table(const AblationResults& r) {
   Table t("speed", "Inference speed (forward + NMS, batch 1)",
           {"Model", "Image size", "FPS", "Median (ms)", "Min–max (ms)", "Runs", "Device", "Threads"});
   std::vector<const ModelResult*> rows;
+  std::vector<std::string> depth_notes;
   for (const auto& m : r.models) {
     if (!m.speed && m.ok()) continue;  // e.g. Y7-Geo: the detector's speed plus geometry
     const Json* j = m.speed ? &m.speed->json : nullptr;
@@ -219,9 +220,12 @@ Table speed_table(const AblationResults& r) {
                             Cell::number(j ? metric(*j, {"threads"}) : NAN, 0)};
     t.add_row(std::move(cells), m.speed ? m.speed->path : "");
     rows.push_back(&m);
+    if (const Json* dm = j ? json_find(*j, "depth_model") : nullptr; dm && dm->is_string())
+      depth_notes.push_back(m.name + ": the detector plus " + dm->get<std::string>() + " on the whole image.");
   }
   finish(t, r, rows, {{2, false}});
   t.notes.push_back("Median of the timed runs after the warm-up; min–max: their spread on this machine.");
+  for (auto& n : depth_notes) t.notes.push_back(std::move(n));
   return t;
 }
 

@@ -14,6 +14,9 @@
 #include "omnidist/core/atomic_file.hpp"
 #include "omnidist/core/json_io.hpp"
 #include "omnidist/engine/ablation.hpp"
+#include "omnidist/model/checkpoint.hpp"
+#include "omnidist/model/depth_anything.hpp"
+#include "omnidist/model/weights_import.hpp"
 #include "test_support.hpp"
 
 namespace fs = std::filesystem;
@@ -191,6 +194,41 @@ TEST_CASE("micro-ablation end to end: tables match their metrics files", "[ablat
   for (const auto& row : speed)
     if (row[0] == "Y7-D") {
       check_cell(row[2], sp.at("fps").get<double>());
+      found = true;
+    }
+  CHECK(found);
+
+  // Y7-DA2 with the native Depth-Anything-V2 (vits, its initial weights in
+  // an official-format state dict; the metric head, so that no disparity fit
+  // needs the few validation boxes; input_size 28: 2 × 2 patches, fast): the
+  // baseline is scored on Y7-D's boxes and its speed row is the detector's
+  // time plus the depth model's.
+  {
+    model::DepthAnything da(model::DepthAnythingOptions::preset("vits"));
+    model::save_state_dict_file((d / "da2.pth").string(), model::state_dict(*da));
+  }
+  auto da2_plan = plan;
+  for (auto& b : da2_plan.baselines)
+    if (b.name == "Y7-DA2") b.depth_model = YAML::Load("{arch: vits, weights: " + (d / "da2.pth").string() + ", input_size: 28, output: metric, max_depth: 80}");
+  engine::AblationOptions only;
+  only.only = "Y7-DA2";
+  res = engine::run_ablation(da2_plan, only);
+  for (const auto& f : res.failed) FAIL_CHECK(f);
+  CHECK(fs::exists(out / "y7-da2/metrics.json"));
+  const Json da2_m = read_json_file((out / "y7-da2/metrics.json").string());
+  CHECK(da2_m.at("settings").at("distance").get<std::string>() == "depth-model");
+  const Json da2_sp = read_json_file((out / "y7-da2/speed.json").string());
+  CHECK(da2_sp.at("depth_model").get<std::string>() == "Depth-Anything-V2 vits at 28x28, fp32");
+  const double det = da2_sp.at("detector_median_ms").get<double>(), dm = da2_sp.at("depth_model_median_ms").get<double>();
+  CHECK(det == Approx(sp.at("median_ms").get<double>()));
+  CHECK(dm > 0);
+  CHECK(da2_sp.at("median_ms").get<double>() == Approx(det + dm));
+  CHECK(da2_sp.at("fps").get<double>() == Approx(1000.0 / (det + dm)));
+  REQUIRE(std::system(cmd.c_str()) == 0);
+  found = false;
+  for (const auto& row : read_csv(out / "report/speed.csv"))
+    if (row[0] == "Y7-DA2") {
+      check_cell(row[2], da2_sp.at("fps").get<double>());
       found = true;
     }
   CHECK(found);

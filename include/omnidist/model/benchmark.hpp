@@ -80,3 +80,29 @@ struct BenchResult {
 std::vector<BenchResult> run_benchmark(const BenchOptions& o);
 
 }  // namespace omnidist::model
+
+namespace omnidist::model {
+
+/// Timing of the Depth-Anything-V2 baseline (model/depth_anything.hpp): one
+/// forward at the network's input size, per precision, interleaved.
+struct DepthBenchOptions {
+  std::string arch = "vits";  ///< vits | vitb | vitl | vitg
+  std::string weights;        ///< official state dict; "" = the model's own initial weights (timing only)
+  torch::Device device = torch::kCPU;
+  int width = 518, height = 518;  ///< network input, multiples of 14 (eval/depth_distance.hpp depth_anything_input_size)
+  int batch = 1;
+  int iters = 10;
+  int warmup = 2;
+  std::vector<Precision> precisions{Precision::kFP32};
+};
+
+struct DepthBenchResult {
+  Precision precision = Precision::kFP32;
+  double gflops = 0;  ///< per batch, analytic estimate (DepthAnything::gflops · batch)
+  Timing forward;
+  double gflop_per_s() const { return forward.median_ms > 0 ? gflops / (forward.median_ms / 1e3) : 0.0; }
+};
+
+std::vector<DepthBenchResult> run_depth_benchmark(const DepthBenchOptions& o);
+
+}  // namespace omnidist::model

@@ -48,6 +48,20 @@ class FeatureFusionBlockImpl : public torch::nn::Cloneable<FeatureFusionBlockImp
 };
 TORCH_MODULE(FeatureFusionBlock);
 
+/// The official `scratch` module: layerN_rn (3×3 to `features`), refinenetN,
+/// output_conv1 and output_conv2.
+class DptScratchImpl : public torch::nn::Cloneable<DptScratchImpl> {
+ public:
+  explicit DptScratchImpl(DptHeadOptions o) : options(std::move(o)) { reset(); }
+  void reset() override;
+  DptHeadOptions options;
+  torch::nn::Conv2d layer_rn[4] = {nullptr, nullptr, nullptr, nullptr};
+  FeatureFusionBlock refinenet[4] = {nullptr, nullptr, nullptr, nullptr};
+  torch::nn::Conv2d output_conv1{nullptr};
+  torch::nn::Sequential output_conv2{nullptr};
+};
+TORCH_MODULE(DptScratch);
+
 class DptHeadImpl : public torch::nn::Cloneable<DptHeadImpl> {
  public:
   explicit DptHeadImpl(DptHeadOptions o = {}) : options(std::move(o)) { reset(); }
@@ -57,12 +71,7 @@ class DptHeadImpl : public torch::nn::Cloneable<DptHeadImpl> {
   torch::Tensor forward(const std::vector<torch::Tensor>& tokens, int64_t rows, int64_t cols, int64_t patch = 14);
   DptHeadOptions options;
   torch::nn::ModuleList projects, resize_layers;
-  /// The official `scratch` module: layerN_rn, refinenetN, output_conv1/2.
-  std::shared_ptr<torch::nn::Module> scratch;
-  torch::nn::Conv2d layer_rn[4] = {nullptr, nullptr, nullptr, nullptr};
-  FeatureFusionBlock refinenet[4] = {nullptr, nullptr, nullptr, nullptr};
-  torch::nn::Conv2d output_conv1{nullptr};
-  torch::nn::Sequential output_conv2{nullptr};
+  DptScratch scratch{nullptr};
 };
 TORCH_MODULE(DptHead);
 
