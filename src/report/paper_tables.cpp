@@ -221,7 +221,7 @@ Table speed_table(const AblationResults& r) {
     t.add_row(std::move(cells), m.speed ? m.speed->path : "");
     rows.push_back(&m);
     if (const Json* dm = j ? json_find(*j, "depth_model") : nullptr; dm && dm->is_string())
-      depth_notes.push_back(m.name + ": the detector plus " + dm->get<std::string>() + " on the whole image.");
+      depth_notes.push_back(m.name + ": the detector plus the depth model on the whole image (" + dm->get<std::string>() + ").");
   }
   finish(t, r, rows, {{2, false}});
   t.notes.push_back("Median of the timed runs after the warm-up; min–max: their spread on this machine.");

@@ -202,7 +202,7 @@ def write_case(a, out):
     os.makedirs(out, exist_ok=True)
     torch.save(w, os.path.join(out, "weights.pth"))
     with torch.no_grad():
-        for size in a.sizes.split(","):
+        for size in filter(None, a.sizes.split(",")):
             hh, ww = (int(v) for v in size.split("x"))
             x = torch.randn(1, 3, hh, ww, generator=gen)
             torch.save(x, os.path.join(out, "x_%s.pt" % size))
