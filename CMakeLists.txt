@@ -176,12 +176,14 @@ else()
 endif()
 omnidist_layer(loss     DEPS omnidist_model)
 omnidist_layer(eval     DEPS omnidist_geometry omnidist_data omnidist_model)
+# Multi-object tracking with distance: Kalman filters, association, MOT metrics.
+omnidist_layer(track    DEPS omnidist_eval)
 # ONNX export (model → ONNX graph, checker, OpenCV DNN runner). ONNX's
 # definitions stay private to this layer.
 omnidist_layer(export   DEPS omnidist_model ${OpenCV_LIBS})
 # protobuf by name: Debian's LibTorch brings it along, a wheel's does not.
 target_link_libraries(omnidist_export PRIVATE onnx onnx_proto protobuf)
-omnidist_layer(engine   DEPS omnidist_loss omnidist_eval omnidist_data omnidist_export)
+omnidist_layer(engine   DEPS omnidist_loss omnidist_eval omnidist_track omnidist_data omnidist_export)
 # The NCCL process group where LibTorch has one (cmake/torch_flavour.cmake);
 # without it distributed.backend=nccl is an error naming the key.
 if(OMNIDIST_TORCH_NCCL)
@@ -207,7 +209,7 @@ if(OMNIDIST_BUILD_TESTS)
   include(Catch)
   configure_file(${PROJECT_SOURCE_DIR}/cmake/test_paths.cpp.in ${PROJECT_BINARY_DIR}/generated/test_paths.cpp @ONLY)
   # One test binary per layer: tests/<layer>/*.cpp -> test_<layer>.
-  foreach(layer core geometry data model loss eval export engine report cli)
+  foreach(layer core geometry data model loss eval track export engine report cli)
     file(GLOB tsrcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/${layer}/*.cpp)
     if(tsrcs)
       add_executable(test_${layer} ${tsrcs})
