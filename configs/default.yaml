@@ -123,6 +123,20 @@ detect:
   max_det: 300
   fuse: true
 
+track:                    # omnidist track (docs/tracking.md): ByteTrack's association, the range filtered per track
+  high_thresh: 0.5        # detections scoring above this are matched first (and may start tracks)
+  low_thresh: 0.1         # above this (and not above high_thresh): the second stage, for tracks already held
+  new_track_thresh: 0.6   # a detection left unmatched that scores at least this starts a track
+  match_thresh: 0.8       # first stage: a pair costs 1 - IoU*score and is made only below this
+  buffer: 30              # frames (at 30 fps; scaled by the frame rate) a lost track is kept to be found again
+  fuse_score: true        # first-stage cost 1 - IoU*score (false: 1 - IoU)
+  range_sigma: 0.3        # distance measurement sigma (m) of a detection scoring 1 ...
+  range_sigma_rel: 0.05   # ... plus this fraction of the distance; divided by the score (>= 0.1)
+  range_accel: 2.0        # white acceleration noise of the range (m/s^2): how quickly the range rate may change
+  range_velocity_sigma: 3.0  # initial range-rate uncertainty (m/s)
+  fps: 0                  # frames per second of a folder of frames (0: 10); a video's own fps otherwise
+  min_box_area: 10        # tracks with a smaller box (px^2) are not written
+
 distributed:
   backend: auto           # auto | gloo | nccl
   nproc: 1               # data-parallel processes on this machine (`train --nproc N` sets it)

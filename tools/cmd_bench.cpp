@@ -10,6 +10,7 @@
 #include "omnidist/model/benchmark.hpp"
 #include "omnidist/model/device_precision.hpp"
 #include "omnidist/model/fused_conv.hpp"
+#include "omnidist/track/tracker_benchmark.hpp"
 
 namespace {
 
@@ -51,6 +52,8 @@ int run_bench(omnidist::cli::Args& a) {
   int depth_input = 518;
   a.option("--depth-model", depth_arch, "time Depth-Anything-V2 instead: vits | vitb | vitl | vitg");
   a.option("--depth-weights", depth_weights, "its official state dict (default: its initial weights; timing only)");
+  int tracker_objects = -1;
+  a.option("--tracker", tracker_objects, "time the tracker alone on N moving objects per frame instead");
   a.option("--depth-input-size", depth_input, "its input_size (eval.depth_model.input_size): the --imgsz image's shorter side becomes this, a multiple of 14");
   a.option("--nc", o.nc, "number of classes");
   bool no_distance = false, fuse = false, cl = false, autocast = false;
@@ -83,6 +86,13 @@ int run_bench(omnidist::cli::Args& a) {
     throw omnidist::Error("bench: unexpected argument '" +
                           (a.positionals().empty() ? a.user_overrides()[0] : a.positionals()[0]) +
                           "' (bench takes only --flags; see omnidist bench --help)");
+  if (tracker_objects >= 0) {
+    const auto r = omnidist::track::bench_tracker(tracker_objects, std::max(o.iters, 50), o.warmup);
+    std::printf("tracker: %d objects per frame, %d frames (+%d warm-up), %.1f tracks out per frame\n", r.objects,
+                r.frames, o.warmup, r.mean_tracks);
+    std::printf("  update       %s  per frame\n", format_timing(r.per_frame).c_str());
+    return 0;
+  }
   if (o.cfg.empty() == depth_arch.empty())
     throw omnidist::Error("bench: give --model (a detector) or --depth-model (Depth-Anything-V2)");
   if (!depth_arch.empty()) return bench_depth_model(o, depth_arch, depth_weights, depth_input, precisions);
@@ -150,6 +160,8 @@ trace (DIR/<variant>.json); `python3 bench/profile_summary.py DIR/*.json`.
 (the paper's Y7-DA2 row): an --imgsz square image as eval feeds it, its
 shorter side at --depth-input-size (518, the official input_size), in each
 --precision; add the detector's time from a --model run for the pipeline.
+`--tracker 100` times the tracker alone (ByteTracker::update with 100 moving
+objects a frame; at least 50 frames) to compare with the detector's time.
 `--fused-act both` times each fused variant with the conv + activation as one
 oneDNN primitive (the default where built) and as separate LibTorch ops.
 )";

@@ -245,8 +245,7 @@ void detect_video(Predictor& p, const std::string& source, const std::string& ou
 
 }  // namespace
 
-std::string default_detect_dir(const std::string& weights) {
-  std::string name = "detect";
+std::string default_detect_dir(const std::string& weights, std::string name) {
   return resolve_run_dir(fs::path(weights).parent_path().string(), name, /*exist_ok=*/false, /*resume=*/false);
 }
 

@@ -82,8 +82,9 @@ struct DetectSummary {
   std::string out_dir, jsonl;
 };
 
-/// `detect/` next to the weights, or `detect2`, `detect3`, … when taken (as run folders).
-std::string default_detect_dir(const std::string& weights);
+/// `detect/` (or `name/`) next to the weights, or `detect2`, `detect3`, …
+/// when taken (as run folders).
+std::string default_detect_dir(const std::string& weights, std::string name = "detect");
 
 /// `source`: an image file, a folder of images or a video. Writes
 /// `<out>/<stem>.jpg` overlays (videos: `<out>/<stem>.mp4`, frame keys

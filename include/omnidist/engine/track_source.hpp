@@ -1,0 +1,53 @@
+#pragma once
+// `omnidist track`: detections of each frame of a video, a folder of frames
+// or a camera go through the ByteTrack-style tracker (track/byte_tracker.hpp),
+// which also filters each object's distance. Writes to the output folder:
+//   <stem>.mp4     the overlay video: id, class, filtered metres ± σ and the
+//                  range rate (m/s, negative = approaching) per track
+//   tracks.txt     MOTChallenge rows (frame, id, x, y, w, h, score, -1, -1,
+//                  -1) plus the filtered distance and the range rate (track/mot_io.hpp)
+//   tracks.jsonl   one line per frame: its index, time (s) and tracks
+// Time comes from the video's fps (`fps` overrides it; a folder needs it,
+// else 10, or a MOTChallenge seqinfo.ini beside/above it gives frameRate).
+// A video without an fps is an error naming it; frames whose timestamps
+// jump (dropped) make the tracker step over the gap; repeated timestamps
+// (duplicated frames) are skipped; both are counted in the summary.
+//
+//   auto lp = load_predictor("best.ckpt", {}, "");
+//   track::ByteTracker t(track::TrackerOptions::from_config(lp.cfg), fps);
+//   auto s = track_source(*lp.predictor, lp.cfg, "video.mp4", "runs/track");
+#include <string>
+#include <vector>
+
+#include "omnidist/core/config.hpp"
+#include "omnidist/engine/predictor.hpp"
+
+namespace omnidist::engine {
+
+struct TrackRunOptions {
+  double fps = 0;         ///< > 0: the frame rate to use (else the video's, or track.fps for frames)
+  bool save_video = true;
+  bool progress = true;
+  long max_frames = 0;    ///< > 0: stop after this many frames (a camera runs until then or Ctrl-C)
+};
+
+struct TrackSummary {
+  long frames = 0, detections = 0, track_rows = 0;
+  int tracks = 0;                 ///< distinct ids
+  long dropped = 0, duplicated = 0;  ///< frames missing (timestamp gaps) and repeated (skipped)
+  double fps = 0, seconds = 0;
+  double tracker_ms_per_frame = 0;   ///< the tracker's own time (without the detector)
+  std::string out_dir, mot, jsonl, video;
+  std::vector<std::string> warnings;
+};
+
+/// `source`: a video file, a folder of frames (sorted by name) or a camera
+/// index ("0"). `cfg`: track.* and the run's settings.
+TrackSummary track_source(Predictor& p, const Config& cfg, const std::string& source, const std::string& out_dir,
+                          const TrackRunOptions& opt = {});
+
+/// The frame rate of a folder of frames: its MOTChallenge seqinfo.ini
+/// (`frameRate`, in the folder or its parent), else 0.
+double sequence_frame_rate(const std::string& folder);
+
+}  // namespace omnidist::engine

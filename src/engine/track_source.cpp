@@ -1,0 +1,334 @@
+#include "omnidist/engine/track_source.hpp"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+#include <set>
+
+#include "omnidist/core/atomic_file.hpp"
+#include "omnidist/core/error.hpp"
+#include "omnidist/core/interrupt.hpp"
+#include "omnidist/core/json_io.hpp"
+#include "omnidist/core/progress.hpp"
+#include "omnidist/data/dataset.hpp"
+#include "omnidist/track/byte_tracker.hpp"
+#include "omnidist/track/mot_io.hpp"
+
+namespace omnidist::engine {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Frame {
+  cv::Mat image;
+  double time = 0;  ///< seconds from the start
+};
+
+// Frames of a video, a folder or a camera, with their times.
+class FrameSource {
+ public:
+  virtual ~FrameSource() = default;
+  virtual bool next(Frame& f) = 0;
+  double fps = 0;
+  int64_t total = 0;  ///< 0: unknown (a camera)
+  std::string stem;
+  long unreadable = 0;  ///< frames of a folder that did not decode (their time passes)
+};
+
+class VideoSource : public FrameSource {
+ public:
+  VideoSource(cv::VideoCapture cap, double fps_setting, const std::string& source, bool camera)
+      : cap_(std::move(cap)), camera_(camera) {
+    const double own = cap_.get(cv::CAP_PROP_FPS);
+    fps = fps_setting > 0 ? fps_setting : (std::isfinite(own) && own > 0 && own < 1000 ? own : 0);
+    if (fps <= 0 && !camera)
+      throw InputError(source, 0, "the video records no frame rate: give it with --fps (track.fps)");
+    if (fps <= 0) fps = 30;
+    total = camera ? 0 : std::max<int64_t>(0, static_cast<int64_t>(cap_.get(cv::CAP_PROP_FRAME_COUNT)));
+    t0_ = std::chrono::steady_clock::now();
+  }
+  bool next(Frame& f) override {
+    if (!cap_.read(f.image)) return false;
+    if (camera_) {
+      f.time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+    } else {
+      // The container's timestamp: a gap or a repeat shows dropped or duplicated frames.
+      const double ms = cap_.get(cv::CAP_PROP_POS_MSEC);
+      f.time = std::isfinite(ms) && ms >= 0 && read_ > 0 ? ms / 1000.0 : read_ / fps;
+    }
+    ++read_;
+    return true;
+  }
+
+ private:
+  cv::VideoCapture cap_;
+  bool camera_;
+  long read_ = 0;
+  std::chrono::steady_clock::time_point t0_;
+};
+
+class FolderSource : public FrameSource {
+ public:
+  FolderSource(const std::string& folder, double rate) : files_(data::list_images(folder)) {
+    if (files_.empty()) throw InputError(folder, 0, "--source: the folder holds no images");
+    fps = rate;
+    total = static_cast<int64_t>(files_.size());
+  }
+  bool next(Frame& f) override {
+    while (i_ < files_.size()) {
+      const size_t k = i_++;
+      f.image = cv::imread(files_[k], cv::IMREAD_COLOR);
+      f.time = static_cast<double>(k) / fps;
+      if (!f.image.empty()) return true;
+      spdlog::warn("{}: cannot decode image, skipped (the tracker steps over it)", files_[k]);
+      ++unreadable;
+    }
+    return false;
+  }
+
+ private:
+  std::vector<std::string> files_;
+  size_t i_ = 0;
+};
+
+std::unique_ptr<FrameSource> open_source(const std::string& source, double fps_setting, double folder_default) {
+  std::unique_ptr<FrameSource> s;
+  const bool camera = !source.empty() && source.find_first_not_of("0123456789") == std::string::npos;
+  if (camera) {
+    cv::VideoCapture cap(std::stoi(source));
+    if (!cap.isOpened()) throw InputError(source, 0, "--source: camera " + source + " cannot be opened");
+    s = std::make_unique<VideoSource>(std::move(cap), fps_setting, source, true);
+    s->stem = "camera" + source;
+    return s;
+  }
+  if (!fs::exists(source)) throw InputError(source, 0, "--source: no such file, folder or camera index");
+  if (fs::is_directory(source)) {
+    const double seq = sequence_frame_rate(source);
+    s = std::make_unique<FolderSource>(source, fps_setting > 0 ? fps_setting : seq > 0 ? seq : folder_default);
+    const fs::path p = fs::path(source).lexically_normal();
+    s->stem = (p.filename() == "img1" || p.filename().empty() ? p.parent_path().filename() : p.filename()).string();
+    if (s->stem.empty()) s->stem = "frames";
+    return s;
+  }
+  cv::VideoCapture cap(source);
+  if (!cap.isOpened()) throw InputError(source, 0, "--source: not a folder of frames or a readable video");
+  s = std::make_unique<VideoSource>(std::move(cap), fps_setting, source, false);
+  s->stem = fs::path(source).stem().string();
+  return s;
+}
+
+cv::Scalar id_colour(int id) {
+  cv::Mat hsv(1, 1, CV_8UC3, cv::Scalar((id * 47) % 180, 200, 255)), bgr;
+  cv::cvtColor(hsv, bgr, cv::COLOR_HSV2BGR);
+  const auto c = bgr.at<cv::Vec3b>(0, 0);
+  return cv::Scalar(c[0], c[1], c[2]);
+}
+
+std::string track_label(const track::TrackOutput& t, const std::vector<std::string>& names) {
+  std::string s = fmt::format("#{} {}", t.id, t.cls >= 0 && t.cls < int(names.size()) ? names[size_t(t.cls)] : "");
+  if (t.distance >= 0) s += fmt::format(" {:.1f}±{:.1f} m {:+.1f} m/s", t.distance, t.range_sigma, t.range_rate);
+  return s;
+}
+
+cv::Mat draw_tracks(const cv::Mat& img, const std::vector<track::TrackOutput>& tracks,
+                    const std::vector<std::string>& names) {
+  cv::Mat out = img.clone();
+  const double scale = std::max(0.35, img.cols / 1600.0);
+  for (const auto& t : tracks) {
+    const cv::Scalar c = id_colour(t.id);
+    cv::rectangle(out, cv::Point(int(t.x1), int(t.y1)), cv::Point(int(t.x2), int(t.y2)), c, 2);
+    // OpenCV's Hershey fonts have no '±': "+-" reads the same.
+    std::string text = track_label(t, names);
+    if (auto k = text.find("±"); k != std::string::npos) text.replace(k, std::string("±").size(), "+-");
+    cv::putText(out, text, cv::Point(int(t.x1), std::max(12, int(t.y1) - 4)), cv::FONT_HERSHEY_SIMPLEX, scale, c, 1,
+                cv::LINE_AA);
+  }
+  return out;
+}
+
+Json track_json(const track::TrackOutput& t, const std::vector<std::string>& names) {
+  Json j = Json::object();
+  j["id"] = Json(t.id);
+  j["class"] = Json(t.cls);
+  j["name"] = Json(t.cls >= 0 && t.cls < int(names.size()) ? names[size_t(t.cls)] : std::string());
+  j["box"] = Json(std::vector<double>{t.x1, t.y1, t.x2, t.y2});
+  j["score"] = Json(t.score);
+  if (t.distance >= 0) {
+    j["distance"] = Json(t.distance);
+    j["distance_sigma"] = Json(t.range_sigma);
+    j["range_rate"] = Json(t.range_rate);
+  }
+  if (t.measured_distance >= 0) j["measured_distance"] = Json(t.measured_distance);
+  j["age"] = Json(t.age);
+  return j;
+}
+
+// The overlay video, written beside its final name and renamed when whole.
+class OverlayVideo {
+ public:
+  OverlayVideo(std::string path, double fps) : path_(std::move(path)), fps_(fps) {
+    tmp_ = (fs::path(path_).parent_path() / ("." + fs::path(path_).filename().string() + ".partial.mp4")).string();
+  }
+  ~OverlayVideo() {
+    std::error_code ec;
+    if (!done_) fs::remove(tmp_, ec);
+  }
+  void write(const cv::Mat& frame) {
+    if (!writer_.isOpened()) {
+      writer_.open(tmp_, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps_, frame.size());
+      if (!writer_.isOpened()) throw Error("cannot write video " + path_ + " (no mp4v encoder)");
+    }
+    writer_.write(frame);
+  }
+  const std::string& path() const { return path_; }
+  bool finish() {
+    if (!writer_.isOpened()) return false;
+    writer_.release();
+    cv::VideoCapture back(tmp_);
+    cv::Mat first;
+    if (!back.isOpened() || !back.read(first)) throw Error(path_ + ": the overlay video came out unreadable (disk full?)");
+    fs::rename(tmp_, path_);
+    done_ = true;
+    return true;
+  }
+
+ private:
+  std::string path_, tmp_;
+  double fps_;
+  cv::VideoWriter writer_;
+  bool done_ = false;
+};
+
+}  // namespace
+
+double sequence_frame_rate(const std::string& folder) {
+  for (const fs::path dir : {fs::path(folder), fs::path(folder).lexically_normal().parent_path()}) {
+    std::ifstream in(dir / "seqinfo.ini");
+    std::string line;
+    while (in && std::getline(in, line)) {
+      const auto eq = line.find('=');
+      if (eq == std::string::npos || line.substr(0, eq).find("frameRate") == std::string::npos) continue;
+      try {
+        return std::stod(line.substr(eq + 1));
+      } catch (const std::exception&) {
+        throw InputError((dir / "seqinfo.ini").string(), 0, "frameRate is not a number: '" + line + "'");
+      }
+    }
+  }
+  return 0;
+}
+
+namespace {
+
+// What a run writes, frame by frame: MOT rows, JSON lines, the overlay.
+class TrackWriter {
+ public:
+  TrackWriter(const Predictor& p, double fps, double min_area) : names_(p.names()), fps_(fps), min_area_(min_area) {}
+  std::unique_ptr<OverlayVideo> video;
+  std::set<int> ids;
+  std::vector<track::MotBox> rows;
+
+  /// Frame index `k` (0-based, from its time) with its tracks.
+  size_t add(long k, const cv::Mat& image, std::vector<track::TrackOutput> tracks) {
+    tracks.erase(std::remove_if(tracks.begin(), tracks.end(),
+                                [&](const auto& t) { return (t.x2 - t.x1) * (t.y2 - t.y1) < min_area_; }),
+                 tracks.end());
+    Json frame = Json::object(), arr = Json::array();
+    frame["frame"] = Json(k + 1);
+    frame["time"] = Json(static_cast<double>(k) / fps_);
+    for (const auto& t : tracks) {
+      ids.insert(t.id);
+      arr.push_back(track_json(t, names_));
+      track::MotBox b;
+      b.frame = static_cast<int>(k + 1), b.id = t.id, b.cls = t.cls, b.score = t.score;
+      b.x = t.x1, b.y = t.y1, b.w = t.x2 - t.x1, b.h = t.y2 - t.y1;
+      b.distance = t.distance, b.range_rate = t.distance >= 0 ? t.range_rate : NAN;
+      rows.push_back(b);
+    }
+    frame["tracks"] = Json(arr);
+    lines_ += frame.dump() + "\n";
+    if (video) video->write(draw_tracks(image, tracks, names_));
+    return tracks.size();
+  }
+  void finish(TrackSummary& s) {
+    track::write_mot_file(s.mot, rows, /*ground_truth=*/false);
+    write_file_atomic(s.jsonl, lines_);
+    if (video && video->finish()) s.video = video->path();
+    s.tracks = static_cast<int>(ids.size());
+    s.track_rows = static_cast<long>(rows.size());
+  }
+
+ private:
+  std::vector<std::string> names_;
+  double fps_, min_area_;
+  std::string lines_;
+};
+
+void summarise_gaps(const std::string& source, const FrameSource& src, TrackSummary& s) {
+  s.dropped += src.unreadable;
+  if (src.total > 0 && s.frames + s.duplicated + src.unreadable < src.total)
+    s.warnings.push_back(fmt::format("{}: read {} of the {} frames its header announces (truncated or damaged)", source,
+                                     s.frames + s.duplicated, src.total));
+  if (s.dropped)
+    s.warnings.push_back(
+        fmt::format("{} frame(s) missing (timestamp gaps or undecodable): the tracker stepped over them", s.dropped));
+  if (s.duplicated) s.warnings.push_back(fmt::format("{} duplicated frame(s) (repeated timestamps) skipped", s.duplicated));
+  for (const auto& w : s.warnings) spdlog::warn("{}", w);
+}
+
+}  // namespace
+
+TrackSummary track_source(Predictor& p, const Config& cfg, const std::string& source, const std::string& out_dir,
+                          const TrackRunOptions& opt) {
+  const double setting = opt.fps > 0 ? opt.fps : cfg.get<double>("track.fps");
+  auto src = open_source(source, setting, setting > 0 ? setting : 10.0);
+  TrackSummary s;
+  s.fps = src->fps, s.out_dir = out_dir, s.mot = out_dir + "/tracks.txt", s.jsonl = out_dir + "/tracks.jsonl";
+  make_dirs(out_dir);
+  track::ByteTracker tracker(track::TrackerOptions::from_config(cfg), src->fps);
+  TrackWriter out(p, src->fps, cfg.get<double>("track.min_box_area"));
+  if (opt.save_video) out.video = std::make_unique<OverlayVideo>(out_dir + "/" + src->stem + ".mp4", src->fps);
+  std::unique_ptr<ProgressBar> bar;
+  if (opt.progress) bar = std::make_unique<ProgressBar>("track", std::max<int64_t>(src->total, 1), "frame");
+  InterruptGuard interrupts;  // a camera runs until Ctrl-C
+  double tracker_s = 0;
+  long last = -1;  // frame index (from the time) of the last frame tracked
+  const auto t0 = std::chrono::steady_clock::now();
+  Frame f;
+  while (!interrupt_signal() && (opt.max_frames <= 0 || s.frames < opt.max_frames) && src->next(f)) {
+    const long k = std::lround(f.time * src->fps);
+    if (k <= last) {  // the same time again: a duplicated frame
+      ++s.duplicated;
+      continue;
+    }
+    const auto dets = p.predict(f.image);
+    const auto ts = std::chrono::steady_clock::now();
+    for (long gap = last + 1; gap < k; ++gap) tracker.update({});  // dropped frames: time passes
+    s.dropped += std::max(0L, k - last - 1);
+    auto tracks = tracker.update(dets);
+    tracker_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count();
+    last = k;
+    const size_t n = out.add(k, f.image, std::move(tracks));
+    s.detections += static_cast<long>(dets.size());
+    ++s.frames;
+    if (bar) bar->update(1, fmt::format("{} tracks", n));
+  }
+  if (bar) bar->finish();
+  if (s.frames == 0) throw InputError(source, 0, "no frame could be read (damaged or empty source)");
+  summarise_gaps(source, *src, s);
+  out.finish(s);
+  s.tracker_ms_per_frame = 1e3 * tracker_s / static_cast<double>(s.frames);
+  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return s;
+}
+
+}  // namespace omnidist::engine

@@ -1,0 +1,64 @@
+// `omnidist track`; `omnidist track --help` lists the flags declared below, then kMore.
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+
+#include "cli.hpp"
+#include "omnidist/core/error.hpp"
+#include "omnidist/engine/predictor.hpp"
+#include "omnidist/engine/predictor_loading.hpp"
+#include "omnidist/engine/track_source.hpp"
+
+namespace {
+
+using namespace omnidist;
+namespace fs = std::filesystem;
+
+int run_track(cli::Args& a) {
+  std::string weights, source, out_flag, data_flag;
+  std::optional<double> conf;
+  std::optional<std::string> distance, precision;
+  engine::TrackRunOptions o;
+  bool no_video = false;
+  a.option("--weights", weights, "checkpoint (.ckpt) or exported model (.onnx)")->required();
+  a.option("--source", source, "a video, a folder of frames (a MOTChallenge img1/) or a camera index")->required();
+  a.option("--out", out_flag, "output folder (default: track/ next to the weights; track2, ... when taken)");
+  a.option("--conf", conf, "detector confidence threshold (sets detect.conf; keep it below track.low_thresh)");
+  a.option("--distance", distance, "learned | geometric | depth-model (sets eval.distance)");
+  a.option("--data", data_flag, "DATASET.yaml: class names, and the calibration the estimators need");
+  a.option("--fps", o.fps, "frames per second (a folder's, or a video's when it records none; sets track.fps)");
+  a.option("--max-frames", o.max_frames, "stop after this many frames (0: all; a camera runs until Ctrl-C)");
+  a.flag("--no-video", no_video, "write tracks.txt and tracks.jsonl only");
+  a.option("--precision", precision, "auto | fp32 | bf16 | fp16 (sets precision)");
+  a.operands();
+  a.parse();
+  o.save_video = !no_video;
+  std::vector<std::string> overrides = a.overrides();
+  // ByteTrack's second stage needs the low-score detections: detect.conf
+  // defaults to the tracker's low threshold unless given.
+  overrides.insert(overrides.begin(), "detect.conf=0.1");
+  if (conf) overrides.push_back(fmt::format("detect.conf={}", *conf));
+  if (distance) overrides.push_back("eval.distance=" + *distance);
+  if (precision) overrides.push_back("precision=" + *precision);
+  const bool camera = !source.empty() && source.find_first_not_of("0123456789") == std::string::npos;
+  if (!camera && !fs::exists(source)) throw InputError(source, 0, "--source: no such file, folder or camera index");
+  auto lp = engine::load_predictor(weights, overrides, data_flag);
+  const std::string out = out_flag.empty() ? engine::default_detect_dir(weights, "track") : out_flag;
+  const auto s = engine::track_source(*lp.predictor, lp.cfg, source, out, o);
+  spdlog::info("{} frame(s) at {:g} fps, {} detection(s), {} track(s) in {:.1f} s (tracker {:.2f} ms/frame); {}{} in {}",
+               s.frames, s.fps, s.detections, s.tracks, s.seconds, s.tracker_ms_per_frame, "tracks.txt, tracks.jsonl",
+               s.video.empty() ? "" : ", " + fs::path(s.video).filename().string(), s.out_dir);
+  return 0;
+}
+
+const char* const kMore = R"(
+Tracks with ByteTrack's two-stage association and filters each track's
+distance (track.* settings, docs/tracking.md). Writes the overlay video
+(id, class, metres ± sigma, range rate in m/s), tracks.txt (MOTChallenge rows
+with the distance and range rate as extra columns) and tracks.jsonl.
+Score it with `omnidist eval-track --gt SEQUENCE --tracks OUT`.
+)";
+}  // namespace
+
+OD_COMMAND(track, "track objects with their distance through a video, a folder of frames or a camera", kMore, run_track);
