@@ -273,8 +273,8 @@ class TrackWriter {
   std::string lines_;
 };
 
+// (An undecodable frame of a folder shows as a gap in the times: counted as dropped.)
 void summarise_gaps(const std::string& source, const FrameSource& src, TrackSummary& s) {
-  s.dropped += src.unreadable;
   if (src.total > 0 && s.frames + s.duplicated + src.unreadable < src.total)
     s.warnings.push_back(fmt::format("{}: read {} of the {} frames its header announces (truncated or damaged)", source,
                                      s.frames + s.duplicated, src.total));
