@@ -54,10 +54,13 @@ ByteTracker::ByteTracker(TrackerOptions opt, double fps)
 
 void ByteTracker::predict_all() {
   for (auto& t : tracks_) {
-    if (t.status == TrackStatus::kRemoved || (t.status == TrackStatus::kTracked && !t.activated)) continue;
+    if (t.status == TrackStatus::kRemoved) continue;
+    // Time passes for every range; the box of an unconfirmed track is not
+    // predicted (as ByteTrack: it is matched where it was born).
+    range_kf_.predict(t.range, 1.0 / fps_);
+    if (t.status == TrackStatus::kTracked && !t.activated) continue;
     if (t.status != TrackStatus::kTracked) t.box.mean(7) = 0;  // a lost track keeps its height
     box_kf_.predict(t.box);
-    range_kf_.predict(t.range, 1.0 / fps_);
   }
 }
 
@@ -123,8 +126,10 @@ void ByteTracker::start(const eval::Detection& d) {
   tracks_.push_back(t);
 }
 
-// A tracked and a lost track on the same object (IoU > 0.85): the younger goes.
+// A tracked and a lost track on the same object (IoU > 0.85): the younger
+// goes. All pairs are found first, then dropped (as ByteTrack).
 void ByteTracker::remove_duplicates() {
+  std::vector<Track*> drop;
   for (auto& a : tracks_) {
     if (a.status != TrackStatus::kTracked) continue;
     for (auto& b : tracks_) {
@@ -133,13 +138,10 @@ void ByteTracker::remove_duplicates() {
       eval::Detection db;
       db.x1 = float(bb[0]), db.y1 = float(bb[1]), db.x2 = float(bb[2]), db.y2 = float(bb[3]);
       if (iou(a.box, db) <= 0.85) continue;
-      if (a.end_frame - a.start_frame > b.end_frame - b.start_frame)
-        b.status = TrackStatus::kRemoved;
-      else
-        a.status = TrackStatus::kRemoved;
-      if (a.status == TrackStatus::kRemoved) break;
+      drop.push_back(a.end_frame - a.start_frame > b.end_frame - b.start_frame ? &b : &a);
     }
   }
+  for (Track* t : drop) t->status = TrackStatus::kRemoved;
 }
 
 TrackOutput ByteTracker::output(const Track& t) const {
@@ -162,9 +164,13 @@ TrackOutput ByteTracker::output(const Track& t) const {
 std::vector<TrackOutput> ByteTracker::update(const std::vector<eval::Detection>& dets) {
   ++frame_;
   std::vector<int> high, low, pool, unconfirmed;
+  // As ByteTrack (in the detections' float): high above high_thresh; the
+  // second stage strictly between the two thresholds.
+  const float hi = static_cast<float>(opt_.high_thresh), lo = static_cast<float>(opt_.low_thresh);
   for (int j = 0; j < int(dets.size()); ++j) {
-    if (dets[size_t(j)].score > opt_.high_thresh) high.push_back(j);
-    else if (dets[size_t(j)].score > opt_.low_thresh) low.push_back(j);
+    const float sc = dets[size_t(j)].score;
+    if (sc > hi) high.push_back(j);
+    else if (sc > lo && sc < hi) low.push_back(j);
   }
   for (int i = 0; i < int(tracks_.size()); ++i) {
     const auto& t = tracks_[size_t(i)];
@@ -182,16 +188,19 @@ std::vector<TrackOutput> ByteTracker::update(const std::vector<eval::Detection>&
     if (tracks_[size_t(t)].status == TrackStatus::kTracked) rest.push_back(t);
   match(rest, low, dets, 0.5, false, pairs);
   for (auto [t, d] : pairs) apply(tracks_[size_t(t)], dets[size_t(d)]);
-  for (int t : rest) tracks_[size_t(t)].status = TrackStatus::kLost;
+  std::vector<char> lost_now(tracks_.size(), 0);  // lost in this frame: not yet up for expiry
+  for (int t : rest) tracks_[size_t(t)].status = TrackStatus::kLost, lost_now[size_t(t)] = 1;
   // 3. unconfirmed tracks take what is left of the high detections, or go
   match(unconfirmed, high, dets, 0.7, opt_.fuse_score, pairs);
   for (auto [t, d] : pairs) apply(tracks_[size_t(t)], dets[size_t(d)]);
   for (int t : unconfirmed) tracks_[size_t(t)].status = TrackStatus::kRemoved;
   // 4. births; 5. lost too long
   for (int d : high)
-    if (dets[size_t(d)].score >= opt_.new_track_thresh) start(dets[size_t(d)]);
-  for (auto& t : tracks_)
-    if (t.status == TrackStatus::kLost && frame_ - t.end_frame > max_lost_) t.status = TrackStatus::kRemoved;
+    if (dets[size_t(d)].score >= static_cast<float>(opt_.new_track_thresh)) start(dets[size_t(d)]);
+  for (size_t i = 0; i < lost_now.size(); ++i) {
+    Track& t = tracks_[i];
+    if (t.status == TrackStatus::kLost && !lost_now[i] && frame_ - t.end_frame > max_lost_) t.status = TrackStatus::kRemoved;
+  }
   remove_duplicates();
   tracks_.erase(std::remove_if(tracks_.begin(), tracks_.end(),
                                [](const Track& t) { return t.status == TrackStatus::kRemoved; }),

@@ -158,3 +158,13 @@ TEST_CASE("tracker: a track's range and range rate from noisy per-frame distance
   CHECK(rate == Approx(-2.0).margin(0.3));
   CHECK(filt_err / n < 0.7 * raw_err / n);  // smoothing lowers the error
 }
+
+TEST_CASE("tracker: time passes for the range of a track not yet confirmed", "[track][tracker][range]") {
+  ByteTracker t(TrackerOptions{}, 10);
+  t.update({});  // the object appears in frame 2: its track waits for a second detection
+  CHECK(t.update({det(100, 100, 40, 60, 0.9f, 30.0f)}).empty());
+  const auto out = t.update({det(100, 100, 40, 60, 0.9f, 29.0f)});  // closing at 10 m/s
+  REQUIRE(out.size() == 1);
+  // The second reading came 0.1 s after the first: the filter sees an approach.
+  CHECK(out[0].range_rate < -0.5f);
+}

@@ -3,11 +3,11 @@
 // state. Per frame (ByteTrack, Zhang et al. 2022, yolox/tracker/byte_tracker.py):
 //   1. every track's box Kalman filter predicts one frame (a lost track's
 //      height velocity is zeroed first);
-//   2. detections with score ≥ high_thresh are matched to the tracked and
+//   2. detections scoring above high_thresh are matched to the tracked and
 //      lost tracks by IoU (cost 1 − IoU·score with fuse_score), minimum-cost
 //      assignment below match_thresh;
 //   3. the still-unmatched tracked tracks get the low-score detections
-//      (low_thresh ≤ score < high_thresh) at cost 1 − IoU below 0.5 — a
+//      (low_thresh < score < high_thresh) at cost 1 − IoU below 0.5 — a
 //      partly occluded object keeps its track; tracks left over are lost;
 //   4. unconfirmed tracks (born last frame) take remaining high detections
 //      below 0.7, or are removed;
@@ -16,6 +16,9 @@
 //   6. a lost track older than `buffer` frames (at 30 fps; scaled by the
 //      frame rate) is removed; tracked/lost duplicates (IoU > 0.85) keep
 //      the longer track.
+// Deviations: IoU in continuous coordinates (ByteTrack's cython_bbox adds a
+// pixel to each side); a removed track is gone at once (ByteTrack keeps it in
+// its lost list for one more frame, where it can still be matched).
 // On top of that, each track filters its distance: a constant-velocity
 // Kalman filter on [range, range rate] in seconds (RangeKalman), updated
 // with the matched detection's distance, its measurement σ = (range_sigma +
@@ -38,8 +41,8 @@ class Config;
 namespace omnidist::track {
 
 struct TrackerOptions {
-  double high_thresh = 0.5;       ///< track.high_thresh: first-stage detections
-  double low_thresh = 0.1;        ///< track.low_thresh: second-stage detections (≥ this, < high_thresh)
+  double high_thresh = 0.5;       ///< track.high_thresh: first-stage detections (score above it)
+  double low_thresh = 0.1;        ///< track.low_thresh: second-stage detections (above this, below high_thresh)
   double new_track_thresh = 0.6;  ///< track.new_track_thresh: a detection that may start a track
   double match_thresh = 0.8;      ///< track.match_thresh: first-stage cost limit
   int buffer = 30;                ///< track.buffer: frames (at 30 fps) a lost track is kept
