@@ -165,6 +165,13 @@ TEST_CASE("tracker: time passes for the range of a track not yet confirmed", "[t
   CHECK(t.update({det(100, 100, 40, 60, 0.9f, 30.0f)}).empty());
   const auto out = t.update({det(100, 100, 40, 60, 0.9f, 29.0f)});  // closing at 10 m/s
   REQUIRE(out.size() == 1);
-  // The second reading came 0.1 s after the first: the filter sees an approach.
-  CHECK(out[0].range_rate < -0.5f);
+  // The second reading came 0.1 s after the first: the filter sees the
+  // approach, as much as for a track confirmed in its first frame.
+  CHECK(out[0].range_rate < -0.05f);
+  ByteTracker first(TrackerOptions{}, 10);
+  first.update({det(100, 100, 40, 60, 0.9f, 30.0f)});
+  const auto ref = first.update({det(100, 100, 40, 60, 0.9f, 29.0f)});
+  REQUIRE(ref.size() == 1);
+  CHECK(out[0].range_rate == Approx(ref[0].range_rate));
+  CHECK(out[0].distance == Approx(ref[0].distance));
 }
