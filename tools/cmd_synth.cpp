@@ -1,9 +1,11 @@
 // `omnidist synth`; `omnidist synth --help` lists the flags declared below, then kMore.
 #include <cstdio>
+#include <optional>
 
 #include "cli.hpp"
 #include "omnidist/core/error.hpp"
 #include "omnidist/data/synth.hpp"
+#include "omnidist/data/synth_sequence.hpp"
 
 namespace {
 
@@ -14,33 +16,65 @@ std::vector<double> parse_range(const std::string& v) {
   return {std::stod(v.substr(0, c)), std::stod(v.substr(c + 1))};
 }
 
-int run_synth(omnidist::cli::Args& a) {
-  omnidist::data::SynthOptions o;  // its defaults are the flags' defaults
-  std::optional<std::string> range;
-  bool quiet = false;
-  a.option("--preset", o.preset, "loaf | ulm | boat")->required();
-  a.option("--n", o.n, "images");
-  a.option("--seed", o.seed, "seed (the same seed gives the same dataset)");
-  a.option("--out", o.out, "dataset folder to write")->required();
-  a.option("--imgsz", o.imgsz, "image size (square)");
-  a.option("--perturb", o.perturb, "scale of the per-image rig variation (0: none)");
-  a.option("--supersample", o.supersample, "rays per pixel side (2 = 2x2)");
-  a.option("--workers", o.workers, "render threads (0: cores + 1)");
-  a.option("--format", o.ext, "png | jpg");
-  a.flag("--quiet", quiet, "no progress bar");
-  a.flag("--overwrite", o.overwrite, "replace the dataset in a non-empty --out");
-  a.option("--height-range", range, "LO,HI: camera height uniform in [LO, HI] m");
-  a.option("--tilt-deg", o.tilt_deg, "pitch and roll ~ N(0, SD degrees) (-1: the preset's)");
-  a.option("--pp-shift", o.pp_shift_px, "principal point offset uniform in +-PX at 512 px (-1: the preset's)");
-  a.option("--lens", o.lens, "equidistant | equisolid | stereographic (default: the preset's)");
-  a.parse();
-  o.progress = !quiet;
-  if (range) o.height_range = parse_range(*range);
+const char* const kStill = "Still datasets";
+const char* const kSequence = "Sequences (--sequence)";
+
+void reject_extra_words(const omnidist::cli::Args& a) {
   // synth reads no config: a stray positional or key=value would be silently ignored.
   if (!a.positionals().empty() || !a.user_overrides().empty())
     throw omnidist::Error("synth: unexpected argument '" +
                           (a.positionals().empty() ? a.user_overrides()[0] : a.positionals()[0]) +
                           "' (synth takes only --flags; see omnidist synth --help)");
+}
+
+int run_sequence(const omnidist::cli::Args& a, const omnidist::data::SynthOptions& o,
+                 omnidist::data::SynthSequenceOptions so, const std::optional<std::string>& format) {
+  a.reject_group(kStill, "is a flag of still datasets, not of --sequence");
+  so.preset = o.preset;
+  so.seed = o.seed;
+  so.imgsz = o.imgsz;
+  so.supersample = o.supersample;
+  so.workers = o.workers;
+  so.ext = format.value_or("jpg");
+  so.progress = o.progress;
+  so.overwrite = o.overwrite;
+  auto s = omnidist::data::write_synth_sequence(so, o.out);
+  std::printf("%d frames, %zu tracks, %d boxes, %.1f s, %.2f frames/s -> %s\n", s.frames, s.track_objects.size(),
+              s.rows, s.seconds, s.frames_per_s, o.out.c_str());
+  return 0;
+}
+
+int run_synth(omnidist::cli::Args& a) {
+  omnidist::data::SynthOptions o;  // its defaults are the flags' defaults
+  omnidist::data::SynthSequenceOptions so;
+  std::optional<std::string> range, format;
+  bool quiet = false, sequence = false;
+  a.option("--preset", o.preset, "loaf | ulm | boat")->required();
+  a.option("--seed", o.seed, "seed (the same seed gives the same dataset)");
+  a.option("--out", o.out, "dataset (or sequence) folder to write")->required();
+  a.option("--imgsz", o.imgsz, "image size (square)");
+  a.option("--supersample", o.supersample, "rays per pixel side (2 = 2x2)");
+  a.option("--workers", o.workers, "render threads (0: cores + 1)");
+  a.option("--format", format, "png | jpg (default: png; jpg with --sequence)");
+  a.flag("--quiet", quiet, "no progress bar");
+  a.flag("--overwrite", o.overwrite, "replace the dataset (or sequence) in a non-empty --out");
+  a.option("--n", o.n, "images")->group(kStill);
+  a.option("--perturb", o.perturb, "scale of the per-image rig variation (0: none)")->group(kStill);
+  a.option("--height-range", range, "LO,HI: camera height uniform in [LO, HI] m")->group(kStill);
+  a.option("--tilt-deg", o.tilt_deg, "pitch and roll ~ N(0, SD degrees) (-1: the preset's)")->group(kStill);
+  a.option("--pp-shift", o.pp_shift_px, "principal point offset uniform in +-PX at 512 px (-1: the preset's)")
+      ->group(kStill);
+  a.option("--lens", o.lens, "equidistant | equisolid | stereographic (default: the preset's)")->group(kStill);
+  a.flag("--sequence", sequence, "a video sequence with track ids in MOTChallenge layout")->group(kSequence);
+  a.option("--frames", so.frames, "frames of the sequence")->group(kSequence);
+  a.option("--fps", so.fps, "frames per second (time step 1/fps)")->group(kSequence);
+  a.parse();
+  o.progress = !quiet;
+  reject_extra_words(a);
+  if (sequence) return run_sequence(a, o, so, format);
+  a.reject_group(kSequence, "goes with --sequence");
+  if (range) o.height_range = parse_range(*range);
+  o.ext = format.value_or("png");
   auto s = omnidist::data::generate_synth_dataset(o);
   std::printf("%d images, %d objects, %.1f s, %.2f images/s -> %s\n", s.images, s.objects,
               s.seconds, s.images_per_s, o.out.c_str());
@@ -48,11 +82,15 @@ int run_synth(omnidist::cli::Args& a) {
 }
 
 const char* const kMore = R"(
+  --sequence renders a video sequence instead (--frames N at --fps F) in
+  MOTChallenge layout: seqinfo.ini, img1/, gt/gt.txt (frame,id,x,y,w,h,1,class,
+  visibility,distance,range_rate), gt/camera.txt, calibration.yaml.
+
   Rig range (generalization study): each option replaces the preset's per-image
   draw; --height-range also sets calibration.yaml's nominal height to its midpoint,
   --lens the calibrated lens (same image circle and field of view).
 )";
 }  // namespace
 
-OD_COMMAND(synth, "render a synthetic 360-degree fisheye dataset (--preset loaf|ulm|boat)", kMore,
+OD_COMMAND(synth, "render a synthetic 360-degree fisheye dataset or sequence (--preset loaf|ulm|boat)", kMore,
            run_synth);

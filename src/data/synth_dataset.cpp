@@ -1,10 +1,13 @@
 // Writing a synthetic dataset folder: one worker thread per core renders
-// whole images; every file depends on (options, image index) only.
+// whole images; every file depends on (options, image index) only. Also the
+// helpers the sequence writer shares: image files, the output folder check,
+// the worker pool with its progress bar.
 #include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <functional>
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
@@ -20,6 +23,7 @@
 #include "omnidist/data/labels.hpp"
 #include "omnidist/data/meta.hpp"
 #include "omnidist/data/synth.hpp"
+#include "synth_internal.hpp"
 
 namespace omnidist::data {
 namespace {
@@ -42,13 +46,7 @@ ImageResult write_image(const SynthPreset& p, const SynthOptions& o, int index) 
   SynthRendered r = render_synth_scene(scene, o.supersample);
   const std::string split = kSplits[synth_split(index)], stem = synth_stem(index);
   const std::string name = stem + "." + o.ext;
-  std::vector<uchar> bytes;
-  std::vector<int> params;
-  if (o.ext == "jpg") params = {cv::IMWRITE_JPEG_QUALITY, 95};
-  else params = {cv::IMWRITE_PNG_COMPRESSION, 1};  // speed over size
-  OD_CHECK(cv::imencode("." + o.ext, r.image, bytes, params), "synth: could not encode ", name);
-  write_file_atomic(o.out + "/images/" + split + "/" + name,
-                    std::string(bytes.begin(), bytes.end()));
+  synth_detail::write_image_file(o.out + "/images/" + split + "/" + name, r.image);
 
   std::vector<Object> objects;
   for (auto& ro : r.objects) {
@@ -75,12 +73,8 @@ ImageResult write_image(const SynthPreset& p, const SynthOptions& o, int index) 
 // A dataset written over another would keep the other's extra images beside
 // a dataset.yaml that says n: the new count.
 void clear_output_folder(const SynthOptions& o) {
-  namespace fs = std::filesystem;
-  if (!fs::is_directory(o.out) || fs::is_empty(o.out)) return;
-  if (!o.overwrite)
-    throw InputError(o.out, 0, "--out is not empty: pass --overwrite to replace the dataset there, or choose another folder");
-  for (const char* entry : {"images", "labels", "polygons", "meta", "dataset.yaml", "calibration.yaml"})
-    fs::remove_all(fs::path(o.out) / entry);
+  synth_detail::clear_output_folder(o.out, o.overwrite, "dataset",
+                                    {"images", "labels", "polygons", "meta", "dataset.yaml", "calibration.yaml"});
 }
 
 DatasetConfig synth_dataset_config(const SynthPreset& p, const SynthOptions& o) {
@@ -100,18 +94,54 @@ DatasetConfig synth_dataset_config(const SynthPreset& p, const SynthOptions& o) 
   return cfg;
 }
 
-// Renders and writes images 0..n-1 on `workers` threads; the first failure stops the others and
-// is rethrown.
+// Renders and writes images 0..n-1 on `workers` threads.
 std::vector<ImageResult> write_images(const SynthPreset& p, const SynthOptions& o, int workers) {
   std::vector<ImageResult> results(o.n);
+  synth_detail::for_each_index(o.n, workers, o.progress ? "synth " + p.name : "", "img",
+                               [&](int i) { results[i] = write_image(p, o, i); });
+  return results;
+}
+
+}  // namespace
+
+namespace synth_detail {
+
+void write_image_file(const std::string& path, const cv::Mat& image) {
+  const std::string ext = std::filesystem::path(path).extension().string();
+  std::vector<uchar> bytes;
+  std::vector<int> params;
+  if (ext == ".jpg") params = {cv::IMWRITE_JPEG_QUALITY, 95};
+  else params = {cv::IMWRITE_PNG_COMPRESSION, 1};  // speed over size
+  OD_CHECK(cv::imencode(ext, image, bytes, params), "synth: could not encode ", path);
+  write_file_atomic(path, std::string(bytes.begin(), bytes.end()));
+}
+
+void clear_output_folder(const std::string& out, bool overwrite, const std::string& what,
+                         std::initializer_list<const char*> entries) {
+  namespace fs = std::filesystem;
+  if (!fs::is_directory(out) || fs::is_empty(out)) return;
+  if (!overwrite)
+    throw InputError(out, 0, "--out is not empty: pass --overwrite to replace the " + what +
+                                 " there, or choose another folder");
+  for (const char* entry : entries) fs::remove_all(fs::path(out) / entry);
+}
+
+int default_workers(int requested, int n) {
+  // One worker more than cores by default: atomic writes wait on fsync (~25 ms
+  // an image here), and the extra thread renders meanwhile.
+  return std::max(1, std::min(requested > 0 ? requested : hardware_threads() + 1, n));
+}
+
+void for_each_index(int n, int workers, const std::string& progress_label, const std::string& unit,
+                    const std::function<void(int)>& fn) {
   std::atomic<int> next{0}, done{0};
   std::atomic<bool> failed{false};
   std::exception_ptr error;
   std::mutex error_mu;
   auto work = [&]() {
-    for (int i; !failed && (i = next++) < o.n;) {
+    for (int i; !failed && (i = next++) < n;) {
       try {
-        results[i] = write_image(p, o, i);
+        fn(i);
       } catch (...) {
         std::lock_guard<std::mutex> lock(error_mu);
         if (!error) error = std::current_exception();
@@ -122,10 +152,10 @@ std::vector<ImageResult> write_images(const SynthPreset& p, const SynthOptions& 
   };
   std::vector<std::thread> pool;
   for (int w = 0; w < workers; ++w) pool.emplace_back(work);
-  if (o.progress) {
-    ProgressBar bar("synth " + p.name, o.n, "img");
+  if (!progress_label.empty()) {
+    ProgressBar bar(progress_label, n, unit);
     int shown = 0;
-    while (shown < o.n && !failed) {
+    while (shown < n && !failed) {
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
       int d = done.load();
       if (d > shown) bar.update(d - shown);
@@ -135,10 +165,9 @@ std::vector<ImageResult> write_images(const SynthPreset& p, const SynthOptions& 
   }
   for (auto& t : pool) t.join();
   if (error) std::rethrow_exception(error);
-  return results;
 }
 
-}  // namespace
+}  // namespace synth_detail
 
 SynthSummary generate_synth_dataset(const SynthOptions& o) {
   OD_CHECK(o.n > 0, "synth: --n must be positive, got ", o.n);
@@ -155,9 +184,7 @@ SynthSummary generate_synth_dataset(const SynthOptions& o) {
   geometry::write_calibration(o.out + "/calibration.yaml", p.nominal);
   write_dataset_config(o.out + "/dataset.yaml", synth_dataset_config(p, o));
 
-  // One worker more than cores by default: atomic writes wait on fsync (~25 ms
-  // an image here), and the extra thread renders meanwhile.
-  const int workers = std::max(1, std::min(o.workers > 0 ? o.workers : hardware_threads() + 1, o.n));
+  const int workers = synth_detail::default_workers(o.workers, o.n);
   auto t0 = std::chrono::steady_clock::now();
   const std::vector<ImageResult> results = write_images(p, o, workers);
 

@@ -14,7 +14,13 @@ namespace omnidist::data {
 namespace {
 using geometry::Calibration;
 using geometry::Lens;
+using synth_detail::Placer;
 using synth_detail::Rng;
+using synth_detail::bound_radius;
+using synth_detail::boat;
+using synth_detail::buoy;
+using synth_detail::car;
+using synth_detail::person;
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = kPi / 180;
 
@@ -72,6 +78,10 @@ SynthPart box(Eigen::Vector2d c, double hl, double hw, double yaw, double z0, do
   p.grounded = grounded;
   return p;
 }
+
+}  // namespace
+
+namespace synth_detail {
 
 // People: legs (the footprint), torso, head; 1.5–1.9 m tall, 0.5 m wide.
 std::vector<SynthPart> person(Rng& g, Eigen::Vector2d c) {
@@ -131,16 +141,7 @@ double bound_radius(const std::vector<SynthPart>& parts, const Eigen::Vector2d& 
   return b;
 }
 
-struct Placer {
-  std::vector<std::pair<Eigen::Vector2d, double>> taken;  // centre, bound radius
-  bool free(const Eigen::Vector2d& c, double r, double margin) const {
-    for (auto& [o, ro] : taken)
-      if ((o - c).norm() < r + ro + margin) return false;
-    return true;
-  }
-};
-
-}  // namespace
+}  // namespace synth_detail
 
 Eigen::Vector2d footprint_contact(const std::vector<SynthPart>& parts) {
   Eigen::Vector2d best(0, 0);

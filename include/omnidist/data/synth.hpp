@@ -119,9 +119,17 @@ struct SynthRenderedObject {
   cv::Mat coverage;  ///< CV_8U, samples per pixel that see it (only with keep_masks)
 };
 
+/// What the rays saw of one scene object, occluded parts included.
+struct SynthObjectExtent {
+  geometry::PixelBox full_box;  ///< tight box of the unoccluded silhouette (supersample precision)
+  int full_samples = 0;         ///< supersamples whose ray meets the object before the ground
+  int visible_samples = 0;      ///< of those, the ones that see it first (not occluded)
+};
+
 struct SynthRendered {
   cv::Mat image;  ///< BGR uint8
   std::vector<SynthRenderedObject> objects;  ///< visible objects only
+  std::vector<SynthObjectExtent> extents;    ///< one per scene object, in SynthScene::objects order
 };
 
 /// Ray-cast the scene. Objects seen by fewer than `min_samples` supersamples are dropped.
