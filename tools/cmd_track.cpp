@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "cli.hpp"
+#include "omnidist/core/config.hpp"
 #include "omnidist/core/error.hpp"
 #include "omnidist/engine/predictor.hpp"
 #include "omnidist/engine/predictor_loading.hpp"
@@ -21,8 +22,10 @@ int run_track(cli::Args& a) {
   std::optional<std::string> distance, precision;
   engine::TrackRunOptions o;
   bool no_video = false;
-  a.option("--weights", weights, "checkpoint (.ckpt) or exported model (.onnx)")->required();
-  a.option("--source", source, "a video, a folder of frames (a MOTChallenge img1/) or a camera index")->required();
+  std::string detections;
+  a.option("--weights", weights, "checkpoint (.ckpt) or exported model (.onnx)");
+  a.option("--source", source, "a video, a folder of frames (a MOTChallenge img1/) or a camera index");
+  a.option("--detections", detections, "track these detections instead (MOT det.txt rows with a distance column; no --weights/--source)");
   a.option("--out", out_flag, "output folder (default: track/ next to the weights; track2, ... when taken)");
   a.option("--conf", conf, "detector confidence threshold (sets detect.conf; keep it below track.low_thresh)");
   a.option("--distance", distance, "learned | geometric | depth-model (sets eval.distance)");
@@ -41,6 +44,15 @@ int run_track(cli::Args& a) {
   if (conf) overrides.push_back(fmt::format("detect.conf={}", *conf));
   if (distance) overrides.push_back("eval.distance=" + *distance);
   if (precision) overrides.push_back("precision=" + *precision);
+  if (!detections.empty()) {
+    if (!weights.empty() || !source.empty()) throw Error("track: --detections replaces --weights and --source");
+    if (out_flag.empty()) throw Error("track --detections: give --out");
+    const auto s = engine::track_detections(detections, Config::defaults(overrides), out_flag, o);
+    spdlog::info("{} frame(s) at {:g} fps, {} detection(s), {} track(s); tracks.txt, tracks.jsonl in {}", s.frames, s.fps,
+                 s.detections, s.tracks, s.out_dir);
+    return 0;
+  }
+  if (weights.empty() || source.empty()) throw Error("track: give --weights and --source (or --detections)");
   const bool camera = !source.empty() && source.find_first_not_of("0123456789") == std::string::npos;
   if (!camera && !fs::exists(source)) throw InputError(source, 0, "--source: no such file, folder or camera index");
   auto lp = engine::load_predictor(weights, overrides, data_flag);

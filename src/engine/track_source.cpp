@@ -11,6 +11,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
+#include <map>
 #include <set>
 
 #include "omnidist/core/atomic_file.hpp"
@@ -237,6 +238,8 @@ class TrackWriter {
   std::set<int> ids;
   std::vector<track::MotBox> rows;
 
+  TrackWriter(std::vector<std::string> names, double fps, double min_area)
+      : names_(std::move(names)), fps_(fps), min_area_(min_area) {}
   /// Frame index `k` (0-based, from its time) with its tracks.
   size_t add(long k, const cv::Mat& image, std::vector<track::TrackOutput> tracks) {
     tracks.erase(std::remove_if(tracks.begin(), tracks.end(),
@@ -256,7 +259,7 @@ class TrackWriter {
     }
     frame["tracks"] = Json(arr);
     lines_ += frame.dump() + "\n";
-    if (video) video->write(draw_tracks(image, tracks, names_));
+    if (video && !image.empty()) video->write(draw_tracks(image, tracks, names_));
     return tracks.size();
   }
   void finish(TrackSummary& s) {
@@ -328,6 +331,43 @@ TrackSummary track_source(Predictor& p, const Config& cfg, const std::string& so
   out.finish(s);
   s.tracker_ms_per_frame = 1e3 * tracker_s / static_cast<double>(s.frames);
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return s;
+}
+
+TrackSummary track_detections(const std::string& detections, const Config& cfg, const std::string& out_dir,
+                              const TrackRunOptions& opt) {
+  const auto boxes = track::read_mot_detections(detections);
+  std::map<int, std::vector<eval::Detection>> frames;
+  int last = 0;
+  for (const auto& b : boxes) {
+    eval::Detection d;
+    d.x1 = b.x, d.y1 = b.y, d.x2 = b.x + b.w, d.y2 = b.y + b.h;
+    d.score = b.score, d.cls = b.cls, d.distance = b.distance;
+    frames[b.frame].push_back(d);
+    last = std::max(last, b.frame);
+  }
+  if (last == 0) throw InputError(detections, 0, "no detections to track");
+  const fs::path seq = fs::path(detections).parent_path().parent_path();
+  double fps = opt.fps > 0 ? opt.fps : cfg.get<double>("track.fps");
+  if (fps <= 0) fps = sequence_frame_rate(seq.string());
+  if (fps <= 0) fps = 10;
+  TrackSummary s;
+  s.fps = fps, s.out_dir = out_dir, s.mot = out_dir + "/tracks.txt", s.jsonl = out_dir + "/tracks.jsonl";
+  make_dirs(out_dir);
+  track::ByteTracker tracker(track::TrackerOptions::from_config(cfg), fps);
+  TrackWriter out(std::vector<std::string>{}, fps, cfg.get<double>("track.min_box_area"));
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int f = 1; f <= last; ++f) {
+    const auto it = frames.find(f);
+    const std::vector<eval::Detection> none;
+    const auto& dets = it == frames.end() ? none : it->second;
+    out.add(f - 1, cv::Mat(), tracker.update(dets));
+    s.detections += static_cast<long>(dets.size());
+    ++s.frames;
+  }
+  out.finish(s);
+  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  s.tracker_ms_per_frame = 1e3 * s.seconds / static_cast<double>(s.frames);
   return s;
 }
 

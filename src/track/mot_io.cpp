@@ -42,14 +42,15 @@ int whole_number(double x, const char* what, const std::string& path, long line_
 }
 
 /// One line's box; false for a ground-truth box marked "do not consider".
-bool parse_box(const std::vector<double>& f, bool ground_truth, const std::string& path, long line_no, MotBox& b) {
+bool parse_box(const std::vector<double>& f, bool ground_truth, const std::string& path, long line_no, MotBox& b,
+               bool need_id = true) {
   if (f.size() < 6)
     throw InputError(path, line_no,
                      fmt::format("malformed MOT line: {} columns, a box needs at least 6 (frame,id,x,y,w,h)", f.size()));
   b.frame = whole_number(f[0], "frame", path, line_no);
   b.id = whole_number(f[1], "id", path, line_no);
   if (b.frame < 1) throw InputError(path, line_no, fmt::format("frame {}: MOT frames start at 1", b.frame));
-  if (b.id < 0) throw InputError(path, line_no, fmt::format("id {}: every box needs a track id >= 0", b.id));
+  if (need_id && b.id < 0) throw InputError(path, line_no, fmt::format("id {}: every box needs a track id >= 0", b.id));
   for (int k = 2; k < 6; ++k)
     if (!std::isfinite(f[k])) throw InputError(path, line_no, "malformed MOT line: the box is not finite");
   if (f[4] < 0 || f[5] < 0) throw InputError(path, line_no, "malformed MOT line: negative box width or height");
@@ -74,6 +75,14 @@ bool parse_box(const std::vector<double>& f, bool ground_truth, const std::strin
 }  // namespace
 
 std::vector<MotBox> read_mot_file(const std::string& path, bool ground_truth) {
+  return read_mot_lines(path, ground_truth, /*need_id=*/true);
+}
+
+std::vector<MotBox> read_mot_detections(const std::string& path) {
+  return read_mot_lines(path, /*ground_truth=*/false, /*need_id=*/false);
+}
+
+std::vector<MotBox> read_mot_lines(const std::string& path, bool ground_truth, bool need_id) {
   const std::string text = read_file(path);
   std::vector<MotBox> boxes;
   long line_no = 0;
@@ -86,7 +95,7 @@ std::vector<MotBox> read_mot_file(const std::string& path, bool ground_truth) {
     ++line_no;
     if (line.empty()) continue;
     MotBox b;
-    if (parse_box(parse_fields(line, path, line_no), ground_truth, path, line_no, b)) boxes.push_back(b);
+    if (parse_box(parse_fields(line, path, line_no), ground_truth, path, line_no, b, need_id)) boxes.push_back(b);
   }
   return boxes;
 }

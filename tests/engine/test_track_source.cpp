@@ -172,3 +172,29 @@ TEST_CASE("track a video; an undecodable frame is stepped over and counted", "[t
   REQUIRE(!s.warnings.empty());
   CHECK_THAT(s.warnings[0], Catch::Contains("stepped over"));
 }
+
+TEST_CASE("track precomputed detections (MOT det.txt with distances)", "[track][engine]") {
+  const fs::path dir = test::temp_dir("track_dets");
+  fs::create_directories(dir / "seq/det");
+  fs::create_directories(dir / "seq/gt");
+  std::ofstream(dir / "seq/seqinfo.ini") << "[Sequence]\nframeRate=5\n";
+  const auto gt = truth();
+  track::write_mot_file((dir / "seq/gt/gt.txt").string(), gt, /*ground_truth=*/true);
+  {
+    std::ofstream det(dir / "seq/det/det.txt");
+    for (const auto& b : gt)
+      if (!(b.id == 2 && b.frame == 6))  // one miss: the track coasts over it
+        det << b.frame << ",-1," << b.x << "," << b.y << "," << b.w << "," << b.h << ",0.9,-1,-1,-1," << b.distance << "\n";
+  }
+  engine::TrackRunOptions o;
+  o.progress = false;
+  const auto s = engine::track_detections((dir / "seq/det/det.txt").string(), Config::defaults(), (dir / "out").string(), o);
+  CHECK(s.fps == 5);  // from the sequence's seqinfo.ini
+  CHECK(s.frames == kFrames);
+  CHECK(s.tracks == 2);
+  const auto r = track::evaluate_track_files((dir / "seq").string(), (dir / "out").string(), {});
+  CHECK(r.mot.clear.idsw == 0);
+  CHECK(r.mot.clear.fn == 1);
+  CHECK(r.mot.identity.idf1 > 0.95);
+  CHECK_THROWS_WITH(track::read_mot_file((dir / "seq/det/det.txt").string(), false), Catch::Contains("det.txt:1"));
+}

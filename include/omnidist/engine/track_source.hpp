@@ -46,6 +46,15 @@ struct TrackSummary {
 TrackSummary track_source(Predictor& p, const Config& cfg, const std::string& source, const std::string& out_dir,
                           const TrackRunOptions& opt = {});
 
+/// Tracking precomputed detections (MOTChallenge's public-detection way;
+/// track/mot_io.hpp read_mot_detections: frame,-1,x,y,w,h,score,-1,-1,-1,
+/// distance) instead of a detector: the same tracker and the same
+/// tracks.txt / tracks.jsonl (no overlay: there are no images). fps from
+/// `opt.fps`, track.fps, or the seqinfo.ini of the sequence the file sits in
+/// (SEQ/det/det.txt), else 10.
+TrackSummary track_detections(const std::string& detections, const Config& cfg, const std::string& out_dir,
+                              const TrackRunOptions& opt = {});
+
 /// The frame rate of a folder of frames: its MOTChallenge seqinfo.ini
 /// (`frameRate`, in the folder or its parent), else 0.
 double sequence_frame_rate(const std::string& folder);

@@ -28,6 +28,12 @@ namespace omnidist::track {
 /// box), an id < 0 or a frame < 1 is an omnidist::InputError naming file:line.
 std::vector<MotBox> read_mot_file(const std::string& path, bool ground_truth);
 
+/// Detections to track (MOTChallenge det.txt with OmniDist's distance
+/// column): the tracker-results layout, ids -1 (any id is read and unused).
+std::vector<MotBox> read_mot_detections(const std::string& path);
+/// The reader of both: `need_id` refuses ids < 0.
+std::vector<MotBox> read_mot_lines(const std::string& path, bool ground_truth, bool need_id);
+
 /// Writes `boxes` in the layout above (numbers in their shortest exact form,
 /// so reading gives the same floats back), atomically. The range rate column
 /// is written on lines whose range rate is finite.
