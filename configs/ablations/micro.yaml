@@ -20,3 +20,7 @@ ablation:
     - {name: Y7-DA2, folder: y7-da2, estimator: depth-model, boxes_of: Y7-D, depth_model: {path: ""}}
   eval: {split: test, shift_pp: [0, 1, 5], group_by: auto}
   speed: {imgsz: 64, iters: 1, warmup: 0}
+  tracking:   # every fisheye variant tracks this short boat sequence (docs/tracking.md)
+    bins: [0, 100, 200, 300]
+    sequences:
+      - {name: boat-seq, path: datasets/abl-micro-seq, synth: {preset: boat, frames: 6, fps: 5, imgsz: 64, seed: 1}}

@@ -164,6 +164,11 @@ Json model_entry(const AblationPlan& p, const std::string& name, const std::stri
   e["metrics"] = Json(metrics);
   if (fs::exists(join(p.out, folder + "/config.yaml"))) e["config"] = Json(folder + "/config.yaml");
   if (fs::exists(join(p.out, folder + "/speed.json"))) e["speed"] = Json(folder + "/speed.json");
+  Json tracking = Json::object();
+  for (const auto& q : p.sequences)
+    if (const std::string rel = folder + "/track_" + q.name + "/metrics.json"; fs::exists(join(p.out, rel)))
+      tracking[q.name] = Json(rel);
+  if (!tracking.empty()) e["tracking"] = tracking;
   std::string st = status;
   if (st.empty()) st = metrics.empty() ? "not run: not evaluated yet" : "ok";
   e["status"] = Json(st);
@@ -190,6 +195,25 @@ std::string default_twin_folder(const std::string& dataset) {
   if (src.filename().empty()) src = src.parent_path();
   return (src.parent_path() / (src.filename().string() + "-equirect")).string();
 }
+}  // namespace
+
+namespace {
+
+void parse_tracking(const YAML::Node& t, AblationPlan& p) {
+  if (!t) return;
+  if (t["bins"]) p.tracking_bins = t["bins"].as<std::vector<double>>();
+  if (!t["sequences"] || !t["sequences"].IsSequence())
+    throw ConfigError("ablation.tracking.sequences", "must be a list of {name, path, synth}");
+  for (const auto& n : t["sequences"]) {
+    AblationSequence q;
+    q.name = str_or(n, "name", "");
+    q.path = str_or(n, "path", "");
+    if (q.name.empty() || q.path.empty()) throw ConfigError("ablation.tracking.sequences", "every sequence needs name and path");
+    if (n["synth"]) q.synth = n["synth"];
+    p.sequences.push_back(q);
+  }
+}
+
 }  // namespace
 
 AblationPlan AblationPlan::from_config(const Config& c, const std::vector<std::string>& extra) {
@@ -243,6 +267,7 @@ AblationPlan AblationPlan::from_config(const Config& c, const std::vector<std::s
     if (p.group_by != "auto" && p.group_by != "condition" && p.group_by != "none")
       throw ConfigError("ablation.eval.group_by", "auto | condition | none, got '" + p.group_by + "'");
   }
+  parse_tracking(a["tracking"], p);
   if (const YAML::Node s = a["speed"]) {
     p.speed = !s["enabled"] || s["enabled"].as<bool>();
     if (s["imgsz"]) p.speed_imgsz = s["imgsz"].as<int>();
@@ -334,6 +359,8 @@ AblationOutcome run_ablation(const AblationPlan& p, const AblationOptions& o) {
       // Metrics of a model trained now replace any left from an earlier run.
       evaluate_variant(p, v, o.reeval || fresh);
       if (p.speed) time_variant(p, v, o.reeval);
+      if (!v.equirect)
+        for (const auto& q : p.sequences) track_variant(p, v, q, o.reeval || fresh);
     } catch (const std::exception& e) {
       spdlog::error("ablation: {} failed: {}", v.name, e.what());
       res.failed.push_back(v.name + ": " + e.what());

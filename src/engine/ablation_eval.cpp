@@ -9,6 +9,10 @@
 #include "ablation_internal.hpp"
 #include "omnidist/core/atomic_file.hpp"
 #include "omnidist/data/dataset.hpp"
+#include "omnidist/data/synth_sequence.hpp"
+#include "omnidist/engine/predictor_loading.hpp"
+#include "omnidist/engine/track_source.hpp"
+#include "omnidist/track/track_eval.hpp"
 #include "omnidist/engine/checkpoint_loading.hpp"
 #include "omnidist/engine/device.hpp"
 #include "omnidist/engine/evaluator.hpp"
@@ -138,6 +142,29 @@ void time_variant(const AblationPlan& p, const AblationVariant& v, bool reeval) 
   j["model_cfg"] = Json(o.cfg);
   j["note"] = Json(std::string("forward + NMS under InferenceMode on random input of the variant's architecture"));
   write_json_file(path, j);
+}
+
+void track_variant(const AblationPlan& p, const AblationVariant& v, const AblationSequence& q, bool reeval) {
+  const std::string dir = join(join(p.out, v.folder), "track_" + q.name);
+  if (!reeval && fs::exists(join(dir, "metrics.json"))) return;
+  if (!fs::exists(join(q.path, "seqinfo.ini"))) {
+    if (!q.synth) throw InputError(q.path, 0, "tracking sequence missing (and no synth: to generate it)");
+    data::SynthSequenceOptions so;
+    so.preset = q.synth["preset"] ? q.synth["preset"].as<std::string>() : so.preset;
+    if (q.synth["frames"]) so.frames = q.synth["frames"].as<int>();
+    if (q.synth["fps"]) so.fps = q.synth["fps"].as<double>();
+    if (q.synth["imgsz"]) so.imgsz = q.synth["imgsz"].as<int>();
+    if (q.synth["seed"]) so.seed = q.synth["seed"].as<uint64_t>();
+    spdlog::info("ablation: generating tracking sequence {} ({} frames, preset {})", q.path, so.frames, so.preset);
+    data::write_synth_sequence(so, q.path);
+  }
+  auto lp = load_predictor(join(join(p.out, v.folder), "best.ckpt"), {"detect.conf=0.1"}, "");
+  TrackRunOptions o;
+  o.save_video = false;
+  spdlog::info("ablation: tracking {} with {}", q.name, v.name);
+  track_source(*lp.predictor, lp.cfg, join(q.path, "img1"), dir, o);
+  const auto r = track::evaluate_track_files(q.path, dir, p.tracking_bins);
+  write_json_file(join(dir, "metrics.json"), r.to_json());
 }
 
 std::string depth_model_file(const YAML::Node& dm) {

@@ -22,6 +22,10 @@ void evaluate_variant(const AblationPlan& p, const AblationVariant& v, bool reev
 std::string evaluate_baseline(const AblationPlan& p, const AblationBaseline& b, bool reeval);
 /// <folder>/speed.json for a variant.
 void time_variant(const AblationPlan& p, const AblationVariant& v, bool reeval);
+/// <folder>/track_<seq>/: the variant's best.ckpt tracks the sequence (its
+/// img1/ frames; generated first when missing and the plan says how), then
+/// metrics.json scores it against gt/gt.txt. Kept unless `reeval`.
+void track_variant(const AblationPlan& p, const AblationVariant& v, const AblationSequence& q, bool reeval);
 /// The file a depth-model baseline needs (depth_model.path, or .weights of a
 /// native arch); "" when none is given.
 std::string depth_model_file(const YAML::Node& depth_model);

@@ -229,9 +229,30 @@ Table speed_table(const AblationResults& r) {
   return t;
 }
 
+// One row per (model, sequence) that was tracked (docs/tracking.md).
+Table tracking_table(const AblationResults& r) {
+  Table t("tracking", "Tracking with distance (omnidist track, scored by eval-track)",
+          {"Model", "Sequence", "MOTA", "IDF1", "HOTA", "ID sw.", "Abs.Err per frame (m)", "Abs.Err tracked (m)",
+           "Range rate err. (m/s)"});
+  for (const auto& m : r.models)
+    for (const auto& [seq, f] : m.tracking) {
+      const Json& j = f.json;
+      t.add_row({name_cell(m), Cell::label(seq), Cell::number(metric(j, {"mot", "mota"}), 3),
+                 Cell::number(metric(j, {"mot", "idf1"}), 3), Cell::number(metric(j, {"mot", "hota"}), 3),
+                 Cell::number(metric(j, {"mot", "id_switches"}), 0),
+                 Cell::number(metric(j, {"distance", "per_frame", "abs_err"}), 3),
+                 Cell::number(metric(j, {"distance", "tracked", "abs_err"}), 3),
+                 Cell::number(metric(j, {"range_rate", "abs_err"}), 3)},
+                f.path);
+    }
+  t.notes.push_back("Distance errors on the tracks matched to ground truth (IoU >= 0.5): each frame's own estimate "
+                    "against the track's filtered range, on the same objects.");
+  return t;
+}
+
 std::vector<Table> paper_tables(const AblationResults& r) {
   std::vector<Table> out;
-  for (auto&& t : {overall_table(r), bins_table(r), shift_table(r), condition_table(r), speed_table(r)})
+  for (auto&& t : {overall_table(r), bins_table(r), shift_table(r), condition_table(r), speed_table(r), tracking_table(r)})
     if (!t.empty()) out.push_back(t);
   return out;
 }

@@ -98,6 +98,8 @@ AblationResults load_ablation_results(const std::string& dir) {
       for (const auto& [k, v] : ms->items()) mr.shifts.emplace_back(std::stod(k), load_metrics(dir, v.get<std::string>(), false));
     std::sort(mr.shifts.begin(), mr.shifts.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
     if (const std::string sp = str(m, "speed"); !sp.empty()) mr.speed = load_metrics(dir, sp, true);
+    if (const Json* tr = json_find(m, "tracking"); tr && tr->is_object())
+      for (const auto& [k, v] : tr->items()) mr.tracking.emplace_back(k, load_metrics(dir, v.get<std::string>(), true));
     r.models.push_back(std::move(mr));
   }
   return r;

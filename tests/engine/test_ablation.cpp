@@ -112,7 +112,9 @@ TEST_CASE("micro-ablation end to end: tables match their metrics files", "[ablat
   Cwd cwd;
   const fs::path d = test::temp_dir("ablation_micro");
   const Config c = Config::load("configs/ablations/micro.yaml", micro_overrides(d));
-  const auto plan = engine::AblationPlan::from_config(c);
+  auto plan = engine::AblationPlan::from_config(c);
+  REQUIRE(plan.sequences.size() == 1);
+  plan.sequences[0].path = (d / "seq").string();  // generated there
   auto res = engine::run_ablation(plan, {});
   for (const auto& f : res.failed) FAIL_CHECK(f);
   CHECK(res.trained.size() == 3);
@@ -129,6 +131,12 @@ TEST_CASE("micro-ablation end to end: tables match their metrics files", "[ablat
   CHECK(fs::exists(out / "y7-geo/shift_5/metrics.json"));
   CHECK(fs::exists(out / "y7-geo/config.yaml"));
   CHECK_FALSE(fs::exists(out / "y7-da2/metrics.json"));
+  // Tracking: the sequence was generated, each fisheye variant tracked and scored it.
+  CHECK(fs::exists(d / "seq/gt/gt.txt"));
+  CHECK(fs::exists(out / "y7-d/track_boat-seq/tracks.txt"));
+  CHECK(fs::exists(out / "y7-d/track_boat-seq/metrics.json"));
+  CHECK(fs::exists(out / "y7-wodist/track_boat-seq/metrics.json"));
+  CHECK_FALSE(fs::exists(out / "y7-d-eq/track_boat-seq"));
 
   const Json man = read_json_file((out / "ablation.json").string());
   CHECK_FALSE(man.at("machine").at("libtorch").get<std::string>().empty());
@@ -152,7 +160,8 @@ TEST_CASE("micro-ablation end to end: tables match their metrics files", "[ablat
   REQUIRE(fs::exists(bin));
   const std::string cmd = bin.string() + " report " + out.string() + " --format md,tex,csv > /dev/null";
   REQUIRE(std::system(cmd.c_str()) == 0);
-  for (const char* f : {"tables.md", "tables.tex", "overall.csv", "bins.csv", "shift.csv", "speed.csv", "index.html"})
+  for (const char* f : {"tables.md", "tables.tex", "overall.csv", "bins.csv", "shift.csv", "speed.csv", "tracking.csv",
+                        "index.html"})
     CHECK(fs::exists(out / "report" / f));
 
   const auto overall = read_csv(out / "report/overall.csv");
@@ -188,6 +197,15 @@ TEST_CASE("micro-ablation end to end: tables match their metrics files", "[ablat
     check_cell(shift[i][3], a1);
     if (std::isfinite(a0) && std::isfinite(a1)) check_cell(shift[i][4], a1 - a0);
   }
+  const auto tracking = read_csv(out / "report/tracking.csv");
+  REQUIRE(tracking.size() == 1 + 2);  // Y7-w/oDist and Y7-D on the one sequence
+  const Json tm = read_json_file((out / "y7-d/track_boat-seq/metrics.json").string());
+  for (const auto& row : tracking)
+    if (row[0] == "Y7-D") {
+      CHECK(row[1] == "boat-seq");
+      check_cell(row[2], tm.at("mot").at("mota").get<double>());
+      check_cell(row[4], tm.at("mot").at("hota").get<double>());
+    }
   const auto speed = read_csv(out / "report/speed.csv");
   const Json sp = read_json_file((out / "y7-d/speed.json").string());
   bool found = false;

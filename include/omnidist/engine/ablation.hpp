@@ -7,7 +7,8 @@
 // marker is resumed), evaluates every model on the test split at each
 // principal-point shift, scores the baselines with their distance estimator
 // on the boxes of a named variant, groups by condition where the split has
-// several, times inference at speed.imgsz, and writes the manifest
+// several, times inference at speed.imgsz, tracks the `tracking` sequences
+// with every fisheye variant (docs/tracking.md), and writes the manifest
 // <out>/ablation.json that `omnidist report` reads. One folder per
 // variant/baseline holds config.yaml (resolved), metrics.json,
 // shift_<px>/metrics.json and speed.json. Existing metrics files are kept
@@ -40,6 +41,13 @@ struct AblationBaseline {
   YAML::Node depth_model; ///< eval.depth_model options (path "" = not run)
 };
 
+/// A video sequence every variant is tracked on (ablation.tracking.sequences[]).
+struct AblationSequence {
+  std::string name;  ///< table label and folder suffix (track_<name>)
+  std::string path;  ///< MOTChallenge sequence folder (seqinfo.ini, img1/, gt/gt.txt)
+  YAML::Node synth;  ///< {preset, frames, fps, imgsz, seed}: generated when missing; null = must exist
+};
+
 struct AblationPlan {
   std::string name;              ///< ablation.name (title of the report)
   std::string out;               ///< ablation.out, default runs/ablation-<name>
@@ -55,6 +63,10 @@ struct AblationPlan {
   bool speed = true;
   int speed_imgsz = 1024, speed_iters = 20, speed_warmup = 2;  // enough runs for a stable median
   std::string speed_precision = "auto";  ///< speed.precision / --precision: auto | fp32 | bf16 | fp16
+  /// ablation.tracking: each fisheye variant tracks each sequence (omnidist
+  /// track, no video) into <folder>/track_<name>/ and is scored (eval-track).
+  std::vector<AblationSequence> sequences;
+  std::vector<double> tracking_bins;  ///< ablation.tracking.bins: distance-bin edges (m)
 
   /// From a loaded ablation file. `extra_overrides` (command line) are added
   /// to every variant's training config. ConfigError naming the key on bad input.

@@ -29,6 +29,7 @@ struct ModelResult {
   std::string boxes_of;  ///< baselines: the variant whose boxes they score
   std::vector<std::pair<double, MetricsFile>> shifts;  ///< principal-point shift px → metrics, ascending
   std::optional<MetricsFile> speed;                    ///< speed.json
+  std::vector<std::pair<std::string, MetricsFile>> tracking;  ///< sequence → track_<seq>/metrics.json (eval-track)
 
   bool baseline() const { return kind == "baseline"; }
   bool ok() const { return status == "ok"; }
