@@ -199,6 +199,15 @@ std::string default_twin_folder(const std::string& dataset) {
 
 namespace {
 
+void parse_speed(const YAML::Node& s, AblationPlan& p) {
+  if (!s) return;
+  p.speed = !s["enabled"] || s["enabled"].as<bool>();
+  if (s["imgsz"]) p.speed_imgsz = s["imgsz"].as<int>();
+  if (s["iters"]) p.speed_iters = s["iters"].as<int>();
+  if (s["warmup"]) p.speed_warmup = s["warmup"].as<int>();
+  if (s["precision"]) p.speed_precision = s["precision"].as<std::string>();
+}
+
 void parse_tracking(const YAML::Node& t, AblationPlan& p) {
   if (!t) return;
   if (t["bins"]) p.tracking_bins = t["bins"].as<std::vector<double>>();
@@ -267,14 +276,8 @@ AblationPlan AblationPlan::from_config(const Config& c, const std::vector<std::s
     if (p.group_by != "auto" && p.group_by != "condition" && p.group_by != "none")
       throw ConfigError("ablation.eval.group_by", "auto | condition | none, got '" + p.group_by + "'");
   }
+  parse_speed(a["speed"], p);
   parse_tracking(a["tracking"], p);
-  if (const YAML::Node s = a["speed"]) {
-    p.speed = !s["enabled"] || s["enabled"].as<bool>();
-    if (s["imgsz"]) p.speed_imgsz = s["imgsz"].as<int>();
-    if (s["iters"]) p.speed_iters = s["iters"].as<int>();
-    if (s["warmup"]) p.speed_warmup = s["warmup"].as<int>();
-    if (s["precision"]) p.speed_precision = s["precision"].as<std::string>();
-  }
   return p;
 }
 
