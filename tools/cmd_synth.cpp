@@ -68,6 +68,8 @@ int run_synth(omnidist::cli::Args& a) {
   a.flag("--sequence", sequence, "a video sequence with track ids in MOTChallenge layout")->group(kSequence);
   a.option("--frames", so.frames, "frames of the sequence")->group(kSequence);
   a.option("--fps", so.fps, "frames per second (time step 1/fps)")->group(kSequence);
+  a.option("--camera-motion", so.camera_motion, "boat: scale of the camera's roll/pitch/heave (0: steady water)")
+      ->group(kSequence);
   a.parse();
   o.progress = !quiet;
   reject_extra_words(a);

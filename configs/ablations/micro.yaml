@@ -24,3 +24,5 @@ ablation:
     bins: [0, 100, 200, 300]
     sequences:
       - {name: boat-seq, path: datasets/abl-micro-seq, synth: {preset: boat, frames: 6, fps: 5, imgsz: 64, seed: 1}}
+      - {name: boat-steady, path: datasets/abl-micro-seq-steady,
+         synth: {preset: boat, frames: 6, fps: 5, imgsz: 64, seed: 1, camera_motion: 0}}

@@ -44,6 +44,8 @@ void check_synth_sequence_options(const SynthSequenceOptions& o) {
   OD_CHECK(o.imgsz >= 32, "synth: --imgsz must be at least 32, got ", o.imgsz);
   OD_CHECK(o.supersample >= 1 && o.supersample <= 8, "synth: --supersample must be in 1..8, got ", o.supersample);
   OD_CHECK(o.ext == "jpg" || o.ext == "png", "synth: --format must be jpg or png, got '", o.ext, "'");
+  OD_CHECK(o.camera_motion >= 0 && o.camera_motion <= 5, "synth: --camera-motion must be in [0, 5], got ",
+           o.camera_motion);
 }
 
 struct SynthSequence::World {
@@ -74,12 +76,15 @@ SynthSequence::SynthSequence(const SynthSequenceOptions& o) {
     w->pitch = oscillation(g, 1.5 * kDeg, 4 * kDeg, 3, 7);
     w->roll = oscillation(g, 2 * kDeg, 6 * kDeg, 4, 9);
     w->heave = oscillation(g, 0.1, 0.4, 3, 6);
-    w->base.condition = "dynamic";
+    for (Oscillation* osc : {&w->pitch, &w->roll, &w->heave}) osc->amp *= o.camera_motion;
+    w->rig_moves = o.camera_motion > 0;
+    w->base.condition = o.camera_motion > 0 ? "dynamic" : "steady";
   }
   world_ = std::move(w);
 }
 
 const SynthPreset& SynthSequence::preset() const { return world_->preset; }
+const std::string& SynthSequence::condition() const { return world_->base.condition; }
 int SynthSequence::frames() const { return world_->o.frames; }
 double SynthSequence::fps() const { return world_->o.fps; }
 double SynthSequence::frame_time(int f) const { return f / world_->o.fps; }

@@ -94,11 +94,16 @@ std::string format_camera(const std::vector<FrameResult>& frames) {
   return text;
 }
 
-std::string format_seqinfo(const SynthSequenceOptions& o, const std::string& out) {
+// MOTChallenge's keys; a boat sequence adds its motion condition (steady |
+// dynamic), which the ablation's condition table reads.
+std::string format_seqinfo(const SynthSequenceOptions& o, const SynthSequence& seq, const std::string& out) {
   std::filesystem::path dir = std::filesystem::absolute(out).lexically_normal();
   if (dir.filename().empty()) dir = dir.parent_path();
-  return fmt::format("[Sequence]\nname={}\nimDir=img1\nframeRate={:g}\nseqLength={}\nimWidth={}\nimHeight={}\nimExt=.{}\n",
-                     dir.filename().string(), o.fps, o.frames, o.imgsz, o.imgsz, o.ext);
+  std::string s =
+      fmt::format("[Sequence]\nname={}\nimDir=img1\nframeRate={:g}\nseqLength={}\nimWidth={}\nimHeight={}\nimExt=.{}\n",
+                  dir.filename().string(), o.fps, o.frames, o.imgsz, o.imgsz, o.ext);
+  if (o.preset == "boat") s += "condition=" + seq.condition() + "\n";
+  return s;
 }
 
 }  // namespace
@@ -121,7 +126,7 @@ SynthSequenceSummary write_synth_sequence(const SynthSequenceOptions& o, const s
   const std::vector<int> id = assign_ids(frames, seq.object_count(), sum.track_objects);
   write_file_atomic(out_dir + "/gt/gt.txt", format_gt(frames, id));
   write_file_atomic(out_dir + "/gt/camera.txt", format_camera(frames));
-  write_file_atomic(out_dir + "/seqinfo.ini", format_seqinfo(o, out_dir));
+  write_file_atomic(out_dir + "/seqinfo.ini", format_seqinfo(o, seq, out_dir));
   sum.frames = o.frames;
   for (const FrameResult& fr : frames) sum.rows += int(fr.rows.size());
   sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -155,6 +155,7 @@ void track_variant(const AblationPlan& p, const AblationVariant& v, const Ablati
     if (q.synth["fps"]) so.fps = q.synth["fps"].as<double>();
     if (q.synth["imgsz"]) so.imgsz = q.synth["imgsz"].as<int>();
     if (q.synth["seed"]) so.seed = q.synth["seed"].as<uint64_t>();
+    if (q.synth["camera_motion"]) so.camera_motion = q.synth["camera_motion"].as<double>();
     spdlog::info("ablation: generating tracking sequence {} ({} frames, preset {})", q.path, so.frames, so.preset);
     data::write_synth_sequence(so, q.path);
   }
@@ -164,7 +165,12 @@ void track_variant(const AblationPlan& p, const AblationVariant& v, const Ablati
   spdlog::info("ablation: tracking {} with {}", q.name, v.name);
   track_source(*lp.predictor, lp.cfg, join(q.path, "img1"), dir, o);
   const auto r = track::evaluate_track_files(q.path, dir, p.tracking_bins);
-  write_json_file(join(dir, "metrics.json"), r.to_json());
+  Json j = r.to_json(), seq = Json::object();
+  seq["name"] = Json(q.name);
+  seq["path"] = Json(q.path);
+  seq["condition"] = Json(sequence_condition(q.path));
+  j["sequence"] = seq;
+  write_json_file(join(dir, "metrics.json"), j);
 }
 
 std::string depth_model_file(const YAML::Node& dm) {

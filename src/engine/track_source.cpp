@@ -211,22 +211,40 @@ class OverlayVideo {
 
 }  // namespace
 
-double sequence_frame_rate(const std::string& folder) {
+namespace {
+
+// A key of the seqinfo.ini in `folder` or its parent (img1/'s sequence): its value and the file, or "".
+std::pair<std::string, std::string> seqinfo_value(const std::string& folder, const std::string& key) {
   for (const fs::path dir : {fs::path(folder), fs::path(folder).lexically_normal().parent_path()}) {
     std::ifstream in(dir / "seqinfo.ini");
     std::string line;
     while (in && std::getline(in, line)) {
       const auto eq = line.find('=');
-      if (eq == std::string::npos || line.substr(0, eq).find("frameRate") == std::string::npos) continue;
-      try {
-        return std::stod(line.substr(eq + 1));
-      } catch (const std::exception&) {
-        throw InputError((dir / "seqinfo.ini").string(), 0, "frameRate is not a number: '" + line + "'");
-      }
+      if (eq == std::string::npos) continue;
+      std::string k = line.substr(0, eq), v = line.substr(eq + 1);
+      k.erase(0, k.find_first_not_of(" \t"));
+      k.erase(k.find_last_not_of(" \t") + 1);
+      v.erase(0, v.find_first_not_of(" \t"));
+      v.erase(v.find_last_not_of(" \t\r") + 1);
+      if (k == key) return {v, (dir / "seqinfo.ini").string()};
     }
   }
-  return 0;
+  return {"", ""};
 }
+
+}  // namespace
+
+double sequence_frame_rate(const std::string& folder) {
+  const auto [v, file] = seqinfo_value(folder, "frameRate");
+  if (file.empty()) return 0;
+  try {
+    return std::stod(v);
+  } catch (const std::exception&) {
+    throw InputError(file, 0, "frameRate is not a number: '" + v + "'");
+  }
+}
+
+std::string sequence_condition(const std::string& folder) { return seqinfo_value(folder, "condition").first; }
 
 namespace {
 

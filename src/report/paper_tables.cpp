@@ -21,7 +21,9 @@ void finish(Table& t, const AblationResults& r, const std::vector<const ModelRes
   std::vector<bool> own_boxes;
   for (const auto* m : rows) own_boxes.push_back(m->boxes_of.empty());
   for (auto [c, lower] : best_cols) mark_best(t, c, lower, detection_cols.count(c) ? own_boxes : std::vector<bool>{});
+  std::set<const ModelResult*> noted;  // a model may fill two rows (its tracked one)
   for (const auto* m : rows) {
+    if (!noted.insert(m).second) continue;
     if (!m->ok()) t.notes.push_back(m->name + ": " + m->status);
     else if (!m->boxes_of.empty()) t.notes.push_back(m->name + ": distances on the boxes of " + m->boxes_of);
   }
@@ -159,12 +161,52 @@ Table shift_table(const AblationResults& r) {
   return t;
 }
 
+// The condition of a tracked sequence (its metrics.json "sequence"), or "".
+std::string tracked_condition(const MetricsFile& f) {
+  const Json* c = json_find(f.json, "sequence");
+  c = c ? json_find(*c, "condition") : nullptr;
+  return c && c->is_string() ? c->get<std::string>() : "";
+}
+
+// A tracked row of the condition table: per condition, the tracked range's
+// W.Err and Abs.Err pooled over the model's sequences of that condition.
+std::vector<Cell> tracked_cells(const ModelResult& m, const std::set<std::string>& groups) {
+  std::vector<Cell> cells{Cell::label(m.name + " (tracked)", m.baseline())};
+  for (const auto& g : groups) {
+    double n = 0, abs_sum = 0, w_sum = 0;
+    for (const auto& [seq, f] : m.tracking) {
+      if (tracked_condition(f) != g) continue;
+      const double k = metric(f.json, {"distance", "tracked", "n"});
+      if (!(k > 0)) continue;
+      n += k;
+      abs_sum += k * metric(f.json, {"distance", "tracked", "abs_err"});
+      w_sum += k * metric(f.json, {"distance", "tracked", "w_err"});
+    }
+    cells.push_back(Cell::number(n > 0 ? w_sum / n : NAN, 3));
+    cells.push_back(Cell::number(n > 0 ? abs_sum / n : NAN, 3));
+    cells.push_back(Cell::number(NAN, 3));
+  }
+  return cells;
+}
+
+std::string tracked_rows_note(const AblationResults& r, const std::set<std::string>& groups) {
+  for (const auto& m : r.models)
+    for (const auto& [seq, f] : m.tracking)
+      if (groups.count(tracked_condition(f)))
+        return "(tracked): the track's filtered range on the tracking sequences of each condition (omnidist track, "
+               "docs/tracking.md), pooled over their matched objects.";
+  return "";
+}
+
 Table condition_table(const AblationResults& r) {
   std::set<std::string> groups;
-  for (const auto& m : r.models)
+  for (const auto& m : r.models) {
     if (const MetricsFile* f = m.at_shift(0))
       if (const Json* g = json_find(f->json, "per_group"); g && g->is_object())
         for (const auto& kv : g->items()) groups.insert(kv.key());
+    for (const auto& [seq, f] : m.tracking)
+      if (const std::string c = tracked_condition(f); !c.empty()) groups.insert(c);
+  }
   std::vector<std::string> header{"Model"};
   for (const auto& g : groups)
     for (const char* k : {" W.Err", " Abs.Err", " mAP@50"}) header.push_back(g + k);
@@ -181,7 +223,16 @@ Table condition_table(const AblationResults& r) {
     }
     t.add_row(std::move(cells), f ? f->path : "");
     rows.push_back(&m);
+    bool tracked = false;
+    for (const auto& [seq, tf] : m.tracking) tracked = tracked || groups.count(tracked_condition(tf));
+    if (tracked) {  // the same model's tracked range on the sequences of each condition
+      std::string src;
+      for (const auto& [seq, tf] : m.tracking) src += (src.empty() ? "" : " ") + tf.path;
+      t.add_row(tracked_cells(m, groups), src);
+      rows.push_back(&m);
+    }
   }
+  if (!tracked_rows_note(r, groups).empty()) t.notes.push_back(tracked_rows_note(r, groups));
   std::vector<std::pair<size_t, bool>> best;
   std::set<size_t> detection;
   for (size_t c = 1; c < header.size(); ++c) {

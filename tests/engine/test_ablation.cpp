@@ -113,8 +113,9 @@ TEST_CASE("micro-ablation end to end: tables match their metrics files", "[ablat
   const fs::path d = test::temp_dir("ablation_micro");
   const Config c = Config::load("configs/ablations/micro.yaml", micro_overrides(d));
   auto plan = engine::AblationPlan::from_config(c);
-  REQUIRE(plan.sequences.size() == 1);
+  REQUIRE(plan.sequences.size() == 2);
   plan.sequences[0].path = (d / "seq").string();  // generated there
+  plan.sequences[1].path = (d / "seq-steady").string();
   auto res = engine::run_ablation(plan, {});
   for (const auto& f : res.failed) FAIL_CHECK(f);
   CHECK(res.trained.size() == 3);
@@ -198,14 +199,20 @@ TEST_CASE("micro-ablation end to end: tables match their metrics files", "[ablat
     if (std::isfinite(a0) && std::isfinite(a1)) check_cell(shift[i][4], a1 - a0);
   }
   const auto tracking = read_csv(out / "report/tracking.csv");
-  REQUIRE(tracking.size() == 1 + 2);  // Y7-w/oDist and Y7-D on the one sequence
+  REQUIRE(tracking.size() == 1 + 4);  // Y7-w/oDist and Y7-D on the two sequences
   const Json tm = read_json_file((out / "y7-d/track_boat-seq/metrics.json").string());
   for (const auto& row : tracking)
-    if (row[0] == "Y7-D") {
-      CHECK(row[1] == "boat-seq");
+    if (row[0] == "Y7-D" && row[1] == "boat-seq") {
       check_cell(row[2], tm.at("mot").at("mota").get<double>());
       check_cell(row[4], tm.at("mot").at("hota").get<double>());
     }
+  // The condition table: the steady and the dynamic sequence give Y7-D's tracked row.
+  CHECK(read_file((d / "seq-steady/seqinfo.ini").string()).find("condition=steady") != std::string::npos);
+  CHECK(read_file((d / "seq/seqinfo.ini").string()).find("condition=dynamic") != std::string::npos);
+  bool tracked_row = false;
+  for (const auto& row : read_csv(out / "report/condition.csv"))
+    tracked_row = tracked_row || row[0] == "Y7-D (tracked)";
+  CHECK(tracked_row);
   const auto speed = read_csv(out / "report/speed.csv");
   const Json sp = read_json_file((out / "y7-d/speed.json").string());
   bool found = false;

@@ -41,6 +41,9 @@ struct SynthSequenceOptions {
   int supersample = 2;         ///< rays per pixel side (2 = 2x2)
   int workers = 0;             ///< render threads, <= 0 = cores + 1
   std::string ext = "jpg";     ///< jpg | png (--format)
+  /// Boat preset: scale of the camera's roll, pitch and heave (0: steady
+  /// water, the sequence's condition "steady"; > 0: "dynamic"). --camera-motion
+  double camera_motion = 1;
   bool progress = true;        ///< draw a progress bar
   /// A non-empty output folder is refused unless set; then what a sequence holds
   /// (seqinfo.ini, img1/, gt/, calibration.yaml) is removed first.
@@ -71,6 +74,9 @@ class SynthSequence {
   explicit SynthSequence(const SynthSequenceOptions& o);
 
   const SynthPreset& preset() const;
+  /// The motion condition (boat: "dynamic", or "steady" with camera_motion 0; else ""),
+  /// written to seqinfo.ini as `condition=`.
+  const std::string& condition() const;
   int frames() const;
   double fps() const;
   /// Time of frame `f` (0-based): f / fps seconds.

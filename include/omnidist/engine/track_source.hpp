@@ -58,5 +58,7 @@ TrackSummary track_detections(const std::string& detections, const Config& cfg, 
 /// The frame rate of a folder of frames: its MOTChallenge seqinfo.ini
 /// (`frameRate`, in the folder or its parent), else 0.
 double sequence_frame_rate(const std::string& folder);
+/// Its `condition` (steady | dynamic for synthetic boat sequences), else "".
+std::string sequence_condition(const std::string& folder);
 
 }  // namespace omnidist::engine
