@@ -53,8 +53,7 @@ int run_track(cli::Args& a) {
     return 0;
   }
   if (weights.empty() || source.empty()) throw Error("track: give --weights and --source (or --detections)");
-  const bool camera = !source.empty() && source.find_first_not_of("0123456789") == std::string::npos;
-  if (!camera && !fs::exists(source)) throw InputError(source, 0, "--source: no such file, folder or camera index");
+  if (!engine::is_camera_index(source) && !fs::exists(source)) throw InputError(source, 0, "--source: no such file, folder or camera index");
   auto lp = engine::load_predictor(weights, overrides, data_flag);
   const std::string out = out_flag.empty() ? engine::default_detect_dir(weights, "track") : out_flag;
   const auto s = engine::track_source(*lp.predictor, lp.cfg, source, out, o);

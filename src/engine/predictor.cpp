@@ -17,11 +17,11 @@
 #include "omnidist/core/atomic_file.hpp"
 #include "omnidist/core/config_ranges.hpp"
 #include "omnidist/core/error.hpp"
-#include "omnidist/core/fault.hpp"
 #include "omnidist/core/progress.hpp"
 #include "omnidist/data/dataset.hpp"
 #include "omnidist/data/letterbox.hpp"
 #include "omnidist/engine/evaluator.hpp"
+#include "omnidist/engine/overlay_video.hpp"
 #include "omnidist/eval/nms.hpp"
 #include "omnidist/eval/plot.hpp"
 #include "omnidist/eval/predictions.hpp"
@@ -189,18 +189,7 @@ void detect_video(Predictor& p, const std::string& source, const std::string& ou
   const auto n = static_cast<int64_t>(cap.get(cv::CAP_PROP_FRAME_COUNT));
   const double fps = cap.get(cv::CAP_PROP_FPS) > 0 ? cap.get(cv::CAP_PROP_FPS) : 25.0;
   const std::string stem = fs::path(source).stem().string();
-  const std::string video_out = out_dir + "/" + stem + ".mp4";
-  const std::string tmp_out = out_dir + "/." + stem + ".partial.mp4";
-  cv::VideoWriter writer;
-  // A run that stops half-way (an error, a full disk) leaves no partial file.
-  struct RemoveUnlessKept {
-    std::string path;
-    bool keep = false;
-    ~RemoveUnlessKept() {
-      std::error_code ec;
-      if (!keep) fs::remove(path, ec);
-    }
-  } partial{tmp_out};
+  OverlayVideo video(out_dir + "/" + stem + ".mp4", fps);
   std::unique_ptr<ProgressBar> bar;
   if (progress) bar = std::make_unique<ProgressBar>("detect", std::max<int64_t>(n, 1), "frame");
   cv::Mat frame;
@@ -208,13 +197,7 @@ void detect_video(Predictor& p, const std::string& source, const std::string& ou
   for (; cap.read(frame); ++k) {
     const auto dets = p.predict(frame);
     record(fmt::format("{}_{:06d}", stem, k), dets, k);
-    if (save_overlays) {
-      if (!writer.isOpened()) {
-        writer.open(tmp_out, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, frame.size());
-        if (!writer.isOpened()) throw Error("cannot write video " + video_out + " (no mp4v encoder)");
-      }
-      writer.write(p.draw(frame, dets));
-    }
+    if (save_overlays) video.write(p.draw(frame, dets));
     if (bar) bar->update(1, std::to_string(dets.size()) + " objects");
   }
   if (bar) bar->finish();
@@ -226,21 +209,7 @@ void detect_video(Predictor& p, const std::string& source, const std::string& ou
                                    "the detections cover the first {}", source, k, n, k));
     spdlog::warn("{}", warnings.back());
   }
-  if (writer.isOpened()) {
-    writer.release();
-    // cv::VideoWriter reports no write error: on a full disk the container
-    // comes out without its index and no player opens it. Read it back.
-    if (fault_requested("disk_full", video_out)) fs::resize_file(tmp_out, fs::file_size(tmp_out) / 2);
-    cv::VideoCapture back(tmp_out);
-    cv::Mat first;
-    if (!back.isOpened() || !back.read(first))
-      throw Error(video_out +
-                  ": the overlay video came out unreadable (disk full?): it is removed and detections.jsonl was not "
-                  "written; free space, or give a folder on another disk with --out");
-    back.release();
-    fs::rename(tmp_out, video_out);
-    partial.keep = true;
-  }
+  video.finish(" and detections.jsonl was not written");
 }
 
 }  // namespace

@@ -19,6 +19,7 @@
 #include "omnidist/core/interrupt.hpp"
 #include "omnidist/core/json_io.hpp"
 #include "omnidist/core/progress.hpp"
+#include "omnidist/engine/overlay_video.hpp"
 #include "omnidist/data/dataset.hpp"
 #include "omnidist/track/byte_tracker.hpp"
 #include "omnidist/track/mot_io.hpp"
@@ -103,8 +104,7 @@ class FolderSource : public FrameSource {
 
 std::unique_ptr<FrameSource> open_source(const std::string& source, double fps_setting, double folder_default) {
   std::unique_ptr<FrameSource> s;
-  const bool camera = !source.empty() && source.find_first_not_of("0123456789") == std::string::npos;
-  if (camera) {
+  if (is_camera_index(source)) {
     cv::VideoCapture cap(std::stoi(source));
     if (!cap.isOpened()) throw InputError(source, 0, "--source: camera " + source + " cannot be opened");
     s = std::make_unique<VideoSource>(std::move(cap), fps_setting, source, true);
@@ -173,41 +173,6 @@ Json track_json(const track::TrackOutput& t, const std::vector<std::string>& nam
   return j;
 }
 
-// The overlay video, written beside its final name and renamed when whole.
-class OverlayVideo {
- public:
-  OverlayVideo(std::string path, double fps) : path_(std::move(path)), fps_(fps) {
-    tmp_ = (fs::path(path_).parent_path() / ("." + fs::path(path_).filename().string() + ".partial.mp4")).string();
-  }
-  ~OverlayVideo() {
-    std::error_code ec;
-    if (!done_) fs::remove(tmp_, ec);
-  }
-  void write(const cv::Mat& frame) {
-    if (!writer_.isOpened()) {
-      writer_.open(tmp_, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps_, frame.size());
-      if (!writer_.isOpened()) throw Error("cannot write video " + path_ + " (no mp4v encoder)");
-    }
-    writer_.write(frame);
-  }
-  const std::string& path() const { return path_; }
-  bool finish() {
-    if (!writer_.isOpened()) return false;
-    writer_.release();
-    cv::VideoCapture back(tmp_);
-    cv::Mat first;
-    if (!back.isOpened() || !back.read(first)) throw Error(path_ + ": the overlay video came out unreadable (disk full?)");
-    fs::rename(tmp_, path_);
-    done_ = true;
-    return true;
-  }
-
- private:
-  std::string path_, tmp_;
-  double fps_;
-  cv::VideoWriter writer_;
-  bool done_ = false;
-};
 
 }  // namespace
 
@@ -233,6 +198,10 @@ std::pair<std::string, std::string> seqinfo_value(const std::string& folder, con
 }
 
 }  // namespace
+
+bool is_camera_index(const std::string& source) {
+  return !source.empty() && source.find_first_not_of("0123456789") == std::string::npos;
+}
 
 double sequence_frame_rate(const std::string& folder) {
   const auto [v, file] = seqinfo_value(folder, "frameRate");
@@ -283,7 +252,7 @@ class TrackWriter {
   void finish(TrackSummary& s) {
     track::write_mot_file(s.mot, rows, /*ground_truth=*/false);
     write_file_atomic(s.jsonl, lines_);
-    if (video && video->finish()) s.video = video->path();
+    if (video && video->finish(" (tracks.txt and tracks.jsonl are written)")) s.video = video->path();
     s.tracks = static_cast<int>(ids.size());
     s.track_rows = static_cast<long>(rows.size());
   }

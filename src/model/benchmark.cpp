@@ -21,6 +21,10 @@
 
 namespace omnidist::model {
 
+void synchronize(const torch::Device& device) {
+  if (device.is_cuda()) torch::cuda::synchronize(device.has_index() ? device.index() : -1);
+}
+
 Timing summarize(std::vector<double> ms) {
   OD_CHECK(!ms.empty(), "summarize: no timings");
   Timing t;
@@ -75,10 +79,6 @@ torch::ScalarType compute_dtype(Precision p) {
   return p == Precision::kBF16 ? torch::kBFloat16 : p == Precision::kFP16 ? torch::kHalf : torch::kFloat;
 }
 
-// Waits for the GPU, so that a timing covers the work and not just its launch.
-void synchronize(const torch::Device& device) {
-  if (device.is_cuda()) torch::cuda::synchronize(device.has_index() ? device.index() : -1);
-}
 
 // Every variant gets its own model with the reference weights, moved, fused
 // and cast as the variant asks, and its own copy of the input.

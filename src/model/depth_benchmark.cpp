@@ -1,6 +1,4 @@
 // run_depth_benchmark (model/benchmark.hpp): the Depth-Anything-V2 baseline's forward.
-#include <torch/cuda.h>
-
 #include <chrono>
 
 #include "omnidist/core/error.hpp"
@@ -31,13 +29,10 @@ std::vector<DepthBenchResult> run_depth_benchmark(const DepthBenchOptions& o) {
     runs.push_back(std::move(r));
   }
   compat::InferenceGuard guard;
-  auto sync = [&] {
-    if (o.device.is_cuda()) torch::cuda::synchronize(o.device.has_index() ? o.device.index() : -1);
-  };
   auto once = [&](Run& r) {
     const auto t0 = std::chrono::steady_clock::now();
     r.net->forward(r.x);
-    sync();
+    synchronize(o.device);
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   };
   for (int i = 0; i < o.warmup; ++i)

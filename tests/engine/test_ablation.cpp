@@ -243,7 +243,11 @@ TEST_CASE("micro-ablation end to end: tables match their metrics files", "[ablat
   const Json da2_m = read_json_file((out / "y7-da2/metrics.json").string());
   CHECK(da2_m.at("settings").at("distance").get<std::string>() == "depth-model");
   const Json da2_sp = read_json_file((out / "y7-da2/speed.json").string());
-  CHECK(da2_sp.at("depth_model").get<std::string>() == "Depth-Anything-V2 vits at 28x28, fp32");
+  // speed.precision auto: fp32 here, bf16 on a CPU with native bf16.
+  const std::string prec = da2_sp.at("depth_model_precision").get<std::string>();
+  CHECK((prec == "fp32" || prec == "bf16"));
+  CHECK(da2_sp.at("depth_model").get<std::string>() == "Depth-Anything-V2 vits at 28x28, " + prec);
+  CHECK(prec == da2_sp.at("precision").get<std::string>());  // the detector was timed in the same precision
   const double det = da2_sp.at("detector_median_ms").get<double>(), dm = da2_sp.at("depth_model_median_ms").get<double>();
   CHECK(det == Approx(sp.at("median_ms").get<double>()));
   CHECK(dm > 0);

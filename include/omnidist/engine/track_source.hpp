@@ -55,6 +55,9 @@ TrackSummary track_source(Predictor& p, const Config& cfg, const std::string& so
 TrackSummary track_detections(const std::string& detections, const Config& cfg, const std::string& out_dir,
                               const TrackRunOptions& opt = {});
 
+/// A `--source` of digits only: a camera index.
+bool is_camera_index(const std::string& source);
+
 /// The frame rate of a folder of frames: its MOTChallenge seqinfo.ini
 /// (`frameRate`, in the folder or its parent), else 0.
 double sequence_frame_rate(const std::string& folder);

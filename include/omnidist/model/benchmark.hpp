@@ -21,6 +21,9 @@ struct Timing {
   double fps(int batch) const { return median_ms > 0 ? 1000.0 * batch / median_ms : 0.0; }
 };
 
+/// Waits for a CUDA device (no-op on the CPU), so that a timing covers the
+/// work and not just its launch.
+void synchronize(const torch::Device& device);
 /// Median/mean/min/max of `ms`.
 Timing summarize(std::vector<double> ms);
 /// Runs `fn` `warmup` times untimed, then `iters` times timed (steady clock).
