@@ -34,6 +34,7 @@ model:
   prior_log_range: 1.0    # s of geometric_prior: the correction spans x e^-s .. x e^s
   prior_height: nominal   # geometric_prior's camera height: nominal (calibration.yaml) | predicted (needs camera_height)
   prior_polar: false      # geometric_prior: feed the foot point's polar position (radius, angle) to the correction
+  distance_uncertainty: none  # none | laplace | gaussian: one more output per anchor, the distance's scale (docs/model.md)
   weights: ""             # initialise from our checkpoint or an official dict (.pt)
   weights_partial: false  # true: train on when model.weights lacks some of the model's tensors (left at init)
   weights_nc: -1          # class count of a model.weights dict that does not record its head layout (-1: the file says)
@@ -51,6 +52,8 @@ hyp:                      # YOLOv7 hyp.scratch.p5 defaults plus the distance ter
   cls: 0.3
   obj: 0.7
   dist: 0.05              # L1 distance gain
+  dist_nll: detached      # with model.distance_uncertainty: detached (L1 on the mean + NLL for the scale) | beta (beta-NLL)
+  dist_nll_beta: 0.5      # beta of dist_nll: beta
   height: 0.05            # L1 camera-height gain
   dist_fraction: -1       # >= 0: the distance term takes this fraction of the total weight (paper: 1/3)
   height_fraction: -1     # >= 0: the height term's fraction (paper Y7-D+C: 1/6 and dist 1/6)
@@ -115,6 +118,7 @@ eval:
   batch: 8
   shift_pp: 0             # shift the image by N px along x before inference
   group_by: ""            # meta column to group errors by (e.g. condition)
+  interval_level: 0.9     # nominal coverage of the calibrated distance intervals shown and written (detect, track, eval)
   depth_model: {}         # the depth-model estimator: {arch: vits, weights: FILE.pth} (native Depth-Anything-V2) or {path: FILE.pt} (TorchScript); docs/metrics.md
 
 detect:

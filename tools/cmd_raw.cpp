@@ -50,7 +50,8 @@ int run_raw(omnidist::cli::Args& a) {
 }
 
 const char* const kMore = R"(
-Writes the decoded, concatenated head output [B, A, 5 + nc + E] (before NMS)
+Writes the decoded, concatenated head output [B, A, no] (before NMS; rows as
+model/anchor_layout.hpp: box, obj, classes, extras)
 with torch::pickle_save: the check of converted weights against PyTorch.
 )";
 }  // namespace

@@ -47,7 +47,7 @@ const std::vector<ConfigRange>& config_ranges() {
       open_lo("hyp.lr0", 0), open_lo("hyp.lrf", 0), half_open("hyp.momentum", 0, 1), closed("hyp.weight_decay", 0),
       closed("hyp.warmup_epochs", 0), whole("hyp.warmup_min_iters", 0), closed("hyp.warmup_momentum", 0, 1),
       closed("hyp.warmup_bias_lr", 0), closed("hyp.box", 0), closed("hyp.cls", 0), closed("hyp.obj", 0),
-      closed("hyp.dist", 0), closed("hyp.height", 0),
+      closed("hyp.dist", 0), closed("hyp.height", 0), closed("hyp.dist_nll_beta", 0, 1),
       // -1 = off; a fraction of 1 would leave no weight for the other terms.
       half_open("hyp.dist_fraction", -1, 1), half_open("hyp.height_fraction", -1, 1),
       open_lo("hyp.cls_pw", 0), open_lo("hyp.obj_pw", 0), closed("hyp.iou_t", 0, 1), open_lo("hyp.anchor_t", 0),
@@ -64,7 +64,7 @@ const std::vector<ConfigRange>& config_ranges() {
       // is > iou: 1 suppresses nothing, 0 every overlap; both are usable settings.
       half_open("eval.conf", 0, 1), closed("eval.iou", 0, 1), whole("eval.max_det", 1),
       // A pair needs IoU > match_iou: 0 pairs any overlap, 1 would pair nothing.
-      half_open("eval.match_iou", 0, 1), whole("eval.batch", 1), whole("eval.shift_pp", -1e9, 1e9),
+      half_open("eval.match_iou", 0, 1), ConfigRange{"eval.interval_level", 0, 1, true, true, false}, whole("eval.batch", 1), whole("eval.shift_pp", -1e9, 1e9),
       half_open("detect.conf", 0, 1), closed("detect.iou", 0, 1), whole("detect.max_det", 1),
       half_open("track.high_thresh", 0, 1), half_open("track.low_thresh", 0, 1), closed("track.new_track_thresh", 0, 1),
       closed("track.match_thresh", 0, 1), whole("track.buffer", 0), closed("track.range_sigma", 0),

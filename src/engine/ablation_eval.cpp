@@ -10,6 +10,7 @@
 #include "omnidist/core/atomic_file.hpp"
 #include "omnidist/data/dataset.hpp"
 #include "omnidist/data/synth_sequence.hpp"
+#include "omnidist/engine/distance_calibration.hpp"
 #include "omnidist/engine/predictor_loading.hpp"
 #include "omnidist/engine/track_source.hpp"
 #include "omnidist/track/track_eval.hpp"
@@ -44,6 +45,7 @@ void evaluate_at_shifts(const AblationPlan& p, const EvalJob& job, const LoadedM
   const std::string group_by = resolve_group_by(p, job.dataset_yaml);
   std::unique_ptr<eval::DistanceEstimator> est;
   if (job.estimator != "learned") est = eval::make_distance_estimator(job.estimator, cfg, ds, d_max);
+  const auto calibration = job.estimator == "learned" ? checkpoint_calibration(lm, job.weights) : std::nullopt;
   for (double s : shifts) {
     const std::string rel = metrics_rel(job.folder, s);
     const std::string path = join(p.out, rel);
@@ -55,7 +57,8 @@ void evaluate_at_shifts(const AblationPlan& p, const EvalJob& job, const LoadedM
     eo.progress = false;
     spdlog::info("ablation: evaluating {} ({}) on {} at shift {} px", job.folder, job.estimator, p.split, s);
     Evaluator ev(lm.model, eo, device_from_string(cfg.get<std::string>("device")));
-    const eval::MetricsReport report = ev.run(ds, est.get());
+    eval::MetricsReport report = ev.run(ds, est.get());
+    if (calibration) add_interval_metrics(report, *calibration, eo.interval_level);
     Json settings = settings_json(eo);
     settings["data"] = Json(job.dataset_yaml);
     settings["split"] = Json(p.split);

@@ -14,6 +14,7 @@
 #include "omnidist/data/dataset.hpp"
 #include "omnidist/data/labels.hpp"
 #include "omnidist/eval/plot.hpp"
+#include "omnidist/model/anchor_layout.hpp"
 
 namespace omnidist::engine {
 
@@ -66,10 +67,11 @@ cv::Mat batch_mosaic(const data::Batch& b, const std::vector<std::string>& names
       auto p = (*preds)[size_t(i)].detach().cpu().to(torch::kFloat).contiguous();
       for (int64_t k = 0; k < p.size(0); ++k) {
         auto a = p[k];
-        const double sc = a[4].item<double>();
+        using L = model::AnchorLayout;
+        const double sc = a[L::kDetScore].item<double>();
         if (sc <= conf) continue;
-        const int c = int(a[5].item<double>());
-        const double d = p.size(1) > 6 ? a[6].item<double>() : -1;
+        const int c = int(a[L::kDetClass].item<double>());
+        const double d = p.size(1) > L::kDetExtras ? a[L::kDetExtras].item<double>() : -1;  // the distance is the first extra
         const cv::Rect2d r(a[0].item<double>() * s, a[1].item<double>() * s, (a[2] - a[0]).item<double>() * s,
                            (a[3] - a[1]).item<double>() * s);
         labelled_box(tile, r, label_text(names, c, sc, d), eval::palette_color(c), scale);

@@ -10,6 +10,7 @@
 #include "omnidist/data/dataset.hpp"
 #include "omnidist/engine/checkpoint_loading.hpp"
 #include "omnidist/engine/device.hpp"
+#include "omnidist/engine/distance_calibration.hpp"
 #include "omnidist/engine/evaluate_predictions.hpp"
 #include "omnidist/engine/evaluator.hpp"
 #include "omnidist/eval/predictions.hpp"
@@ -80,6 +81,8 @@ EvalOutcome run_eval(const EvalRequest& r) {
     if (out.empty()) out = default_out_for_weights(*weights, split, eo);
     Evaluator ev(lm.model, eo, device_from_string(cfg.get<std::string>("device")));
     outcome.report = ev.run(ds, est.get());
+    if (eo.distance == "learned")
+      if (auto cal = checkpoint_calibration(lm, *weights)) add_interval_metrics(outcome.report, *cal, eo.interval_level);
   } else {
     settings["predictions"] = Json(*r.predictions);
     if (out.empty()) out = (fs::path(*r.predictions).parent_path() / ("eval_" + split)).string();

@@ -17,6 +17,7 @@ EvalOptions EvalOptions::from_config(const Config& cfg) {
   o.shift_pp = cfg.get<double>("eval.shift_pp");
   o.group_by = cfg.get<std::string>("eval.group_by");
   o.distance = cfg.get<std::string>("eval.distance");
+  o.interval_level = cfg.get<double>("eval.interval_level");
   const auto lo = data::LoaderOptions::from_config(cfg, /*train=*/false);
   o.batch = lo.batch;
   o.imgsz = lo.imgsz;

@@ -18,11 +18,16 @@
 
 namespace omnidist::engine {
 
-std::vector<eval::Detection> detections_from_nms(const torch::Tensor& dets_in, const data::LetterboxInfo& lb) {
+std::vector<eval::Detection> detections_from_nms(const torch::Tensor& dets_in, const data::LetterboxInfo& lb,
+                                                 const model::AnchorLayout& layout) {
+  using L = model::AnchorLayout;
   std::vector<eval::Detection> out;
   if (!dets_in.defined() || dets_in.numel() == 0) return out;
   const auto dets = dets_in.to(torch::kCPU, torch::kFloat32).contiguous();
-  OD_CHECK(dets.dim() == 2 && dets.size(1) >= 6, "detections_from_nms: expected [n, 6 + E], got ", dets.sizes());
+  OD_CHECK(dets.dim() == 2 && dets.size(1) == layout.det_columns(), "detections_from_nms: expected [n, ",
+           layout.det_columns(), "], got ", dets.sizes());
+  const int64_t dist_col = layout.det_column(model::Extra::kDistance);
+  const int64_t scale_col = layout.det_column(model::Extra::kDistanceScale);
   const auto a = dets.accessor<float, 2>();
   const float W = static_cast<float>(lb.original.width), H = static_cast<float>(lb.original.height);
   out.reserve(dets.size(0));
@@ -32,9 +37,10 @@ std::vector<eval::Detection> detections_from_nms(const torch::Tensor& dets_in, c
     eval::Detection d;
     d.x1 = std::clamp(p1.x, 0.f, W), d.y1 = std::clamp(p1.y, 0.f, H);
     d.x2 = std::clamp(p2.x, 0.f, W), d.y2 = std::clamp(p2.y, 0.f, H);
-    d.score = a[i][4];
-    d.cls = static_cast<int>(a[i][5]);
-    d.distance = dets.size(1) > 6 ? a[i][6] : -1.0f;
+    d.score = a[i][L::kDetScore];
+    d.cls = static_cast<int>(a[i][L::kDetClass]);
+    d.distance = dist_col >= 0 ? a[i][dist_col] : -1.0f;
+    d.distance_scale = scale_col >= 0 ? a[i][scale_col] : -1.0f;
     out.push_back(d);
   }
   return out;
@@ -86,14 +92,14 @@ eval::MetricsReport Evaluator::run(data::Loader& loader, eval::DistanceEstimator
     }
     auto out = model_->forward(model::compat::to_channels_last(images.to(device_)));
     if (hook) hook(*b, out);
-    const auto nms = eval::non_max_suppression(out.decoded, nc, nms_opt);
+    const auto nms = eval::non_max_suppression(out.decoded, model_->layout(), nms_opt);
     for (int64_t i = 0; i < b->size(); ++i) {
       const auto& info = b->info[i];
       OD_CHECK(!info.augmented, "evaluation loader must not augment (image ", info.path, ")");
       eval::ImageRecord rec;
       rec.image = info.stem;
       rec.group = group_of(opt_.group_by, info.condition);
-      rec.detections = detections_from_nms(nms[i], info.letterbox);
+      rec.detections = detections_from_nms(nms[i], info.letterbox, model_->layout());
       if (estimator) {
         cv::Mat img;
         if (estimator->needs_image()) {

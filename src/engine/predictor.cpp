@@ -62,8 +62,14 @@ Predictor::Predictor(model::Yolo model, PredictOptions opt, std::vector<std::str
 Predictor::Predictor(DecodedBackend backend, PredictOptions opt, std::vector<std::string> names,
                      eval::DistanceEstimator* estimator)
     : backend_(std::move(backend)), opt_(opt), names_(std::move(names)), device_(torch::kCPU), estimator_(estimator) {
-  OD_CHECK(backend_.forward && backend_.nc > 0, "Predictor: empty backend");
+  OD_CHECK(backend_.forward && backend_.layout.nc() > 0, "Predictor: empty backend");
   opt_.check_ranges();
+}
+
+void Predictor::set_calibration(eval::IntervalCalibration cal, double level) {
+  check_range("eval.interval_level", level);
+  calibration_ = std::move(cal);
+  interval_level_ = level;
 }
 
 std::vector<eval::Detection> Predictor::predict(const cv::Mat& bgr) {
@@ -88,12 +94,20 @@ std::vector<eval::Detection> Predictor::predict(const cv::Mat& bgr) {
     model::compat::InferenceGuard guard;
     const torch::Tensor decoded = backend_.forward ? backend_.forward(x)
                                                    : model_->forward(model::compat::to_channels_last(x.to(device_))).decoded;
+    const model::AnchorLayout& layout = backend_.forward ? backend_.layout : model_->layout();
     const auto nms = eval::non_max_suppression(
-        decoded, backend_.forward ? backend_.nc : model_->nc(),
+        decoded, layout,
         eval::NmsOptions().conf_thres(opt_.conf).iou_thres(opt_.iou).multi_label(opt_.multi_label).max_det(opt_.max_det));
-    dets = detections_from_nms(nms[0], info);
+    dets = detections_from_nms(nms[0], info, layout);
   }
   if (estimator_) estimator_->estimate(bgr, bgr.size(), dets);
+  if (calibration_ && !estimator_)
+    for (auto& d : dets) {
+      if (d.distance < 0 || d.distance_scale <= 0) continue;
+      double lo, hi;
+      calibration_->interval(d.distance, d.distance_scale, interval_level_, lo, hi);
+      d.distance_lo = float(lo), d.distance_hi = float(std::min(hi, 1e9));
+    }
   return dets;
 }
 
@@ -106,7 +120,9 @@ cv::Mat Predictor::draw(const cv::Mat& bgr, const std::vector<eval::Detection>& 
     const cv::Scalar col = eval::palette_color(d.cls);
     cv::rectangle(img, cv::Point(cvRound(d.x1), cvRound(d.y1)), cv::Point(cvRound(d.x2), cvRound(d.y2)), col, thick,
                   cv::LINE_AA);
-    const std::string text = label(d);
+    std::string text = label(d);
+    // OpenCV's Hershey fonts are ASCII only: the overlay writes ± as +/-.
+    for (auto at = text.find("\u00b1"); at != std::string::npos; at = text.find("\u00b1")) text.replace(at, 2, "+/-");
     const char* buf = text.c_str();
     int base = 0;
     const auto sz = cv::getTextSize(buf, font, scale, 1, &base);
@@ -138,6 +154,13 @@ void write_jpg(const std::string& path, const cv::Mat& img) {
 
 std::string Predictor::label(const eval::Detection& d) const {
   const std::string name = d.cls < static_cast<int>(names_.size()) ? names_[d.cls] : std::to_string(d.cls);
+  if (d.distance >= 0 && d.has_interval()) {
+    // Symmetric about d (linear normalisation, away from 0 m): d ± h; else the ends.
+    const double h = 0.5 * (d.distance_hi - d.distance_lo), mid = 0.5 * (d.distance_hi + d.distance_lo);
+    if (std::abs(mid - d.distance) <= 0.05 * std::max(h, 1e-3))
+      return fmt::format("{} {:.2f} {:.1f} \u00b1 {:.1f} m", name, d.score, d.distance, h);
+    return fmt::format("{} {:.2f} {:.1f} m [{:.1f}, {:.1f}]", name, d.score, d.distance, d.distance_lo, d.distance_hi);
+  }
   if (d.distance >= 0) return fmt::format("{} {:.2f} {:.1f} m", name, d.score, d.distance);
   return fmt::format("{} {:.2f}", name, d.score);
 }

@@ -7,6 +7,7 @@
 #include "omnidist/data/dataset.hpp"
 #include "omnidist/engine/checkpoint_loading.hpp"
 #include "omnidist/engine/device.hpp"
+#include "omnidist/engine/distance_calibration.hpp"
 #include "omnidist/export/onnx_runner.hpp"
 
 namespace omnidist::engine {
@@ -24,13 +25,17 @@ LoadedPredictor load_onnx(const std::string& weights, const std::string& data_fl
   if (!data_flag.empty()) names = data::Dataset::open(data_flag, cfg.get<std::string>("data.val_split")).config().names;
   DecodedBackend b;
   b.forward = [runner](const torch::Tensor& x) { return runner->forward(x).decoded; };
-  b.nc = runner->nc();
+  b.layout = runner->layout();
   b.height = runner->imgsz_h(), b.width = runner->imgsz_w();
   PredictOptions po = PredictOptions::from_config(cfg);
   po.imgsz = std::max(b.height, b.width);
   LoadedPredictor lp;
   lp.cfg = std::move(cfg);
   lp.predictor = std::make_unique<Predictor>(b, po, names);
+  if (auto it = runner->metadata().find("distance_calibration");
+      it != runner->metadata().end() && b.layout.has(model::Extra::kDistanceScale))
+    lp.predictor->set_calibration(eval::IntervalCalibration::from_json(parse_json(it->second, weights), weights),
+                                  lp.cfg.get<double>("eval.interval_level"));
   lp.backend = runner;
   return lp;
 }
@@ -64,6 +69,9 @@ LoadedPredictor load_predictor(const std::string& weights, const std::vector<std
     for (int c = 0; c < lm.nc; ++c) names.push_back(std::to_string(c));
   lp.predictor = std::make_unique<Predictor>(lm.model, PredictOptions::from_config(lp.cfg), names, device,
                                              lp.estimator.get());
+  if (kind == "learned")
+    if (auto cal = checkpoint_calibration(lm, weights))
+      lp.predictor->set_calibration(*cal, lp.cfg.get<double>("eval.interval_level"));
   return lp;
 }
 

@@ -3,6 +3,7 @@
 // why each comes where it does. The metrics hooks put into Trainer::metrics
 // in that order, which is the order of results.csv's columns.
 #include "omnidist/engine/train_hooks.hpp"
+#include "omnidist/engine/distance_calibration.hpp"
 
 #include <spdlog/spdlog.h>
 
@@ -367,6 +368,7 @@ std::vector<std::shared_ptr<HookBase>> build_hooks(const TrainSettings& s,
   h.insert(h.end(), user.begin(), user.end());
   add(make_train_batch_hook(s.plots));              // outputs for the user to look at, last
   add(make_tensorboard_hook(s.tensorboard));
+  add(make_calibration_hook());                     // distance intervals of best.ckpt, before the summary names it
   add(make_final_outputs_hook(s.plots, s.run_name));
   return h;
 }

@@ -34,7 +34,7 @@ ValMetrics validate_metrics(Trainer& t) {
   int batch_i = 0;
   auto hook = [&](const data::Batch& b, const model::ModelOutput& out) {
     if (mosaics && batch_i < 3) {
-      const auto preds = eval::non_max_suppression(out.decoded, t.nc(), nms_opt);
+      const auto preds = eval::non_max_suppression(out.decoded, t.modules().model->layout(), nms_opt);
       const std::string stem = t.run().dir + "/val_batch" + std::to_string(batch_i);
       save_jpg(stem + "_labels.jpg", batch_mosaic(b, t.class_names()));
       save_jpg(stem + "_pred.jpg", batch_mosaic(b, t.class_names(), &preds));

@@ -88,6 +88,7 @@ void DistanceEvaluator::process(const ImageRecord& rec, const ImageMatch& m) {
     p.iou = m.iou[i];
     p.d = g.has_distance() ? g.distance : -1.0;
     p.d_hat = d.distance >= 0 ? d.distance : -1.0;
+    p.scale = d.distance_scale > 0 ? d.distance_scale : -1.0;
     pairs_.push_back(p);
   }
   for (const auto& g : rec.truths)

@@ -42,24 +42,33 @@ torch::Tensor nms(const torch::Tensor& boxes_in, const torch::Tensor& scores_in,
   return torch::tensor(keep, torch::kLong).to(boxes_in.device());
 }
 
+std::vector<torch::Tensor> non_max_suppression(const torch::Tensor& pred, const model::AnchorLayout& layout,
+                                               const NmsOptions& o) {
+  OD_CHECK(pred.dim() == 3 && pred.size(2) == layout.no(), "non_max_suppression: expected [B, A, ", layout.no(),
+           "] (", layout.describe(), "), got ", pred.sizes());
+  return non_max_suppression(pred, layout.nc(), o);
+}
+
 std::vector<torch::Tensor> non_max_suppression(const torch::Tensor& pred, int64_t nc, const NmsOptions& o) {
-  OD_CHECK(pred.dim() == 3, "non_max_suppression: expected [B, A, 5 + nc + E], got ", pred.sizes());
+  using L = model::AnchorLayout;
+  OD_CHECK(pred.dim() == 3, "non_max_suppression: expected [B, A, no], got ", pred.sizes());
   const int64_t no = pred.size(2);
-  OD_CHECK(nc >= 1 && no >= 5 + nc, "non_max_suppression: ", no, " outputs cannot hold 5 + nc (", nc, ")");
-  const int64_t E = no - 5 - nc;
+  OD_CHECK(nc >= 1 && no >= L::kCls + nc, "non_max_suppression: ", no, " outputs cannot hold box, obj and ", nc,
+           " classes");
+  const int64_t E = no - L::kCls - nc, det_cols = L::kDetExtras + E;
   std::vector<torch::Tensor> out;
   for (int64_t bi = 0; bi < pred.size(0); ++bi) {
     auto x = pred[bi];
-    x = x.index({x.select(1, 4) > o.conf_thres()});
+    x = x.index({x.select(1, L::kObj) > o.conf_thres()});
     if (x.size(0) == 0) {
-      out.push_back(torch::zeros({0, 6 + E}, pred.options()));
+      out.push_back(torch::zeros({0, det_cols}, pred.options()));
       continue;
     }
     // Score = obj·cls; a single-class model has no trained cls (cls loss off), so obj alone.
-    auto obj = x.narrow(1, 4, 1);
-    auto cls = nc == 1 ? obj : x.narrow(1, 5, nc) * obj;
-    auto box = xywh2xyxy(x.narrow(1, 0, 4));
-    auto extras = x.narrow(1, 5 + nc, E);
+    auto obj = x.narrow(1, L::kObj, 1);
+    auto cls = nc == 1 ? obj : x.narrow(1, L::kCls, nc) * obj;
+    auto box = xywh2xyxy(x.narrow(1, L::kBox, 4));
+    auto extras = x.narrow(1, L::kCls + nc, E);
     torch::Tensor dets;
     if (o.multi_label() && nc > 1) {
       auto ij = (cls > o.conf_thres()).nonzero();
@@ -74,16 +83,16 @@ std::vector<torch::Tensor> non_max_suppression(const torch::Tensor& pred, int64_
     }
     const int64_t n = dets.size(0);
     if (n == 0) {
-      out.push_back(torch::zeros({0, 6 + E}, pred.options()));
+      out.push_back(torch::zeros({0, det_cols}, pred.options()));
       continue;
     }
     if (n > o.max_nms()) {
-      auto idx = std::get<1>(dets.select(1, 4).topk(o.max_nms()));
+      auto idx = std::get<1>(dets.select(1, L::kDetScore).topk(o.max_nms()));
       dets = dets.index_select(0, idx);
     }
     auto offset = o.agnostic() ? torch::zeros({dets.size(0), 1}, dets.options())
-                               : dets.narrow(1, 5, 1) * o.class_offset();
-    auto keep = nms(dets.narrow(1, 0, 4) + offset, dets.select(1, 4), o.iou_thres());
+                               : dets.narrow(1, L::kDetClass, 1) * o.class_offset();
+    auto keep = nms(dets.narrow(1, 0, 4) + offset, dets.select(1, L::kDetScore), o.iou_thres());
     if (keep.size(0) > o.max_det()) keep = keep.narrow(0, 0, o.max_det());
     out.push_back(dets.index_select(0, keep));
   }

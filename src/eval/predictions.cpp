@@ -113,6 +113,8 @@ Json prediction_json(const std::string& image, const Detection& d) {
   Json o = {{"image", image}, {"class", d.cls}, {"score", double(d.score)},
             {"bbox", {double(d.x1), double(d.y1), double(d.x2), double(d.y2)}}};
   if (d.distance >= 0) o["distance"] = double(d.distance);
+  if (d.distance_scale > 0) o["distance_scale"] = double(d.distance_scale);
+  if (d.has_interval()) o["distance_interval"] = {double(d.distance_lo), double(d.distance_hi)};
   return o;
 }
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
@@ -104,17 +105,22 @@ Json to_json(const MetricsReport& r, const Json& settings) {
   Json groups = Json::object();
   for (const auto& [k, m] : r.groups) groups[k] = to_json(m);
   root["per_group"] = groups;
+  if (r.intervals) root["distance_interval"] = interval_metrics_json(*r.intervals);
   return root;
 }
 
 std::string per_image_csv(const MetricsReport& r) {
   std::ostringstream os;
-  os << "image,group,class,name,score,iou,d,d_hat\n";
+  // The scale column (the head's b, normalised units) only for a model that predicts it.
+  const bool scale = std::any_of(r.pairs.begin(), r.pairs.end(), [](const MatchedPair& p) { return p.scale > 0; });
+  os << "image,group,class,name,score,iou,d,d_hat" << (scale ? ",scale" : "") << "\n";
   for (const auto& p : r.pairs) {
     const std::string name = p.cls < static_cast<int>(r.options.names.size()) ? r.options.names[p.cls] : "";
     os << csv_field(p.image) << "," << csv_field(p.group) << "," << p.cls << "," << csv_field(name) << ","
        << num_text(p.score) << "," << num_text(p.iou) << "," << (p.d >= 0 ? num_text(p.d, 8) : "") << ","
-       << (p.d_hat >= 0 ? num_text(p.d_hat, 8) : "") << "\n";
+       << (p.d_hat >= 0 ? num_text(p.d_hat, 8) : "");
+    if (scale) os << "," << (p.scale > 0 ? num_text(p.scale, 8) : "");
+    os << "\n";
   }
   return os.str();
 }

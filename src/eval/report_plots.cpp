@@ -203,6 +203,19 @@ void write_report_plots(const std::string& dir, const MetricsReport& r, const st
   distance_scatter_plot(dir + "/distance_scatter.png", r, of_model);
   distance_error_hist_plot(dir + "/distance_error_hist.png", r, of_model);
   distance_bins_plot(dir + "/distance_bins.png", r, of_model);
+  if (r.intervals) write_reliability_plot(dir + "/reliability.png", *r.intervals, model);
+}
+
+void write_reliability_plot(const std::string& path, const IntervalMetrics& m, const std::string& model) {
+  PlotSeries s{PlotKind::Line, "calibrated head (" + std::to_string(m.n) + " pairs)", m.nominal, m.empirical,
+               palette_color(0), 2};
+  PlotSeries dots = s;
+  dots.kind = PlotKind::Scatter, dots.label = "", dots.thickness = 4;
+  PlotOptions o = big("Distance interval coverage" + (model.empty() ? "" : " - " + model), "nominal coverage",
+                      "empirical coverage (test)");
+  o.x_min = 0, o.x_max = 1, o.y_min = 0, o.y_max = 1;
+  o.identity_line = true;
+  save_png(path, render_plot({s, dots}, o));
 }
 
 }  // namespace omnidist::eval

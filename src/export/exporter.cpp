@@ -54,7 +54,7 @@ ExportResult write_onnx_file(const ExportOptions& eo, const std::string& weights
   o.with_nms = eo.with_nms;
   o.nms_iou = eo.nms_iou, o.nms_conf = eo.nms_conf, o.nms_max_det = eo.nms_max_det;
   o.metadata["names"] = model::join_names(cm.names);
-  for (const char* k : {model::kCalibrationKey, model::kCalibrationFileKey})
+  for (const char* k : {model::kCalibrationKey, model::kCalibrationFileKey, model::kDistanceCalibrationKey})
     if (auto it = ckpt.strings.find(k); it != ckpt.strings.end()) o.metadata[k] = it->second;
   o.metadata["source_checkpoint"] = fs::path(weights).filename().string();
   o.metadata["epoch"] = std::to_string(ckpt.epoch);

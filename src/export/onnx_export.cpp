@@ -89,7 +89,9 @@ std::string detect_head(GraphBuilder& b, const std::vector<std::string>& xs, con
                         const std::vector<std::pair<int64_t, int64_t>>& hw, const std::string& name) {
   auto det = net.detect();
   OD_CHECK(det->fused(), "export: the detection head is not fused");
-  const int64_t na = det->na(), no = det->no(), nc = det->options.nc();
+  const model::AnchorLayout& layout = net.layout();
+  const int64_t na = det->na(), no = det->no();
+  OD_CHECK(no == layout.no(), "export: the head has ", no, " rows per anchor, the layout ", layout.no());
   std::vector<std::string> flat;
   std::vector<torch::Tensor> mul_xy, add_xy, mul_wh;
   for (int64_t i = 0; i < det->nl(); ++i) {
@@ -123,10 +125,13 @@ std::string detect_head(GraphBuilder& b, const std::vector<std::string>& xs, con
   auto wh = slice(2, 4, name + ".wh");
   wh = b.node("Mul", {wh, wh}, name + ".wh_sq");
   wh = b.node("Mul", {wh, b.weight(name + ".wh_scale", torch::cat(mul_wh).unsqueeze(0))}, name + ".wh_px");
-  std::vector<std::string> parts{xy, wh, slice(4, 5 + nc, name + ".obj_cls")};
+  using L = model::AnchorLayout;
+  using model::Extra;
+  std::vector<std::string> parts{xy, wh, slice(L::kObj, layout.cls_end(), name + ".obj_cls")};
   const auto& o = net.options();
-  if (net.num_extras() > 0) {
-    auto d = slice(5 + nc, 6 + nc, name + ".dist_sigmoid");
+  if (layout.has(Extra::kDistance)) {
+    const int64_t c = layout.channel(Extra::kDistance);
+    auto d = slice(c, c + 1, name + ".dist_sigmoid");
     if (o.dist_norm() == "log") {  // d = exp(y·log(d_max + 1)) − 1
       d = b.node("Mul", {d, b.scalar(name + ".log_dmax1", std::log(o.d_max() + 1.0))}, name + ".dist_log");
       d = b.node("Exp", {d}, name + ".dist_exp");
@@ -135,7 +140,13 @@ std::string detect_head(GraphBuilder& b, const std::vector<std::string>& xs, con
       d = b.node("Mul", {d, b.scalar(name + ".d_max", o.d_max())}, name + ".dist_m");
     }
     parts.push_back(d);  // y ∈ [0, 1] keeps d in [0, d_max]: the native clamp is a no-op
-    if (no > 6 + nc) parts.push_back(slice(6 + nc, no, name + ".extras"));
+  }
+  if (layout.has(Extra::kDistanceScale)) {  // b = exp(min + (max − min)·σ), as YoloImpl::forward
+    const int64_t c = layout.channel(Extra::kDistanceScale);
+    auto s = slice(c, c + 1, name + ".scale_sigmoid");
+    s = b.node("Mul", {s, b.scalar(name + ".scale_span", model::kLogScaleMax - model::kLogScaleMin)}, name + ".scale_mul");
+    s = b.node("Add", {s, b.scalar(name + ".scale_min", model::kLogScaleMin)}, name + ".log_scale");
+    parts.push_back(b.node("Exp", {s}, name + ".scale_b"));
   }
   return b.node("Concat", parts, name + ".decoded", {Attr::i64("axis", 2)});
 }
@@ -171,7 +182,8 @@ void add_value(google::protobuf::RepeatedPtrField<onnx::ValueInfoProto>* list, c
   }
 }
 
-std::string join(const std::vector<int64_t>& v) {
+template <class T>
+std::string join(const std::vector<T>& v) {
   std::ostringstream os;
   for (size_t i = 0; i < v.size(); ++i) os << (i ? "," : "") << v[i];
   return os.str();
@@ -342,12 +354,14 @@ void add_outputs(GraphBuilder& b, onnx::GraphProto* g, const model::YoloImpl& ne
 // NonMaxSuppression wants boxes [B, A, 4] (centre form here) and scores
 // [B, C, A]; the score is obj·cls as in eval::non_max_suppression (obj
 // alone for nc = 1). Runs in float32 whatever the weights.
-void add_nms(GraphBuilder& b, onnx::GraphProto* g, const OnnxExportOptions& o, int64_t no, int64_t nc) {
-  auto boxes = b.node("Slice", {"detections", b.ints("nms.b0", {0}), b.ints("nms.b1", {4}), b.ints("nms.ax", {2})}, "nms.boxes");
-  auto obj = b.node("Slice", {"detections", b.ints("nms.o0", {4}), b.ints("nms.o1", {5}), b.ints("nms.ax2", {2})}, "nms.obj");
+void add_nms(GraphBuilder& b, onnx::GraphProto* g, const OnnxExportOptions& o, const model::AnchorLayout& layout) {
+  using L = model::AnchorLayout;
+  const int64_t no = layout.no();
+  auto boxes = b.node("Slice", {"detections", b.ints("nms.b0", {L::kBox}), b.ints("nms.b1", {L::kBox + 4}), b.ints("nms.ax", {2})}, "nms.boxes");
+  auto obj = b.node("Slice", {"detections", b.ints("nms.o0", {L::kObj}), b.ints("nms.o1", {L::kObj + 1}), b.ints("nms.ax2", {2})}, "nms.obj");
   std::string score = obj;
-  if (nc > 1) {
-    auto cls = b.node("Slice", {"detections", b.ints("nms.c0", {5}), b.ints("nms.c1", {5 + nc}), b.ints("nms.ax3", {2})}, "nms.cls");
+  if (layout.nc() > 1) {
+    auto cls = b.node("Slice", {"detections", b.ints("nms.c0", {L::kCls}), b.ints("nms.c1", {layout.cls_end()}), b.ints("nms.ax3", {2})}, "nms.cls");
     score = b.node("Mul", {obj, cls}, "nms.score");
   }
   score = b.node("Transpose", {score}, "nms.scores", {Attr::list("perm", {0, 2, 1})});
@@ -388,7 +402,9 @@ void add_metadata(onnx::ModelProto& mp, const model::YoloImpl& net, const OnnxEx
   meta["precision"] = o.fp16 ? "fp16" : "fp32";
   meta["with_nms"] = o.with_nms ? "true" : "false";
   meta["input"] = "images: [B,3,H,W] float32 RGB /255, letterboxed (pad 114)";
-  meta["output_layout"] = "detections: [B,A,5+nc+E] cx,cy,w,h (px), obj, cls_0..cls_{nc-1}, distance (m)";
+  meta["output_layout"] = "detections: [B,A," + std::to_string(net.no()) + "] " + net.layout().describe();
+  meta["extras"] = join(net.layout().extra_names());
+  meta["distance_uncertainty"] = mo.distance_uncertainty();
   for (const auto& [k, v] : meta) {
     auto* p = mp.add_metadata_props();
     p->set_key(k);
@@ -416,7 +432,7 @@ std::string export_onnx(const model::YoloImpl& net_in, const OnnxExportOptions& 
 
   const LayerOutputs layers = emit_layers(b, *net, o, input);
   add_outputs(b, g, *net, o, layers, B);
-  if (o.with_nms) add_nms(b, g, o, net->no(), net->nc());
+  if (o.with_nms) add_nms(b, g, o, net->layout());
   add_metadata(mp, *net, o);
   std::string bytes;
   OD_CHECK(mp.SerializeToString(&bytes), "export: protobuf serialisation failed");

@@ -42,6 +42,15 @@ OnnxRunner::OnnxRunner(const std::string& path) : impl_(std::make_unique<Impl>()
   stride_ = std::stoi(st.substr(st.rfind(',') + 1));
   d_max_ = std::stod(need("d_max"));
   distance_ = need("distance") == "true";
+  {
+    const auto ex = meta_.find("num_extras");
+    const int64_t extras = ex != meta_.end() ? std::stoll(ex->second) : (distance_ ? 1 : 0);
+    try {
+      layout_ = model::AnchorLayout::from_columns(model::AnchorLayout::kCls + nc_ + extras, nc_);
+    } catch (const Error& e) {
+      throw InputError(path, 0, std::string("metadata: ") + e.what());
+    }
+  }
   height_ = need("camera_height") == "true";
   // OpenCV DNN runs float32 graphs only ("Unsupported data type: FLOAT16").
   const auto prec = meta_.find("precision");

@@ -1,5 +1,6 @@
 #include "omnidist/loss/assigner.hpp"
 
+#include "omnidist/model/anchor_layout.hpp"
 #include "omnidist/model/box_ops.hpp"
 
 namespace omnidist::loss {
@@ -116,8 +117,8 @@ bool gather_image_candidates(const std::vector<torch::Tensor>& levels, const std
     auto pwh = (fg.index({Slice(), Slice(2, 4)}).sigmoid() * 2).pow(2) * la.anchors.index({idx}) *
                (double)strides[i];
     pxyxy.push_back(model::xywh2xyxy(torch::cat({pxy, pwh}, 1)));
-    pobj.push_back(fg.index({Slice(), Slice(4, 5)}));
-    pcls.push_back(fg.index({Slice(), Slice(5, 5 + nc)}));
+    pobj.push_back(fg.index({Slice(), Slice(model::AnchorLayout::kObj, model::AnchorLayout::kObj + 1)}));
+    pcls.push_back(fg.index({Slice(), Slice(model::AnchorLayout::kCls, model::AnchorLayout::kCls + nc)}));
     layer.push_back(torch::full({idx.size(0)}, (int64_t)i, lopt));
     local_idx.push_back(idx);
     cand_row.push_back(cand[i].target_row.index({idx}));

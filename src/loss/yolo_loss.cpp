@@ -25,6 +25,8 @@ YoloLossOptions YoloLossOptions::from_config(const Config& cfg, const model::Yol
   o.fl_gamma = cfg.get<double>("hyp.fl_gamma");
   o.label_smoothing = cfg.get<double>("hyp.label_smoothing");
   o.gr = cfg.get<double>("hyp.gr");
+  o.dist_nll = parse_distance_nll_mode(cfg.get<std::string>("hyp.dist_nll"));
+  o.dist_nll_beta = cfg.get<double>("hyp.dist_nll_beta");
   return o;
 }
 
@@ -62,10 +64,12 @@ LossResult YoloLoss::operator()(const std::vector<torch::Tensor>& levels, const 
   OD_CHECK(levels.size() == (size_t)anchors_grid_.size(0), "loss: got ", levels.size(),
            " head levels, expected ", anchors_grid_.size(0));
   const int nc = opt_.model.nc();
-  const bool distance = opt_.model.distance();
+  const model::AnchorLayout layout = model::anchor_layout(opt_.model);
+  const bool distance = layout.has(model::Extra::kDistance);
+  const auto family = model::parse_distance_uncertainty(opt_.model.distance_uncertainty());
   const int64_t no = levels[0].size(-1);
-  OD_CHECK(no >= 5 + nc + (distance ? 1 : 0), "loss: head has ", no, " outputs, expected at least ",
-           5 + nc + (distance ? 1 : 0));
+  OD_CHECK(no == layout.no(), "loss: head has ", no, " outputs per anchor, the options describe ", layout.no(), " (",
+           layout.describe(), ")");
   auto dev = levels[0].device();
   auto fopt = torch::TensorOptions().dtype(torch::kFloat).device(dev);
   auto t = targets.to(fopt);
@@ -93,19 +97,25 @@ LossResult YoloLoss::operator()(const std::vector<torch::Tensor>& levels, const 
       if (nc > 1) {
         auto tc = torch::full({n, nc}, cn, fopt);
         tc.index_put_({torch::arange(n, fopt.dtype(torch::kLong)), la.tcls}, cp);
-        lcls = lcls + bce(ps.index({Slice(), Slice(5, 5 + nc)}), tc, opt_.cls_pw);
+        lcls = lcls + bce(ps.index({Slice(), Slice(layout.kCls, layout.cls_end())}), tc, opt_.cls_pw);
       }
       if (distance) {
         auto known = la.tdist >= 0;
         if (known.any().item<bool>()) {
-          auto pd = ps.index({known, 5 + nc}).sigmoid();
+          auto pd = ps.index({known, layout.channel(model::Extra::kDistance)}).sigmoid();
           // Targets beyond d_max clip to 1, as the forks (the sigmoid cannot pass it).
           auto td = model::normalize_distance(la.tdist.index({known}), opt_.model).clamp(0.0, 1.0);
-          ldist = ldist + (pd - td).abs().mean();
+          if (layout.has(model::Extra::kDistanceScale)) {
+            auto p = ps.index({known, layout.channel(model::Extra::kDistanceScale)}).sigmoid();
+            auto log_b = p * (model::kLogScaleMax - model::kLogScaleMin) + model::kLogScaleMin;
+            ldist = ldist + distance_uncertainty_loss(td, pd, log_b, family, opt_.dist_nll, opt_.dist_nll_beta);
+          } else {
+            ldist = ldist + (pd - td).abs().mean();
+          }
         }
       }
     }
-    lobj = lobj + bce(pi.select(-1, 4).to(torch::kFloat), tobj, opt_.obj_pw) * opt_.balance[i];
+    lobj = lobj + bce(pi.select(-1, layout.kObj).to(torch::kFloat), tobj, opt_.obj_pw) * opt_.balance[i];
   }
   if (opt_.model.camera_height() && height_logit.defined() && heights.defined()) {
     auto h = heights.to(fopt).view(-1);

@@ -64,7 +64,7 @@ torch::Tensor DetectImpl::decode(const std::vector<torch::Tensor>& levels) const
     const double s = options.strides()[i];
     auto xy = (y.narrow(-1, 0, 2) * 2.0 - 0.5 + grid) * s;
     auto wh = (y.narrow(-1, 2, 2) * 2.0).pow(2) * anchor_grid[i].to(opts.dtype());
-    auto rest = y.narrow(-1, 4, no() - 4);
+    auto rest = y.narrow(-1, AnchorLayout::kObj, no() - AnchorLayout::kObj);
     z.push_back(torch::cat({xy, wh, rest}, -1).view({bs, -1, no()}));
   }
   return torch::cat(z, 1);
@@ -77,8 +77,8 @@ void DetectImpl::initialize_biases() {
     auto conv = m[i]->as<nn::Conv2dImpl>();
     auto b = conv->bias.view({na(), no()});
     const double s = o.strides()[i];
-    b.select(1, 4).add_(std::log(8.0 / std::pow(640.0 / s, 2)));
-    b.narrow(1, 5, o.nc()).add_(std::log(0.6 / (double(o.nc()) - 0.99)));
+    b.select(1, AnchorLayout::kObj).add_(std::log(8.0 / std::pow(640.0 / s, 2)));
+    b.narrow(1, AnchorLayout::kCls, o.nc()).add_(std::log(0.6 / (double(o.nc()) - 0.99)));
   }
 }
 

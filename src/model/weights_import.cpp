@@ -180,11 +180,11 @@ ImportReport import_state_dict(YoloImpl& model, const StateDict& sd, const HeadL
       auto it = sd.find(key);
       if (d < 0 || it == sd.end()) continue;
       const int64_t rows = head_rows(it->second, dst, d, na);
-      if (rows - 5 >= nc)
+      if (rows - AnchorLayout::kCls >= nc)
         throw Error("the detection head's layout cannot be told apart: '" + key + "' has " + std::to_string(rows) +
-                    " rows per anchor, box 4 + objectness 1 + " + std::to_string(rows - 5) +
-                    " that are classes and extra outputs in any split (" + std::to_string(rows - 5) +
-                    " official classes, or " + std::to_string(rows - 6) +
+                    " rows per anchor, box 4 + objectness 1 + " + std::to_string(rows - AnchorLayout::kCls) +
+                    " that are classes and extra outputs in any split (" + std::to_string(rows - AnchorLayout::kCls) +
+                    " official classes, or " + std::to_string(rows - AnchorLayout::kCls - 1) +
                     " classes and a distance, ...), and the file does not say which; give its class count with "
                     "model.weights_nc=N (omnidist raw: --weights-nc N), or re-save it with "
                     "scripts/convert_yolov7_weights.py, which records it");
@@ -215,8 +215,8 @@ ImportReport import_state_dict(YoloImpl& model, const StateDict& sd, const HeadL
     const bool ok = rows >= 0;
     // A head with fewer rows than 5 + our nc has another class count however
     // it is read.
-    const int64_t their_nc = file.known() ? file.nc : rows - 5;
-    const int64_t their_extras = rows - 5 - their_nc;
+    const int64_t their_nc = file.known() ? file.nc : rows - AnchorLayout::kCls;
+    const int64_t their_extras = rows - AnchorLayout::kCls - their_nc;
     if (!ok || their_nc < 0 || their_extras < 0 || (file.known() && file.extras >= 0 && their_extras != file.extras)) {
       rep.mismatched.push_back({key, dst.sizes().vec(), src.sizes().vec()});
       continue;
@@ -230,7 +230,9 @@ ImportReport import_state_dict(YoloImpl& model, const StateDict& sd, const HeadL
                              std::to_string(nc) + " classes: detection head left at init";
       continue;
     }
-    const int64_t extras_ours = no_ours - 5 - nc, shared = 5 + nc + std::min(their_extras, extras_ours);
+    const AnchorLayout& ours_layout = model.layout();
+    const int64_t extras_ours = ours_layout.num_extras();
+    const int64_t shared = ours_layout.extras_begin() + std::min(their_extras, extras_ours);
     for (int64_t a = 0; a < na; ++a)
       dst.narrow(d, a * no_ours, shared).copy_(src.narrow(d, a * rows, shared));
     (their_extras == extras_ours ? rep.loaded : rep.partially_loaded).push_back(key);

@@ -9,6 +9,10 @@ namespace omnidist::model {
 namespace nn = torch::nn;
 
 // ------------------------------------------------------------- distance
+AnchorLayout anchor_layout(const YoloOptions& o) {
+  return AnchorLayout::of(o.nc(), o.distance(), parse_distance_uncertainty(o.distance_uncertainty()));
+}
+
 double normalize_distance(double d, const YoloOptions& o) {
   if (o.dist_norm() == "log") return std::log(d + 1.0) / std::log(o.d_max() + 1.0);
   return d / o.d_max();
@@ -140,9 +144,13 @@ ModelOutput YoloImpl::forward(torch::Tensor x) {
   if (!geo_prior.is_empty()) out.levels = apply_prior(out.levels, x.size(2), x.size(3), out.height_logit);
   if (!is_training()) {
     out.decoded = detect()->decode(out.levels);
-    if (num_extras() > 0) {
-      auto d = out.decoded.narrow(-1, 5 + nc(), 1);
+    if (layout_.has(Extra::kDistance)) {
+      auto d = out.decoded.narrow(-1, layout_.channel(Extra::kDistance), 1);
       d.copy_(denormalize_distance(d, options_).clamp(0.0, options_.d_max()));
+    }
+    if (layout_.has(Extra::kDistanceScale)) {  // b = exp(s), s = min + (max − min)·σ
+      auto b = out.decoded.narrow(-1, layout_.channel(Extra::kDistanceScale), 1);
+      b.copy_((b * (kLogScaleMax - kLogScaleMin) + kLogScaleMin).exp());
     }
     if (out.height_logit.defined()) out.height_m = out.height_logit.sigmoid() * options_.h_max();
   }

@@ -235,6 +235,9 @@ YoloImpl::YoloImpl(YoloOptions o) : options_(std::move(o)) {
   OD_CHECK(options_.dist_norm() == "linear" || options_.dist_norm() == "log",
            "YoloOptions: dist_norm must be 'linear' or 'log', got '", options_.dist_norm(), "'");
   check_geo_prior_options(options_);
+  layout_ = anchor_layout(options_);
+  OD_CHECK(options_.distance() || options_.distance_uncertainty() == "none",
+           "YoloOptions: distance_uncertainty '", options_.distance_uncertainty(), "' needs the distance output");
   spec_ = load_model_spec(resolve_model_cfg(options_.cfg()));
   reset();
 }
@@ -250,7 +253,7 @@ void YoloImpl::build() {
   const double gd = spec.depth_multiple;
   const int nc = options_.nc();
   const int64_t na = int64_t(spec.anchors[0].size() / 2);
-  const ModelShape shape{spec, spec.width_multiple, nc, num_extras(), na, 5 + nc + num_extras()};
+  const ModelShape shape{spec, spec.width_multiple, nc, num_extras(), na, layout_.no()};
   model = register_module("model", nn::ModuleList());
   std::vector<int64_t> ch;       // output channels per layer
   std::vector<double> strides;   // output stride per layer

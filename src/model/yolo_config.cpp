@@ -15,7 +15,8 @@ YoloOptions yolo_options_from_config(const Config& cfg, int nc, double d_max) {
       .distance_head(cfg.get<std::string>("model.distance_head"))
       .prior_log_range(cfg.get<double>("model.prior_log_range"))
       .prior_height(cfg.get<std::string>("model.prior_height"))
-      .prior_polar(cfg.get<bool>("model.prior_polar"));
+      .prior_polar(cfg.get<bool>("model.prior_polar"))
+      .distance_uncertainty(cfg.get<std::string>("model.distance_uncertainty"));
 }
 
 }  // namespace omnidist::model

@@ -27,7 +27,7 @@ void YoloImpl::build_geo_prior() {
   // o = 0 at step 0: the hybrid starts as Y7-Geo where the prior exists.
   auto d = detect();
   for (int64_t i = 0; i < d->nl(); ++i)
-    zero_distance_rows(*d->m[i]->as<torch::nn::Conv2dImpl>(), d->na(), d->no(), 5 + nc());
+    zero_distance_rows(*d->m[i]->as<torch::nn::Conv2dImpl>(), d->na(), d->no(), layout_.channel(Extra::kDistance));
   if (!options_.prior_polar()) return;
   namespace nn = torch::nn;
   prior_polar_head = register_module(
@@ -47,7 +47,7 @@ void YoloImpl::set_geo_prior(const GeoPriorTable& t) {
 std::vector<torch::Tensor> YoloImpl::apply_prior(const std::vector<torch::Tensor>& levels, int64_t in_h, int64_t in_w,
                                                  const torch::Tensor& height_logit) const {
   GeoPriorHeadOptions o;
-  o.channel = 5 + nc();
+  o.channel = layout_.channel(Extra::kDistance);
   o.log_range = options_.prior_log_range();
   o.d_max = options_.d_max();
   o.log_norm = options_.dist_norm() == "log";

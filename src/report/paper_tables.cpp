@@ -301,9 +301,46 @@ Table tracking_table(const AblationResults& r) {
   return t;
 }
 
+// The scores at nominal `level` of metrics.json's distance_interval.at_levels ({} when absent).
+Json interval_scores(const Json& di, double level) {
+  if (const Json* at = json_find(di, "at_levels"); at && at->is_array())
+    for (const auto& s : *at)
+      if (const Json* l = json_find(s, "level"); l && l->is_number() && std::abs(l->get<double>() - level) < 1e-9) return s;
+  return Json::object();
+}
+
+// One row per model whose test metrics carry calibrated intervals, and one
+// for the constant-width baseline fitted on the same validation pairs.
+Table intervals_table(const AblationResults& r) {
+  Table t("intervals", "Distance intervals (split-conformal on val, scored on the test split)",
+          {"Model", "Pairs", "NLL (m)", "Cov. 50%", "Cov. 80%", "Cov. 90%", "Cov. 95%", "Width 90% (m)",
+           "IS 90% (m)"});
+  for (const auto& m : r.models) {
+    const MetricsFile* f = m.at_shift(0);
+    const Json* di = f ? json_find(f->json, "distance_interval") : nullptr;
+    if (!di || !di->is_object()) continue;
+    for (const bool constant : {false, true}) {
+      const std::string p = constant ? "constant_" : "";
+      std::vector<Cell> row{Cell::label(constant ? m.name + " (constant width)" : m.name, constant),
+                            Cell::number(metric(*di, {"n"}), 0),
+                            Cell::number(metric(*di, {constant ? "nll_constant" : "nll"}), 3)};
+      for (double l : {0.5, 0.8, 0.9, 0.95}) row.push_back(Cell::number(metric(interval_scores(*di, l), {p + "coverage"}), 3));
+      row.push_back(Cell::number(metric(interval_scores(*di, 0.9), {p + "width"}), 3));
+      row.push_back(Cell::number(metric(interval_scores(*di, 0.9), {p + "interval_score"}), 3));
+      t.add_row(row, f->path);
+    }
+  }
+  t.notes.push_back("Coverage: share of matched test objects whose true distance lies in the interval at that "
+                    "nominal level. NLL: mean negative log-density of the true distance in metres. IS: interval "
+                    "score (width plus 2/alpha times the miss; lower is better). Constant width: one scale for every "
+                    "object, fitted on the same validation pairs (docs/metrics.md \"Distance intervals\").");
+  return t;
+}
+
 std::vector<Table> paper_tables(const AblationResults& r) {
   std::vector<Table> out;
-  for (auto&& t : {overall_table(r), bins_table(r), shift_table(r), condition_table(r), speed_table(r), tracking_table(r)})
+  for (auto&& t : {overall_table(r), bins_table(r), shift_table(r), condition_table(r), speed_table(r), tracking_table(r),
+                   intervals_table(r)})
     if (!t.empty()) out.push_back(t);
   return out;
 }

@@ -120,7 +120,8 @@ std::vector<std::pair<std::string, std::vector<Figure>>> figures(const AblationR
                {"distance_error_hist.png", "distance error"},
                {"distance_bins.png", "error per distance bin"},
                {"pr_curve.png", "precision-recall"},
-               {"confusion_matrix.png", "confusion matrix"}})
+               {"confusion_matrix.png", "confusion matrix"},
+               {"reliability.png", "distance interval coverage"}})
         if (fs::exists(dir / png)) f.push_back({cap, (dir / png).string()});
     }
     if (!f.empty()) out.emplace_back(m.name, std::move(f));

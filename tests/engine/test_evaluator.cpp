@@ -63,7 +63,7 @@ TEST_CASE("Letterbox undone and image shift") {
   lo.target = {64, 64};
   auto info = data::letterbox_geometry({128, 64}, lo);  // scale 0.5, 16 px pad top and bottom
   auto t = torch::tensor({{8.f, 16.f, 40.f, 48.f, 0.8f, 1.f, 12.5f}, {-4.f, 10.f, 70.f, 60.f, 0.3f, 0.f, 3.f}});
-  auto d = engine::detections_from_nms(t, info);
+  auto d = engine::detections_from_nms(t, info, model::AnchorLayout::of(2, true));
   REQUIRE(d.size() == 2);
   CHECK(d[0].x1 == Approx(16));
   CHECK(d[0].y1 == Approx(0));
@@ -143,7 +143,7 @@ TEST_CASE("Evaluator and Predictor take the config's ranges from a config and fr
 
   engine::DecodedBackend b;
   b.forward = [](const torch::Tensor&) { return torch::zeros({1, 0, 7}); };
-  b.nc = 1;
+  b.layout = model::AnchorLayout::of(1, true);
   auto predictor_from = [&](const std::string& ov) {
     Config c = Config::defaults();
     c.apply_override(ov);

@@ -45,7 +45,7 @@ cv::Mat frame(int f) {
 // the true distance of the frame it is called for (calls come in order).
 engine::DecodedBackend square_detector(int* calls) {
   engine::DecodedBackend b;
-  b.nc = 1, b.width = b.height = kSize;
+  b.layout = model::AnchorLayout::of(1, true), b.width = b.height = kSize;
   b.forward = [calls](const torch::Tensor& x) {
     const int f = (*calls)++;
     auto rows = torch::zeros({1, 2, 7});

@@ -34,6 +34,7 @@ struct Case {
   bool distance, height;
   std::string dist_norm;
   int imgsz;
+  std::string uncertainty = "none";  ///< the distance-scale column
 };
 
 }  // namespace
@@ -46,11 +47,14 @@ TEST_CASE("ONNX export: OpenCV DNN matches the native decoded forward", "[export
       {"yolov7-tiny.yaml", true, true, "log", 64},
       {"yolov7.yaml", true, true, "linear", 64},
       {"yolov7.yaml", false, false, "linear", 64},
+      {"yolov7-tiny.yaml", true, false, "log", 64, "laplace"},
+      {"yolov7-tiny.yaml", true, true, "linear", 64, "gaussian"},
   };
   for (const auto& c : cases) {
-    DYNAMIC_SECTION(c.cfg << " distance=" << c.distance << " height=" << c.height << " " << c.dist_norm) {
+    DYNAMIC_SECTION(c.cfg << " distance=" << c.distance << " height=" << c.height << " " << c.dist_norm << " "
+                          << c.uncertainty) {
       model::Yolo net(model::YoloOptions(cfg(c.cfg)).nc(3).distance(c.distance).camera_height(c.height)
-                          .dist_norm(c.dist_norm).d_max(80));
+                          .dist_norm(c.dist_norm).d_max(80).distance_uncertainty(c.uncertainty));
       randomize(*net);
       net->eval();
       exporter::OnnxExportOptions o;
@@ -62,7 +66,10 @@ TEST_CASE("ONNX export: OpenCV DNN matches the native decoded forward", "[export
       // The file passes ONNX's checker and strict shape inference.
       const auto rep = exporter::check_onnx_file(path);
       const int64_t A = 3 * (c.imgsz / 8) * (c.imgsz / 8) * (1 + 4 + 16) / 16;
-      REQUIRE(rep.shapes.at("detections") == std::vector<int64_t>{1, A, 5 + 3 + (c.distance ? 1 : 0)});
+      const int64_t extras = (c.distance ? 1 : 0) + (c.uncertainty != "none" ? 1 : 0);
+      REQUIRE(rep.shapes.at("detections") == std::vector<int64_t>{1, A, 5 + 3 + extras});
+      REQUIRE(rep.metadata.at("num_extras") == std::to_string(extras));
+      REQUIRE(rep.metadata.at("distance_uncertainty") == c.uncertainty);
       if (c.height) REQUIRE(rep.shapes.at("camera_height") == std::vector<int64_t>{1, 1});
       REQUIRE(rep.metadata.at("nc") == "3");
       REQUIRE(rep.metadata.at("names") == "a\nb\nc");
@@ -79,6 +86,7 @@ TEST_CASE("ONNX export: OpenCV DNN matches the native decoded forward", "[export
       }
       exporter::OnnxRunner r(path);
       REQUIRE(r.names() == std::vector<std::string>{"a", "b", "c"});
+      REQUIRE(r.layout() == net->layout());  // the runner reads the rows back from the metadata
       auto got = r.forward(x);
       REQUIRE(got.decoded.sizes() == ref.sizes());
       const double rel = max_rel(got.decoded, ref);

@@ -22,6 +22,7 @@ struct EvalOptions {
   double shift_pp = 0;                ///< px along x, applied to the image before inference
   std::string group_by;               ///< "" or "condition"
   std::string distance = "learned";   ///< learned | geometric | depth-model
+  double interval_level = 0.9;        ///< nominal coverage of the distance intervals (eval.interval_level)
   int imgsz = 512, batch = 8, workers = 2;
   bool progress = true;
   /// ConfigError naming the key for bad values (e.g. group_by other than

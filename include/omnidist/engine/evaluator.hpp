@@ -30,9 +30,11 @@ class Loader;
 
 namespace omnidist::engine {
 
-/// Decoded head output of one image after NMS ([n, 6 + E] in network pixels)
-/// → detections in original pixels (letterbox undone, clipped to the image).
-std::vector<eval::Detection> detections_from_nms(const torch::Tensor& dets, const data::LetterboxInfo& lb);
+/// Decoded head output of one image after NMS ([n, layout.det_columns()] in
+/// network pixels) → detections in original pixels (letterbox undone, clipped
+/// to the image), with the distance and its scale where `layout` has them.
+std::vector<eval::Detection> detections_from_nms(const torch::Tensor& dets, const data::LetterboxInfo& lb,
+                                                 const model::AnchorLayout& layout);
 
 class Evaluator {
  public:

@@ -11,6 +11,7 @@
 #include <torch/torch.h>
 
 #include <functional>
+#include <optional>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
@@ -18,6 +19,7 @@
 #include "omnidist/core/config.hpp"
 #include "omnidist/eval/detection.hpp"
 #include "omnidist/eval/distance_estimator.hpp"
+#include "omnidist/eval/distance_interval.hpp"
 #include "omnidist/model/device_precision.hpp"
 #include "omnidist/model/yolo.hpp"
 
@@ -42,10 +44,10 @@ struct PredictOptions {
 };
 
 /// A model other than ours (e.g. an ONNX file through OpenCV DNN): images
-/// [1, 3, H, W] in [0, 1] → decoded [1, A, 5 + nc + E], at a fixed size.
+/// [1, 3, H, W] in [0, 1] → decoded [1, A, layout.no()], at a fixed size.
 struct DecodedBackend {
   std::function<torch::Tensor(const torch::Tensor&)> forward;
-  int nc = 0;
+  model::AnchorLayout layout;
   int height = 640, width = 640;  ///< the input size it takes
 };
 
@@ -60,8 +62,10 @@ class Predictor {
   std::vector<eval::Detection> predict(const cv::Mat& bgr);
   /// The image with boxes and "name score d m" labels drawn.
   cv::Mat draw(const cv::Mat& bgr, const std::vector<eval::Detection>& dets) const;
-  /// "name score d m" (the overlay text).
+  /// "name score d m", or "name score d ± h m" with a calibrated interval (the overlay text).
   std::string label(const eval::Detection& d) const;
+  /// Intervals at nominal `level` for the detections of a distance-scale head.
+  void set_calibration(eval::IntervalCalibration cal, double level);
   const std::vector<std::string>& names() const { return names_; }
 
  private:
@@ -71,6 +75,8 @@ class Predictor {
   std::vector<std::string> names_;
   torch::Device device_;
   eval::DistanceEstimator* estimator_;
+  std::optional<eval::IntervalCalibration> calibration_;
+  double interval_level_ = 0.9;
 };
 
 struct DetectSummary {

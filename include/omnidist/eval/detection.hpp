@@ -14,6 +14,12 @@ struct Detection {
   float score = 0;
   int cls = 0;
   float distance = -1;  ///< metres; < 0 when the detector gives none
+  /// The distance head's scale b (Laplace b or Gaussian σ) in normalised
+  /// distance units (model/anchor_layout.hpp); < 0 when the head has none.
+  float distance_scale = -1;
+  /// A calibrated interval [lo, hi] in metres (eval/distance_interval.hpp); lo < 0: none.
+  float distance_lo = -1, distance_hi = -1;
+  bool has_interval() const { return distance_lo >= 0; }
 };
 
 struct GroundTruth {

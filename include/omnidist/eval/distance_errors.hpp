@@ -20,6 +20,7 @@ struct MatchedPair {
   double score = 0, iou = 0;
   double d = -1;      ///< ground truth (m), -1 unknown
   double d_hat = -1;  ///< estimate (m), -1 none
+  double scale = -1;  ///< the head's distance scale b (normalised units), -1 none
   bool scored() const { return d >= 0 && d_hat >= 0; }
 };
 

@@ -9,6 +9,7 @@
 //   for (auto& rec : records) ev.process(rec);
 //   MetricsReport r = ev.evaluate();   // r.overall.map50, r.overall.distance.abs_err ...
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,7 @@
 #include "omnidist/eval/confusion.hpp"
 #include "omnidist/eval/detection.hpp"
 #include "omnidist/eval/distance_errors.hpp"
+#include "omnidist/eval/distance_interval.hpp"
 #include "omnidist/eval/matching.hpp"
 
 namespace omnidist::eval {
@@ -61,6 +63,9 @@ struct MetricsReport {
   std::map<std::string, Metrics> groups;  ///< only when options.grouped
   std::vector<MatchedPair> pairs;         ///< every matched pair (per_image.csv)
   std::vector<std::vector<long>> confusion;  ///< [nc + 1][nc + 1] counts, [predicted][true] (ConfusionMatrix)
+  /// The calibrated intervals' scores, when the model has a distance-scale
+  /// head and a calibration (set by the caller: eval/distance_interval.hpp).
+  std::optional<IntervalMetrics> intervals;
 };
 
 /// Collects YOLOv7's stats (tp, conf, pred_cls, target_cls) and scores them.

@@ -2,11 +2,13 @@
 // Batched, class-aware non-maximum suppression written here (no torchvision),
 // carrying the extra outputs (distance first) through to the detections.
 //
-//   auto dets = non_max_suppression(out.decoded, /*nc=*/1, NmsOptions().conf_thres(0.001));
-//   // dets[b]: [n, 6 + E] = x1 y1 x2 y2 score class extras...
+//   auto dets = non_max_suppression(out.decoded, net->layout(), NmsOptions().conf_thres(0.001));
+//   // dets[b]: [n, layout.det_columns()] = x1 y1 x2 y2 score class extras...
 #include <torch/torch.h>
 
 #include <vector>
+
+#include "omnidist/model/anchor_layout.hpp"
 
 namespace omnidist::eval {
 
@@ -23,8 +25,13 @@ struct NmsOptions {
 /// Greedy NMS on xyxy boxes: indices of kept boxes, by decreasing score.
 torch::Tensor nms(const torch::Tensor& boxes_xyxy, const torch::Tensor& scores, double iou_thres);
 
-/// `pred`: [B, A, 5 + nc + E] decoded head output (cx cy w h px, obj, cls σ,
-/// extras). Returns per image a [n, 6 + E] float tensor on pred's device.
+/// `pred`: [B, A, layout.no()] decoded head output (cx cy w h px, obj, cls σ,
+/// extras). Returns per image a [n, layout.det_columns()] float tensor on
+/// pred's device: x1 y1 x2 y2 score class, then the extras in layout order.
+std::vector<torch::Tensor> non_max_suppression(const torch::Tensor& pred, const model::AnchorLayout& layout,
+                                               const NmsOptions& o = NmsOptions());
+/// The same for a producer that tells only its class count: whatever
+/// follows the class scores is carried through as it is.
 std::vector<torch::Tensor> non_max_suppression(const torch::Tensor& pred, int64_t nc,
                                                const NmsOptions& o = NmsOptions());
 

@@ -27,6 +27,9 @@ std::string write_report(const std::string& dir, const MetricsReport& r, const J
 /// confusion_matrix_counts.png, distance_scatter.png, distance_error_hist.png and distance_bins.png into
 /// `dir`; `model` (e.g. "Y7-D" or the weights file) goes into the titles.
 void write_report_plots(const std::string& dir, const MetricsReport& r, const std::string& model = "");
+/// reliability.png: empirical against nominal coverage of the calibrated
+/// distance intervals (and of the constant-width baseline's).
+void write_reliability_plot(const std::string& path, const IntervalMetrics& m, const std::string& model = "");
 /// confusion_matrix.png alone (normalised per true class, background row/column).
 void write_confusion_plot(const std::string& path, const MetricsReport& r);
 /// confusion_matrix_counts.png: the same pairs as counts (how many, not which share).

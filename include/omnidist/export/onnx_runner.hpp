@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "omnidist/model/anchor_layout.hpp"
+
 namespace omnidist::exporter {
 
 /// metadata_props of an ONNX file (key → value); InputError if unreadable.
@@ -29,6 +31,8 @@ class OnnxRunner {
   Output forward(const torch::Tensor& images);
   const std::map<std::string, std::string>& metadata() const { return meta_; }
   int nc() const { return nc_; }
+  /// The rows of `decoded`, from the metadata (`extras`, or `num_extras`).
+  const model::AnchorLayout& layout() const { return layout_; }
   int imgsz_h() const { return h_; }
   int imgsz_w() const { return w_; }
   int max_stride() const { return stride_; }
@@ -41,6 +45,7 @@ class OnnxRunner {
   struct Impl;
   std::unique_ptr<Impl> impl_;
   std::map<std::string, std::string> meta_;
+  model::AnchorLayout layout_;
   int nc_ = 0, h_ = 0, w_ = 0, stride_ = 32;
   double d_max_ = 0;
   bool distance_ = false, height_ = false;

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "omnidist/loss/assigner.hpp"
+#include "omnidist/loss/distance_nll.hpp"
 #include "omnidist/loss/loss_items.hpp"
 #include "omnidist/loss/loss_weights.hpp"
 #include "omnidist/model/yolo.hpp"
@@ -20,7 +21,7 @@ namespace omnidist::loss {
 
 struct YoloLossOptions {
   LossWeights weights;
-  /// The trained model's options: nc, distance (a distance channel at 5+nc),
+  /// The trained model's options: its anchor layout (model::anchor_layout),
   /// d_max, dist_norm, camera_height, h_max are the loss's too.
   model::YoloOptions model = model::YoloOptions().nc(1);
   bool ota = true;
@@ -30,6 +31,10 @@ struct YoloLossOptions {
   double label_smoothing = 0.0;
   double gr = 1.0;               ///< objectness target = (1−gr) + gr·IoU
   std::vector<double> balance;   ///< per level; empty = YOLOv7's: {4, 1, 0.4} for 3 levels, else {4, 1, 0.25, 0.06, 0.02}
+  /// With a distance-scale head (model.distance_uncertainty): how the NLL
+  /// trains the mean (loss/distance_nll.hpp) and β-NLL's β.
+  DistanceNllMode dist_nll = DistanceNllMode::kDetached;
+  double dist_nll_beta = 0.5;
 
   /// The `hyp.*` loss settings and gains for a model with these options, `nl`
   /// head levels and `imgsz` input (ConfigError naming the key for bad values).
@@ -46,7 +51,7 @@ class YoloLoss {
  public:
   /// anchors_px: [nl, na, 2] in pixels; strides per level.
   YoloLoss(YoloLossOptions opt, torch::Tensor anchors_px, std::vector<int64_t> strides);
-  /// levels: raw [B, na, ny, nx, 5+nc+E]; targets [N,7] (img, cls, cx, cy, w, h
+  /// levels: raw [B, na, ny, nx, no] (no = the layout's); targets [N,7] (img, cls, cx, cy, w, h
   /// normalised, distance m or −1); height_logit [B] (or undefined);
   /// heights [B] metres (−1 unknown) (or undefined).
   LossResult operator()(const std::vector<torch::Tensor>& levels, const torch::Tensor& targets,

@@ -42,6 +42,9 @@ struct Checkpoint {
 /// Format tag stored under "format"; load_checkpoint refuses other files.
 inline constexpr const char* kCheckpointFormat = "omnidist-checkpoint-v1";
 
+/// `strings` key of the distance-interval calibration (JSON, eval/distance_interval.hpp).
+inline constexpr const char* kDistanceCalibrationKey = "distance_calibration";
+
 void save_checkpoint(const std::string& path, const Checkpoint& c);
 Checkpoint load_checkpoint(const std::string& path);
 /// True when the pickled dict `v` is one of our checkpoints.

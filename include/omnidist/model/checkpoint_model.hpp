@@ -22,6 +22,7 @@ struct CheckpointModel {
   int nc = 0;
   double d_max = 0;
   std::vector<std::string> names;  ///< from the checkpoint; empty if it stores none
+  std::string distance_calibration;  ///< JSON (eval/distance_interval.hpp); "" when not calibrated
 };
 
 /// `source` names the file in errors. Machine settings (threads, log_level)

@@ -1,13 +1,14 @@
 #pragma once
 // The YOLO detection head (official Detect / IDetect) with E extra outputs per
-// anchor appended after the class scores: no = 5 + nc + E, laid out per anchor
-// as [x, y, w, h, obj, cls_0..cls_{nc-1}, extra_0..extra_{E-1}].
+// anchor appended after the class scores, laid out per anchor as
+// [x, y, w, h, obj, cls_0..cls_{nc-1}, extra_0..extra_{E-1}] (model/anchor_layout.hpp).
 //
 //   Detect d(DetectOptions(1, {{10,13,16,30,33,23}, ...}, {128, 256, 512}).extras(1));
 #include <torch/torch.h>
 
 #include <vector>
 
+#include "omnidist/model/anchor_layout.hpp"
 #include "omnidist/model/modules.hpp"
 
 namespace omnidist::model {
@@ -42,7 +43,7 @@ class DetectImpl : public torch::nn::Cloneable<DetectImpl> {
 
   int64_t nl() const { return int64_t(options.anchors().size()); }
   int64_t na() const { return int64_t(options.anchors()[0].size() / 2); }
-  int64_t no() const { return 5 + options.nc() + options.extras(); }
+  int64_t no() const { return AnchorLayout::kCls + options.nc() + options.extras(); }
 
   DetectOptions options;
   torch::nn::ModuleList m{nullptr}, ia{nullptr}, im{nullptr};

@@ -74,7 +74,7 @@ class GeoPriorImpl : public torch::nn::Module {
 TORCH_MODULE(GeoPrior);
 
 struct GeoPriorHeadOptions {
-  int64_t channel = 5;        ///< index of the distance logit (5 + nc)
+  int64_t channel = 5;        ///< index of the distance logit (AnchorLayout::channel(Extra::kDistance))
   double log_range = 1.0;     ///< s: the correction spans ×e^±s
   double d_max = 100;
   bool log_norm = false;      ///< distance normalisation: log(d+1)/log(d_max+1) instead of d/d_max

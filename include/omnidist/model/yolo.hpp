@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "omnidist/model/anchor_layout.hpp"
 #include "omnidist/model/detect.hpp"
 #include "omnidist/model/geo_prior.hpp"
 #include "omnidist/model/model_spec.hpp"
@@ -37,11 +38,17 @@ struct YoloOptions {
   /// (radius ρ/ρ_max, ρ², cos φ, sin φ about the principal point) adds to the
   /// correction logit (zero-initialised; docs/model.md "Polar inputs").
   TORCH_ARG(bool, prior_polar) = false;
+  /// "none", "laplace" or "gaussian": one more output per anchor, the
+  /// distance's log-scale s (model/anchor_layout.hpp; docs/model.md "Distance uncertainty").
+  TORCH_ARG(std::string, distance_uncertainty) = "none";
 };
+
+/// The per-anchor outputs a model with these options has.
+AnchorLayout anchor_layout(const YoloOptions& o);
 
 struct ModelOutput {
   std::vector<torch::Tensor> levels;  ///< always: raw logits, level i [B, na, ny, nx, no]
-  torch::Tensor decoded;              ///< eval only: [B, A, no]: cx,cy,w,h px, obj, cls (σ), distance m, other extras (σ)
+  torch::Tensor decoded;              ///< eval only: [B, A, no]: cx,cy,w,h px, obj, cls (σ), distance m, distance scale b
   torch::Tensor height_logit;         ///< [B] raw; defined iff camera_height
   torch::Tensor height_m;             ///< eval only: σ(logit)·h_max
 };
@@ -74,8 +81,9 @@ class YoloImpl : public torch::nn::Cloneable<YoloImpl> {
   ModelOutput forward(torch::Tensor x);
 
   int nc() const { return options_.nc(); }
-  int num_extras() const { return options_.distance() ? 1 : 0; }
-  int no() const { return 5 + nc() + num_extras(); }
+  const AnchorLayout& layout() const { return layout_; }
+  int num_extras() const { return int(layout_.num_extras()); }
+  int no() const { return int(layout_.no()); }
   std::vector<int64_t> strides() const;
   torch::Tensor anchors() const;  ///< [nl, na, 2] in pixels
   int na() const;
@@ -106,6 +114,7 @@ class YoloImpl : public torch::nn::Cloneable<YoloImpl> {
   std::vector<torch::Tensor> apply_prior(const std::vector<torch::Tensor>& levels, int64_t in_h, int64_t in_w,
                                          const torch::Tensor& height_logit) const;
   YoloOptions options_;
+  AnchorLayout layout_;
   ModelSpec spec_;
   std::vector<LayerInfo> layers_;
   std::vector<bool> save_;

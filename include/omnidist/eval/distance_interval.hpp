@@ -1,0 +1,105 @@
+#pragma once
+// Calibrated distance intervals from a head that predicts the distance's scale
+// (model.distance_uncertainty): split-conformal calibration on the validation
+// split, intervals at any nominal level, and their scores (NLL, coverage,
+// width, interval score), overall and per distance bin. Plain C++, no torch.
+// Definitions in docs/metrics.md "Distance intervals".
+//
+//   auto cal = calibrate_intervals(val_report.pairs, "laplace", {d_max, /*log=*/false});
+//   double lo, hi;
+//   cal.interval(/*mu=*/5.2, /*b=*/0.004, /*level=*/0.9, lo, hi);   // metres
+//   auto m = interval_metrics(test_report.pairs, cal, bins, 0.9);
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "omnidist/core/json_io.hpp"
+#include "omnidist/eval/distance_errors.hpp"
+
+namespace omnidist::eval {
+
+/// The model's distance normalisation: y = d/d_max, or log(d+1)/log(d_max+1).
+struct DistanceCoding {
+  double d_max = 100;
+  bool log = false;
+  double normalize(double d) const;
+  double denormalize(double y) const;
+  /// dy/dd at d: the density of d is the density of y times this.
+  double dy_dd(double d) const;
+};
+
+/// The split-conformal quantile of `sorted` (ascending) scores at `level`: the
+/// ⌈(n + 1)·level⌉-th smallest, +inf when that rank exceeds n (Lei et al.
+/// 2018): a new exchangeable score is ≤ it with probability ≥ level.
+double conformal_quantile(const std::vector<double>& sorted, double level);
+
+/// What a checkpoint stores to turn (μ, b) into an interval.
+struct IntervalCalibration {
+  static constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  std::string family = "laplace";  ///< the head's: laplace | gaussian
+  DistanceCoding coding;
+  long n = 0;                       ///< calibration pairs
+  std::vector<double> levels;       ///< kLevels(): 0.01, 0.02, ..., 0.99, 0.995
+  std::vector<double> quantiles;    ///< conformal quantile of |y − μ|/b at each level
+  /// The constant-width baseline: the family's maximum-likelihood scale of
+  /// one b for every object (Laplace: mean |y − μ|; Normal: RMS), and the
+  /// conformal quantiles of |y − μ| for its intervals.
+  double constant_scale = nan;
+  std::vector<double> constant_quantiles;
+
+  bool valid() const { return n > 0 && quantiles.size() == levels.size(); }
+  /// Score quantile at `level` ∈ (0, 1): exact at a table level, linear between
+  /// neighbours, the last entry above 0.995 (omnidist::Error outside (0, 1)).
+  double quantile(double level) const;
+  double constant_quantile(double level) const;
+  /// Central interval in metres: y(μ) ∓ q·b mapped back (lower end ≥ 0 m).
+  void interval(double mu_m, double b, double level, double& lo, double& hi) const;
+  /// The same with the constant-width baseline.
+  void constant_interval(double mu_m, double level, double& lo, double& hi) const;
+
+  Json to_json() const;
+  /// omnidist::InputError naming `source` for a malformed object.
+  static IntervalCalibration from_json(const Json& j, const std::string& source);
+  static const std::vector<double>& table_levels();
+};
+
+/// Calibrates on the scored pairs of `pairs` that carry a scale (b > 0).
+/// omnidist::Error when none does.
+IntervalCalibration calibrate_intervals(const std::vector<MatchedPair>& pairs, const std::string& family,
+                                        const DistanceCoding& coding);
+
+/// Scores of intervals at one nominal level.
+struct IntervalScores {
+  static constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  double level = 0;
+  long n = 0;
+  double coverage = nan;        ///< share of pairs with lo ≤ d ≤ hi
+  double width = nan;           ///< mean hi − lo (m)
+  double interval_score = nan;  ///< Gneiting & Raftery 2007: width + (2/α)·miss, α = 1 − level (m)
+  double constant_coverage = nan, constant_width = nan, constant_interval_score = nan;  ///< the baseline's
+};
+
+struct IntervalMetrics {
+  static constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  long n = 0;            ///< scored pairs with a scale
+  double level = 0.9;    ///< the level of `per_bin` (eval.interval_level)
+  double nll = nan;      ///< mean −log p(d) in metres (log-density of the true distance)
+  double nll_constant = nan;  ///< the same with the constant-width baseline
+  std::vector<IntervalScores> at_levels;  ///< 0.5, 0.8, 0.9, 0.95 (and `level` if another)
+  struct Bin {
+    std::string label;
+    long n = 0;
+    double nll = nan;
+    IntervalScores scores;  ///< at `level`
+  };
+  std::vector<Bin> per_bin;
+  /// Reliability: empirical coverage at nominal 0.05, 0.10, ..., 0.95.
+  std::vector<double> nominal, empirical;
+};
+
+/// The scores of `cal`'s intervals on the scored pairs of `pairs` with a scale.
+IntervalMetrics interval_metrics(const std::vector<MatchedPair>& pairs, const IntervalCalibration& cal,
+                                 const std::vector<double>& bins, double level = 0.9);
+Json interval_metrics_json(const IntervalMetrics& m);
+
+}  // namespace omnidist::eval

@@ -1,0 +1,276 @@
+#include "omnidist/eval/distance_interval.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "omnidist/core/error.hpp"
+
+namespace omnidist::eval {
+
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Per-element NLL of y under the family with location mu and scale b (normalised units).
+double nll_y(const std::string& family, double y, double mu, double b) {
+  const double r = std::abs(y - mu);
+  if (family == "gaussian") return 0.5 * std::log(2.0 * M_PI) + std::log(b) + 0.5 * r * r / (b * b);
+  return std::log(2.0 * b) + r / b;
+}
+
+double table_lookup(const std::vector<double>& levels, const std::vector<double>& q, double level) {
+  OD_CHECK(level > 0 && level < 1, "interval level must be in (0, 1), got ", level);
+  OD_CHECK(!levels.empty() && levels.size() == q.size(), "interval calibration has no quantile table");
+  if (level <= levels.front()) return q.front();
+  if (level >= levels.back()) return q.back();
+  const auto it = std::lower_bound(levels.begin(), levels.end(), level - 1e-12);
+  const std::size_t i = std::size_t(it - levels.begin());
+  if (std::abs(levels[i] - level) < 1e-9) return q[i];
+  const double t = (level - levels[i - 1]) / (levels[i] - levels[i - 1]);
+  if (!std::isfinite(q[i])) return t > 0 ? q[i] : q[i - 1];
+  return q[i - 1] + t * (q[i] - q[i - 1]);
+}
+
+std::vector<double> quantile_table(const std::vector<double>& sorted) {
+  std::vector<double> q;
+  for (double l : IntervalCalibration::table_levels()) q.push_back(conformal_quantile(sorted, l));
+  return q;
+}
+
+Json finite_or_null(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
+
+// lo ≤ d ≤ hi, width, interval score at miscoverage a.
+struct Hit {
+  bool covered;
+  double width, score;
+};
+Hit score_interval(double d, double lo, double hi, double a) {
+  double s = hi - lo;
+  if (d < lo) s += 2.0 / a * (lo - d);
+  if (d > hi) s += 2.0 / a * (d - hi);
+  return {d >= lo && d <= hi, hi - lo, s};
+}
+
+// A pair the intervals score: a known distance, an estimate and a scale.
+bool usable(const MatchedPair& p) { return p.scored() && p.scale > 0; }
+
+IntervalScores scores_at(const std::vector<const MatchedPair*>& ps, const IntervalCalibration& cal, double level) {
+  IntervalScores s;
+  s.level = level;
+  s.n = long(ps.size());
+  if (ps.empty()) return s;
+  double cov = 0, w = 0, is = 0, ccov = 0, cw = 0, cis = 0;
+  const double a = 1.0 - level;
+  for (const MatchedPair* p : ps) {
+    double lo, hi;
+    cal.interval(p->d_hat, p->scale, level, lo, hi);
+    const Hit h = score_interval(p->d, lo, hi, a);
+    cov += h.covered, w += h.width, is += h.score;
+    cal.constant_interval(p->d_hat, level, lo, hi);
+    const Hit c = score_interval(p->d, lo, hi, a);
+    ccov += c.covered, cw += c.width, cis += c.score;
+  }
+  const double n = double(ps.size());
+  s.coverage = cov / n, s.width = w / n, s.interval_score = is / n;
+  s.constant_coverage = ccov / n, s.constant_width = cw / n, s.constant_interval_score = cis / n;
+  return s;
+}
+
+Json scores_json(const IntervalScores& s) {
+  Json j;
+  j["level"] = s.level;
+  j["n"] = s.n;
+  j["coverage"] = finite_or_null(s.coverage);
+  j["width"] = finite_or_null(s.width);
+  j["interval_score"] = finite_or_null(s.interval_score);
+  j["constant_coverage"] = finite_or_null(s.constant_coverage);
+  j["constant_width"] = finite_or_null(s.constant_width);
+  j["constant_interval_score"] = finite_or_null(s.constant_interval_score);
+  return j;
+}
+}  // namespace
+
+double DistanceCoding::normalize(double d) const {
+  return log ? std::log(d + 1.0) / std::log(d_max + 1.0) : d / d_max;
+}
+double DistanceCoding::denormalize(double y) const {
+  return log ? std::exp(y * std::log(d_max + 1.0)) - 1.0 : y * d_max;
+}
+double DistanceCoding::dy_dd(double d) const {
+  return log ? 1.0 / ((d + 1.0) * std::log(d_max + 1.0)) : 1.0 / d_max;
+}
+
+double conformal_quantile(const std::vector<double>& sorted, double level) {
+  const std::size_t n = sorted.size();
+  const double rank = std::ceil((double(n) + 1.0) * level - 1e-9);  // 1-based
+  if (n == 0 || rank > double(n)) return kInf;
+  return sorted[std::size_t(std::max(1.0, rank)) - 1];
+}
+
+const std::vector<double>& IntervalCalibration::table_levels() {
+  static const std::vector<double> l = [] {
+    std::vector<double> v;
+    for (int i = 1; i <= 99; ++i) v.push_back(i / 100.0);
+    v.push_back(0.995);
+    return v;
+  }();
+  return l;
+}
+
+double IntervalCalibration::quantile(double level) const { return table_lookup(levels, quantiles, level); }
+double IntervalCalibration::constant_quantile(double level) const {
+  return table_lookup(levels, constant_quantiles, level);
+}
+
+void IntervalCalibration::interval(double mu_m, double b, double level, double& lo, double& hi) const {
+  const double y = coding.normalize(mu_m), h = quantile(level) * b;
+  lo = std::isfinite(h) ? std::max(0.0, coding.denormalize(std::max(0.0, y - h))) : 0.0;
+  hi = std::isfinite(h) ? coding.denormalize(y + h) : kInf;
+}
+
+void IntervalCalibration::constant_interval(double mu_m, double level, double& lo, double& hi) const {
+  const double y = coding.normalize(mu_m), h = constant_quantile(level);
+  lo = std::isfinite(h) ? std::max(0.0, coding.denormalize(std::max(0.0, y - h))) : 0.0;
+  hi = std::isfinite(h) ? coding.denormalize(y + h) : kInf;
+}
+
+Json IntervalCalibration::to_json() const {
+  Json j;
+  j["format"] = "omnidist-distance-calibration-v1";
+  j["family"] = family;
+  j["d_max"] = coding.d_max;
+  j["dist_norm"] = coding.log ? "log" : "linear";
+  j["n"] = n;
+  j["levels"] = levels;
+  Json q = Json::array(), cq = Json::array();
+  for (double v : quantiles) q.push_back(finite_or_null(v));  // null: the level needs more pairs (+inf)
+  for (double v : constant_quantiles) cq.push_back(finite_or_null(v));
+  j["quantiles"] = q;
+  j["constant_scale"] = finite_or_null(constant_scale);
+  j["constant_quantiles"] = cq;
+  return j;
+}
+
+IntervalCalibration IntervalCalibration::from_json(const Json& j, const std::string& source) {
+  auto fail = [&](const std::string& what) -> IntervalCalibration {
+    throw InputError(source, 0, "distance calibration: " + what);
+  };
+  if (!j.is_object() || j.value("format", "") != "omnidist-distance-calibration-v1")
+    return fail("not an omnidist-distance-calibration-v1 object");
+  IntervalCalibration c;
+  try {
+    c.family = j.at("family").get<std::string>();
+    c.coding.d_max = j.at("d_max").get<double>();
+    c.coding.log = j.at("dist_norm").get<std::string>() == "log";
+    c.n = j.at("n").get<long>();
+    c.levels = j.at("levels").get<std::vector<double>>();
+    auto read = [](const Json& a) {
+      std::vector<double> v;
+      for (const auto& x : a) v.push_back(x.is_null() ? kInf : x.get<double>());
+      return v;
+    };
+    c.quantiles = read(j.at("quantiles"));
+    c.constant_quantiles = read(j.at("constant_quantiles"));
+    c.constant_scale = j.at("constant_scale").is_null() ? nan : j.at("constant_scale").get<double>();
+  } catch (const Json::exception& e) {
+    return fail(e.what());
+  }
+  if (c.family != "laplace" && c.family != "gaussian") return fail("unknown family '" + c.family + "'");
+  if (c.levels.size() != c.quantiles.size() || c.levels.size() != c.constant_quantiles.size() || c.levels.empty())
+    return fail("levels and quantiles differ in length");
+  if (!(c.coding.d_max > 0)) return fail("d_max must be > 0");
+  return c;
+}
+
+IntervalCalibration calibrate_intervals(const std::vector<MatchedPair>& pairs, const std::string& family,
+                                        const DistanceCoding& coding) {
+  OD_CHECK(family == "laplace" || family == "gaussian", "calibrate_intervals: unknown family '", family, "'");
+  std::vector<double> scores, residuals;
+  for (const auto& p : pairs) {
+    if (!usable(p)) continue;
+    const double r = std::abs(coding.normalize(p.d) - coding.normalize(p.d_hat));
+    scores.push_back(r / p.scale);
+    residuals.push_back(r);
+  }
+  OD_CHECK(!scores.empty(), "calibrate_intervals: no matched pair with a known distance and a predicted scale");
+  IntervalCalibration c;
+  c.family = family;
+  c.coding = coding;
+  c.n = long(scores.size());
+  c.levels = IntervalCalibration::table_levels();
+  double s1 = 0, s2 = 0;
+  for (double r : residuals) s1 += r, s2 += r * r;
+  const double n = double(residuals.size());
+  // The MLE of one scale; floored so that a perfect calibration set keeps a usable density.
+  c.constant_scale = std::max(1e-6, family == "gaussian" ? std::sqrt(s2 / n) : s1 / n);
+  std::sort(scores.begin(), scores.end());
+  std::sort(residuals.begin(), residuals.end());
+  c.quantiles = quantile_table(scores);
+  c.constant_quantiles = quantile_table(residuals);
+  return c;
+}
+
+IntervalMetrics interval_metrics(const std::vector<MatchedPair>& pairs, const IntervalCalibration& cal,
+                                 const std::vector<double>& bins, double level) {
+  IntervalMetrics m;
+  m.level = level;
+  std::vector<const MatchedPair*> ps;
+  for (const auto& p : pairs)
+    if (usable(p)) ps.push_back(&p);
+  m.n = long(ps.size());
+  if (ps.empty()) return m;
+  auto nll_of = [&](const MatchedPair& p, double b) {
+    const auto& c = cal.coding;
+    return nll_y(cal.family, c.normalize(p.d), c.normalize(p.d_hat), b) - std::log(c.dy_dd(p.d));
+  };
+  double nll = 0, nllc = 0;
+  for (const MatchedPair* p : ps) nll += nll_of(*p, p->scale), nllc += nll_of(*p, cal.constant_scale);
+  m.nll = nll / double(ps.size());
+  m.nll_constant = nllc / double(ps.size());
+  std::vector<double> levels{0.5, 0.8, 0.9, 0.95};
+  if (std::find_if(levels.begin(), levels.end(), [&](double l) { return std::abs(l - level) < 1e-9; }) == levels.end())
+    levels.push_back(level);
+  std::sort(levels.begin(), levels.end());
+  for (double l : levels) m.at_levels.push_back(scores_at(ps, cal, l));
+  for (int k = 1; k <= 19; ++k) {
+    m.nominal.push_back(k / 20.0);
+    m.empirical.push_back(scores_at(ps, cal, k / 20.0).coverage);
+  }
+  for (int b = 0; b + 1 < int(bins.size()); ++b) {
+    IntervalMetrics::Bin bin;
+    bin.label = bin_label(bins, b);
+    std::vector<const MatchedPair*> in;
+    double s = 0;
+    for (const MatchedPair* p : ps)
+      if (distance_bin(p->d, bins) == b) in.push_back(p), s += nll_of(*p, p->scale);
+    bin.n = long(in.size());
+    if (!in.empty()) bin.nll = s / double(in.size());
+    bin.scores = scores_at(in, cal, level);
+    m.per_bin.push_back(bin);
+  }
+  return m;
+}
+
+Json interval_metrics_json(const IntervalMetrics& m) {
+  Json j;
+  j["n"] = m.n;
+  j["level"] = m.level;
+  j["nll"] = finite_or_null(m.nll);
+  j["nll_constant"] = finite_or_null(m.nll_constant);
+  Json at = Json::array();
+  for (const auto& s : m.at_levels) at.push_back(scores_json(s));
+  j["at_levels"] = at;
+  Json bins = Json::array();
+  for (const auto& b : m.per_bin) {
+    Json o = scores_json(b.scores);
+    o["label"] = b.label;
+    o["nll"] = finite_or_null(b.nll);
+    bins.push_back(o);
+  }
+  j["per_bin"] = bins;
+  Json rel = Json::array();
+  for (std::size_t i = 0; i < m.nominal.size(); ++i) rel.push_back(Json::array({m.nominal[i], finite_or_null(m.empirical[i])}));
+  j["reliability"] = rel;
+  return j;
+}
+
+}  // namespace omnidist::eval

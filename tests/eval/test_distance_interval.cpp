@@ -1,0 +1,143 @@
+// Calibrated distance intervals (eval/distance_interval.hpp): the conformal
+// quantile on constructed scores, coverage on synthetic residuals of known
+// scale, NLL against the closed form, the metres mapping, the JSON round trip.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <random>
+
+#include "omnidist/core/error.hpp"
+#include "omnidist/eval/distance_interval.hpp"
+
+using namespace omnidist;
+using namespace omnidist::eval;
+
+namespace {
+
+// n pairs with true distance d and an estimate off by a Laplace (or Normal)
+// residual of scale b_i (normalised units), b_i varying over two decades: a
+// head that knows its scale.
+std::vector<MatchedPair> synthetic_pairs(int n, unsigned seed, bool gaussian, const DistanceCoding& c) {
+  std::mt19937 g(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<MatchedPair> out;
+  for (int i = 0; i < n; ++i) {
+    const double b = 0.002 * std::pow(100.0, u(g));
+    double r;
+    if (gaussian) {
+      r = std::normal_distribution<double>(0, b)(g);
+    } else {
+      const double e = -std::log(1 - u(g));
+      r = (u(g) < 0.5 ? -1 : 1) * b * e;
+    }
+    MatchedPair p;
+    p.d = 5 + 40 * u(g);
+    p.d_hat = c.denormalize(c.normalize(p.d) + r);
+    p.scale = b;
+    if (p.d_hat < 0) continue;
+    out.push_back(p);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("conformal quantile: the ceil((n+1) level)-th smallest score", "[eval][interval]") {
+  const std::vector<double> s{1, 2, 3, 4, 5, 6, 7, 8, 9};  // n = 9
+  CHECK(conformal_quantile(s, 0.5) == 5);   // ceil(10·0.5) = 5
+  CHECK(conformal_quantile(s, 0.8) == 8);   // ceil(8) = 8
+  CHECK(conformal_quantile(s, 0.85) == 9);  // ceil(8.5) = 9
+  CHECK(conformal_quantile(s, 0.9) == 9);   // ceil(9) = 9
+  CHECK(std::isinf(conformal_quantile(s, 0.95)));  // rank 10 > n: no finite interval holds 95 %
+  CHECK(conformal_quantile(s, 0.05) == 1);  // ceil(0.5) = 1
+  CHECK(std::isinf(conformal_quantile({}, 0.5)));
+}
+
+TEST_CASE("distance intervals: coverage holds on residuals of known scale", "[eval][interval]") {
+  for (const bool gaussian : {false, true})
+    for (const bool log : {false, true}) {
+      DYNAMIC_SECTION((gaussian ? "gaussian" : "laplace") << (log ? " log" : " linear")) {
+        const DistanceCoding c{60.0, log};
+        const auto val = synthetic_pairs(3000, 1, gaussian, c), test = synthetic_pairs(3000, 2, gaussian, c);
+        const auto cal = calibrate_intervals(val, gaussian ? "gaussian" : "laplace", c);
+        CHECK(cal.n == long(val.size()));
+        // The score |r|/b follows the unit family: its quantile is known in closed form.
+        const double q90 = gaussian ? 1.6448536 : -std::log(1 - 0.9);  // |N(0,1)| or Exp(1)
+        CHECK(cal.quantile(0.9) == Approx(q90).epsilon(0.06));
+        const auto m = interval_metrics(test, cal, {0, 20, 45}, 0.9);
+        REQUIRE(m.at_levels.size() == 4);
+        for (const auto& s : m.at_levels) {
+          INFO("level " << s.level << " coverage " << s.coverage);
+          CHECK(std::abs(s.coverage - s.level) < 0.03);
+          // The one-width baseline covers too (conformal), but wider on average than adaptive intervals
+          CHECK(std::abs(s.constant_coverage - s.level) < 0.03);
+          CHECK(s.interval_score < s.constant_interval_score);
+        }
+        for (const auto& b : m.per_bin) CHECK(std::abs(b.scores.coverage - 0.9) < 0.05);
+        CHECK(m.nll < m.nll_constant);  // knowing each object's scale is worth likelihood
+        REQUIRE(m.nominal.size() == 19);
+        for (std::size_t i = 0; i < m.nominal.size(); ++i) CHECK(std::abs(m.empirical[i] - m.nominal[i]) < 0.035);
+      }
+    }
+}
+
+TEST_CASE("distance intervals: NLL in metres and the interval by hand", "[eval][interval]") {
+  const DistanceCoding lin{100.0, false};
+  MatchedPair p;
+  p.d = 10, p.d_hat = 12, p.scale = 0.01;  // y = 0.10, μ = 0.12, b = 0.01 (1 m)
+  const std::vector<MatchedPair> one{p};
+  IntervalCalibration cal = calibrate_intervals(one, "laplace", lin);
+  CHECK(cal.constant_scale == Approx(0.02));  // mean |y − μ|
+  const auto m = interval_metrics(one, cal, {}, 0.9);
+  // Laplace in metres: b_m = 1 m, |r| = 2 m → log(2·1) + 2.
+  CHECK(m.nll == Approx(std::log(2.0) + 2.0));
+  CHECK(m.nll_constant == Approx(std::log(2.0 * 2.0) + 1.0));
+  // With a hand-set score quantile of 1.5: 12 ∓ 1.5 m; the interval score adds the miss.
+  std::fill(cal.quantiles.begin(), cal.quantiles.end(), 1.5);
+  double lo, hi;
+  cal.interval(12, 0.01, 0.8, lo, hi);
+  CHECK(lo == Approx(10.5));
+  CHECK(hi == Approx(13.5));
+  const auto s = interval_metrics(one, cal, {}, 0.8).at_levels[1];  // 0.8
+  REQUIRE(s.level == Approx(0.8));
+  CHECK(s.coverage == 0);
+  CHECK(s.width == Approx(3.0));
+  CHECK(s.interval_score == Approx(3.0 + 2.0 / 0.2 * 0.5));
+  // Log normalisation: the interval is the image of y ∓ q·b, not symmetric in metres.
+  const DistanceCoding lg{100.0, true};
+  IntervalCalibration cl = cal;
+  cl.coding = lg;
+  cl.interval(12, 0.01, 0.8, lo, hi);
+  const double y = std::log(13.0) / std::log(101.0);
+  CHECK(lo == Approx(std::exp((y - 0.015) * std::log(101.0)) - 1));
+  CHECK(hi == Approx(std::exp((y + 0.015) * std::log(101.0)) - 1));
+  CHECK(hi - 12 > 12 - lo);
+  // Near 0 m the lower end stops at 0.
+  cal.interval(0.5, 0.01, 0.8, lo, hi);
+  CHECK(lo == 0);
+  CHECK(hi == Approx(2.0));
+}
+
+TEST_CASE("distance intervals: calibration JSON round trip and errors", "[eval][interval]") {
+  const DistanceCoding c{40.0, true};
+  const auto cal = calibrate_intervals(synthetic_pairs(50, 3, false, c), "laplace", c);
+  const auto back = IntervalCalibration::from_json(parse_json(dump_json(cal.to_json())), "x.ckpt");
+  CHECK(back.family == "laplace");
+  CHECK(back.coding.log);
+  CHECK(back.coding.d_max == 40.0);
+  CHECK(back.n == cal.n);
+  REQUIRE(back.quantiles.size() == cal.quantiles.size());
+  for (std::size_t i = 0; i < cal.quantiles.size(); ++i) {
+    if (std::isinf(cal.quantiles[i])) CHECK(std::isinf(back.quantiles[i]));  // 50 pairs: no finite 99.5 %
+    else CHECK(back.quantiles[i] == Approx(cal.quantiles[i]).epsilon(1e-8));
+  }
+  CHECK(std::isinf(cal.quantile(0.995)));
+  CHECK(cal.quantile(0.905) >= cal.quantile(0.90));  // between table levels: interpolated, monotone
+  CHECK(cal.quantile(0.905) <= cal.quantile(0.91));
+  CHECK_THROWS_AS(cal.quantile(1.0), Error);
+  Json bad = cal.to_json();
+  bad["family"] = "cauchy";
+  CHECK_THROWS_WITH(IntervalCalibration::from_json(bad, "x.ckpt"), Catch::Contains("x.ckpt") && Catch::Contains("cauchy"));
+  CHECK_THROWS_AS(IntervalCalibration::from_json(Json::object(), "x.ckpt"), InputError);
+  CHECK_THROWS_AS(calibrate_intervals({MatchedPair{}}, "laplace", c), Error);
+}
