@@ -84,7 +84,13 @@ class CalibrationHook : public HookBase {
     spdlog::info("calibrating the distance intervals of {} on the {} split", source, t.loaders().val->dataset().split());
     const LoadedModel lm = load_model_checkpoint(source, t.run().device, /*fuse=*/true);
     EvalOptions eo = EvalOptions::from_config(t.config());
-    const auto cal = calibrate_model(lm.model, *t.loaders().val, eo, t.run().device);
+    eval::IntervalCalibration cal;
+    try {
+      cal = calibrate_model(lm.model, *t.loaders().val, eo, t.run().device);
+    } catch (const Error& e) {  // e.g. a run too short to match any object: the weights stay usable
+      spdlog::warn("distance intervals not calibrated: {}; run `omnidist calibrate --weights {}` later", e.what(), source);
+      return;
+    }
     for (const auto& p : {best, last})
       if (fs::exists(p)) store_calibration(p, cal);
     write_json_file(t.run().dir + "/distance_calibration.json", cal.to_json());

@@ -107,6 +107,8 @@ std::vector<eval::Detection> Predictor::predict(const cv::Mat& bgr) {
       double lo, hi;
       calibration_->interval(d.distance, d.distance_scale, interval_level_, lo, hi);
       d.distance_lo = float(lo), d.distance_hi = float(std::min(hi, 1e9));
+      calibration_->interval(d.distance, d.distance_scale, 0.6827, lo, hi);
+      if (std::isfinite(hi)) d.distance_sigma = float(0.5 * (hi - lo));
     }
   return dets;
 }

@@ -47,6 +47,14 @@ TrackerOptions TrackerOptions::from_config(const Config& cfg) {
   return o;
 }
 
+// The range filter's measurement σ (m): the detector's own calibrated σ when it
+// has a distance-scale head (eval::Detection::distance_sigma), else the
+// track.range_sigma(+_rel) setting divided by the score.
+double ByteTracker::range_measurement_sigma(const eval::Detection& d) const {
+  if (d.distance_sigma > 0) return std::max(1e-3, double(d.distance_sigma));
+  return (opt_.range_sigma + opt_.range_sigma_rel * d.distance) / std::max(0.1f, d.score);
+}
+
 ByteTracker::ByteTracker(TrackerOptions opt, double fps)
     : opt_(opt), fps_(fps), max_lost_(static_cast<int>(fps / 30.0 * opt.buffer)), range_kf_(opt.range) {
   OD_CHECK(fps > 0, "tracker: fps must be > 0, got ", fps);
@@ -105,10 +113,7 @@ void ByteTracker::apply(Track& t, const eval::Detection& d) {
   t.score = d.score;
   t.cls = d.cls;
   t.measured = d.distance;
-  if (d.distance >= 0) {
-    const double sigma = (opt_.range_sigma + opt_.range_sigma_rel * d.distance) / std::max(0.1f, d.score);
-    range_kf_.update(t.range, d.distance, sigma);
-  }
+  if (d.distance >= 0) range_kf_.update(t.range, d.distance, range_measurement_sigma(d));
 }
 
 void ByteTracker::start(const eval::Detection& d) {
@@ -118,9 +123,7 @@ void ByteTracker::start(const eval::Detection& d) {
   t.box = box_kf_.initiate(measurement(d));
   t.score = d.score;
   t.measured = d.distance;
-  if (d.distance >= 0)
-    range_kf_.initiate(t.range, d.distance,
-                       (opt_.range_sigma + opt_.range_sigma_rel * d.distance) / std::max(0.1f, d.score));
+  if (d.distance >= 0) range_kf_.initiate(t.range, d.distance, range_measurement_sigma(d));
   t.activated = frame_ == 1;  // later births wait for a second detection
   t.start_frame = t.end_frame = frame_;
   tracks_.push_back(t);

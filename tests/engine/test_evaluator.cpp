@@ -283,3 +283,40 @@ TEST_CASE("Trainer validator, checkpoint evaluation, predictor and detect round 
     CHECK_THROWS_WITH(engine::detect_source(p, husk, (project / "husk").string(), false, false),
                       Catch::Contains("husk.avi"));
 }
+
+TEST_CASE("Predictor: calibrated distance intervals on detections, labels and JSON", "[interval]") {
+  // One decoded row of a 1-class model with the scale head: a 40×40 box at
+  // the centre of a 64×64 input, obj 0.9, class 1, distance 6 m, b = 0.02
+  // (normalised; d_max 12 linear → 0.24 m).
+  engine::DecodedBackend b;
+  b.layout = model::AnchorLayout::of(1, true, model::DistanceUncertainty::kLaplace);
+  b.width = b.height = 64;
+  b.forward = [](const torch::Tensor&) { return torch::tensor({32.f, 32.f, 40.f, 40.f, 0.9f, 1.f, 6.f, 0.02f}).view({1, 1, 8}); };
+  engine::PredictOptions po;
+  po.imgsz = 64;
+  engine::Predictor p(b, po, {"person"});
+  eval::IntervalCalibration cal;
+  cal.coding = {12.0, false};
+  cal.n = 100;
+  cal.levels = eval::IntervalCalibration::table_levels();
+  cal.quantiles.assign(cal.levels.size(), 2.5);  // q = 2.5 at every level: ± 2.5·0.24 = ± 0.6 m
+  cal.constant_quantiles.assign(cal.levels.size(), 0.05);
+  cal.constant_scale = 0.02;
+  const cv::Mat img(64, 64, CV_8UC3, cv::Scalar(90, 90, 90));
+  CHECK_FALSE(p.predict(img).at(0).has_interval());  // not calibrated: no interval
+  p.set_calibration(cal, 0.9);
+  const auto dets = p.predict(img);
+  REQUIRE(dets.size() == 1);
+  CHECK(dets[0].distance == Approx(6.0));
+  CHECK(dets[0].distance_scale == Approx(0.02));
+  CHECK(dets[0].distance_lo == Approx(5.4));
+  CHECK(dets[0].distance_hi == Approx(6.6));
+  CHECK(dets[0].distance_sigma == Approx(0.6));  // the same q at 68.27 %
+  CHECK(p.label(dets[0]) == "person 0.90 6.0 \u00b1 0.6 m");
+  const Json j = parse_json(eval::format_prediction("img", dets[0]));
+  CHECK(j.at("distance_scale").get<double>() == Approx(0.02));
+  CHECK(j.at("distance_interval")[0].get<double>() == Approx(5.4));
+  CHECK(j.at("distance_interval")[1].get<double>() == Approx(6.6));
+  CHECK_FALSE(p.draw(img, dets).empty());  // the overlay writes ± as +/- (ASCII fonts)
+  CHECK_THROWS_WITH(p.set_calibration(cal, 1.0), Catch::Contains("eval.interval_level"));
+}

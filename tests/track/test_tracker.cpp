@@ -175,3 +175,41 @@ TEST_CASE("tracker: time passes for the range of a track not yet confirmed", "[t
   CHECK(out[0].range_rate == Approx(ref[0].range_rate));
   CHECK(out[0].distance == Approx(ref[0].distance));
 }
+
+TEST_CASE("tracker: a detection's own distance sigma is the range filter's measurement noise",
+          "[track][tracker][range]") {
+  // Two frames; the first sets the range at 30 m with the detection's σ, the
+  // second reads 28 m. The filtered range after the update is exactly the
+  // Kalman filter's with those σ: RangeKalman by hand, as the tracker runs it.
+  auto run = [](float sigma1, float sigma2) {
+    ByteTracker t(TrackerOptions{}, 10);
+    auto a = det(100, 100, 40, 60, 0.9f, 30.0f), b = det(100, 100, 40, 60, 0.9f, 28.0f);
+    a.distance_sigma = sigma1, b.distance_sigma = sigma2;
+    t.update({a});
+    const auto out = t.update({b});
+    REQUIRE(out.size() == 1);
+    return out[0];
+  };
+  auto expected = [](double s1, double s2) {
+    const TrackerOptions o;
+    RangeKalman kf(o.range);
+    RangeState s;
+    kf.initiate(s, 30, s1);
+    kf.predict(s, 0.1);
+    kf.update(s, 28, s2);
+    return s;
+  };
+  const auto sure = run(2.0f, 0.2f), unsure = run(0.2f, 2.0f);
+  CHECK(sure.distance == Approx(expected(2.0, 0.2).mean(0)).epsilon(1e-5));
+  CHECK(unsure.distance == Approx(expected(0.2, 2.0).mean(0)).epsilon(1e-5));
+  CHECK(sure.distance < 28.5f);   // a sure reading moves the range most of the way
+  CHECK(unsure.distance > 29.5f); // an unsure one hardly
+  // Without a σ the setting applies: (range_sigma + rel·d) / score.
+  const TrackerOptions o;
+  ByteTracker t(o, 10);
+  t.update({det(100, 100, 40, 60, 0.9f, 30.0f)});
+  const auto out = t.update({det(100, 100, 40, 60, 0.9f, 28.0f)});
+  REQUIRE(out.size() == 1);
+  const double s1 = (o.range_sigma + o.range_sigma_rel * 30) / 0.9, s2 = (o.range_sigma + o.range_sigma_rel * 28) / 0.9;
+  CHECK(out[0].distance == Approx(expected(s1, s2).mean(0)).epsilon(1e-5));
+}

@@ -95,6 +95,7 @@ class ByteTracker {
              double limit, bool fuse, std::vector<std::pair<int, int>>& pairs) const;
   void apply(Track& t, const eval::Detection& d);
   void start(const eval::Detection& d);
+  double range_measurement_sigma(const eval::Detection& d) const;
   void remove_duplicates();
   TrackOutput output(const Track& t) const;
 
