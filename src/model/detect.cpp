@@ -42,7 +42,16 @@ std::vector<torch::Tensor> DetectImpl::forward(const std::vector<torch::Tensor>&
     torch::Tensor x = xs[i].scalar_type() == conv->weight.scalar_type() ? xs[i] : xs[i].to(conv->weight.scalar_type());
     const bool imp = options.implicit() && !fused_;
     if (imp) x = ia[i]->as<ImplicitAImpl>()->forward(x);
+    const torch::Tensor features = x;
     x = conv->forward(x);
+    if (!options.detached_rows().empty() && torch::GradMode::is_enabled() && features.requires_grad()) {
+      std::vector<int64_t> rows;
+      for (int64_t a = 0; a < na(); ++a)
+        for (int64_t r : options.detached_rows()) rows.push_back(a * no() + r);
+      const auto idx = torch::tensor(rows, torch::TensorOptions().dtype(torch::kLong).device(x.device()));
+      auto detached = torch::conv2d(features.detach(), conv->weight.index_select(0, idx), conv->bias.index_select(0, idx));
+      x = x.index_copy(1, idx, detached);  // same values; the rows' gradient reaches only their weights
+    }
     if (imp) x = im[i]->as<ImplicitMImpl>()->forward(x);
     const auto bs = x.size(0), ny = x.size(2), nx = x.size(3);
     out.push_back(x.view({bs, na(), no(), ny, nx}).permute({0, 1, 3, 4, 2}).contiguous());

@@ -213,8 +213,7 @@ ImportReport import_state_dict(YoloImpl& model, const StateDict& sd, const HeadL
     // distance row into a class row.
     const int64_t rows = head_rows(src, dst, d, na);
     const bool ok = rows >= 0;
-    // A head with fewer rows than 5 + our nc has another class count however
-    // it is read.
+    // A head with fewer rows than 5 + our nc has another class count however it is read.
     const int64_t their_nc = file.known() ? file.nc : rows - AnchorLayout::kCls;
     const int64_t their_extras = rows - AnchorLayout::kCls - their_nc;
     if (!ok || their_nc < 0 || their_extras < 0 || (file.known() && file.extras >= 0 && their_extras != file.extras)) {
@@ -230,9 +229,8 @@ ImportReport import_state_dict(YoloImpl& model, const StateDict& sd, const HeadL
                              std::to_string(nc) + " classes: detection head left at init";
       continue;
     }
-    const AnchorLayout& ours_layout = model.layout();
-    const int64_t extras_ours = ours_layout.num_extras();
-    const int64_t shared = ours_layout.extras_begin() + std::min(their_extras, extras_ours);
+    const int64_t extras_ours = model.layout().num_extras();
+    const int64_t shared = model.layout().extras_begin() + std::min(their_extras, extras_ours);
     for (int64_t a = 0; a < na; ++a)
       dst.narrow(d, a * no_ours, shared).copy_(src.narrow(d, a * rows, shared));
     (their_extras == extras_ours ? rep.loaded : rep.partially_loaded).push_back(key);

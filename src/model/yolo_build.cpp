@@ -68,6 +68,7 @@ struct ModelShape {
   int extras;     ///< extra outputs per anchor
   int64_t na;     ///< anchors per level
   int64_t no;     ///< outputs per anchor
+  std::vector<int64_t> detached_rows;  ///< rows whose gradient stops at the head (DetectOptions)
 };
 
 // One YAML row being built: its arguments, what the rows before it produced,
@@ -197,7 +198,8 @@ void build_detect(RowBuild& r, const ModelShape& m, bool last) {
   r.mod = Detect(DetectOptions(m.nc, m.spec.anchors, chs)
                      .strides(ss)
                      .extras(m.extras)
-                     .implicit(a.row.module == "IDetect"))
+                     .implicit(a.row.module == "IDetect")
+                     .detached_rows(m.detached_rows))
               .ptr();
   r.c2 = m.no * m.na;
   r.info.args = "[nc=" + std::to_string(m.nc) + ", E=" + std::to_string(m.extras) + ", ch=" + join(chs) + "]";
@@ -253,7 +255,11 @@ void YoloImpl::build() {
   const double gd = spec.depth_multiple;
   const int nc = options_.nc();
   const int64_t na = int64_t(spec.anchors[0].size() / 2);
-  const ModelShape shape{spec, spec.width_multiple, nc, num_extras(), na, layout_.no()};
+  // The scale head learns from the NLL on the detector's features, not into them
+  // (docs/model.md "Distance uncertainty").
+  std::vector<int64_t> detached;
+  if (layout_.has(Extra::kDistanceScale)) detached.push_back(layout_.channel(Extra::kDistanceScale));
+  const ModelShape shape{spec, spec.width_multiple, nc, num_extras(), na, layout_.no(), detached};
   model = register_module("model", nn::ModuleList());
   std::vector<int64_t> ch;       // output channels per layer
   std::vector<double> strides;   // output stride per layer
@@ -291,7 +297,27 @@ void YoloImpl::build() {
                                   nn::Sequential(nn::Linear(c, hid), nn::SiLU(), nn::Linear(hid, 1)));
   }
   detect()->initialize_biases();
+  init_distance_scale_rows();
   build_geo_prior();
+}
+
+// The scale rows start with zero weights and the bias of b = kDistanceScaleInit:
+// every anchor starts at one moderate width, so the first NLL steps neither
+// explode (|y − μ|/b large for a small b) nor send gradient into the shared
+// features through random weights; the rows' weights grow from there.
+void YoloImpl::init_distance_scale_rows() {
+  if (!layout_.has(Extra::kDistanceScale)) return;
+  torch::NoGradGuard ng;
+  const double p = (std::log(kDistanceScaleInit) - kLogScaleMin) / (kLogScaleMax - kLogScaleMin);
+  auto d = detect();
+  const int64_t c = layout_.channel(Extra::kDistanceScale);
+  for (int64_t i = 0; i < d->nl(); ++i) {
+    auto* conv = d->m[i]->as<torch::nn::Conv2dImpl>();
+    for (int64_t a = 0; a < d->na(); ++a) {
+      conv->weight[a * d->no() + c].zero_();
+      conv->bias[a * d->no() + c].fill_(std::log(p / (1 - p)));
+    }
+  }
 }
 
 }  // namespace omnidist::model

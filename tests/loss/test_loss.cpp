@@ -228,3 +228,42 @@ TEST_CASE("LossItems names its terms, sums steps and averages them", "[loss][ite
   CHECK(LossItems::text(w.per_term()) == "box 0.1250 obj 1.0000 cls 0.0000 dist 0.5000 height 2.0000");
   CHECK_THROWS(LossItems::text({1.0, 2.0}));
 }
+
+TEST_CASE("loss with a distance-scale head: the mean trains as without it (detached)", "[loss][nll]") {
+  // Two objects with known distances; the same raw levels with and without the
+  // scale channel (one more column at the end).
+  auto targets = torch::tensor({0.0f, 0.0f, 2.5f / 8, 5.5f / 8, 0.25f, 0.25f, 3.0f,  //
+                                1.0f, 0.0f, 4.5f / 8, 2.5f / 8, 0.25f, 0.25f, 7.0f})
+                     .view({2, 7});
+  for (const char* norm : {"linear", "log"})
+    for (const char* fam : {"laplace", "gaussian"}) {
+      DYNAMIC_SECTION(norm << " " << fam) {
+        torch::manual_seed(1);
+        auto base = torch::randn({2, 1, 8, 8, 7}) * 0.5;  // nc 1 + distance
+        auto scale = torch::randn({2, 1, 8, 8, 1}) * 0.5;
+        auto plain_in = base.clone().requires_grad_(true);
+        auto with_in = torch::cat({base, scale}, -1).requires_grad_(true);
+        YoloLossOptions o;
+        o.model.nc(1).d_max(10).dist_norm(norm);
+        o.ota = false;
+        o.weights = {0.05, 0.7, 0.3, 0.2, 0.0};
+        YoloLoss plain(o, anchors_grid() * 8, {8});
+        o.model.distance_uncertainty(fam);
+        YoloLoss with(o, anchors_grid() * 8, {8});
+        auto rp = plain({plain_in}, targets), rw = with({with_in}, targets);
+        rp.total.backward();
+        rw.total.backward();
+        // Box, obj, cls alike; every gradient outside the scale column alike (the distance's too).
+        for (int k = 0; k < 3; ++k) CHECK(rw.items[k].item<float>() == Approx(rp.items[k].item<float>()));
+        CHECK(torch::allclose(with_in.grad().narrow(-1, 0, 7), plain_in.grad(), 1e-5, 1e-7));
+        // The scale column learns at the matched cells only, from the NLL.
+        auto gs = with_in.grad().select(-1, 7);
+        CHECK(gs.abs().sum().item<double>() > 0);
+        CHECK((gs != 0).sum().item<int64_t>() <= rw.n_matched);
+        // The distance item adds the weighted NLL to the L1 term.
+        CHECK(rw.items[3].item<float>() != Approx(rp.items[3].item<float>()));
+        // A head of the wrong width is refused, naming the layout.
+        CHECK_THROWS_WITH(with({plain_in}, targets), Catch::Contains("distance_scale"));
+      }
+    }
+}

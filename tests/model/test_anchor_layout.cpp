@@ -83,3 +83,41 @@ TEST_CASE("anchor layout: the model's head and decode follow it", "[model][layou
   CHECK_THROWS_WITH(Yolo(YoloOptions(cfg_path("yolov7-tiny.yaml")).nc(1).distance(false).distance_uncertainty("laplace")),
                     Catch::Contains("needs the distance output"));
 }
+
+TEST_CASE("anchor layout: the scale rows learn on the features, not into them", "[model][layout]") {
+  torch::manual_seed(0);
+  Yolo m(YoloOptions(cfg_path("yolov7-tiny.yaml")).nc(1).distance_uncertainty("laplace"));
+  m->train();
+  // Fresh scale rows: zero weights, b = kDistanceScaleInit everywhere.
+  {
+    m->eval();
+    torch::NoGradGuard ng;
+    auto out = m->forward(torch::rand({1, 3, 64, 64}));
+    auto b = out.decoded.select(-1, m->layout().channel(Extra::kDistanceScale));
+    // (IDetect's ImplicitM, ~N(1, 0.02), scales every row a little.)
+    CHECK(b.min().item<double>() == Approx(kDistanceScaleInit).epsilon(0.1));
+    CHECK(b.max().item<double>() == Approx(kDistanceScaleInit).epsilon(0.1));
+    m->train();
+  }
+  for (auto& p : m->parameters()) p.mutable_grad() = torch::Tensor();
+  torch::nn::init::normal_(m->detect()->m[0]->as<torch::nn::Conv2dImpl>()->weight, 0, 0.01);  // non-zero rows
+  const auto x = torch::rand({1, 3, 64, 64});
+  auto out = m->forward(x);
+  const int64_t s = m->layout().channel(Extra::kDistanceScale), d = m->layout().channel(Extra::kDistance);
+  out.levels[0].select(-1, s).sum().backward();
+  int64_t backbone_with_grad = 0;
+  for (const auto& p : m->named_parameters())
+    if (p.key().rfind("model.0.", 0) == 0 && p.value().grad().defined()) backbone_with_grad += p.value().grad().abs().sum().item<double>() > 0;
+  CHECK(backbone_with_grad == 0);
+  auto w = m->detect()->m[0]->as<torch::nn::Conv2dImpl>()->weight;
+  REQUIRE(w.grad().defined());
+  CHECK(w.grad()[s].abs().sum().item<double>() > 0);   // the scale row of anchor 0 learns
+  CHECK(w.grad()[d].abs().sum().item<double>() == 0);  // the distance row gets nothing from it
+  // The distance row's loss does reach the backbone.
+  for (auto& p : m->parameters()) p.mutable_grad() = torch::Tensor();
+  m->forward(x).levels[0].select(-1, d).sum().backward();
+  backbone_with_grad = 0;
+  for (const auto& p : m->named_parameters())
+    if (p.key().rfind("model.0.", 0) == 0 && p.value().grad().defined()) backbone_with_grad += p.value().grad().abs().sum().item<double>() > 0;
+  CHECK(backbone_with_grad > 0);
+}

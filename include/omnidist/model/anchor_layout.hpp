@@ -38,6 +38,8 @@ std::string to_string(DistanceUncertainty u);
 /// NLL's 1/b from exploding early in training.
 inline constexpr double kLogScaleMin = -9.210340371976184;  // log(1e-4)
 inline constexpr double kLogScaleMax = 0.0;
+/// b of a fresh model's scale channel (normalised units; 1.2 m at d_max 12).
+inline constexpr double kDistanceScaleInit = 0.1;
 /// b from the scale channel's sigmoid output p: exp(min + (max − min)·p).
 double distance_scale_from_sigmoid(double p);
 

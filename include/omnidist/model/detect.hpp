@@ -22,6 +22,9 @@ struct DetectOptions {
   TORCH_ARG(std::vector<double>, strides) = std::vector<double>{8, 16, 32};
   TORCH_ARG(int64_t, extras) = 0;   ///< E extra outputs per anchor
   TORCH_ARG(bool, implicit) = false;  ///< IDetect: ImplicitA before, ImplicitM after m
+  /// Rows (0..no−1, in every anchor) computed from features without gradient:
+  /// their loss trains those rows of m (and ImplicitM), not the network below.
+  TORCH_ARG(std::vector<int64_t>, detached_rows) = {};
 };
 
 /// Detect / IDetect. forward() returns the raw logits per level, each

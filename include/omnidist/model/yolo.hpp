@@ -111,6 +111,7 @@ class YoloImpl : public torch::nn::Cloneable<YoloImpl> {
  private:
   void build();
   void build_geo_prior();  // model/yolo_geo_prior.cpp
+  void init_distance_scale_rows();
   std::vector<torch::Tensor> apply_prior(const std::vector<torch::Tensor>& levels, int64_t in_h, int64_t in_w,
                                          const torch::Tensor& height_logit) const;
   YoloOptions options_;
