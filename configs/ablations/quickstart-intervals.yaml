@@ -14,10 +14,10 @@ ablation:
   train_overrides: [seed=0]
   variants:
     - {name: Y7-D, folder: y7-d, config: configs/experiments/quickstart.yaml}
-    - {name: Y7-D-U (Laplace), folder: y7-d-u, config: configs/experiments/quickstart.yaml,
+    - {name: "Y7-D-U (Laplace)", folder: y7-d-u, config: configs/experiments/quickstart.yaml,
        overrides: [model.distance_uncertainty=laplace]}
-    - {name: Y7-D-U (Laplace, beta-NLL), folder: y7-d-u-beta, config: configs/experiments/quickstart.yaml,
+    - {name: "Y7-D-U (Laplace, beta-NLL)", folder: y7-d-u-beta, config: configs/experiments/quickstart.yaml,
        overrides: [model.distance_uncertainty=laplace, hyp.dist_nll=beta]}
-    - {name: Y7-D-U (Normal), folder: y7-d-u-normal, config: configs/experiments/quickstart.yaml,
+    - {name: "Y7-D-U (Normal)", folder: y7-d-u-normal, config: configs/experiments/quickstart.yaml,
        overrides: [model.distance_uncertainty=gaussian]}
   eval: {split: test, shift_pp: [0], group_by: auto}
