@@ -199,6 +199,20 @@ std::string default_twin_folder(const std::string& dataset) {
 
 namespace {
 
+// A variant or baseline with a key outside `known` (a typo, or a name with a
+// comma left unquoted in a flow mapping) is an error naming the key.
+void check_entry_keys(const YAML::Node& n, const std::string& where, const std::vector<std::string>& known) {
+  if (!n.IsMap()) throw ConfigError(where, "every entry must be a mapping");
+  for (const auto& kv : n) {
+    const std::string k = kv.first.as<std::string>();
+    if (std::find(known.begin(), known.end(), k) != known.end()) continue;
+    std::string list;
+    for (const auto& x : known) list += (list.empty() ? "" : ", ") + x;
+    throw ConfigError(where, "unknown key '" + k + "' in " + n["name"].as<std::string>("an entry") + " (known: " + list +
+                                 "; quote a name that holds a comma)");
+  }
+}
+
 void parse_speed(const YAML::Node& s, AblationPlan& p) {
   if (!s) return;
   p.speed = !s["enabled"] || s["enabled"].as<bool>();
@@ -243,6 +257,7 @@ AblationPlan AblationPlan::from_config(const Config& c, const std::vector<std::s
     throw ConfigError("ablation.variants", "must be a non-empty list of {name, config, overrides, equirect}");
   std::set<std::string> folders;
   for (const auto& n : a["variants"]) {
+    check_entry_keys(n, "ablation.variants", {"name", "folder", "config", "overrides", "equirect"});
     AblationVariant v;
     v.name = str_or(n, "name", "");
     v.config = str_or(n, "config", "");
@@ -254,6 +269,7 @@ AblationPlan AblationPlan::from_config(const Config& c, const std::vector<std::s
     p.variants.push_back(v);
   }
   for (const auto& n : a["baselines"]) {
+    check_entry_keys(n, "ablation.baselines", {"name", "folder", "estimator", "boxes_of", "depth_model"});
     AblationBaseline b;
     b.name = str_or(n, "name", "");
     b.estimator = str_or(n, "estimator", "");

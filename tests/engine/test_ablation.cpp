@@ -97,8 +97,22 @@ TEST_CASE("ablation plan: parsing and errors", "[ablation]") {
   }
   for (const char* f : {"configs/ablations/synth-ulm.yaml", "configs/ablations/synth-boat.yaml",
                         "configs/ablations/micro.yaml", "configs/ablations/quickstart.yaml",
-                        "configs/ablations/synth-loaf-cpu.yaml", "configs/ablations/synth-ulm-cpu.yaml"})
+                        "configs/ablations/synth-loaf-cpu.yaml", "configs/ablations/synth-ulm-cpu.yaml",
+                        "configs/ablations/quickstart-intervals.yaml"})
     CHECK_NOTHROW(engine::AblationPlan::from_config(Config::load(f)));
+  // A comma in an unquoted flow-mapping name splits it: the stray key is named.
+  const char* comma = R"(ablation:
+  name: x
+  dataset: {path: ds}
+  variants: [{name: Y7-D (Laplace, beta), config: c.yaml}])";
+  CHECK_THROWS_WITH(engine::AblationPlan::from_config(Config::from_string(comma)),
+                    Catch::Contains("unknown key 'beta)'") && Catch::Contains("ablation.variants"));
+  const char* typo = R"(ablation:
+  name: x
+  dataset: {path: ds}
+  variants: [{name: Y7-D, config: c.yaml}]
+  baselines: [{name: Y7-Geo, estimator: geometric, boxes-of: Y7-D}])";
+  CHECK_THROWS_WITH(engine::AblationPlan::from_config(Config::from_string(typo)), Catch::Contains("'boxes-of'"));
   const char* bad = R"(ablation:
   name: x
   dataset: {path: ds}
