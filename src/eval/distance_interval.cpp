@@ -36,8 +36,6 @@ std::vector<double> quantile_table(const std::vector<double>& sorted) {
   return q;
 }
 
-Json finite_or_null(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
-
 // lo ≤ d ≤ hi, width, interval score at miscoverage a.
 struct Hit {
   bool covered;
@@ -79,12 +77,12 @@ Json scores_json(const IntervalScores& s) {
   Json j;
   j["level"] = s.level;
   j["n"] = s.n;
-  j["coverage"] = finite_or_null(s.coverage);
-  j["width"] = finite_or_null(s.width);
-  j["interval_score"] = finite_or_null(s.interval_score);
-  j["constant_coverage"] = finite_or_null(s.constant_coverage);
-  j["constant_width"] = finite_or_null(s.constant_width);
-  j["constant_interval_score"] = finite_or_null(s.constant_interval_score);
+  j["coverage"] = s.coverage;
+  j["width"] = s.width;
+  j["interval_score"] = s.interval_score;
+  j["constant_coverage"] = s.constant_coverage;
+  j["constant_width"] = s.constant_width;
+  j["constant_interval_score"] = s.constant_interval_score;
   return j;
 }
 }  // namespace
@@ -141,12 +139,10 @@ Json IntervalCalibration::to_json() const {
   j["dist_norm"] = coding.log ? "log" : "linear";
   j["n"] = n;
   j["levels"] = levels;
-  Json q = Json::array(), cq = Json::array();
-  for (double v : quantiles) q.push_back(finite_or_null(v));  // null: the level needs more pairs (+inf)
-  for (double v : constant_quantiles) cq.push_back(finite_or_null(v));
-  j["quantiles"] = q;
-  j["constant_scale"] = finite_or_null(constant_scale);
-  j["constant_quantiles"] = cq;
+  // The writer (core/json_io.hpp) stores +inf, a level that needs more pairs, as null.
+  j["quantiles"] = quantiles;
+  j["constant_scale"] = constant_scale;
+  j["constant_quantiles"] = constant_quantiles;
   return j;
 }
 
@@ -254,8 +250,8 @@ Json interval_metrics_json(const IntervalMetrics& m) {
   Json j;
   j["n"] = m.n;
   j["level"] = m.level;
-  j["nll"] = finite_or_null(m.nll);
-  j["nll_constant"] = finite_or_null(m.nll_constant);
+  j["nll"] = m.nll;
+  j["nll_constant"] = m.nll_constant;
   Json at = Json::array();
   for (const auto& s : m.at_levels) at.push_back(scores_json(s));
   j["at_levels"] = at;
@@ -263,12 +259,12 @@ Json interval_metrics_json(const IntervalMetrics& m) {
   for (const auto& b : m.per_bin) {
     Json o = scores_json(b.scores);
     o["label"] = b.label;
-    o["nll"] = finite_or_null(b.nll);
+    o["nll"] = b.nll;
     bins.push_back(o);
   }
   j["per_bin"] = bins;
   Json rel = Json::array();
-  for (std::size_t i = 0; i < m.nominal.size(); ++i) rel.push_back(Json::array({m.nominal[i], finite_or_null(m.empirical[i])}));
+  for (std::size_t i = 0; i < m.nominal.size(); ++i) rel.push_back(Json::array({m.nominal[i], m.empirical[i]}));
   j["reliability"] = rel;
   return j;
 }

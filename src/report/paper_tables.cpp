@@ -302,7 +302,7 @@ Table tracking_table(const AblationResults& r) {
 }
 
 // The scores at nominal `level` of metrics.json's distance_interval.at_levels ({} when absent).
-Json interval_scores(const Json& di, double level) {
+static Json interval_scores(const Json& di, double level) {
   if (const Json* at = json_find(di, "at_levels"); at && at->is_array())
     for (const auto& s : *at)
       if (const Json* l = json_find(s, "level"); l && l->is_number() && std::abs(l->get<double>() - level) < 1e-9) return s;

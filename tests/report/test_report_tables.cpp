@@ -290,3 +290,32 @@ TEST_CASE("tables.tex of a report compiles with pdflatex and booktabs", "[report
   CHECK(fs::exists(rep / "doc.pdf"));
   CHECK(ls.str().find("Missing character") == std::string::npos);
 }
+
+TEST_CASE("intervals table: the head's scores and its constant-width baseline's", "[report]") {
+  const fs::path d = make_fixture();
+  // Y7-D's metrics with a distance_interval object, as eval writes it.
+  std::string m = metrics_json(0.0612, 0.874, 0.91, 0.88, 0.93, 0.61, 1.5);
+  m.insert(m.size() - 1, R"(, "distance_interval": {"n": 40, "level": 0.9, "nll": 1.25, "nll_constant": 1.5,
+    "at_levels": [{"level": 0.5, "coverage": 0.5, "constant_coverage": 0.45},
+                  {"level": 0.8, "coverage": 0.8, "constant_coverage": 0.75},
+                  {"level": 0.9, "coverage": 0.925, "width": 2.5, "interval_score": 3.25,
+                   "constant_coverage": 0.95, "constant_width": 3.0, "constant_interval_score": 3.75},
+                  {"level": 0.95, "coverage": null, "constant_coverage": 0.975}]})");
+  omnidist::test::write_text(d / "y7-d/metrics.json", m);
+  const Table t = intervals_table(load_ablation_results(d.string()));
+  REQUIRE(t.rows.size() == 2);  // only Y7-D has intervals
+  CHECK(t.header[5] == "Cov. 90%");
+  CHECK(cell(t, 0, 0).text == "Y7-D");
+  CHECK(cell(t, 0, 1).text == "40");
+  CHECK(cell(t, 0, 2).text == "1.250");
+  CHECK(cell(t, 0, 5).text == "0.925");
+  CHECK(cell(t, 0, 6).text == "–");  // null: not computed
+  CHECK(cell(t, 0, 7).text == "2.500");
+  CHECK(cell(t, 0, 8).text == "3.250");
+  CHECK(cell(t, 1, 0).text == "Y7-D (constant width)");
+  CHECK(cell(t, 1, 2).text == "1.500");
+  CHECK(cell(t, 1, 3).text == "0.450");
+  CHECK(cell(t, 1, 5).text == "0.950");
+  CHECK(cell(t, 1, 8).text == "3.750");
+  CHECK(intervals_table(load_ablation_results(make_fixture().string())).empty());  // nobody has intervals
+}

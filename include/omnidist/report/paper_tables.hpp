@@ -22,6 +22,9 @@ Table shift_table(const AblationResults& r);
 /// Empty table when the metrics have no groups (dataset without conditions).
 Table condition_table(const AblationResults& r);
 Table speed_table(const AblationResults& r);
+/// Calibrated distance intervals (metrics.json `distance_interval`): a row per
+/// model that has them and one for its constant-width baseline.
+Table intervals_table(const AblationResults& r);
 /// All of the above, empty ones left out.
 std::vector<Table> paper_tables(const AblationResults& r);
 
