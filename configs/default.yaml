@@ -8,7 +8,7 @@ project: runs             # parent folder of run folders
 seed: 0                   # seeds torch, the loader and augmentation
 threads: 0                # intra-op threads; 0 = all cores
 device: auto              # auto | cpu | cuda | cuda:N
-precision: auto           # inference (eval, detect, Predictor, ablation speed): auto (bf16 where the CPU/GPU has native bf16, else fp32) | fp32 | bf16 | fp16 (CUDA)
+precision: auto           # inference (eval, detect, Predictor, ablation speed): auto (bf16 where the CPU/GPU has native bf16, else fp32) | fp32 | bf16 | fp16 (CUDA) | int8 (CPU, calibrated: quant.*)
 precision_fp32_stem: 2    # bf16/fp16 inference: the first N layers (the stem, which sees the raw image) stay fp32; 0 = none (docs/performance.md)
 log_level: info           # trace | debug | info | warn | error
 
@@ -126,6 +126,11 @@ detect:
   iou: 0.45               # as eval.iou, in [0, 1]
   max_det: 300
   fuse: true
+
+quant:                    # int8 inference (precision: int8; docs/performance.md "int8 inference")
+  calib_images: 32        # training-split images the activation ranges are calibrated on, when the checkpoint holds no calibration (omnidist quantize stores one)
+  method: mse             # clip of each convolution's input range: max (the largest |x| seen) | percentile (of |x|) | mse (the clip with the least expected squared quantization error)
+  percentile: 99.99       # method percentile: the |x| percentile clipped to, in (0, 100]
 
 track:                    # omnidist track (docs/tracking.md): ByteTrack's association, the range filtered per track
   high_thresh: 0.5        # detections scoring above this are matched first (and may start tracks)

@@ -29,6 +29,7 @@ int bench_depth_model(const omnidist::model::BenchOptions& b, const std::string&
   o.precisions.clear();
   for (const auto& p : split_precisions(precisions)) {
     const auto choice = resolve_precision(p, precision_target(o.device));
+    if (choice.precision == Precision::kINT8) throw omnidist::Error("--precision int8 is for the detector, not the depth model");
     std::printf("precision %s\n", choice.reason.c_str());
     o.precisions.push_back(choice.precision);
   }
@@ -70,7 +71,7 @@ int run_bench(omnidist::cli::Args& a) {
   a.option("--conf", conf, "NMS confidence threshold (the range of detect.conf)");
   std::string device = "cpu";
   a.option("--device", device, "cpu | cuda | cuda:N | auto (the config key device's values)");
-  a.option("--precision", precisions, "fp32 | bf16 | fp16 | bf16-autocast | auto, or a comma list");
+  a.option("--precision", precisions, "fp32 | bf16 | fp16 | int8 | bf16-autocast | auto, or a comma list");
   a.flag("--autocast", autocast, "bf16 through CPU autocast on fp32 weights");
   a.option("--fp32-stem", o.fp32_stem, "bf16/fp16 model cast: leading layers kept fp32 (precision_fp32_stem)");
   a.flag("--train", o.train, "time a training step (forward, forward + backward) instead");
@@ -113,6 +114,7 @@ int run_bench(omnidist::cli::Args& a) {
     const auto choice = resolve_precision(p, precision_target(o.device));
     std::printf("precision %s%s\n", choice.reason.c_str(), ac ? " (autocast)" : "");
     for (auto v : o.variants) {
+      if (choice.precision == Precision::kINT8 && !v.fuse) continue;  // int8 runs fused models only
       v.precision = choice.precision;
       v.autocast = ac;
       vs.push_back(v);

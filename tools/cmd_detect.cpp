@@ -34,7 +34,7 @@ int run_detect(cli::Args& a) {
   a.option("--distance", distance, "learned | geometric | depth-model (sets eval.distance)");
   a.option("--data", data_flag, "DATASET.yaml: class names, and the calibration the estimators need");
   a.flag("--no-fuse", no_fuse, "keep Conv+BN unfused");
-  a.option("--precision", precision, "auto | fp32 | bf16 | fp16 (sets precision)");
+  a.option("--precision", precision, "auto | fp32 | bf16 | fp16 | int8 (sets precision)");
   a.operands();
   a.parse();
 

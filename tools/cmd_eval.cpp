@@ -32,7 +32,7 @@ int run_eval(cli::Args& a) {
   a.option("--shift-pp", shift, "shift the calibration's principal point by PX (sets eval.shift_pp)");
   a.option("--group-by", group_by, "condition: rows per meta/<split>.csv condition (sets eval.group_by)");
   a.flag("--no-fuse", no_fuse, "keep Conv+BN unfused");
-  a.option("--precision", precision, "auto | fp32 | bf16 | fp16 (sets precision)");
+  a.option("--precision", precision, "auto | fp32 | bf16 | fp16 | int8 (sets precision)");
   a.operands();
   a.parse();
 

@@ -17,7 +17,7 @@ int run_export(cli::Args& a) {
   a.option("--out", out, "file to write")->required();
   a.option("--format", o.format, "onnx | ckpt");
   a.option("--imgsz", imgsz, "N or H,W (onnx; default: the checkpoint's data.imgsz)");
-  a.option("--precision", o.precision, "fp32 | fp16 (the file's; the checkpoint's own precision setting is ignored)");
+  a.option("--precision", o.precision, "fp32 | fp16 | int8 (onnx: a QDQ graph from the checkpoint's int8 calibration, omnidist quantize); the checkpoint's own precision setting is ignored");
   a.flag("--fuse", fuse, "accepted; the exported graph is always fused (docs/deploy.md)");
   a.flag("--dynamic-batch", o.dynamic_batch, "onnx: a dynamic batch dimension");
   a.flag("--with-nms", o.with_nms, "onnx: NMS inside the graph");

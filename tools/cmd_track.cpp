@@ -33,7 +33,7 @@ int run_track(cli::Args& a) {
   a.option("--fps", o.fps, "frames per second (a folder's, or a video's when it records none; sets track.fps)");
   a.option("--max-frames", o.max_frames, "stop after this many frames (0: all; a camera runs until Ctrl-C)");
   a.flag("--no-video", no_video, "write tracks.txt and tracks.jsonl only");
-  a.option("--precision", precision, "auto | fp32 | bf16 | fp16 (sets precision)");
+  a.option("--precision", precision, "auto | fp32 | bf16 | fp16 | int8 (sets precision)");
   a.operands();
   a.parse();
   o.save_video = !no_video;

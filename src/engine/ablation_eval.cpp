@@ -20,6 +20,7 @@
 #include "omnidist/eval/depth_distance.hpp"
 #include "omnidist/eval/distance_estimator.hpp"
 #include "omnidist/eval/nms.hpp"
+#include "omnidist/model/int8_model.hpp"
 #include "omnidist/model/device_precision.hpp"
 #include "omnidist/eval/report.hpp"
 #include "omnidist/model/benchmark.hpp"
@@ -65,7 +66,7 @@ void evaluate_at_shifts(const AblationPlan& p, const EvalJob& job, const LoadedM
     settings["weights"] = Json(job.weights);
     settings["config"] = Json(join(p.out, job.folder + "/config.yaml"));
     settings["fused"] = Json(true);
-    settings["precision"] = Json(std::string(model::dtype_precision_name(model::compute_dtype(*lm.model))));
+    settings["precision"] = Json(model::inference_precision_name(*lm.model));
     eval::write_report(fs::path(path).parent_path().string(), report, settings, /*plots=*/s == 0);
   }
 }
@@ -198,7 +199,9 @@ std::string time_depth_baseline(const AblationPlan& p, const AblationBaseline& b
   std::tie(o.width, o.height) = eval::depth_anything_input_size(p.speed_imgsz, p.speed_imgsz, opt.input_size);
   o.iters = p.speed_iters;
   o.warmup = p.speed_warmup;
-  o.precisions = {model::choose_precision(p.speed_precision, torch::kCPU, "speed test")};
+  auto dp = model::choose_precision(p.speed_precision, torch::kCPU, "speed test");
+  if (dp == model::Precision::kINT8) dp = model::Precision::kFP32;  // int8 is the detector's; the depth model runs fp32
+  o.precisions = {dp};
   spdlog::info("ablation: timing {}: Depth-Anything-V2 {} at {}x{} ({} iterations) + {}", b.name, o.arch, o.width,
                o.height, o.iters, v->name);
   const auto r = model::run_depth_benchmark(o).at(0);

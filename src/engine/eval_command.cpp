@@ -15,6 +15,7 @@
 #include "omnidist/engine/evaluator.hpp"
 #include "omnidist/eval/predictions.hpp"
 #include "omnidist/eval/report.hpp"
+#include "omnidist/model/int8_model.hpp"
 #include "omnidist/model/device_precision.hpp"
 
 namespace omnidist::engine {
@@ -77,7 +78,7 @@ EvalOutcome run_eval(const EvalRequest& r) {
   if (weights) {
     settings["weights"] = Json(*weights);
     settings["fused"] = Json(r.fuse);
-    settings["precision"] = Json(std::string(model::dtype_precision_name(model::compute_dtype(*lm.model))));
+    settings["precision"] = Json(model::inference_precision_name(*lm.model));
     if (out.empty()) out = default_out_for_weights(*weights, split, eo);
     Evaluator ev(lm.model, eo, device_from_string(cfg.get<std::string>("device")));
     outcome.report = ev.run(ds, est.get());

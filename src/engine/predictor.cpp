@@ -25,6 +25,7 @@
 #include "omnidist/eval/nms.hpp"
 #include "omnidist/eval/plot.hpp"
 #include "omnidist/eval/predictions.hpp"
+#include "omnidist/model/int8_model.hpp"
 #include "omnidist/model/device_precision.hpp"
 #include "omnidist/model/torch_compat.hpp"
 
@@ -55,7 +56,9 @@ Predictor::Predictor(model::Yolo model, PredictOptions opt, std::vector<std::str
   model_->eval();
   if (!opt_.precision.empty()) {
     const auto p = model::choose_precision(opt_.precision, device_, "predictor");
-    if (model::to_dtype(p) != model::compute_dtype(*model_)) model::set_compute_dtype(*model_, model::to_dtype(p), opt_.fp32_stem);
+    if (p == model::Precision::kINT8 && model::int8_site_count(*model_) == 0)
+      throw Error("Predictor: precision int8 needs a model already set to int8 (load it with precision=int8)");
+    if (p != model::Precision::kINT8 && model::to_dtype(p) != model::compute_dtype(*model_)) model::set_compute_dtype(*model_, model::to_dtype(p), opt_.fp32_stem);
   }
 }
 

@@ -182,6 +182,8 @@ void Trainer::build_model(const data::Dataset& train_ds, bool resume) {
   if (channels_last_) model::compat::module_to_channels_last(*modules_.model);
   // The resolved precision replaces `auto` in the live config (config.yaml
   // on disk keeps what was asked for, so --resume compares like with like).
+  if (cfg_.get<std::string>("train.precision") == "int8")
+    throw ConfigError("train.precision", "int8 is an inference precision (eval, detect, bench); train in fp32 or bf16");
   precision_ = model::choose_precision(cfg_.get<std::string>("train.precision"), run_.device, "train");
   cfg_.set("train.precision", YAML::Node(std::string(model::precision_name(precision_))));
 }

@@ -135,6 +135,7 @@ DepthModelDistance::DepthModelDistance(DepthModelOptions opt, double d_max)
     net_->native->eval();
     net_->device = model::device_from_string(opt_.device);
     const auto p = model::choose_precision(opt_.precision, net_->device, "depth model");
+    if (p == model::Precision::kINT8) throw Error("depth model: precision int8 is for the detector; use fp32 or bf16");
     net_->dtype = model::to_dtype(p);
     net_->native->to(net_->device, net_->dtype);
     return;

@@ -11,6 +11,7 @@
 #include "omnidist/model/checkpoint.hpp"
 #include "omnidist/model/checkpoint_model.hpp"
 #include "omnidist/model/checkpoint_slim.hpp"
+#include "omnidist/model/int8_model.hpp"
 
 namespace omnidist::exporter {
 namespace fs = std::filesystem;
@@ -43,6 +44,22 @@ ExportResult write_ckpt(const ExportOptions& eo, const std::string& weights, con
                            size_mb(out), eo.precision)};
 }
 
+// The QDQ graph's scales: the checkpoint's int8 calibration (omnidist
+// quantize), checked against the model as int8 inference checks it.
+void set_int8(OnnxExportOptions& o, const model::Checkpoint& ckpt, const model::CheckpointModel& cm,
+              const std::string& weights) {
+  auto it = ckpt.strings.find(model::kInt8CalibrationKey);
+  if (it == ckpt.strings.end())
+    throw InputError(weights, 0, "export --precision int8: the checkpoint holds no int8 calibration; run "
+                                 "`omnidist quantize --weights " + weights + "` first");
+  const auto cal = model::Int8Calibration::from_json(it->second, weights);
+  auto copy = std::dynamic_pointer_cast<model::YoloImpl>(cm.model->clone());
+  copy->fuse();
+  model::apply_int8(*copy, cal, weights);
+  o.int8_input_scales = cal.input_scales;
+  o.opset = std::max(o.opset, 13);
+}
+
 ExportResult write_onnx_file(const ExportOptions& eo, const std::string& weights, const std::string& out) {
   const model::Checkpoint ckpt = model::load_checkpoint(weights);
   // fp32 as stored: the saved config's inference precision is not applied.
@@ -50,11 +67,13 @@ ExportResult write_onnx_file(const ExportOptions& eo, const std::string& weights
   OnnxExportOptions o;
   std::tie(o.imgsz_h, o.imgsz_w) = eo.imgsz ? *eo.imgsz : std::pair{cm.cfg.get<int>("data.imgsz"), cm.cfg.get<int>("data.imgsz")};
   o.fp16 = eo.precision == "fp16";
+  if (eo.precision == "int8") set_int8(o, ckpt, cm, weights);
   o.dynamic_batch = eo.dynamic_batch;
   o.with_nms = eo.with_nms;
   o.nms_iou = eo.nms_iou, o.nms_conf = eo.nms_conf, o.nms_max_det = eo.nms_max_det;
   o.metadata["names"] = model::join_names(cm.names);
-  for (const char* k : {model::kCalibrationKey, model::kCalibrationFileKey, model::kDistanceCalibrationKey})
+  for (const char* k : {model::kCalibrationKey, model::kCalibrationFileKey, model::kDistanceCalibrationKey,
+                        model::kInt8CalibrationKey})
     if (auto it = ckpt.strings.find(k); it != ckpt.strings.end()) o.metadata[k] = it->second;
   o.metadata["source_checkpoint"] = fs::path(weights).filename().string();
   o.metadata["epoch"] = std::to_string(ckpt.epoch);
@@ -69,7 +88,7 @@ std::vector<ExportFormat>& format_table() {
       {"onnx",
        "the fused graph with the decode (boxes px, scores, distance m, camera height); class names, d_max, "
        "strides and calibration as metadata (docs/deploy.md)",
-       {"fp32", "fp16"}, true, write_onnx_file},
+       {"fp32", "fp16", "int8"}, true, write_onnx_file},
       {"ckpt", "an inference-only checkpoint (EMA weights, config, names, calibration)", {"fp32", "fp16"}, false,
        write_ckpt},
   };
@@ -77,6 +96,12 @@ std::vector<ExportFormat>& format_table() {
 }
 
 }  // namespace
+
+// "a", "a or b", "a, b or c".
+static std::string one_of(const std::vector<std::string>& v) {
+  if (v.size() <= 1) return v.empty() ? "" : v[0];
+  return join(std::vector<std::string>(v.begin(), v.end() - 1), ", ") + " or " + v.back();
+}
 
 std::pair<int, int> parse_imgsz(const std::string& s) {
   try {
@@ -109,7 +134,7 @@ Exporter::Exporter(ExportOptions o) : o_(std::move(o)) {
   format_ = *found;
   const auto& ps = format_.precisions;
   if (std::find(ps.begin(), ps.end(), o_.precision) == ps.end())
-    throw Error("export --format " + o_.format + ": --precision must be " + join(ps, " or ") + ", not '" +
+    throw Error("export --format " + o_.format + ": --precision must be " + one_of(ps) + ", not '" +
                 o_.precision + "'");
   if (!format_.graph_options && (o_.imgsz || o_.dynamic_batch || o_.with_nms))
     throw Error("export --format " + o_.format + ": --imgsz, --dynamic-batch and --with-nms are ONNX options");

@@ -4,6 +4,7 @@
 #include <onnx/onnx_pb.h>
 #include <onnx/shape_inference/implementation.h>
 
+#include <cstring>
 #include <set>
 
 #include "omnidist/core/error.hpp"
@@ -43,10 +44,41 @@ OnnxCheckReport check_onnx(const std::string& bytes) {
   for (const auto& v : g.output()) r.outputs.push_back(v.name()), record(r, v);
   for (const auto& v : g.value_info()) record(r, v);
   std::set<std::string> ops;
-  for (const auto& n : g.node()) ops.insert(n.op_type());
+  for (const auto& n : g.node()) ops.insert(n.op_type()), ++r.op_counts[n.op_type()];
   r.op_types.assign(ops.begin(), ops.end());
   for (const auto& p : mp.metadata_props()) r.metadata[p.key()] = p.value();
   return r;
+}
+
+std::map<std::string, torch::Tensor> onnx_initializers(const std::string& bytes) {
+  onnx::ModelProto mp;
+  if (!mp.ParseFromString(bytes)) throw Error("ONNX: not a serialized ModelProto");
+  std::map<std::string, torch::Tensor> out;
+  for (const auto& t : mp.graph().initializer()) {
+    std::vector<int64_t> dims(t.dims().begin(), t.dims().end());
+    torch::ScalarType st;
+    switch (t.data_type()) {
+      case onnx::TensorProto_DataType_FLOAT: st = torch::kFloat; break;
+      case onnx::TensorProto_DataType_INT8: st = torch::kChar; break;
+      case onnx::TensorProto_DataType_INT64: st = torch::kLong; break;
+      default: continue;
+    }
+    auto x = torch::empty(dims, st);
+    if (t.has_raw_data()) {
+      OD_CHECK(t.raw_data().size() == size_t(x.numel() * x.element_size()), "ONNX: initializer ", t.name(), " size");
+      std::memcpy(x.data_ptr(), t.raw_data().data(), t.raw_data().size());
+    } else if (st == torch::kFloat) {
+      OD_CHECK(t.float_data_size() == x.numel(), "ONNX: initializer ", t.name(), " size");
+      std::copy(t.float_data().begin(), t.float_data().end(), x.data_ptr<float>());
+    } else if (st == torch::kLong) {
+      OD_CHECK(t.int64_data_size() == x.numel(), "ONNX: initializer ", t.name(), " size");
+      std::copy(t.int64_data().begin(), t.int64_data().end(), x.data_ptr<int64_t>());
+    } else {
+      continue;
+    }
+    out[t.name()] = x;
+  }
+  return out;
 }
 
 OnnxCheckReport check_onnx_file(const std::string& path) {

@@ -7,11 +7,13 @@
 #include <onnx/onnx_pb.h>
 
 #include <cmath>
+#include <set>
 #include <sstream>
 
 #include "omnidist/core/atomic_file.hpp"
 #include "omnidist/core/error.hpp"
 #include "omnidist/core/version.hpp"
+#include "omnidist/model/int8_model.hpp"
 #include "omnidist/model/torch_compat.hpp"
 #include "omnidist/model/yolo.hpp"
 #include "onnx_graph.hpp"
@@ -36,26 +38,30 @@ std::string activation(GraphBuilder& b, const std::string& x, const Activation& 
   throw Error("export: unknown activation");
 }
 
-std::string conv2d(GraphBuilder& b, const std::string& x, const nn::Conv2dImpl& c, const std::string& name) {
+// `input_scale` > 0: the int8 QDQ form (onnx_qdq.cpp).
+std::string conv2d(GraphBuilder& b, const std::string& x, const nn::Conv2dImpl& c, const std::string& name,
+                   float input_scale = 0) {
   OD_CHECK(c.bias.defined(), "export: conv ", name, " has no bias (the model was not fused)");
   const auto& o = c.options;
   const auto k = *o.kernel_size(), s = *o.stride(), d = *o.dilation();
   const auto pad = model::compat::conv_padding(o);
   const int64_t ph = pad[0], pw = pad[1];
-  return b.node("Conv", {x, b.weight(name + ".weight", c.weight), b.weight(name + ".bias", c.bias)}, name,
-                {Attr::list("kernel_shape", {k[0], k[1]}), Attr::list("strides", {s[0], s[1]}),
-                 Attr::list("pads", {ph, pw, ph, pw}), Attr::list("dilations", {d[0], d[1]}),
-                 Attr::i64("group", o.groups())});
+  const std::vector<Attr> attrs = {Attr::list("kernel_shape", {k[0], k[1]}), Attr::list("strides", {s[0], s[1]}),
+                                   Attr::list("pads", {ph, pw, ph, pw}), Attr::list("dilations", {d[0], d[1]}),
+                                   Attr::i64("group", o.groups())};
+  if (input_scale > 0) return qdq_conv2d(b, x, c, name, input_scale, attrs);
+  return b.node("Conv", {x, b.weight(name + ".weight", c.weight), b.weight(name + ".bias", c.bias)}, name, attrs);
 }
 
+// Module names are the int8 calibration's (model/int8_model.hpp int8_sites).
 std::string conv_block(GraphBuilder& b, const std::string& x, const model::ConvImpl& c, const std::string& name) {
   OD_CHECK(c.fused(), "export: ", name, " is not fused");
-  return activation(b, conv2d(b, x, *c.conv, name + ".conv"), c.options.act(), name);
+  return activation(b, conv2d(b, x, *c.conv, name + ".conv", b.int8_scale(name)), c.options.act(), name);
 }
 
 std::string repconv(GraphBuilder& b, const std::string& x, const model::RepConvImpl& r, const std::string& name) {
   OD_CHECK(r.fused(), "export: ", name, " is not re-parameterised");
-  return activation(b, conv2d(b, x, *r.rbr_reparam, name + ".rbr_reparam"), r.options.act(), name);
+  return activation(b, conv2d(b, x, *r.rbr_reparam, name + ".rbr_reparam", b.int8_scale(name)), r.options.act(), name);
 }
 
 std::string maxpool(GraphBuilder& b, const std::string& x, int64_t k, int64_t s, int64_t p, const std::string& name) {
@@ -196,12 +202,25 @@ void check_export_options(const model::YoloImpl& net, const OnnxExportOptions& o
     throw Error("export: image size " + std::to_string(o.imgsz_h) + "x" + std::to_string(o.imgsz_w) +
                 " must be a positive multiple of " + std::to_string(smax));
   if (o.opset < 12) throw Error("export: opset " + std::to_string(o.opset) + " < 12 (GatherND-12 and Resize-11 are used)");
+  if (!o.int8_input_scales.empty() && o.opset < 13)
+    throw Error("export: int8 needs opset >= 13 (per-channel DequantizeLinear), got " + std::to_string(o.opset));
+  if (!o.int8_input_scales.empty() && o.fp16) throw Error("export: int8 and fp16 exclude each other");
   // The hybrid head's distance is the learned correction times a lens-table
   // prior of the decoded box (model/geo_prior.hpp), which this graph does not
   // build: exporting the bare logit would give wrong distances silently.
   if (!net.geo_prior.is_empty())
     throw Error("export: model.distance_head 'geometric_prior' (Y7-D-Geo) cannot be exported to ONNX yet (the prior "
                 "is not in the graph); use --format ckpt, or a model with distance_head 'learned'");
+}
+
+// Every int8 scale names a convolution the graph has: a calibration of
+// another model fails here (the exporter also checks the reverse, with
+// model::apply_int8, before it gets here).
+void check_int8_sites(model::YoloImpl& net, const std::map<std::string, float>& scales) {
+  std::set<std::string> names;
+  for (const auto& s : model::int8_sites(net, 0)) names.insert(s.name);
+  for (const auto& [name, scale] : scales)
+    if (!names.count(name)) throw Error("export: the int8 calibration names " + name + ", which this model lacks");
 }
 
 // A fused float32 copy on the CPU; the caller's model stays as it is.
@@ -399,7 +418,7 @@ void add_metadata(onnx::ModelProto& mp, const model::YoloImpl& net, const OnnxEx
   meta["dist_norm"] = mo.dist_norm();
   meta["camera_height"] = net.height_head.is_empty() ? "false" : "true";
   meta["h_max"] = std::to_string(mo.h_max());
-  meta["precision"] = o.fp16 ? "fp16" : "fp32";
+  meta["precision"] = o.fp16 ? "fp16" : !o.int8_input_scales.empty() ? "int8" : "fp32";
   meta["with_nms"] = o.with_nms ? "true" : "false";
   meta["input"] = "images: [B,3,H,W] float32 RGB /255, letterboxed (pad 114)";
   meta["output_layout"] = "detections: [B,A," + std::to_string(net.no()) + "] " + net.layout().describe();
@@ -423,6 +442,10 @@ std::string export_onnx(const model::YoloImpl& net_in, const OnnxExportOptions& 
   auto* g = mp.mutable_graph();
   g->set_name("omnidist_yolov7");
   GraphBuilder b(g, o.fp16);
+  if (!o.int8_input_scales.empty()) {
+    check_int8_sites(*net, o.int8_input_scales);
+    b.set_int8_scales(&o.int8_input_scales);
+  }
 
   const int64_t B = o.dynamic_batch ? -1 : 1;
   add_value(g->mutable_input(), "images", onnx::TensorProto_DataType_FLOAT, {B, 3, o.imgsz_h, o.imgsz_w},

@@ -6,6 +6,7 @@
 #include <torch/torch.h>
 
 #include <initializer_list>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -39,10 +40,26 @@ class GraphBuilder {
     return fp16_ ? onnx::TensorProto_DataType_FLOAT16 : onnx::TensorProto_DataType_FLOAT;
   }
   onnx::GraphProto* graph() { return g_; }
+  /// An initializer holding `t` as raw bytes of type `dt` (t's dtype must match it).
+  std::string raw(const std::string& name, const torch::Tensor& t, onnx::TensorProto_DataType dt);
+
+  /// int8 QDQ export: the input scale of each int8 convolution by module name
+  /// (model/int8_model.hpp); nullptr: a float graph.
+  void set_int8_scales(const std::map<std::string, float>* s) { int8_scales_ = s; }
+  /// The input scale of the convolution of `module`, or 0 when it stays float.
+  float int8_scale(const std::string& module) const;
 
  private:
   onnx::GraphProto* g_;
   bool fp16_;
+  const std::map<std::string, float>* int8_scales_ = nullptr;
 };
+
+/// Conv(x) as TensorRT and ONNX Runtime run it in int8: x through
+/// QuantizeLinear / DequantizeLinear with `input_scale` (int8, zero point 0),
+/// the weights stored as int8 per output channel (max|w| / 127) behind a
+/// DequantizeLinear (axis 0), the bias in float32 (onnx_qdq.cpp).
+std::string qdq_conv2d(GraphBuilder& b, const std::string& x, const torch::nn::Conv2dImpl& c, const std::string& name,
+                       float input_scale, const std::vector<Attr>& conv_attrs);
 
 }  // namespace omnidist::exporter

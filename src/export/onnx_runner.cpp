@@ -59,6 +59,12 @@ OnnxRunner::OnnxRunner(const std::string& path) : impl_(std::make_unique<Impl>()
                      "an fp16 ONNX file: OpenCV DNN, which detect runs ONNX files with, takes float32 graphs only; "
                      "export one for detect with `omnidist export --weights CKPT --format onnx --precision fp32` "
                      "(or detect with the .ckpt itself); keep the fp16 file for ONNX Runtime or TensorRT on a GPU");
+  // OpenCV 4.6 reads no per-channel DequantizeLinear of an initializer.
+  if (prec != meta_.end() && prec->second == "int8")
+    throw InputError(path, 0,
+                     "an int8 (QDQ) ONNX file: OpenCV DNN, which detect runs ONNX files with, cannot read its "
+                     "per-channel DequantizeLinear; detect with the .ckpt and --precision int8 (the same int8 "
+                     "scales, on oneDNN), and keep the file for TensorRT or ONNX Runtime");
   try {
     impl_->net = cv::dnn::readNetFromONNX(path);
   } catch (const cv::Exception& e) {

@@ -16,6 +16,7 @@
 #include "omnidist/model/checkpoint.hpp"
 #include "omnidist/model/device_precision.hpp"
 #include "omnidist/model/fused_conv.hpp"
+#include "omnidist/model/int8_model.hpp"
 #include "omnidist/model/torch_compat.hpp"
 #include "omnidist/model/yolo.hpp"
 
@@ -98,6 +99,11 @@ void prepare_runs(const BenchOptions& o, const YoloOptions& opts, const StateDic
     const auto dtype = compute_dtype(v.precision);
     const bool autocast = v.autocast && dtype != torch::kFloat;
     if (!autocast && dtype != torch::kFloat) set_compute_dtype(*m, dtype, o.fp32_stem);
+    if (v.precision == Precision::kINT8) {
+      // Calibrated on the benchmark's own input: the speed does not depend on the scales.
+      OD_CHECK(v.fuse && !o.train, "bench: int8 is for fused inference");
+      apply_int8(*m, calibrate_int8(*m, {x}, {ClipMethod::kMax, 100, o.fp32_stem}), "bench");
+    }
     runs.push_back({m, x, autocast, dtype, v.fused_act, {}, {}});
     BenchResult r;
     r.variant = v;

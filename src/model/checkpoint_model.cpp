@@ -20,6 +20,7 @@ CheckpointModel rebuild_checkpoint_model(const Checkpoint& c, const std::string&
   check_config_ranges(cm.cfg);  // the saved config and the overrides, as Config::load checks a file
   cm.names = checkpoint_names(c);
   if (auto it = c.strings.find(kDistanceCalibrationKey); it != c.strings.end()) cm.distance_calibration = it->second;
+  if (auto it = c.strings.find(kInt8CalibrationKey); it != c.strings.end()) cm.int8_calibration = it->second;
   cm.nc = cm.cfg.get<int>("model.nc");
   cm.d_max = cm.cfg.get<double>("model.d_max");
   if (cm.nc <= 0 || !(cm.d_max > 0))

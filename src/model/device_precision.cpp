@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "omnidist/core/error.hpp"
+#include "omnidist/model/int8_conv.hpp"
 #include "omnidist/model/torch_compat.hpp"
 
 namespace omnidist::model {
@@ -25,6 +26,10 @@ PrecisionTarget precision_target(const torch::Device& device) {
   t.cuda = device.is_cuda();
   if (t.cuda) t.cuda_bf16 = compat::cuda_supports_bf16();
   else t.cpu = detect_cpu_bf16();
+  if (!t.cuda) {
+    t.int8_reason = int8_unavailable_reason();
+    t.cpu_int8 = t.int8_reason.empty();
+  }
   return t;
 }
 
@@ -39,6 +44,7 @@ torch::Dtype to_dtype(Precision p) {
     case Precision::kBF16: return torch::kBFloat16;
     case Precision::kFP16: return torch::kHalf;
     case Precision::kFP32: break;
+    case Precision::kINT8: break;  // fp32 between the int8 convolutions (model/int8_model.hpp)
   }
   return torch::kFloat;
 }

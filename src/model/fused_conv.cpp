@@ -12,19 +12,14 @@
 
 #include "omnidist/model/modules.hpp"
 #include "omnidist/model/torch_compat.hpp"
+#include "onednn_context.hpp"
 
-#ifdef OMNIDIST_HAVE_ONEDNN
-#include <oneapi/dnnl/dnnl.hpp>
-#endif
 
 namespace omnidist::model {
 
 namespace {
 std::atomic<bool>& enabled_flag() {
-  static std::atomic<bool> on{[] {
-    const char* e = std::getenv("OMNIDIST_FUSED_CONV");
-    return !(e && std::string(e) == "0");
-  }()};
+  static std::atomic<bool> on{onednn::switch_from_env("OMNIDIST_FUSED_CONV")};
   return on;
 }
 }  // namespace
@@ -57,17 +52,31 @@ std::string fused_conv_status() {
                      fused_conv_enabled() ? "on" : "off (OMNIDIST_FUSED_CONV=0)");
 }
 
-namespace {
-
-dnnl::engine& cpu_engine() {
+dnnl::engine& onednn::cpu_engine() {
   static dnnl::engine e(dnnl::engine::kind::cpu, 0);
   return e;
 }
 
-dnnl::stream& cpu_stream() {
+dnnl::stream& onednn::cpu_stream() {
   thread_local dnnl::stream s(cpu_engine());
   return s;
 }
+
+void onednn::append_activation(dnnl::post_ops& po, Activation::Kind kind, double slope) {
+  switch (kind) {
+    case Activation::kIdentity: break;
+    case Activation::kSiLU: po.append_eltwise(1.f, dnnl::algorithm::eltwise_swish, 1.f, 0.f); break;
+    case Activation::kReLU: po.append_eltwise(1.f, dnnl::algorithm::eltwise_relu, 0.f, 0.f); break;
+    case Activation::kLeakyReLU:
+      po.append_eltwise(1.f, dnnl::algorithm::eltwise_relu, static_cast<float>(slope), 0.f);
+      break;
+  }
+}
+
+namespace {
+
+using onednn::cpu_engine;
+using onednn::cpu_stream;
 
 dnnl::memory::data_type dnnl_type(at::ScalarType t) {
   return t == at::kBFloat16 ? dnnl::memory::data_type::bf16 : dnnl::memory::data_type::f32;
@@ -146,14 +155,7 @@ void refresh_state(State& st, const torch::nn::Conv2dImpl& conv, at::ScalarType 
 // The activation as an eltwise post-op of the convolution.
 dnnl::primitive_attr activation_attr(const Activation& act) {
   dnnl::post_ops po;
-  switch (act.kind) {
-    case Activation::kIdentity: break;
-    case Activation::kSiLU: po.append_eltwise(1.f, dnnl::algorithm::eltwise_swish, 1.f, 0.f); break;
-    case Activation::kReLU: po.append_eltwise(1.f, dnnl::algorithm::eltwise_relu, 0.f, 0.f); break;
-    case Activation::kLeakyReLU:
-      po.append_eltwise(1.f, dnnl::algorithm::eltwise_relu, static_cast<float>(act.slope), 0.f);
-      break;
-  }
+  onednn::append_activation(po, act.kind, act.slope);
   dnnl::primitive_attr attr;
   attr.set_post_ops(po);
   return attr;

@@ -91,7 +91,9 @@ void ConvImpl::reset() {
 
 torch::Tensor ConvImpl::forward(const torch::Tensor& x) {
   if (fused_) {
-    auto y = fused_cache_.try_forward(x, *conv, options.act());
+    if (int8_.observe) int8_.observe(x);
+    auto y = int8_.cache.try_forward(x, *conv, options.act());
+    if (!y.defined()) y = fused_cache_.try_forward(x, *conv, options.act());
     if (y.defined()) return y;
   }
   auto y = conv->forward(x);
@@ -205,7 +207,9 @@ void RepConvImpl::reset() {
 
 torch::Tensor RepConvImpl::forward(const torch::Tensor& x) {
   if (fused_) {
-    auto y = fused_cache_.try_forward(x, *rbr_reparam, options.act());
+    if (int8_.observe) int8_.observe(x);
+    auto y = int8_.cache.try_forward(x, *rbr_reparam, options.act());
+    if (!y.defined()) y = fused_cache_.try_forward(x, *rbr_reparam, options.act());
     return y.defined() ? y : options.act()(rbr_reparam->forward(x));
   }
   auto y = rbr_dense->forward(x) + rbr_1x1->forward(x);

@@ -14,7 +14,8 @@ Precision parse_precision(const std::string& s) {
   if (s == "fp32" || s == "float32" || s == "float") return Precision::kFP32;
   if (s == "bf16" || s == "bfloat16") return Precision::kBF16;
   if (s == "fp16" || s == "float16" || s == "half") return Precision::kFP16;
-  throw Error("unknown precision '" + s + "' (use auto, fp32, bf16 or fp16)");
+  if (s == "int8") return Precision::kINT8;
+  throw Error("unknown precision '" + s + "' (use auto, fp32, bf16, fp16 or int8)");
 }
 
 const char* precision_name(Precision p) {
@@ -22,6 +23,7 @@ const char* precision_name(Precision p) {
     case Precision::kFP32: return "fp32";
     case Precision::kBF16: return "bf16";
     case Precision::kFP16: return "fp16";
+    case Precision::kINT8: return "int8";
   }
   return "?";
 }
@@ -89,6 +91,16 @@ PrecisionChoice resolve_precision(const std::string& setting, const PrecisionTar
     return c;
   }
   c.precision = parse_precision(setting);
+  if (c.precision == Precision::kINT8) {
+    if (t.cuda) throw Error("precision int8 is for the CPU; on a GPU run the int8 ONNX export through TensorRT");
+    if (!t.cpu_int8) {
+      c.precision = Precision::kFP32;
+      c.reason = "int8 requested, but " + t.int8_reason + ": running fp32" + isa;
+    } else {
+      c.reason = "int8: as configured (oneDNN int8 convolutions)" + isa;
+    }
+    return c;
+  }
   if (c.precision == Precision::kFP16 && !t.cuda)
     throw Error("precision fp16 is for CUDA only; on the CPU use bf16 (or auto)");
   c.reason = std::string(precision_name(c.precision)) + ": as configured";

@@ -21,6 +21,8 @@
 #include "omnidist/export/onnx_export.hpp"
 #include "omnidist/model/checkpoint.hpp"
 #include "omnidist/model/checkpoint_slim.hpp"
+#include "omnidist/model/int8_conv.hpp"
+#include "omnidist/model/quantization.hpp"
 #include "test_support.hpp"
 
 namespace fs = std::filesystem;
@@ -179,6 +181,58 @@ TEST_CASE("portable runs: slim best.ckpt, eval/detect from another folder, expor
     auto [rh, eh] = run(cd + exe() + " eval --weights slim16.ckpt --split test --out eh", false);
     CHECK(rh == 0);
     CHECK(model::is_inference_checkpoint(model::load_checkpoint((elsewhere / "slim16.ckpt").string())));
+  }
+  SECTION("int8: eval calibrates on the training split, quantize stores it, detect and the QDQ export use it") {
+    if (!model::int8_available()) {  // e.g. a build without oneDNN headers: one line, then fp32
+      auto [r0, o0] = run(cd + exe() + " eval --weights " + best + " --split test --precision int8 --out e8");
+      CHECK(r0 == 0);
+      CHECK(o0.find("int8 requested, but " + model::int8_unavailable_reason() + ": running fp32") != std::string::npos);
+      return;  // the fallback is what this build can show (not a skip: the other sections ran)
+    }
+    auto [r1, o1] = run(cd + exe() + " eval --weights " + best + " --split test --precision int8 --out e8");
+    INFO(o1);
+    REQUIRE(r1 == 0);
+    CHECK(o1.find("int8 calibration: ") != std::string::npos);
+    CHECK(slurp(elsewhere / "e8" / "metrics.json").find("\"precision\": \"int8\"") != std::string::npos);
+    auto [rq, oq] = run(cd + exe() + " quantize --weights " + best + " --out q.ckpt quant.calib_images=4");
+    INFO(oq);
+    REQUIRE(rq == 0);
+    const auto cq = model::load_checkpoint((elsewhere / "q.ckpt").string());
+    const auto cal = model::Int8Calibration::from_json(cq.strings.at(model::kInt8CalibrationKey), "q.ckpt");
+    CHECK(cal.images == 4);
+    CHECK(!cal.input_scales.empty());
+    auto [r2, o2] = run(cd + exe() + " eval --weights q.ckpt --split test --precision int8 --out e8q");
+    INFO(o2);
+    REQUIRE(r2 == 0);
+    CHECK(o2.find("the calibration stored in q.ckpt") != std::string::npos);
+    auto [rd8, od8] = run(cd + exe() + " detect --weights q.ckpt --precision int8 --source " + one_img + " --out d8 --conf 0.001");
+    INFO(od8);
+    CHECK(rd8 == 0);
+    auto [rx, ox] = run(cd + exe() + " export --weights q.ckpt --format onnx --precision int8 --out q8.onnx");
+    INFO(ox);
+    REQUIRE(rx == 0);
+    const auto rep = exporter::check_onnx_file((elsewhere / "q8.onnx").string());
+    CHECK(rep.metadata.at("precision") == "int8");
+    CHECK(rep.op_counts.at("QuantizeLinear") == int(cal.input_scales.size()));
+    auto [rdo, odo] = run(cd + exe() + " detect --weights q8.onnx --source " + one_img + " --out d_q8");
+    CHECK(rdo != 0);
+    CHECK(odo.find("an int8 (QDQ) ONNX file") != std::string::npos);
+    CHECK(odo.find("--precision int8") != std::string::npos);
+    // Without a calibration the QDQ export says what to run first.
+    auto [rn, on] = run(cd + exe() + " export --weights " + best + " --format onnx --precision int8 --out n8.onnx");
+    CHECK(rn != 0);
+    CHECK(on.find("omnidist quantize") != std::string::npos);
+    // A CPU without int8 kernels (simulated): one line, and fp32.
+    auto [rf, of] = run(cd + "env OMNIDIST_INT8=0 " + exe() + " eval --weights q.ckpt --split test --precision int8 --out ef");
+    INFO(of);
+    CHECK(rf == 0);
+    CHECK(of.find("int8 requested, but int8 is switched off (OMNIDIST_INT8=0): running fp32") != std::string::npos);
+    CHECK(slurp(elsewhere / "ef" / "metrics.json").find("\"precision\": \"fp32\"") != std::string::npos);
+    // int8 is for inference: training refuses it by key.
+    auto [rt, ot] = run(train + " name=r8 train.precision=int8");
+    CHECK(rt != 0);
+    CHECK(ot.find("train.precision") != std::string::npos);
+    CHECK(ot.find("int8 is an inference precision") != std::string::npos);
   }
   SECTION("bad inputs are clear errors") {
     test::write_text(elsewhere / "dict.pt", "not a checkpoint");

@@ -11,6 +11,7 @@
 #include <regex>
 
 #include "omnidist/model/checkpoint.hpp"
+#include "omnidist/model/int8_conv.hpp"
 #include "omnidist/model/weights_import.hpp"
 #include "omnidist/model/yolo.hpp"
 #include "test_support.hpp"
@@ -92,6 +93,17 @@ TEST_CASE("bench prints median latency and FPS for forward and forward+NMS", "[c
   REQUIRE(rc == 0);
   CHECK(std::regex_search(out, std::regex("forward +median [0-9.]+ ms.*FPS [0-9.]+")));
   CHECK(std::regex_search(out, std::regex("forward\\+nms +median [0-9.]+ ms.*FPS [0-9.]+")));
+  // int8 beside fp32: fused models only (an unfused variant is left out), or fp32 with the reason.
+  auto [r8, o8] = run(exe() + " bench --model " + model_cfg() +
+                      " --imgsz 64 --iters 1 --warmup 0 --threads 1 --fuse --channels-last --precision fp32,int8 --variants all");
+  INFO(o8);
+  REQUIRE(r8 == 0);
+  if (omnidist::model::int8_available()) {
+    CHECK(o8.find("[fused+channels-last+int8]") != std::string::npos);
+    CHECK(o8.find("[unfused+channels-last+int8]") == std::string::npos);
+  } else {
+    CHECK(o8.find("int8 requested, but") != std::string::npos);
+  }
 }
 
 TEST_CASE("every command prints its usage for --help and -h, and an unknown flag is named", "[cli]") {

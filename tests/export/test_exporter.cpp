@@ -79,7 +79,10 @@ TEST_CASE("export: the format table and option checks", "[export][exporter]") {
   CHECK_THROWS_WITH(exporter::Exporter(o), Catch::Contains("--format must be one of onnx, ckpt, not 'tflite'"));
   o.format = "onnx";
   o.precision = "bf16";
-  CHECK_THROWS_WITH(exporter::Exporter(o), Catch::Contains("--precision must be fp32 or fp16, not 'bf16'"));
+  CHECK_THROWS_WITH(exporter::Exporter(o), Catch::Contains("--precision must be fp32, fp16 or int8, not 'bf16'"));
+  o.format = "ckpt";
+  o.precision = "int8";  // int8 is the ONNX file's; a checkpoint takes it from omnidist quantize
+  CHECK_THROWS_WITH(exporter::Exporter(o), Catch::Contains("--precision must be fp32 or fp16, not 'int8'"));
   o = {};
   o.format = "ckpt";
   o.with_nms = true;

@@ -5,12 +5,14 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
 #include "omnidist/core/error.hpp"
 #include "omnidist/export/onnx_export.hpp"
 #include "omnidist/export/onnx_runner.hpp"
+#include "omnidist/model/int8_model.hpp"
 #include "omnidist/model/yolo.hpp"
 #include "export_test_util.hpp"
 
@@ -146,4 +148,60 @@ TEST_CASE("ONNX export: bad inputs are clear errors", "[export][onnx]") {
   hybrid->eval();
   exporter::OnnxExportOptions ho;
   CHECK_THROWS_WITH(exporter::export_onnx(*hybrid, ho), Catch::Contains("geometric_prior"));
+}
+
+TEST_CASE("ONNX export: the int8 QDQ graph passes checker and shape inference", "[export][onnx][int8]") {
+  model::Yolo net(model::YoloOptions(cfg("yolov7-tiny.yaml")).nc(2));
+  randomize(*net);
+  net->eval();
+  net->fuse();
+  std::map<std::string, float> scales;
+  for (const auto& s : model::int8_sites(*net, 2)) scales[s.name] = 0.02f;
+  exporter::OnnxExportOptions o;
+  o.imgsz_h = o.imgsz_w = 64;
+  o.int8_input_scales = scales;
+  CHECK_THROWS_WITH(exporter::export_onnx(*net, o), Catch::Contains("opset >= 13"));
+  o.opset = 13;
+  const auto rep = exporter::check_onnx(exporter::export_onnx(*net, o));
+  CHECK(rep.opset == 13);
+  CHECK(rep.metadata.at("precision") == "int8");
+  for (const char* op : {"QuantizeLinear", "DequantizeLinear", "Conv"})
+    CHECK(std::count(rep.op_types.begin(), rep.op_types.end(), op) == 1);
+  // One QuantizeLinear per int8 convolution, a DequantizeLinear for its input and its weights.
+  CHECK(rep.op_counts.at("QuantizeLinear") == int(scales.size()));
+  CHECK(rep.op_counts.at("DequantizeLinear") == 2 * int(scales.size()));
+  // The file holds the calibration's input scales and the weights' codes:
+  // round half to even of w / (max|w| / 127) per output channel.
+  const auto inits = exporter::onnx_initializers(exporter::export_onnx(*net, o));
+  int checked = 0;
+  for (const auto& s : model::int8_sites(*net, 2)) {
+    // The Conv node of a Conv module is "<module>.conv", of a RepConv "<module>.rbr_reparam".
+    for (const char* suffix : {".conv", ".rbr_reparam"}) {
+      auto it = inits.find(s.name + suffix + ".input_scale");
+      if (it == inits.end()) continue;
+      INFO(s.name << suffix);
+      CHECK(it->second.item<float>() == 0.02f);
+      const auto w = s.conv->weight.detach();
+      const auto ws = w.abs().amax({1, 2, 3}) / 127;
+      CHECK(torch::allclose(inits.at(s.name + suffix + ".weight_scale"), ws));
+      const auto codes = (w / ws.reshape({-1, 1, 1, 1})).round().to(torch::kChar);
+      CHECK(torch::equal(inits.at(s.name + suffix + ".weight_int8"), codes));
+      CHECK(torch::equal(inits.at(s.name + suffix + ".bias"), s.conv->bias.detach()));
+      ++checked;
+    }
+  }
+  CHECK(checked == int(scales.size()));
+  // Weights as int8 initializers: about a quarter of the float file.
+  o.int8_input_scales.clear();
+  o.opset = 12;
+  const auto f32_size = exporter::export_onnx(*net, o).size();
+  o.int8_input_scales = scales;
+  o.opset = 13;
+  CHECK(exporter::export_onnx(*net, o).size() < f32_size / 2);
+  // A scale for a convolution the model lacks; int8 with fp16.
+  o.int8_input_scales["model.999"] = 0.1f;
+  CHECK_THROWS_WITH(exporter::export_onnx(*net, o), Catch::Contains("model.999"));
+  o.int8_input_scales = scales;
+  o.fp16 = true;
+  CHECK_THROWS_WITH(exporter::export_onnx(*net, o), Catch::Contains("fp16"));
 }

@@ -14,6 +14,8 @@
 #include "omnidist/core/json_io.hpp"
 #include "omnidist/eval/nms.hpp"
 #include "omnidist/export/onnx_export.hpp"
+#include "omnidist/model/int8_model.hpp"
+#include "omnidist/model/torch_compat.hpp"
 #include "omnidist/model/yolo.hpp"
 #include "export_test_util.hpp"
 #include "python_clients.hpp"
@@ -154,4 +156,44 @@ TEST_CASE("ONNX Runtime runs the exported files: fp32 and fp16 against the nativ
       CHECK(std::get<5>(theirs[k]) == Approx(std::get<5>(ours[k])).epsilon(1e-4));
     }
   }
+}
+
+TEST_CASE("ONNX Runtime runs the int8 QDQ export with the scales of the native int8 path", "[export][onnx][onnxruntime][int8]") {
+  const std::string py = test::client_python("onnxruntime");
+  if (py.empty()) OD_SKIP_MISSING("onnxruntime in .venv-clients (bash scripts/setup_clients.sh)");
+  torch::manual_seed(4);
+  const fs::path dir = test::temp_dir("onnxruntime_int8");
+  model::Yolo net(model::YoloOptions(cfg("yolov7-tiny.yaml")).nc(2).distance(true).d_max(40));
+  randomize(*net);
+  net->eval();
+  net->fuse();
+  model::compat::module_to_channels_last(*net);
+  const int size = 96;
+  const auto x = torch::rand({1, 3, size, size});
+  const auto cal = model::calibrate_int8(*net, {torch::rand({2, 3, size, size}), x}, {model::ClipMethod::kMse, 99.99, 2});
+  torch::Tensor fp32, native;
+  {
+    torch::NoGradGuard ng;
+    fp32 = net->forward(model::compat::to_channels_last(x)).decoded;
+    model::apply_int8(*net, cal, "test");
+    native = net->forward(model::compat::to_channels_last(x)).decoded;
+  }
+  exporter::OnnxExportOptions o;
+  o.imgsz_h = o.imgsz_w = size;
+  o.opset = 13;
+  o.int8_input_scales = cal.input_scales;
+  const std::string path = (dir / "m8.onnx").string();
+  exporter::write_onnx(path, *net, o);
+  auto y = run_ort(py, dir, path, x).at("detections");
+  REQUIRE(y.sizes() == fp32.sizes());
+  // ONNX Runtime computes the QDQ graph on the file's int8 codes (the
+  // scales and codes themselves: test_onnx_export.cpp). OmniDist's oneDNN
+  // path holds the weights at 7 bits on CPUs without VNNI (docs/performance.md
+  // "int8"), so the two agree within int8's own error, not exactly.
+  const double to_native = max_rel(y, native, 1.0), to_fp32 = max_rel(y, fp32, 1.0);
+  INFO("ORT int8 vs native int8 " << to_native << ", vs fp32 " << to_fp32);
+  CHECK(to_native < 2e-2);
+  CHECK(to_fp32 < 2e-2);
+  CHECK(to_fp32 > 0);  // the graph really quantized
+  if (model::int8_available()) CHECK(max_rel(native, fp32, 1.0) > 0);
 }

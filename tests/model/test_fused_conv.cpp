@@ -15,6 +15,7 @@
 
 using namespace omnidist::model;
 using omnidist::test::cfg_path;
+using omnidist::test::fused_conv;
 
 namespace {
 double max_abs(const torch::Tensor& t) { return t.abs().max().item<double>(); }
@@ -22,20 +23,6 @@ double max_abs(const torch::Tensor& t) { return t.abs().max().item<double>(); }
 /// LibTorch's reference: conv2d, then the activation (in the tensors' dtype).
 torch::Tensor reference(const torch::Tensor& x, const torch::nn::Conv2dImpl& conv, const Activation& act) {
   return act(torch::conv2d(x, conv.weight, conv.bias, *conv.options.stride(), compat::conv_padding(conv.options)));
-}
-
-Conv fused_conv(int64_t c1, int64_t c2, int64_t k, int64_t s, Activation act) {
-  Conv c(ConvOptions(c1, c2, k, s).act(act));
-  {
-    torch::NoGradGuard ng;
-    c->bn->running_mean.uniform_(-0.3, 0.3);
-    c->bn->running_var.uniform_(0.5, 2.0);
-    c->bn->bias.uniform_(-0.5, 0.5);
-  }
-  c->eval();
-  c->fuse();
-  compat::module_to_channels_last(*c);
-  return c;
 }
 
 struct FusedConvSwitch {  // restores the process-wide switch

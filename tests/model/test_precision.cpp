@@ -33,7 +33,9 @@ TEST_CASE("precision names parse and print", "[model][precision]") {
   CHECK(parse_precision("bfloat16") == Precision::kBF16);
   CHECK(parse_precision("fp16") == Precision::kFP16);
   CHECK(std::string(precision_name(Precision::kBF16)) == "bf16");
-  CHECK_THROWS_WITH(parse_precision("int8"), Catch::Contains("unknown precision"));
+  CHECK(parse_precision("int8") == Precision::kINT8);
+  CHECK(std::string(precision_name(Precision::kINT8)) == "int8");
+  CHECK_THROWS_WITH(parse_precision("int4"), Catch::Contains("unknown precision"));
   CHECK(split_precisions("fp32,bf16") == std::vector<std::string>{"fp32", "bf16"});
   CHECK(split_precisions("both") == std::vector<std::string>{"fp32", "bf16"});
 }

@@ -62,7 +62,7 @@ struct AblationPlan {
   std::string group_by = "auto";  ///< auto (condition when the split has ≥ 2) | condition | none
   bool speed = true;
   int speed_imgsz = 1024, speed_iters = 20, speed_warmup = 2;  // enough runs for a stable median
-  std::string speed_precision = "auto";  ///< speed.precision / --precision: auto | fp32 | bf16 | fp16
+  std::string speed_precision = "auto";  ///< speed.precision / --precision: auto | fp32 | bf16 | fp16 | int8 (the detector; a depth model then runs fp32)
   /// ablation.tracking: each fisheye variant tracks each sequence (omnidist
   /// track, no video) into <folder>/track_<name>/ and is scored (eval-track).
   std::vector<AblationSequence> sequences;

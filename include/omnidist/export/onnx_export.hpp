@@ -13,6 +13,8 @@
 // `camera_height` [B, 1] (metres) when the model has that head; with NMS
 // also `nms_indices` [K, 3] (batch, class, row) and `nms_detections` [K, no].
 // The ONNX headers stay out of this header (protobuf is heavy).
+#include <torch/torch.h>
+
 #include <map>
 #include <string>
 #include <vector>
@@ -30,7 +32,10 @@ struct OnnxExportOptions {
   bool with_nms = false;             ///< append ONNX NonMaxSuppression
   double nms_iou = 0.45, nms_conf = 0.25;
   int nms_max_det = 300;             ///< max_output_boxes_per_class
-  int opset = 12;
+  int opset = 12;                    ///< 13 at least with int8 (per-channel DequantizeLinear)
+  /// int8 QDQ graph: each int8 convolution's input scale by module name
+  /// (model/quantization.hpp Int8Calibration::input_scales); empty: float.
+  std::map<std::string, float> int8_input_scales;
   /// Extra metadata_props (class names, calibration, ...) next to the ones
   /// the exporter writes itself (nc, strides, anchors, d_max, dist_norm, ...).
   std::map<std::string, std::string> metadata;
@@ -49,11 +54,15 @@ struct OnnxCheckReport {
   std::map<std::string, std::vector<int64_t>> shapes;
   std::map<std::string, std::string> metadata;
   std::vector<std::string> op_types;  ///< distinct, sorted
+  std::map<std::string, int> op_counts;  ///< nodes per op type
 };
 
 /// onnx::checker::check_model + strict shape inference; omnidist::Error with
 /// the checker's message when either fails.
 OnnxCheckReport check_onnx(const std::string& model_bytes);
+/// The graph's initializers of type float, int8 and int64 by name, as CPU
+/// tensors (float, char, long): what a file stores, read back for checks.
+std::map<std::string, torch::Tensor> onnx_initializers(const std::string& model_bytes);
 OnnxCheckReport check_onnx_file(const std::string& path);
 
 }  // namespace omnidist::exporter

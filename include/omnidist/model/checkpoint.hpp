@@ -44,6 +44,8 @@ inline constexpr const char* kCheckpointFormat = "omnidist-checkpoint-v1";
 
 /// `strings` key of the distance-interval calibration (JSON, eval/distance_interval.hpp).
 inline constexpr const char* kDistanceCalibrationKey = "distance_calibration";
+/// `strings` key of the int8 activation calibration (JSON, model/quantization.hpp).
+inline constexpr const char* kInt8CalibrationKey = "int8_calibration";
 
 void save_checkpoint(const std::string& path, const Checkpoint& c);
 Checkpoint load_checkpoint(const std::string& path);

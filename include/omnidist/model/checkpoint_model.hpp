@@ -23,6 +23,7 @@ struct CheckpointModel {
   double d_max = 0;
   std::vector<std::string> names;  ///< from the checkpoint; empty if it stores none
   std::string distance_calibration;  ///< JSON (eval/distance_interval.hpp); "" when not calibrated
+  std::string int8_calibration;      ///< JSON (model/quantization.hpp); "" when not quantized
 };
 
 /// `source` names the file in errors. Machine settings (threads, log_level)

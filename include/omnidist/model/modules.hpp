@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "omnidist/model/fused_conv.hpp"
+#include "omnidist/model/int8_conv.hpp"
 
 namespace omnidist::model {
 
@@ -60,6 +61,10 @@ class ConvImpl : public torch::nn::Cloneable<ConvImpl> {
   bool fused() const { return fused_; }
   double flops(int64_t& h, int64_t& w) const { return conv2d_flops(*conv, h, w); }
   void pretty_print(std::ostream& os) const override;
+  /// int8 inference and calibration (model/int8_model.hpp); used after fuse().
+  Int8ConvSlot& int8() { return int8_; }
+  /// The convolution int8 runs: `conv` (after fuse(), with the BN folded in).
+  torch::nn::Conv2dImpl& fused_conv() { return *conv; }
 
   ConvOptions options;
   torch::nn::Conv2d conv{nullptr};
@@ -68,6 +73,7 @@ class ConvImpl : public torch::nn::Cloneable<ConvImpl> {
  private:
   bool fused_ = false;
   FusedConvCache fused_cache_;  ///< oneDNN conv+act primitives (inference, after fuse())
+  Int8ConvSlot int8_;
 };
 TORCH_MODULE(Conv);
 
@@ -181,6 +187,10 @@ class RepConvImpl : public torch::nn::Cloneable<RepConvImpl> {
   void fuse();
   bool fused() const { return fused_; }
   double flops(int64_t& h, int64_t& w) const;
+  /// int8 inference and calibration (model/int8_model.hpp); used after fuse().
+  Int8ConvSlot& int8() { return int8_; }
+  /// The convolution int8 runs: `rbr_reparam` (after fuse()).
+  torch::nn::Conv2dImpl& fused_conv() { return *rbr_reparam; }
 
   RepConvOptions options;
   torch::nn::Sequential rbr_dense{nullptr}, rbr_1x1{nullptr};
@@ -190,6 +200,7 @@ class RepConvImpl : public torch::nn::Cloneable<RepConvImpl> {
  private:
   bool fused_ = false;
   FusedConvCache fused_cache_;  ///< oneDNN conv+act primitives (inference, after fuse())
+  Int8ConvSlot int8_;
 };
 TORCH_MODULE(RepConv);
 

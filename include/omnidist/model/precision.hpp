@@ -1,16 +1,17 @@
 #pragma once
 // Numeric precision of a model's forward/backward pass (`train.precision`,
 // `precision`, `--precision`): fp32, bf16 (CPU with native bf16 or CUDA
-// Ampere+), fp16 (CUDA only), or `auto`, which picks bf16 where the hardware
-// runs it natively and fp32 elsewhere. No torch here: the choice is made from
+// Ampere+), fp16 (CUDA only), int8 (CPU inference through oneDNN's int8
+// convolutions, model/int8_model.hpp), or `auto`, which picks bf16 where the
+// hardware runs it natively and fp32 elsewhere. No torch here: the choice is made from
 // plain facts about the machine so that it can be tested with made-up ones.
 #include <string>
 
 namespace omnidist::model {
 
-enum class Precision { kFP32, kBF16, kFP16 };
+enum class Precision { kFP32, kBF16, kFP16, kINT8 };
 
-/// "fp32" | "bf16" | "fp16" (also "float32", "bfloat16", "float16"); throws on
+/// "fp32" | "bf16" | "fp16" | "int8" (also "float32", "bfloat16", "float16"); throws on
 /// anything else ("auto" is resolved by resolve_precision, not here).
 Precision parse_precision(const std::string& s);
 const char* precision_name(Precision p);
@@ -33,6 +34,8 @@ struct PrecisionTarget {
   bool cuda = false;
   bool cuda_bf16 = false;  ///< the GPU runs bf16 natively (compute capability >= 8.0)
   CpuBf16Support cpu;
+  bool cpu_int8 = false;    ///< oneDNN runs int8 convolutions here (model/int8_conv.hpp int8_available)
+  std::string int8_reason;  ///< why not, when cpu_int8 is false
 };
 
 struct PrecisionChoice {
@@ -43,6 +46,9 @@ struct PrecisionChoice {
 /// `setting`: "auto" | "fp32" | "bf16" | "fp16". Explicit settings are taken
 /// as given except fp16 on a CPU (an error: no fast fp16 kernels there) and
 /// bf16 on a CPU without native bf16 (allowed, but the reason says it is slow).
+/// int8 is for inference on the CPU: an error on CUDA (GPUs run int8 through
+/// TensorRT from the QDQ ONNX export), fp32 with the reason where oneDNN has
+/// no int8 kernels for this CPU.
 PrecisionChoice resolve_precision(const std::string& setting, const PrecisionTarget& target);
 
 }  // namespace omnidist::model

@@ -1,0 +1,62 @@
+#pragma once
+// int8 inference of a whole fused model (`precision: int8`): which
+// convolutions run in int8, post-training calibration of their input scales,
+// and switching the model to them (docs/performance.md "int8 inference").
+//
+// Every fused Conv / RepConv of the body runs in int8 except the first
+// `fp32_stem` layers (they see the raw image, as with bf16) ; the Detect,
+// height and geometric-prior output layers are plain convolutions and stay
+// fp32. Calibration runs the fp32 model twice over the images: once for each
+// input's largest |x|, once for its |x| histogram, from which the clip is
+// chosen (model/quantization.hpp).
+//
+//   net->fuse();
+//   auto cal = calibrate_int8(*net, images, {ClipMethod::kMse});
+//   apply_int8(*net, cal, "best.ckpt");      // forward() now runs int8
+#include <torch/torch.h>
+
+#include <string>
+#include <vector>
+
+#include "omnidist/model/int8_conv.hpp"
+#include "omnidist/model/quantization.hpp"
+#include "omnidist/model/yolo.hpp"
+
+namespace omnidist::model {
+
+/// A convolution that runs in int8: its module name (state_dict style,
+/// "model.3", "model.12.cv1"), layer index, slot and convolution.
+struct Int8Site {
+  std::string name;
+  int layer = 0;
+  Int8ConvSlot* slot = nullptr;
+  torch::nn::Conv2dImpl* conv = nullptr;
+};
+/// The int8 convolutions of a fused model, in forward order of their layers.
+std::vector<Int8Site> int8_sites(YoloImpl& m, int fp32_stem);
+
+struct Int8CalibrationOptions {
+  ClipMethod method = ClipMethod::kMse;
+  double percentile = 99.99;
+  int fp32_stem = 2;  ///< leading layers left in fp32 (precision_fp32_stem)
+  int bins = 2048;
+};
+
+/// Calibrates the fused fp32 model `m` on `images` (each [N, 3, H, W], fp32
+/// in [0, 1], on m's device); `m` is left in fp32 and unchanged. The result
+/// is deterministic: the same images give the same scales.
+Int8Calibration calibrate_int8(YoloImpl& m, const std::vector<torch::Tensor>& images,
+                               const Int8CalibrationOptions& o);
+
+/// Sets every site's input scale from `c`; InputError naming `source` when
+/// `c` was made for another model (a site without a scale, or a scale for
+/// no site). Afterwards forward() runs those convolutions in int8.
+void apply_int8(YoloImpl& m, const Int8Calibration& c, const std::string& source);
+/// Back to fp32 everywhere.
+void clear_int8(YoloImpl& m);
+/// Number of convolutions set to int8 (0: an fp32 / bf16 model).
+int int8_site_count(const YoloImpl& m);
+/// "int8" for a model set to int8, else its compute dtype ("fp32", "bf16").
+std::string inference_precision_name(const YoloImpl& m);
+
+}  // namespace omnidist::model
