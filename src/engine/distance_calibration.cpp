@@ -17,7 +17,9 @@
 namespace omnidist::engine {
 namespace fs = std::filesystem;
 
-eval::DistanceCoding distance_coding(const model::YoloOptions& o) { return {o.d_max(), o.dist_norm() == "log"}; }
+eval::DistanceCoding distance_coding(const model::YoloOptions& o) {
+  return {o.distance_head().d_max(), o.distance_head().norm() == model::DistanceNorm::kLog};
+}
 
 std::optional<eval::IntervalCalibration> checkpoint_calibration(const LoadedModel& lm, const std::string& source) {
   if (lm.distance_calibration.empty() || !lm.model->layout().has(model::Extra::kDistanceScale)) return std::nullopt;
@@ -32,7 +34,7 @@ eval::IntervalCalibration calibrate_model(const model::Yolo& model, data::Loader
   eo.distance = "learned";
   Evaluator ev(model, eo, device);
   const auto report = ev.run(val, nullptr);
-  return eval::calibrate_intervals(report.pairs, model->options().distance_uncertainty(),
+  return eval::calibrate_intervals(report.pairs, model::to_string(model->options().distance_head().uncertainty()),
                                    distance_coding(model->options()));
 }
 

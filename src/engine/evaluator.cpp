@@ -68,7 +68,7 @@ eval::MetricsReport Evaluator::run(data::Loader& loader, eval::DistanceEstimator
   const int nc = model_->nc();
   OD_CHECK(ds.config().nc() == nc, "model has ", nc, " classes but dataset ", ds.config().root, " has ",
            ds.config().nc());
-  const double d_max = ds.config().d_max > 0 ? ds.config().d_max : model_->options().d_max();
+  const double d_max = ds.config().d_max > 0 ? ds.config().d_max : model_->options().distance_head().d_max();
   set_geo_prior_from_dataset(*model_, ds);  // the evaluated rig's nominal calibration, as Y7-Geo
   eval::MetricsEvaluator ev(metrics_options(opt_, ds.config(), d_max));
   const auto nms_opt = eval::NmsOptions()

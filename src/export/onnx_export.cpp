@@ -134,11 +134,11 @@ std::string detect_head(GraphBuilder& b, const std::vector<std::string>& xs, con
   using L = model::AnchorLayout;
   using model::Extra;
   std::vector<std::string> parts{xy, wh, slice(L::kObj, layout.cls_end(), name + ".obj_cls")};
-  const auto& o = net.options();
+  const auto& o = net.options().distance_head();
   if (layout.has(Extra::kDistance)) {
     const int64_t c = layout.channel(Extra::kDistance);
     auto d = slice(c, c + 1, name + ".dist_sigmoid");
-    if (o.dist_norm() == "log") {  // d = exp(y·log(d_max + 1)) − 1
+    if (o.norm() == model::DistanceNorm::kLog) {  // d = exp(y·log(d_max + 1)) − 1
       d = b.node("Mul", {d, b.scalar(name + ".log_dmax1", std::log(o.d_max() + 1.0))}, name + ".dist_log");
       d = b.node("Exp", {d}, name + ".dist_exp");
       d = b.node("Sub", {d, b.scalar(name + ".one", 1.0)}, name + ".dist_m");
@@ -169,7 +169,7 @@ std::string height_head(GraphBuilder& b, const std::string& feat, const model::Y
   h = b.node("Gemm", {h, b.weight("height_head.2.weight", l2->weight), b.weight("height_head.2.bias", l2->bias)},
              "height_head.2", {Attr::i64("transB", 1)});
   h = b.node("Sigmoid", {h}, "height_head.sigmoid");
-  return b.node("Mul", {h, b.scalar("height_head.h_max", net.options().h_max())}, "height_head.metres");
+  return b.node("Mul", {h, b.scalar("height_head.h_max", net.options().height_head().h_max())}, "height_head.metres");
 }
 
 void add_value(google::protobuf::RepeatedPtrField<onnx::ValueInfoProto>* list, const std::string& name,
@@ -414,16 +414,16 @@ void add_metadata(onnx::ModelProto& mp, const model::YoloImpl& net, const OnnxEx
   }
   meta["imgsz"] = std::to_string(o.imgsz_h) + "," + std::to_string(o.imgsz_w);
   meta["distance"] = net.num_extras() > 0 ? "true" : "false";
-  meta["d_max"] = std::to_string(mo.d_max());
-  meta["dist_norm"] = mo.dist_norm();
+  meta["d_max"] = std::to_string(mo.distance_head().d_max());
+  meta["dist_norm"] = model::to_string(mo.distance_head().norm());
   meta["camera_height"] = net.height_head.is_empty() ? "false" : "true";
-  meta["h_max"] = std::to_string(mo.h_max());
+  meta["h_max"] = std::to_string(mo.height_head().h_max());
   meta["precision"] = o.fp16 ? "fp16" : !o.int8_input_scales.empty() ? "int8" : "fp32";
   meta["with_nms"] = o.with_nms ? "true" : "false";
   meta["input"] = "images: [B,3,H,W] float32 RGB /255, letterboxed (pad 114)";
   meta["output_layout"] = "detections: [B,A," + std::to_string(net.no()) + "] " + net.layout().describe();
   meta["extras"] = join(net.layout().extra_names());
-  meta["distance_uncertainty"] = mo.distance_uncertainty();
+  meta["distance_uncertainty"] = model::to_string(mo.distance_head().uncertainty());
   for (const auto& [k, v] : meta) {
     auto* p = mp.add_metadata_props();
     p->set_key(k);

@@ -66,7 +66,7 @@ LossResult YoloLoss::operator()(const std::vector<torch::Tensor>& levels, const 
   const int nc = opt_.model.nc();
   const model::AnchorLayout layout = model::anchor_layout(opt_.model);
   const bool distance = layout.has(model::Extra::kDistance);
-  const auto family = model::parse_distance_uncertainty(opt_.model.distance_uncertainty());
+  const auto family = opt_.model.distance_head().uncertainty();
   const int64_t no = levels[0].size(-1);
   OD_CHECK(no == layout.no(), "loss: head has ", no, " outputs per anchor, the options describe ", layout.no(), " (",
            layout.describe(), ")");
@@ -104,7 +104,7 @@ LossResult YoloLoss::operator()(const std::vector<torch::Tensor>& levels, const 
         if (known.any().item<bool>()) {
           auto pd = ps.index({known, layout.channel(model::Extra::kDistance)}).sigmoid();
           // Targets beyond d_max clip to 1, as the forks (the sigmoid cannot pass it).
-          auto td = model::normalize_distance(la.tdist.index({known}), opt_.model).clamp(0.0, 1.0);
+          auto td = model::normalize_distance(la.tdist.index({known}), opt_.model.distance_head()).clamp(0.0, 1.0);
           if (layout.has(model::Extra::kDistanceScale)) {
             auto p = ps.index({known, layout.channel(model::Extra::kDistanceScale)}).sigmoid();
             auto log_b = p * (model::kLogScaleMax - model::kLogScaleMin) + model::kLogScaleMin;
@@ -122,7 +122,7 @@ LossResult YoloLoss::operator()(const std::vector<torch::Tensor>& levels, const 
     auto known = h >= 0;
     if (known.any().item<bool>()) {
       auto ph = height_logit.to(torch::kFloat).view(-1).index({known}).sigmoid();
-      lheight = (ph - h.index({known}) / opt_.model.h_max()).abs().mean();
+      lheight = (ph - h.index({known}) / opt_.model.height_head().h_max()).abs().mean();
     }
   }
   const auto& w = opt_.weights;

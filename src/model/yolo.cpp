@@ -10,23 +10,15 @@ namespace nn = torch::nn;
 
 // ------------------------------------------------------------- distance
 AnchorLayout anchor_layout(const YoloOptions& o) {
-  return AnchorLayout::of(o.nc(), o.distance(), parse_distance_uncertainty(o.distance_uncertainty()));
+  return AnchorLayout::of(o.nc(), o.distance(), o.distance_head().uncertainty());
 }
 
-double normalize_distance(double d, const YoloOptions& o) {
-  if (o.dist_norm() == "log") return std::log(d + 1.0) / std::log(o.d_max() + 1.0);
+torch::Tensor normalize_distance(const torch::Tensor& d, const DistanceHeadOptions& o) {
+  if (o.norm() == DistanceNorm::kLog) return torch::log(d + 1.0) / std::log(o.d_max() + 1.0);
   return d / o.d_max();
 }
-double denormalize_distance(double y, const YoloOptions& o) {
-  if (o.dist_norm() == "log") return std::exp(y * std::log(o.d_max() + 1.0)) - 1.0;
-  return y * o.d_max();
-}
-torch::Tensor normalize_distance(const torch::Tensor& d, const YoloOptions& o) {
-  if (o.dist_norm() == "log") return torch::log(d + 1.0) / std::log(o.d_max() + 1.0);
-  return d / o.d_max();
-}
-torch::Tensor denormalize_distance(const torch::Tensor& y, const YoloOptions& o) {
-  if (o.dist_norm() == "log") return torch::exp(y * std::log(o.d_max() + 1.0)) - 1.0;
+torch::Tensor denormalize_distance(const torch::Tensor& y, const DistanceHeadOptions& o) {
+  if (o.norm() == DistanceNorm::kLog) return torch::exp(y * std::log(o.d_max() + 1.0)) - 1.0;
   return y * o.d_max();
 }
 
@@ -146,13 +138,13 @@ ModelOutput YoloImpl::forward(torch::Tensor x) {
     out.decoded = detect()->decode(out.levels);
     if (layout_.has(Extra::kDistance)) {
       auto d = out.decoded.narrow(-1, layout_.channel(Extra::kDistance), 1);
-      d.copy_(denormalize_distance(d, options_).clamp(0.0, options_.d_max()));
+      d.copy_(denormalize_distance(d, options_.distance_head()).clamp(0.0, options_.distance_head().d_max()));
     }
     if (layout_.has(Extra::kDistanceScale)) {  // b = exp(s), s = min + (max − min)·σ
       auto b = out.decoded.narrow(-1, layout_.channel(Extra::kDistanceScale), 1);
       b.copy_((b * (kLogScaleMax - kLogScaleMin) + kLogScaleMin).exp());
     }
-    if (out.height_logit.defined()) out.height_m = out.height_logit.sigmoid() * options_.h_max();
+    if (out.height_logit.defined()) out.height_m = out.height_logit.sigmoid() * options_.height_head().h_max();
   }
   return out;
 }

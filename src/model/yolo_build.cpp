@@ -233,13 +233,12 @@ void build_row(RowBuild& r, const ModelShape& m, bool last) {
 
 YoloImpl::YoloImpl(YoloOptions o) : options_(std::move(o)) {
   OD_CHECK(options_.nc() >= 1, "YoloOptions: nc must be >= 1, got ", options_.nc());
-  OD_CHECK(options_.d_max() > 0, "YoloOptions: d_max must be > 0");
-  OD_CHECK(options_.dist_norm() == "linear" || options_.dist_norm() == "log",
-           "YoloOptions: dist_norm must be 'linear' or 'log', got '", options_.dist_norm(), "'");
+  const auto& dh = options_.distance_head();
+  OD_CHECK(dh.d_max() > 0, "YoloOptions: d_max must be > 0");
   check_geo_prior_options(options_);
   layout_ = anchor_layout(options_);
-  OD_CHECK(options_.distance() || options_.distance_uncertainty() == "none",
-           "YoloOptions: distance_uncertainty '", options_.distance_uncertainty(), "' needs the distance output");
+  OD_CHECK(options_.distance() || dh.uncertainty() == DistanceUncertainty::kNone, "YoloOptions: distance_uncertainty '",
+           to_string(dh.uncertainty()), "' needs the distance output");
   spec_ = load_model_spec(resolve_model_cfg(options_.cfg()));
   reset();
 }
@@ -292,7 +291,7 @@ void YoloImpl::build() {
   height_source_ = spec.backbone_size - 1;
   if (options_.camera_height()) {
     save_[height_source_] = true;
-    const int64_t c = ch[height_source_], hid = options_.height_hidden();
+    const int64_t c = ch[height_source_], hid = options_.height_head().hidden();
     height_head = register_module("height_head",
                                   nn::Sequential(nn::Linear(c, hid), nn::SiLU(), nn::Linear(hid, 1)));
   }

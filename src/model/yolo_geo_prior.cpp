@@ -7,28 +7,24 @@ namespace omnidist::model {
 
 void check_geo_prior_options(const YoloOptions& o) {
   const auto& h = o.distance_head();
-  OD_CHECK(h == "learned" || h == "geometric_prior",
-           "YoloOptions: distance_head must be 'learned' or 'geometric_prior', got '", h, "'");
-  OD_CHECK(o.prior_height() == "nominal" || o.prior_height() == "predicted",
-           "YoloOptions: prior_height must be 'nominal' or 'predicted', got '", o.prior_height(), "'");
-  if (h != "geometric_prior") {
-    OD_CHECK(!o.prior_polar(), "YoloOptions: prior_polar needs distance_head 'geometric_prior'");
+  if (h.kind() != DistanceHeadKind::kGeometricPrior) {
+    OD_CHECK(!h.prior_polar(), "YoloOptions: prior_polar needs distance_head 'geometric_prior'");
     return;
   }
   OD_CHECK(o.distance(), "YoloOptions: distance_head 'geometric_prior' needs the distance output");
-  OD_CHECK(o.prior_log_range() > 0, "YoloOptions: prior_log_range must be > 0, got ", o.prior_log_range());
-  OD_CHECK(o.prior_height() == "nominal" || o.camera_height(),
+  OD_CHECK(h.prior_log_range() > 0, "YoloOptions: prior_log_range must be > 0, got ", h.prior_log_range());
+  OD_CHECK(h.prior_height() == PriorHeight::kNominal || o.camera_height(),
            "YoloOptions: prior_height 'predicted' needs the camera-height head");
 }
 
 void YoloImpl::build_geo_prior() {
-  if (options_.distance_head() != "geometric_prior") return;
+  if (options_.distance_head().kind() != DistanceHeadKind::kGeometricPrior) return;
   geo_prior = register_module("geo_prior", GeoPrior());
   // o = 0 at step 0: the hybrid starts as Y7-Geo where the prior exists.
   auto d = detect();
   for (int64_t i = 0; i < d->nl(); ++i)
     zero_distance_rows(*d->m[i]->as<torch::nn::Conv2dImpl>(), d->na(), d->no(), layout_.channel(Extra::kDistance));
-  if (!options_.prior_polar()) return;
+  if (!options_.distance_head().prior_polar()) return;
   namespace nn = torch::nn;
   prior_polar_head = register_module(
       "prior_polar", nn::Sequential(nn::Linear(kGeoPriorPolarFeatures, 16), nn::Tanh(), nn::Linear(16, 1)));
@@ -40,7 +36,8 @@ void YoloImpl::build_geo_prior() {
 }
 
 void YoloImpl::set_geo_prior(const GeoPriorTable& t) {
-  OD_CHECK(!geo_prior.is_empty(), "set_geo_prior: the model's distance_head is '", options_.distance_head(), "'");
+  OD_CHECK(!geo_prior.is_empty(), "set_geo_prior: the model's distance_head is '",
+           to_string(options_.distance_head().kind()), "'");
   geo_prior->set(t);
 }
 
@@ -48,13 +45,14 @@ std::vector<torch::Tensor> YoloImpl::apply_prior(const std::vector<torch::Tensor
                                                  const torch::Tensor& height_logit) const {
   GeoPriorHeadOptions o;
   o.channel = layout_.channel(Extra::kDistance);
-  o.log_range = options_.prior_log_range();
-  o.d_max = options_.d_max();
-  o.log_norm = options_.dist_norm() == "log";
+  const auto& dh = options_.distance_head();
+  o.log_range = dh.prior_log_range();
+  o.d_max = dh.d_max();
+  o.log_norm = dh.norm() == DistanceNorm::kLog;
   torch::Tensor height;
-  if (options_.prior_height() == "predicted") {
+  if (dh.prior_height() == PriorHeight::kPredicted) {
     OD_CHECK(height_logit.defined(), "geo prior: prior_height 'predicted' without a height head output");
-    height = height_logit.to(torch::kFloat).sigmoid() * options_.h_max();
+    height = height_logit.to(torch::kFloat).sigmoid() * options_.height_head().h_max();
   }
   torch::Tensor decoded, polar;
   {

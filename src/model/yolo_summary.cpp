@@ -35,7 +35,7 @@ std::string YoloImpl::summary() const {
   if (!height_head.is_empty()) {
     os << fmt::format("{:>4} {:>18} {:>3} {:>10}  {:<12} {}\n", "h", height_source_, 1,
                       static_cast<long long>(count(*height_head)), "HeightHead",
-                      "[GAP, " + std::to_string(options_.height_hidden()) + ", 1]");
+                      "[GAP, " + std::to_string(options_.height_head().hidden()) + ", 1]");
   }
   return os.str();
 }
@@ -89,7 +89,7 @@ double YoloImpl::gflops(int imgsz) const {
     dims[i] = {h, w};
   }
   if (!height_head.is_empty()) {
-    const double c = double(layers_[height_source_].c2), hid = options_.height_hidden();
+    const double c = double(layers_[height_source_].c2), hid = options_.height_head().hidden();
     f += 2.0 * c * hid + 2.0 * hid;
   }
   return f / 1e9;

@@ -63,8 +63,10 @@ geometry::Calibration square_calibration(int m, unsigned seed, int side, double 
 }
 
 model::YoloOptions tiny_options(bool height_head = false) {
-  return model::YoloOptions("yolov7-tiny").nc(1).d_max(40.0).distance_head("geometric_prior")
-      .camera_height(height_head).prior_height(height_head ? "predicted" : "nominal");
+  using model::PriorHeight;
+  return model::YoloOptions("yolov7-tiny").nc(1).camera_height(height_head).distance_head(
+      model::DistanceHeadOptions().d_max(40.0).kind(model::DistanceHeadKind::kGeometricPrior)
+          .prior_height(height_head ? PriorHeight::kPredicted : PriorHeight::kNominal));
 }
 
 }  // namespace
@@ -254,7 +256,9 @@ TEST_CASE("polar inputs: features by hand, zero at init, trained by the distance
 
   // Same seed, same weights: the polar head is built after everything else.
   torch::manual_seed(3);
-  model::Yolo net(tiny_options().prior_polar(true));
+  auto polar = tiny_options();
+  polar.distance_head().prior_polar(true);
+  model::Yolo net(polar);
   torch::manual_seed(3);
   model::Yolo plain(tiny_options());
   net->set_geo_prior(table);
@@ -282,14 +286,17 @@ TEST_CASE("polar inputs: features by hand, zero at init, trained by the distance
     box_grad += det->m[i]->as<torch::nn::Conv2dImpl>()->weight.grad().view({det->na(), det->no(), -1})
                     .narrow(1, 0, 4).abs().sum().item<double>();
   CHECK(box_grad == 0.0);
-  CHECK_THROWS_WITH(model::Yolo(model::YoloOptions("yolov7-tiny").nc(1).prior_polar(true)),
+  CHECK_THROWS_WITH(model::Yolo(model::YoloOptions("yolov7-tiny").nc(1).distance_head(
+                        model::DistanceHeadOptions().prior_polar(true))),
                     Catch::Contains("prior_polar"));
 }
 
 TEST_CASE("distance_head options are checked", "[geo_prior]") {
-  CHECK_THROWS_WITH(model::Yolo(model::YoloOptions("yolov7-tiny").nc(1).distance_head("prior")),
-                    Catch::Contains("distance_head"));
-  CHECK_THROWS_WITH(model::Yolo(model::YoloOptions("yolov7-tiny").nc(1).distance_head("geometric_prior").prior_height("predicted")),
+  CHECK_THROWS_WITH(model::parse_distance_head_kind("prior"), Catch::Contains("'prior'"));
+  CHECK_THROWS_WITH(model::Yolo(model::YoloOptions("yolov7-tiny").nc(1).distance_head(
+                        model::DistanceHeadOptions()
+                            .kind(model::DistanceHeadKind::kGeometricPrior)
+                            .prior_height(model::PriorHeight::kPredicted))),
                     Catch::Contains("camera-height head"));
   model::Yolo learned(model::YoloOptions("yolov7-tiny").nc(1));
   CHECK(learned->geo_prior.is_empty());

@@ -24,7 +24,7 @@ namespace {
 void write_checkpoint(const fs::path& path, const std::string& precision) {
   torch::manual_seed(11);
   const std::string cfg = std::string(OMNIDIST_SOURCE_DIR) + "/configs/models/yolov7-tiny.yaml";
-  model::Yolo net(model::YoloOptions(cfg).nc(2).d_max(20));
+  model::Yolo net(model::YoloOptions(cfg).nc(2).distance_head(model::DistanceHeadOptions().d_max(20)));
   {
     torch::NoGradGuard ng;
     for (auto& sub : net->modules(true))

@@ -55,8 +55,11 @@ TEST_CASE("ONNX export: OpenCV DNN matches the native decoded forward", "[export
   for (const auto& c : cases) {
     DYNAMIC_SECTION(c.cfg << " distance=" << c.distance << " height=" << c.height << " " << c.dist_norm << " "
                           << c.uncertainty) {
-      model::Yolo net(model::YoloOptions(cfg(c.cfg)).nc(3).distance(c.distance).camera_height(c.height)
-                          .dist_norm(c.dist_norm).d_max(80).distance_uncertainty(c.uncertainty));
+      model::Yolo net(model::YoloOptions(cfg(c.cfg)).nc(3).distance(c.distance).camera_height(c.height).distance_head(
+          model::DistanceHeadOptions()
+              .norm(model::parse_distance_norm(c.dist_norm))
+              .d_max(80)
+              .uncertainty(model::parse_distance_uncertainty(c.uncertainty))));
       randomize(*net);
       net->eval();
       exporter::OnnxExportOptions o;
@@ -144,7 +147,8 @@ TEST_CASE("ONNX export: bad inputs are clear errors", "[export][onnx]") {
   CHECK_THROWS_WITH(exporter::OnnxRunner(p), Catch::Contains("bogus.onnx"));
   // The hybrid head's distance needs its lens-table prior, which the graph
   // does not carry: refused by name, never exported with a wrong distance.
-  model::Yolo hybrid(model::YoloOptions(cfg("yolov7-tiny.yaml")).nc(1).distance_head("geometric_prior"));
+  model::Yolo hybrid(model::YoloOptions(cfg("yolov7-tiny.yaml")).nc(1).distance_head(
+      model::DistanceHeadOptions().kind(model::DistanceHeadKind::kGeometricPrior)));
   hybrid->eval();
   exporter::OnnxExportOptions ho;
   CHECK_THROWS_WITH(exporter::export_onnx(*hybrid, ho), Catch::Contains("geometric_prior"));

@@ -68,7 +68,8 @@ TEST_CASE("ONNX Runtime runs the exported files: fp32 and fp16 against the nativ
   if (py.empty()) OD_SKIP_MISSING("onnxruntime in .venv-clients (bash scripts/setup_clients.sh)");
   torch::manual_seed(3);
   const fs::path dir = test::temp_dir("onnxruntime");
-  model::Yolo net(model::YoloOptions(cfg("yolov7-tiny.yaml")).nc(3).distance(true).camera_height(true).d_max(60));
+  model::Yolo net(model::YoloOptions(cfg("yolov7-tiny.yaml")).nc(3).distance(true).camera_height(true).distance_head(
+      model::DistanceHeadOptions().d_max(60)));
   randomize(*net);
   net->eval();
   const int size = 96;
@@ -163,7 +164,8 @@ TEST_CASE("ONNX Runtime runs the int8 QDQ export with the scales of the native i
   if (py.empty()) OD_SKIP_MISSING("onnxruntime in .venv-clients (bash scripts/setup_clients.sh)");
   torch::manual_seed(4);
   const fs::path dir = test::temp_dir("onnxruntime_int8");
-  model::Yolo net(model::YoloOptions(cfg("yolov7-tiny.yaml")).nc(2).distance(true).d_max(40));
+  model::Yolo net(model::YoloOptions(cfg("yolov7-tiny.yaml")).nc(2).distance(true).distance_head(
+      model::DistanceHeadOptions().d_max(40)));
   randomize(*net);
   net->eval();
   net->fuse();

@@ -91,7 +91,7 @@ TEST_CASE("loss terms equal hand-computed values", "[loss]") {
   YoloLossOptions o;
   o.model.nc(1);
   o.ota = false;
-  o.model.d_max(10);
+  o.model.distance_head().d_max(10);
   o.weights = {0.05, 0.7, 0.3, 0.2, 0.0};
   YoloLoss loss(o, anchors_grid() * 8, {8});
   auto r = loss({level(2, 7)}, targets);
@@ -112,7 +112,7 @@ TEST_CASE("loss terms equal hand-computed values", "[loss]") {
 
   // Camera-height term: |σ(0) − h/h_max|.
   o.model.camera_height(true);
-  o.model.h_max(8);
+  o.model.height_head().h_max(8);
   o.weights.height = 0.5;
   YoloLoss loss3(o, anchors_grid() * 8, {8});
   auto r3 = loss3({level(2, 8)}, targets, torch::zeros({2}), torch::tensor({2.0f, -1.0f}));
@@ -124,9 +124,9 @@ TEST_CASE("distance and height gradients match finite differences", "[loss][grad
   YoloLossOptions o;
   o.model.nc(1);
   o.ota = false;
-  o.model.d_max(10);
+  o.model.distance_head().d_max(10);
   o.model.camera_height(true);
-  o.model.h_max(8);
+  o.model.height_head().h_max(8);
   o.weights = {0.0, 0.0, 0.0, 1.0, 1.0};  // only the distance and height terms
   YoloLoss loss(o, anchors_grid() * 8, {8});
   auto L = level(1, 7).clone();
@@ -200,7 +200,7 @@ TEST_CASE("objectness balance follows YOLOv7 for every level count; far targets 
     for (int i = 0; i < nl; ++i) CHECK(l.options().balance[i] == want[i]);
   }
   // A distance past d_max: the target is 1 (not 1.5), so |σ(0) − 1| = 0.5.
-  o.model.d_max(10);
+  o.model.distance_head().d_max(10);
   o.weights = {0.05, 0.7, 0.3, 1.0, 0.0};
   YoloLoss loss(o, anchors(1), {8});
   auto t = torch::tensor({0.0f, 0.0f, 2.5f / 8, 5.5f / 8, 0.25f, 0.25f, 15.0f}).view({1, 7});
@@ -244,11 +244,12 @@ TEST_CASE("loss with a distance-scale head: the mean trains as without it (detac
         auto plain_in = base.clone().requires_grad_(true);
         auto with_in = torch::cat({base, scale}, -1).requires_grad_(true);
         YoloLossOptions o;
-        o.model.nc(1).d_max(10).dist_norm(norm);
+        o.model.nc(1);
+        o.model.distance_head().d_max(10).norm(omnidist::model::parse_distance_norm(norm));
         o.ota = false;
         o.weights = {0.05, 0.7, 0.3, 0.2, 0.0};
         YoloLoss plain(o, anchors_grid() * 8, {8});
-        o.model.distance_uncertainty(fam);
+        o.model.distance_head().uncertainty(omnidist::model::parse_distance_uncertainty(fam));
         YoloLoss with(o, anchors_grid() * 8, {8});
         auto rp = plain({plain_in}, targets), rw = with({with_in}, targets);
         rp.total.backward();

@@ -59,7 +59,7 @@ TEST_CASE("anchor layout: the model's head and decode follow it", "[model][layou
   torch::manual_seed(0);
   for (const char* u : {"none", "laplace", "gaussian"}) {
     DYNAMIC_SECTION(u) {
-      Yolo m(YoloOptions(cfg_path("yolov7-tiny.yaml")).nc(2).distance_uncertainty(u));
+      Yolo m(YoloOptions(cfg_path("yolov7-tiny.yaml")).nc(2).distance_head(DistanceHeadOptions().uncertainty(parse_distance_uncertainty(u))));
       const AnchorLayout& l = m->layout();
       CHECK(l == anchor_layout(m->options()));
       CHECK(m->no() == l.no());
@@ -80,13 +80,14 @@ TEST_CASE("anchor layout: the model's head and decode follow it", "[model][layou
       CHECK(got.max().item<double>() <= 1.0);
     }
   }
-  CHECK_THROWS_WITH(Yolo(YoloOptions(cfg_path("yolov7-tiny.yaml")).nc(1).distance(false).distance_uncertainty("laplace")),
+  CHECK_THROWS_WITH(Yolo(YoloOptions(cfg_path("yolov7-tiny.yaml")).nc(1).distance(false).distance_head(
+                             DistanceHeadOptions().uncertainty(DistanceUncertainty::kLaplace))),
                     Catch::Contains("needs the distance output"));
 }
 
 TEST_CASE("anchor layout: the scale rows learn on the features, not into them", "[model][layout]") {
   torch::manual_seed(0);
-  Yolo m(YoloOptions(cfg_path("yolov7-tiny.yaml")).nc(1).distance_uncertainty("laplace"));
+  Yolo m(YoloOptions(cfg_path("yolov7-tiny.yaml")).nc(1).distance_head(DistanceHeadOptions().uncertainty(DistanceUncertainty::kLaplace)));
   m->train();
   // Fresh scale rows: zero weights, b = kDistanceScaleInit everywhere.
   {

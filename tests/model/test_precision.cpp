@@ -139,7 +139,7 @@ TEST_CASE("bf16 inference (model cast, fused, channels-last) stays within tolera
   // within 2 % of d_max.
   CHECK(max_abs(a.decoded.narrow(-1, 0, 2) - b.decoded.narrow(-1, 0, 2)) < 0.5);
   CHECK(max_abs(a.decoded.narrow(-1, 4, 3) - b.decoded.narrow(-1, 4, 3)) < 0.02);
-  CHECK(max_abs(a.decoded.narrow(-1, 7, 1) - b.decoded.narrow(-1, 7, 1)) < 0.02 * m->options().d_max());
+  CHECK(max_abs(a.decoded.narrow(-1, 7, 1) - b.decoded.narrow(-1, 7, 1)) < 0.02 * m->options().distance_head().d_max());
 }
 
 TEST_CASE("bf16 autocast on fp32 weights (the training path) stays within tolerance of fp32", "[model][precision]") {

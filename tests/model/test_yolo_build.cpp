@@ -1,8 +1,10 @@
 // Model builder: parameter counts against the official figures, state_dict
 // names, output shapes, YAML errors.
 #include "model_test_util.hpp"
+#include "omnidist/core/config.hpp"
 #include "omnidist/core/error.hpp"
 #include "omnidist/model/yolo.hpp"
+#include "omnidist/model/yolo_config.hpp"
 
 using namespace omnidist::model;
 using omnidist::test::cfg_path;
@@ -72,7 +74,7 @@ TEST_CASE("state_dict names mirror the official keys", "[model][names]") {
 }
 
 TEST_CASE("forward shapes, decode, distance and height heads", "[model][forward]") {
-  Yolo m(YoloOptions(cfg_path("yolov7-tiny.yaml")).nc(2).camera_height(true).d_max(50));
+  Yolo m(YoloOptions(cfg_path("yolov7-tiny.yaml")).nc(2).camera_height(true).distance_head(DistanceHeadOptions().d_max(50)));
   m->train();
   auto out = m->forward(torch::randn({2, 3, 64, 96}));
   REQUIRE(out.levels.size() == 3);
@@ -105,9 +107,42 @@ TEST_CASE("forward shapes, decode, distance and height heads", "[model][forward]
   CHECK_THROWS_WITH(m->forward(torch::rand({1, 64, 64})), Catch::Contains("B×3×H×W"));
 }
 
+TEST_CASE("model options from a config: the head keys parsed, a bad value named by its key", "[model][config]") {
+  using omnidist::Config;
+  const auto o = yolo_options_from_config(
+      Config::defaults({"model.dist_norm=log", "model.distance_uncertainty=gaussian",
+                        "model.distance_head=geometric_prior", "model.prior_height=predicted",
+                        "model.camera_height=true", "model.h_max=7", "model.prior_log_range=0.5"}),
+      2, 30.0);
+  CHECK(o.nc() == 2);
+  CHECK(o.camera_height());
+  const auto& d = o.distance_head();
+  CHECK(d.d_max() == 30.0);
+  CHECK(d.norm() == DistanceNorm::kLog);
+  CHECK(d.kind() == DistanceHeadKind::kGeometricPrior);
+  CHECK(d.prior_height() == PriorHeight::kPredicted);
+  CHECK(d.prior_log_range() == 0.5);
+  CHECK(d.uncertainty() == DistanceUncertainty::kGaussian);
+  CHECK(o.height_head().h_max() == 7.0);
+  // The defaults are the paper's head: learned, linear, no scale.
+  const auto def = yolo_options_from_config(Config::defaults(), 1, 12.0).distance_head();
+  CHECK(def.kind() == DistanceHeadKind::kLearned);
+  CHECK(def.norm() == DistanceNorm::kLinear);
+  CHECK(def.uncertainty() == DistanceUncertainty::kNone);
+  for (const char* key : {"model.dist_norm", "model.distance_head", "model.prior_height", "model.distance_uncertainty"})
+    DYNAMIC_SECTION(key) {
+      CHECK_THROWS_WITH(yolo_options_from_config(Config::defaults({std::string(key) + "=cubic"}), 1, 10.0),
+                        Catch::Contains(key) && Catch::Contains("'cubic'"));
+    }
+  // Every value the parsers take prints back as itself.
+  for (const char* s : {"linear", "log"}) CHECK(to_string(parse_distance_norm(s)) == s);
+  for (const char* s : {"learned", "geometric_prior"}) CHECK(to_string(parse_distance_head_kind(s)) == s);
+  for (const char* s : {"nominal", "predicted"}) CHECK(to_string(parse_prior_height(s)) == s);
+}
+
 TEST_CASE("distance normalisation round trips", "[model][distance]") {
-  for (std::string norm : {"linear", "log"}) {
-    auto o = YoloOptions().d_max(80).dist_norm(norm);
+  for (DistanceNorm norm : {DistanceNorm::kLinear, DistanceNorm::kLog}) {
+    const auto o = DistanceHeadOptions().d_max(80).norm(norm);
     for (double d : {0.0, 1.5, 40.0, 80.0}) CHECK(denormalize_distance(normalize_distance(d, o), o) == Approx(d).margin(1e-9));
     CHECK(normalize_distance(80.0, o) == Approx(1.0));
     CHECK(normalize_distance(0.0, o) == Approx(0.0));

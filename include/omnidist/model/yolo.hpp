@@ -14,33 +14,21 @@
 #include "omnidist/model/anchor_layout.hpp"
 #include "omnidist/model/detect.hpp"
 #include "omnidist/model/geo_prior.hpp"
+#include "omnidist/model/head_options.hpp"
 #include "omnidist/model/model_spec.hpp"
 
 namespace omnidist::model {
 
+/// What the model outputs and how: the architecture YAML, the class count,
+/// which extra outputs exist, and their settings (model/head_options.hpp).
 struct YoloOptions {
   explicit YoloOptions(std::string cfg = "") : cfg_(std::move(cfg)) {}
   TORCH_ARG(std::string, cfg);          ///< model YAML (path or name under configs/models/)
   TORCH_ARG(int, nc) = 80;              ///< overrides the YAML's nc
   TORCH_ARG(bool, distance) = true;     ///< one extra output per anchor
-  TORCH_ARG(bool, camera_height) = false;
-  TORCH_ARG(double, d_max) = 100.0;     ///< metres
-  TORCH_ARG(std::string, dist_norm) = "linear";  ///< "linear" or "log"
-  TORCH_ARG(double, h_max) = 10.0;      ///< metres; height = sigmoid(logit)·h_max
-  TORCH_ARG(int, height_hidden) = 128;  ///< hidden width of the camera-height MLP
-  /// "learned" (the paper) or "geometric_prior" (a correction on the foot-point
-  /// prior, model/geo_prior.hpp; needs set_geo_prior before forward).
-  TORCH_ARG(std::string, distance_head) = "learned";
-  TORCH_ARG(double, prior_log_range) = 1.0;  ///< s: the correction spans ×e^±s
-  /// "nominal" (calibration height) or "predicted" (the height head's, needs camera_height).
-  TORCH_ARG(std::string, prior_height) = "nominal";
-  /// geometric_prior only: a small MLP of the foot point's polar position
-  /// (radius ρ/ρ_max, ρ², cos φ, sin φ about the principal point) adds to the
-  /// correction logit (zero-initialised; docs/model.md "Polar inputs").
-  TORCH_ARG(bool, prior_polar) = false;
-  /// "none", "laplace" or "gaussian": one more output per anchor, the
-  /// distance's log-scale s (model/anchor_layout.hpp; docs/model.md "Distance uncertainty").
-  TORCH_ARG(std::string, distance_uncertainty) = "none";
+  TORCH_ARG(bool, camera_height) = false;  ///< one per-image output
+  TORCH_ARG(DistanceHeadOptions, distance_head);
+  TORCH_ARG(HeightHeadOptions, height_head);
 };
 
 /// The per-anchor outputs a model with these options has.
@@ -56,11 +44,9 @@ struct ModelOutput {
 /// ConfigError-free check of the distance-head options (omnidist::Error on a bad value).
 void check_geo_prior_options(const YoloOptions& o);
 
-/// y = d/d_max (linear) or log(d+1)/log(d_max+1) (log). `eps` = 1 keeps y(0) = 0.
-double normalize_distance(double d, const YoloOptions& o);
-double denormalize_distance(double y, const YoloOptions& o);
-torch::Tensor normalize_distance(const torch::Tensor& d, const YoloOptions& o);
-torch::Tensor denormalize_distance(const torch::Tensor& y, const YoloOptions& o);
+/// The tensor forms of normalize_distance / denormalize_distance (model/head_options.hpp).
+torch::Tensor normalize_distance(const torch::Tensor& d, const DistanceHeadOptions& o);
+torch::Tensor denormalize_distance(const torch::Tensor& y, const DistanceHeadOptions& o);
 
 /// One row of the model: what the builder made from a YAML row.
 struct LayerInfo {
