@@ -19,7 +19,7 @@ int run_ablate(omnidist::cli::Args& a) {
   a.option("--only", o.only, "run only the variant or baseline of this name");
   a.flag("--force", o.reeval, "redo evaluations and speed tests");
   std::optional<std::string> precision;
-  a.option("--precision", precision, "the speed test's: auto (bf16 where native) | fp32 | bf16; sets ablation.speed.precision");
+  a.option("--precision", precision, "the speed test's: auto (bf16 where native) | fp32 | bf16 | int8; sets ablation.speed.precision");
   a.operands("overrides", "ablation.* changes the ablation file; any other key=value every variant's training config");
   a.parse();
   std::vector<std::string> file_ov, train_ov;

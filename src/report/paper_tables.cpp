@@ -252,9 +252,15 @@ std::string spread(const Json* j) {
   return fmt::format("{:.1f}–{:.1f}", lo, hi);
 }
 
+// A string field of speed.json, "–" when absent (files written before it was recorded).
+std::string text_field(const Json* j, const char* key) {
+  const Json* v = j ? json_find(*j, key) : nullptr;
+  return v && v->is_string() ? v->get<std::string>() : "–";
+}
+
 Table speed_table(const AblationResults& r) {
   Table t("speed", "Inference speed (forward + NMS, batch 1)",
-          {"Model", "Image size", "FPS", "Median (ms)", "Min–max (ms)", "Runs", "Device", "Threads"});
+          {"Model", "Image size", "FPS", "Median (ms)", "Min–max (ms)", "Runs", "Device", "Threads", "Precision"});
   std::vector<const ModelResult*> rows;
   std::vector<std::string> depth_notes;
   for (const auto& m : r.models) {
@@ -267,8 +273,9 @@ Table speed_table(const AblationResults& r) {
                             Cell::number(j ? metric(*j, {"median_ms"}) : NAN, 1),
                             Cell::label(spread(j)),
                             Cell::number(j ? metric(*j, {"iters"}) : NAN, 0),
-                            Cell::label(j && json_find(*j, "device") ? json_find(*j, "device")->get<std::string>() : "–"),
-                            Cell::number(j ? metric(*j, {"threads"}) : NAN, 0)};
+                            Cell::label(text_field(j, "device")),
+                            Cell::number(j ? metric(*j, {"threads"}) : NAN, 0),
+                            Cell::label(text_field(j, "precision"))};
     t.add_row(std::move(cells), m.speed ? m.speed->path : "");
     rows.push_back(&m);
     if (const Json* dm = j ? json_find(*j, "depth_model") : nullptr; dm && dm->is_string())

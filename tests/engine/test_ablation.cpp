@@ -16,6 +16,7 @@
 #include "omnidist/engine/ablation.hpp"
 #include "omnidist/model/checkpoint.hpp"
 #include "omnidist/model/depth_anything.hpp"
+#include "omnidist/model/int8_conv.hpp"
 #include "omnidist/model/weights_import.hpp"
 #include "test_support.hpp"
 
@@ -272,6 +273,32 @@ TEST_CASE("micro-ablation end to end: tables match their metrics files", "[ablat
   for (const auto& row : read_csv(out / "report/speed.csv"))
     if (row[0] == "Y7-DA2") {
       check_cell(row[2], da2_sp.at("fps").get<double>());
+      found = true;
+    }
+  CHECK(found);
+
+  // The speed row in int8 (speed.precision: int8): Y7-D calibrated and timed
+  // through the int8 convolutions where oneDNN has them, fp32 otherwise; the
+  // report says which. Only the missing speed.json is redone.
+  auto i8_plan = plan;
+  i8_plan.speed_precision = "int8";
+  fs::remove(out / "y7-d/speed.json");
+  const auto metrics_mtime = fs::last_write_time(out / "y7-d/metrics.json");
+  engine::AblationOptions y7d;
+  y7d.only = "Y7-D";
+  res = engine::run_ablation(i8_plan, y7d);
+  for (const auto& f : res.failed) FAIL_CHECK(f);
+  CHECK(fs::last_write_time(out / "y7-d/metrics.json") == metrics_mtime);
+  const Json i8_sp = read_json_file((out / "y7-d/speed.json").string());
+  const std::string want = model::int8_available() ? "int8" : "fp32";
+  CHECK(i8_sp.at("precision").get<std::string>() == want);
+  CHECK(i8_sp.at("fps").get<double>() > 0);
+  REQUIRE(std::system(cmd.c_str()) == 0);
+  found = false;
+  for (const auto& row : read_csv(out / "report/speed.csv"))
+    if (row[0] == "Y7-D") {
+      check_cell(row[2], i8_sp.at("fps").get<double>());
+      CHECK(row[8] == want);
       found = true;
     }
   CHECK(found);

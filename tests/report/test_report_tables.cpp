@@ -46,7 +46,8 @@ fs::path make_fixture() {
   write_text(d / "y7-d/shift_5/metrics.json", metrics_json(0.08, 1.0, 0.90, 0.87, 0.92, 0.60, 2.0, groups_d));
   write_text(d / "y7-d/distance_scatter.png", "png");
   write_text(d / "y7-d/speed.json", "{\"imgsz\": 1024, \"fps\": 3.25, \"median_ms\": 307.7, \"min_ms\": 301.0, "
-                                    "\"max_ms\": 320.5, \"iters\": 20, \"device\": \"cpu\", \"threads\": 2}");
+                                    "\"max_ms\": 320.5, \"iters\": 20, \"device\": \"cpu\", \"threads\": 2, "
+                                    "\"precision\": \"int8\"}");
   write_text(d / "y7-wodist/metrics.json", "{\"overall\": {\"w_err\": null, \"abs_err\": null, \"precision\": 0.93, "
                                            "\"recall\": 0.88, \"map50\": 0.94, \"map50_95\": 0.62}, \"per_bin\": [], "
                                            "\"per_group\": {}}");
@@ -177,6 +178,9 @@ TEST_CASE("bins, condition and speed tables", "[report]") {
   CHECK(cell(s, 1, 4).text == "301.0–320.5");  // the spread of the timed runs
   CHECK(cell(s, 1, 5).text == "20");
   CHECK(cell(s, 0, 4).text == "–");            // a speed.json without min/max
+  REQUIRE(s.header.back() == "Precision");
+  CHECK(cell(s, 1, 8).text == "int8");
+  CHECK(cell(s, 0, 8).text == "–");  // a speed.json without it
 }
 
 TEST_CASE("LaTeX, CSV and HTML renderings", "[report]") {
