@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # int8 inference speed against fp32 (and bf16 where the CPU has it natively)
-# in one run (docs/performance.md "int8 (precision: int8)"): yolov7-tiny and
+# in one run (docs/performance.md "int8 inference"): yolov7-tiny and
 # yolov7, fused + channels-last, batch 1, forward + NMS, the precisions
 # interleaved round by round in one process.
 #   bench/int8.sh [threads=2] [sizes="640 1024"]
