@@ -5,7 +5,7 @@
 # its training split; prints mAP@50 and Abs.Err overall and Abs.Err per
 # distance bin, with the change from fp32.
 #   bench/int8_accuracy.sh CKPT... [-- key=value overrides for the int8 runs]
-# e.g. bench/int8_accuracy.sh runs/*/*/best.ckpt -- precision_fp32_stem=0
+# e.g. bench/int8_accuracy.sh runs/*/*/best.ckpt -- quant.fp32_stem=2
 # Environment: METHODS ("max percentile mse"), DATA (a dataset.yaml to score
 # every checkpoint on instead of its own, e.g. a larger test split from the
 # same generator), BENCH_DIR (${TMPDIR:-/tmp}/omnidist-int8-eval), THREADS (2).

@@ -131,6 +131,7 @@ quant:                    # int8 inference (precision: int8; docs/performance.md
   calib_images: 32        # training-split images the activation ranges are calibrated on, when the checkpoint holds no calibration (omnidist quantize stores one)
   method: mse             # clip of each convolution's input range: max (the largest |x| seen) | percentile (of |x|) | mse (the clip with the least expected squared quantization error)
   percentile: 99.99       # method percentile: the |x| percentile clipped to, in (0, 100]
+  fp32_stem: 1            # leading layers left fp32 in int8 (layer 0 sees the raw image); 0 = every Conv / RepConv in int8
 
 track:                    # omnidist track (docs/tracking.md): ByteTrack's association, the range filtered per track
   high_thresh: 0.5        # detections scoring above this are matched first (and may start tracks)

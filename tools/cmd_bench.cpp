@@ -74,6 +74,7 @@ int run_bench(omnidist::cli::Args& a) {
   a.option("--precision", precisions, "fp32 | bf16 | fp16 | int8 | bf16-autocast | auto, or a comma list");
   a.flag("--autocast", autocast, "bf16 through CPU autocast on fp32 weights");
   a.option("--fp32-stem", o.fp32_stem, "bf16/fp16 model cast: leading layers kept fp32 (precision_fp32_stem)");
+  a.option("--int8-fp32-stem", o.int8_fp32_stem, "int8: leading layers kept fp32 (quant.fp32_stem)");
   a.flag("--train", o.train, "time a training step (forward, forward + backward) instead");
   std::string fused_act = "on";
   a.option("--fused-act", fused_act, "fused models: conv+activation as one oneDNN primitive: on | off | both");

@@ -14,7 +14,7 @@ int run_quantize(cli::Args& a) {
   a.option("--data", data, "dataset.yaml (default: the checkpoint's)");
   a.option("--split", split, "split whose images calibrate (default: the checkpoint's data.train_split)");
   a.option("--out", out, "checkpoint to write (default: --weights, in place)");
-  a.operands();  // key=value overrides (quant.*, precision_fp32_stem, device)
+  a.operands();  // key=value overrides (quant.*, device)
   a.parse();
   const auto cal = engine::quantize_checkpoint(weights, data, split, out, a.overrides());
   spdlog::info("calibrated {} convolutions on {} images ({}); run with precision=int8", cal.input_scales.size(),

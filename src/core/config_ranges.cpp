@@ -70,7 +70,7 @@ const std::vector<ConfigRange>& config_ranges() {
       closed("track.match_thresh", 0, 1), whole("track.buffer", 0), closed("track.range_sigma", 0),
       closed("track.range_sigma_rel", 0), open_lo("track.range_accel", 0), open_lo("track.range_velocity_sigma", 0),
       closed("track.fps", 0), closed("track.min_box_area", 0),
-      whole("quant.calib_images", 1), ConfigRange{"quant.percentile", 0, 100, true, false, false},
+      whole("quant.calib_images", 1), whole("quant.fp32_stem", 0), ConfigRange{"quant.percentile", 0, 100, true, false, false},
       whole("distributed.nproc", 1), whole("distributed.timeout_s", 1),
   };
   return t;

@@ -19,7 +19,7 @@ model::Int8CalibrationOptions int8_options(const Config& cfg) {
   model::Int8CalibrationOptions o;
   o.method = model::parse_clip_method(cfg.get<std::string>("quant.method"));
   o.percentile = cfg.get<double>("quant.percentile");
-  o.fp32_stem = cfg.get<int>("precision_fp32_stem");
+  o.fp32_stem = cfg.get<int>("quant.fp32_stem");
   return o;
 }
 
@@ -88,9 +88,9 @@ void prepare_int8(LoadedModel& lm, const std::string& source) {
   model::Int8Calibration cal;
   if (!lm.int8_calibration.empty()) {
     cal = model::Int8Calibration::from_json(lm.int8_calibration, source);
-    if (cal.fp32_stem != lm.cfg.get<int>("precision_fp32_stem"))
-      spdlog::warn("int8: {} was calibrated with precision_fp32_stem {}; using that, not {}", source, cal.fp32_stem,
-                   lm.cfg.get<int>("precision_fp32_stem"));
+    if (cal.fp32_stem != lm.cfg.get<int>("quant.fp32_stem"))
+      spdlog::warn("int8: {} was calibrated with quant.fp32_stem {}; using that, not {}", source, cal.fp32_stem,
+                   lm.cfg.get<int>("quant.fp32_stem"));
     spdlog::info("int8: the calibration stored in {} ({} images, {})", source, cal.images, cal.method);
   } else {
     if (lm.cfg.get<std::string>("data.dataset").empty())

@@ -102,7 +102,7 @@ void prepare_runs(const BenchOptions& o, const YoloOptions& opts, const StateDic
     if (v.precision == Precision::kINT8) {
       // Calibrated on the benchmark's own input: the speed does not depend on the scales.
       OD_CHECK(v.fuse && !o.train, "bench: int8 is for fused inference");
-      apply_int8(*m, calibrate_int8(*m, {x}, {ClipMethod::kMax, 100, o.fp32_stem}), "bench");
+      apply_int8(*m, calibrate_int8(*m, {x}, {ClipMethod::kMax, 100, o.int8_fp32_stem}), "bench");
     }
     runs.push_back({m, x, autocast, dtype, v.fused_act, {}, {}});
     BenchResult r;

@@ -201,6 +201,14 @@ TEST_CASE("portable runs: slim best.ckpt, eval/detect from another folder, expor
     const auto cal = model::Int8Calibration::from_json(cq.strings.at(model::kInt8CalibrationKey), "q.ckpt");
     CHECK(cal.images == 4);
     CHECK(!cal.input_scales.empty());
+    CHECK(cal.fp32_stem == 1);  // quant.fp32_stem's default
+    auto [rq0, oq0] = run(cd + exe() + " quantize --weights " + best + " --out q0.ckpt quant.calib_images=4 quant.fp32_stem=0");
+    INFO(oq0);
+    REQUIRE(rq0 == 0);
+    const auto cal0 = model::Int8Calibration::from_json(
+        model::load_checkpoint((elsewhere / "q0.ckpt").string()).strings.at(model::kInt8CalibrationKey), "q0.ckpt");
+    CHECK(cal0.fp32_stem == 0);
+    CHECK(cal0.input_scales.size() == cal.input_scales.size() + 1);  // layer 0's Conv too
     auto [r2, o2] = run(cd + exe() + " eval --weights q.ckpt --split test --precision int8 --out e8q");
     INFO(o2);
     REQUIRE(r2 == 0);

@@ -96,11 +96,15 @@ TEST_CASE("ablation plan: parsing and errors", "[ablation]") {
     auto other = Config::load("configs/ablations/synth-loaf.yaml", {"ablation.dataset.path=datasets/mine"});
     CHECK(engine::AblationPlan::from_config(other).dataset_yaml(true) == "datasets/mine-equirect/dataset.yaml");
   }
-  for (const char* f : {"configs/ablations/synth-ulm.yaml", "configs/ablations/synth-boat.yaml",
-                        "configs/ablations/micro.yaml", "configs/ablations/quickstart.yaml",
-                        "configs/ablations/synth-loaf-cpu.yaml", "configs/ablations/synth-ulm-cpu.yaml",
-                        "configs/ablations/quickstart-intervals.yaml"})
-    CHECK_NOTHROW(engine::AblationPlan::from_config(Config::load(f)));
+  // Every shipped ablation file parses into a plan.
+  int shipped = 0;
+  for (const auto& e : std::filesystem::directory_iterator("configs/ablations")) {
+    if (e.path().extension() != ".yaml") continue;
+    INFO(e.path().string());
+    CHECK_NOTHROW(engine::AblationPlan::from_config(Config::load(e.path().string())));
+    ++shipped;
+  }
+  CHECK(shipped >= 12);
   // A comma in an unquoted flow-mapping name splits it: the stray key is named.
   const char* comma = R"(ablation:
   name: x

@@ -142,6 +142,10 @@ TEST_CASE("int8 calibration is deterministic and a tiny model stays near fp32", 
   const auto sites = int8_sites(*m, 2);
   CHECK(a.input_scales.size() == sites.size());
   CHECK(sites.front().layer == 2);  // the stem (layers 0, 1) stays fp32
+  // The default keeps layer 0 only (it sees the raw image).
+  CHECK(Int8CalibrationOptions{}.fp32_stem == 1);
+  CHECK(int8_sites(*m, 1).front().layer == 1);
+  CHECK(int8_sites(*m, 1).size() == sites.size() + 1);  // yolov7-tiny's layer 1 is one Conv
   // The JSON round trip keeps every scale.
   const auto back = Int8Calibration::from_json(a.to_json(), "cal.json");
   CHECK(back.input_scales == a.input_scales);

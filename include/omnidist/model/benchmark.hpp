@@ -11,6 +11,7 @@
 #include <torch/torch.h>
 
 #include "omnidist/model/device_precision.hpp"
+#include "omnidist/model/int8_model.hpp"
 #include "omnidist/model/precision.hpp"
 
 namespace omnidist::model {
@@ -59,6 +60,8 @@ struct BenchOptions {
   std::vector<BenchVariant> variants{BenchVariant{}};
   /// Low-precision variants: leading layers kept fp32 (set_compute_dtype).
   int fp32_stem = kDefaultFp32StemLayers;
+  /// int8 variants: leading layers kept fp32 (quant.fp32_stem).
+  int int8_fp32_stem = kDefaultInt8Fp32StemLayers;
   /// Training-step timing instead: train mode, autograd on; `forward` times the
   /// forward pass, `forward_post` forward + backward of a surrogate loss
   /// (mean square of the logits, in fp32). No fuse; the optimizer is not timed.

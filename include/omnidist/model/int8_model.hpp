@@ -4,7 +4,7 @@
 // and switching the model to them (docs/performance.md "int8 inference").
 //
 // Every fused Conv / RepConv of the body runs in int8 except the first
-// `fp32_stem` layers (they see the raw image, as with bf16) ; the Detect,
+// `fp32_stem` layers (default 1: layer 0 sees the raw image); the Detect,
 // height and geometric-prior output layers are plain convolutions and stay
 // fp32. Calibration runs the fp32 model twice over the images: once for each
 // input's largest |x|, once for its |x| histogram, from which the clip is
@@ -35,10 +35,18 @@ struct Int8Site {
 /// The int8 convolutions of a fused model, in forward order of their layers.
 std::vector<Int8Site> int8_sites(YoloImpl& m, int fp32_stem);
 
+/// Leading layers int8 inference keeps in fp32 by default (quant.fp32_stem):
+/// one, where bf16 keeps two (kDefaultFp32StemLayers). Layer 0 sees the raw
+/// image; layer 1 reads a feature map, and with it in int8 yolov7-tiny at
+/// 640 px runs 1.75-1.85x fp32 on AVX2 (1.63x with it fp32), Abs.Err within
+/// 2.01 % on seven checkpoints (docs/performance.md "Speed of int8",
+/// "Accuracy of int8").
+inline constexpr int kDefaultInt8Fp32StemLayers = 1;
+
 struct Int8CalibrationOptions {
   ClipMethod method = ClipMethod::kMse;
   double percentile = 99.99;
-  int fp32_stem = 2;  ///< leading layers left in fp32 (precision_fp32_stem)
+  int fp32_stem = kDefaultInt8Fp32StemLayers;  ///< leading layers left in fp32 (quant.fp32_stem)
   int bins = 2048;
 };
 
