@@ -4,7 +4,7 @@
 # configs/ablations/synth-loaf-cpu.yaml with OTA and clipping at 10 as its
 # documented run; each calibrated on val when its training ends, scored on test:
 #   omnidist ablate --config configs/ablations/synth-loaf-cpu-intervals.yaml
-# About 80 minutes on 2 cores.
+# About 50 minutes a variant on 2 cores.
 seed: 0
 ablation:
   name: synth-loaf-cpu-intervals

@@ -120,6 +120,8 @@ void time_variant(const AblationPlan& p, const AblationVariant& v, bool reeval) 
   o.imgsz = p.speed_imgsz;
   o.iters = p.speed_iters;
   o.warmup = p.speed_warmup;
+  o.fp32_stem = cfg.get<int>("precision_fp32_stem");  // the variant's own stems, as its eval uses
+  o.int8_fp32_stem = cfg.get<int>("quant.fp32_stem");
   // fused + channels-last (+ bf16 where native under auto): the deployed form
   o.variants = {model::BenchVariant{true, true, model::choose_precision(p.speed_precision, torch::kCPU, "speed test")}};
   const auto nms = eval::NmsOptions().conf_thres(cfg.get<double>("detect.conf"));
