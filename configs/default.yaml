@@ -119,6 +119,7 @@ eval:
   shift_pp: 0             # shift the image by N px along x before inference
   group_by: ""            # meta column to group errors by (e.g. condition)
   interval_level: 0.9     # nominal coverage of the calibrated distance intervals shown and written (detect, track, eval)
+  interval_groups: none   # none: one conformal quantile for every object | distance: one per bin of the predicted distance (eval.distance_bins; Mondrian), the overall one where a bin has too few pairs for a level
   depth_model: {}         # the depth-model estimator: {arch: vits, weights: FILE.pth} (native Depth-Anything-V2) or {path: FILE.pt} (TorchScript); docs/metrics.md
 
 detect:

@@ -18,6 +18,7 @@ int run_calibrate(cli::Args& a) {
   const auto cal = engine::calibrate_checkpoint(weights, data, split, a.overrides());
   spdlog::info("{}: calibrated on {} pairs; score quantiles 50% {:.3f}, 80% {:.3f}, 90% {:.3f}, 95% {:.3f} (x b)", weights,
                cal.n, cal.quantile(0.5), cal.quantile(0.8), cal.quantile(0.9), cal.quantile(0.95));
+  if (cal.grouped()) spdlog::info("per predicted-distance bin, 90%: {}", eval::group_summary(cal, 0.9));
   return 0;
 }
 
@@ -28,6 +29,9 @@ split's matched detections give the interval half-width q(level) * b at any
 level. Training does this on the validation split when it ends; run it again
 to calibrate on another rig's data. The result goes into the checkpoint, and
 from there into eval, detect, track and exported ONNX files.
+eval.interval_groups=distance calibrates each bin of the predicted distance
+(eval.distance_bins) on its own pairs (Mondrian conformal): coverage then
+holds bin by bin, not only over all objects.
 )";
 }  // namespace
 

@@ -26,6 +26,13 @@ std::optional<eval::IntervalCalibration> checkpoint_calibration(const LoadedMode
   return eval::IntervalCalibration::from_json(parse_json(lm.distance_calibration, source), source);
 }
 
+eval::IntervalCalibration calibrate_report(const eval::MetricsReport& r, const std::string& family,
+                                           const eval::DistanceCoding& coding, const EvalOptions& eo) {
+  // Mondrian groups: the bins the distance errors are reported in, on the predicted distance.
+  const std::vector<double> groups = eo.interval_groups == "distance" ? r.options.distance_bins : std::vector<double>{};
+  return eval::calibrate_intervals(r.pairs, family, coding, groups);
+}
+
 eval::IntervalCalibration calibrate_model(const model::Yolo& model, data::Loader& val, EvalOptions eo,
                                           c10::Device device) {
   OD_CHECK(model->layout().has(model::Extra::kDistanceScale),
@@ -33,9 +40,8 @@ eval::IntervalCalibration calibrate_model(const model::Yolo& model, data::Loader
   eo.shift_pp = 0;
   eo.distance = "learned";
   Evaluator ev(model, eo, device);
-  const auto report = ev.run(val, nullptr);
-  return eval::calibrate_intervals(report.pairs, model::to_string(model->options().distance_head().uncertainty()),
-                                   distance_coding(model->options()));
+  return calibrate_report(ev.run(val, nullptr), model::to_string(model->options().distance_head().uncertainty()),
+                          distance_coding(model->options()), eo);
 }
 
 void store_calibration(const std::string& path, const eval::IntervalCalibration& cal) {
@@ -98,6 +104,7 @@ class CalibrationHook : public HookBase {
     write_json_file(t.run().dir + "/distance_calibration.json", cal.to_json());
     spdlog::info("distance intervals: {} calibration pairs, {:.0f}% score quantile {:.3f} (x b), constant-width b {:.5f}",
                  cal.n, 100 * eo.interval_level, cal.quantile(eo.interval_level), cal.constant_scale);
+    if (cal.grouped()) spdlog::info("distance intervals per predicted-distance bin: {}", group_summary(cal, eo.interval_level));
   }
 };
 

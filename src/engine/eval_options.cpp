@@ -18,6 +18,7 @@ EvalOptions EvalOptions::from_config(const Config& cfg) {
   o.group_by = cfg.get<std::string>("eval.group_by");
   o.distance = cfg.get<std::string>("eval.distance");
   o.interval_level = cfg.get<double>("eval.interval_level");
+  o.interval_groups = cfg.get<std::string>("eval.interval_groups");
   const auto lo = data::LoaderOptions::from_config(cfg, /*train=*/false);
   o.batch = lo.batch;
   o.imgsz = lo.imgsz;
@@ -26,6 +27,8 @@ EvalOptions EvalOptions::from_config(const Config& cfg) {
     throw ConfigError("eval.group_by", "can group by `condition` (the meta column) only, not '" + o.group_by + "'");
   if (o.distance != "learned" && o.distance != "geometric" && o.distance != "depth-model")
     throw ConfigError("eval.distance", "must be learned, geometric or depth-model, not '" + o.distance + "'");
+  if (o.interval_groups != "none" && o.interval_groups != "distance")
+    throw ConfigError("eval.interval_groups", "must be none or distance, not '" + o.interval_groups + "'");
   return o;
 }
 

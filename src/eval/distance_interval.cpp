@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "omnidist/core/error.hpp"
 
@@ -73,6 +74,27 @@ IntervalScores scores_at(const std::vector<const MatchedPair*>& ps, const Interv
   return s;
 }
 
+// Scores per bin of the true (or the estimated) distance.
+template <class Nll>
+std::vector<IntervalMetrics::Bin> bin_scores(const std::vector<const MatchedPair*>& ps, const IntervalCalibration& cal,
+                                             const std::vector<double>& bins, double level, const Nll& nll_of,
+                                             bool by_estimate) {
+  std::vector<IntervalMetrics::Bin> out;
+  for (int b = 0; b + 1 < int(bins.size()); ++b) {
+    IntervalMetrics::Bin bin;
+    bin.label = bin_label(bins, b);
+    std::vector<const MatchedPair*> in;
+    double s = 0;
+    for (const MatchedPair* p : ps)
+      if (distance_bin(by_estimate ? p->d_hat : p->d, bins) == b) in.push_back(p), s += nll_of(*p, p->scale);
+    bin.n = long(in.size());
+    if (!in.empty()) bin.nll = s / double(in.size());
+    bin.scores = scores_at(in, cal, level);
+    out.push_back(bin);
+  }
+  return out;
+}
+
 Json scores_json(const IntervalScores& s) {
   Json j;
   j["level"] = s.level;
@@ -115,12 +137,25 @@ const std::vector<double>& IntervalCalibration::table_levels() {
 }
 
 double IntervalCalibration::quantile(double level) const { return table_lookup(levels, quantiles, level); }
+
+int IntervalCalibration::group_of(double mu_m) const {
+  if (!grouped()) return -1;
+  const auto it = std::upper_bound(group_edges.begin() + 1, group_edges.end() - 1, mu_m);
+  return int(it - group_edges.begin()) - 1;
+}
+
+double IntervalCalibration::quantile(double level, double mu_m) const {
+  const double overall = quantile(level);
+  if (!grouped()) return overall;
+  const double q = table_lookup(levels, group_quantiles[std::size_t(group_of(mu_m))], level);
+  return std::isfinite(q) ? q : overall;
+}
 double IntervalCalibration::constant_quantile(double level) const {
   return table_lookup(levels, constant_quantiles, level);
 }
 
 void IntervalCalibration::interval(double mu_m, double b, double level, double& lo, double& hi) const {
-  const double y = coding.normalize(mu_m), h = quantile(level) * b;
+  const double y = coding.normalize(mu_m), h = quantile(level, mu_m) * b;
   lo = std::isfinite(h) ? std::max(0.0, coding.denormalize(std::max(0.0, y - h))) : 0.0;
   hi = std::isfinite(h) ? coding.denormalize(y + h) : kInf;
 }
@@ -143,6 +178,14 @@ Json IntervalCalibration::to_json() const {
   j["quantiles"] = quantiles;
   j["constant_scale"] = constant_scale;
   j["constant_quantiles"] = constant_quantiles;
+  if (grouped()) {
+    Json g;
+    g["by"] = "predicted_distance";
+    g["edges"] = group_edges;
+    g["n"] = group_n;
+    g["quantiles"] = group_quantiles;
+    j["groups"] = g;
+  }
   return j;
 }
 
@@ -167,6 +210,12 @@ IntervalCalibration IntervalCalibration::from_json(const Json& j, const std::str
     c.quantiles = read(j.at("quantiles"));
     c.constant_quantiles = read(j.at("constant_quantiles"));
     c.constant_scale = j.at("constant_scale").is_null() ? nan : j.at("constant_scale").get<double>();
+    if (j.contains("groups")) {
+      const Json& g = j.at("groups");
+      c.group_edges = g.at("edges").get<std::vector<double>>();
+      c.group_n = g.at("n").get<std::vector<long>>();
+      for (const auto& q : g.at("quantiles")) c.group_quantiles.push_back(read(q));
+    }
   } catch (const Json::exception& e) {
     return fail(e.what());
   }
@@ -174,21 +223,35 @@ IntervalCalibration IntervalCalibration::from_json(const Json& j, const std::str
   if (c.levels.size() != c.quantiles.size() || c.levels.size() != c.constant_quantiles.size() || c.levels.empty())
     return fail("levels and quantiles differ in length");
   if (!(c.coding.d_max > 0)) return fail("d_max must be > 0");
+  if (j.contains("groups")) {
+    if (c.group_edges.size() < 2 || !std::is_sorted(c.group_edges.begin(), c.group_edges.end()))
+      return fail("groups.edges must hold at least 2 ascending edges");
+    if (c.group_quantiles.size() + 1 != c.group_edges.size() || c.group_n.size() != c.group_quantiles.size())
+      return fail("groups: one n and one quantile table per bin of groups.edges");
+    for (const auto& q : c.group_quantiles)
+      if (q.size() != c.levels.size()) return fail("groups.quantiles and levels differ in length");
+  }
   return c;
 }
 
 IntervalCalibration calibrate_intervals(const std::vector<MatchedPair>& pairs, const std::string& family,
-                                        const DistanceCoding& coding) {
+                                        const DistanceCoding& coding, const std::vector<double>& group_edges) {
   OD_CHECK(family == "laplace" || family == "gaussian", "calibrate_intervals: unknown family '", family, "'");
+  OD_CHECK(group_edges.empty() || (group_edges.size() >= 2 && std::is_sorted(group_edges.begin(), group_edges.end())),
+           "calibrate_intervals: group edges must be at least 2 ascending values");
+  IntervalCalibration c;
+  c.group_edges = group_edges;
+  c.group_quantiles.resize(group_edges.empty() ? 0 : group_edges.size() - 1);
   std::vector<double> scores, residuals;
+  std::vector<std::vector<double>> group_scores(c.group_quantiles.size());
   for (const auto& p : pairs) {
     if (!usable(p)) continue;
     const double r = std::abs(coding.normalize(p.d) - coding.normalize(p.d_hat));
     scores.push_back(r / p.scale);
     residuals.push_back(r);
+    if (c.grouped()) group_scores[std::size_t(c.group_of(p.d_hat))].push_back(r / p.scale);
   }
   OD_CHECK(!scores.empty(), "calibrate_intervals: no matched pair with a known distance and a predicted scale");
-  IntervalCalibration c;
   c.family = family;
   c.coding = coding;
   c.n = long(scores.size());
@@ -202,13 +265,31 @@ IntervalCalibration calibrate_intervals(const std::vector<MatchedPair>& pairs, c
   std::sort(residuals.begin(), residuals.end());
   c.quantiles = quantile_table(scores);
   c.constant_quantiles = quantile_table(residuals);
+  for (std::size_t k = 0; k < group_scores.size(); ++k) {
+    std::sort(group_scores[k].begin(), group_scores[k].end());
+    c.group_n.push_back(long(group_scores[k].size()));
+    c.group_quantiles[k] = quantile_table(group_scores[k]);
+  }
   return c;
+}
+
+std::string group_summary(const IntervalCalibration& cal, double level) {
+  std::string out;
+  for (std::size_t k = 0; k < cal.group_quantiles.size(); ++k) {
+    const double q = table_lookup(cal.levels, cal.group_quantiles[k], level);
+    char qs[32] = "the overall";  // too few pairs in the group for the level
+    if (std::isfinite(q)) std::snprintf(qs, sizeof qs, "%.3f", q);
+    out += (k ? "; " : "") + bin_label(cal.group_edges, int(k)) + " m: " + std::to_string(cal.group_n[k]) +
+           " pairs, q " + qs;
+  }
+  return out;
 }
 
 IntervalMetrics interval_metrics(const std::vector<MatchedPair>& pairs, const IntervalCalibration& cal,
                                  const std::vector<double>& bins, double level) {
   IntervalMetrics m;
   m.level = level;
+  m.calibration_groups = cal.group_edges;
   std::vector<const MatchedPair*> ps;
   for (const auto& p : pairs)
     if (usable(p)) ps.push_back(&p);
@@ -231,18 +312,8 @@ IntervalMetrics interval_metrics(const std::vector<MatchedPair>& pairs, const In
     m.nominal.push_back(k / 20.0);
     m.empirical.push_back(scores_at(ps, cal, k / 20.0).coverage);
   }
-  for (int b = 0; b + 1 < int(bins.size()); ++b) {
-    IntervalMetrics::Bin bin;
-    bin.label = bin_label(bins, b);
-    std::vector<const MatchedPair*> in;
-    double s = 0;
-    for (const MatchedPair* p : ps)
-      if (distance_bin(p->d, bins) == b) in.push_back(p), s += nll_of(*p, p->scale);
-    bin.n = long(in.size());
-    if (!in.empty()) bin.nll = s / double(in.size());
-    bin.scores = scores_at(in, cal, level);
-    m.per_bin.push_back(bin);
-  }
+  m.per_bin = bin_scores(ps, cal, bins, level, nll_of, /*by_estimate=*/false);
+  m.per_predicted_bin = bin_scores(ps, cal, bins, level, nll_of, /*by_estimate=*/true);
   return m;
 }
 
@@ -252,17 +323,22 @@ Json interval_metrics_json(const IntervalMetrics& m) {
   j["level"] = m.level;
   j["nll"] = m.nll;
   j["nll_constant"] = m.nll_constant;
+  j["calibration_groups"] = m.calibration_groups;
   Json at = Json::array();
   for (const auto& s : m.at_levels) at.push_back(scores_json(s));
   j["at_levels"] = at;
-  Json bins = Json::array();
-  for (const auto& b : m.per_bin) {
-    Json o = scores_json(b.scores);
-    o["label"] = b.label;
-    o["nll"] = b.nll;
-    bins.push_back(o);
-  }
-  j["per_bin"] = bins;
+  auto bins_json = [](const std::vector<IntervalMetrics::Bin>& bins) {
+    Json a = Json::array();
+    for (const auto& b : bins) {
+      Json o = scores_json(b.scores);
+      o["label"] = b.label;
+      o["nll"] = b.nll;
+      a.push_back(o);
+    }
+    return a;
+  };
+  j["per_bin"] = bins_json(m.per_bin);
+  j["per_predicted_bin"] = bins_json(m.per_predicted_bin);
   Json rel = Json::array();
   for (std::size_t i = 0; i < m.nominal.size(); ++i) rel.push_back(Json::array({m.nominal[i], m.empirical[i]}));
   j["reliability"] = rel;

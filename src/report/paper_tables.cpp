@@ -326,9 +326,12 @@ Table intervals_table(const AblationResults& r) {
     const MetricsFile* f = m.at_shift(0);
     const Json* di = f ? json_find(f->json, "distance_interval") : nullptr;
     if (!di || !di->is_object()) continue;
+    const Json* groups = json_find(*di, "calibration_groups");
+    const bool per_bin = groups && groups->is_array() && !groups->empty();  // eval.interval_groups: distance
     for (const bool constant : {false, true}) {
       const std::string p = constant ? "constant_" : "";
-      std::vector<Cell> row{Cell::label(constant ? m.name + " (constant width)" : m.name, constant),
+      const std::string name = constant ? m.name + " (constant width)" : per_bin ? m.name + " (per-bin calibration)" : m.name;
+      std::vector<Cell> row{Cell::label(name, constant),
                             Cell::number(metric(*di, {"n"}), 0),
                             Cell::number(metric(*di, {constant ? "nll_constant" : "nll"}), 3)};
       for (double l : {0.5, 0.8, 0.9, 0.95}) row.push_back(Cell::number(metric(interval_scores(*di, l), {p + "coverage"}), 3));
@@ -340,7 +343,8 @@ Table intervals_table(const AblationResults& r) {
   t.notes.push_back("Coverage: share of matched test objects whose true distance lies in the interval at that "
                     "nominal level. NLL: mean negative log-density of the true distance in metres. IS: interval "
                     "score (width plus 2/alpha times the miss; lower is better). Constant width: one scale for every "
-                    "object, fitted on the same validation pairs (docs/metrics.md \"Distance intervals\").");
+                    "object, fitted on the same validation pairs. Per-bin calibration: one quantile per bin of the "
+                    "predicted distance (eval.interval_groups: distance; docs/metrics.md \"Distance intervals\").");
   return t;
 }
 

@@ -17,6 +17,7 @@
 #include "omnidist/data/letterbox.hpp"
 #include "omnidist/data/synth.hpp"
 #include "omnidist/engine/checkpoint_loading.hpp"
+#include "omnidist/engine/distance_calibration.hpp"
 #include "omnidist/engine/evaluate_predictions.hpp"
 #include "omnidist/engine/evaluator.hpp"
 #include "omnidist/engine/principal_shift.hpp"
@@ -319,4 +320,30 @@ TEST_CASE("Predictor: calibrated distance intervals on detections, labels and JS
   CHECK(j.at("distance_interval")[1].get<double>() == Approx(6.6));
   CHECK_FALSE(p.draw(img, dets).empty());  // the overlay writes ± as +/- (ASCII fonts)
   CHECK_THROWS_WITH(p.set_calibration(cal, 1.0), Catch::Contains("eval.interval_level"));
+}
+
+TEST_CASE("distance calibration: eval.interval_groups picks one quantile table or one per distance bin", "[interval]") {
+  CHECK(engine::EvalOptions::from_config(Config::defaults()).interval_groups == "none");
+  CHECK_THROWS_WITH(engine::EvalOptions::from_config(Config::defaults({"eval.interval_groups=class"})),
+                    Catch::Contains("eval.interval_groups") && Catch::Contains("'class'"));
+  eval::MetricsReport r;
+  r.options.distance_bins = {0, 4, 8, 12};
+  for (int i = 0; i < 60; ++i) {  // 20 pairs per bin, the residual growing with the distance
+    eval::MatchedPair p;
+    p.d_hat = 2.0 + 4.0 * (i % 3);
+    p.d = p.d_hat + 0.05 * (1 + i % 3) * (i % 2 ? 1 : -1);
+    p.scale = 0.01;
+    r.pairs.push_back(p);
+  }
+  const eval::DistanceCoding lin{12.0, false};
+  auto eo = engine::EvalOptions::from_config(Config::defaults({"eval.interval_groups=distance"}));
+  const auto grouped = engine::calibrate_report(r, "laplace", lin, eo);
+  CHECK(grouped.group_edges == r.options.distance_bins);
+  CHECK(grouped.group_n == std::vector<long>{20, 20, 20});
+  // |r|/b = 0.05·k/12/0.01 in bin k: each bin's own quantile.
+  for (int k = 0; k < 3; ++k) CHECK(grouped.quantile(0.9, 2.0 + 4.0 * k) == Approx(0.05 * (k + 1) / 0.12));
+  eo.interval_groups = "none";
+  const auto marginal = engine::calibrate_report(r, "laplace", lin, eo);
+  CHECK_FALSE(marginal.grouped());
+  CHECK(marginal.quantile(0.9, 2.0) == Approx(0.15 / 0.12));  // the largest score covers 90 % of 60
 }

@@ -141,3 +141,142 @@ TEST_CASE("distance intervals: calibration JSON round trip and errors", "[eval][
   CHECK_THROWS_AS(IntervalCalibration::from_json(Json::object(), "x.ckpt"), InputError);
   CHECK_THROWS_AS(calibrate_intervals({MatchedPair{}}, "laplace", c), Error);
 }
+
+namespace {
+
+// Pairs whose head under-states its scale near the camera: 30 % of objects
+// at 3–7 m, whose residual is Laplace with scale 3·b, the rest at 13–40 m
+// with scale b; b = 0.005 (0.3 m) is reported for every object (d_max 60,
+// linear). The gap keeps the estimates on their side of 10 m. One quantile
+// for all over-covers far and under-covers near; one per predicted-distance
+// bin holds in each.
+std::vector<MatchedPair> near_overconfident_pairs(int n, unsigned seed, const DistanceCoding& c) {
+  std::mt19937 g(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<MatchedPair> out;
+  while (int(out.size()) < n) {
+    MatchedPair p;
+    const bool near = u(g) < 0.3;
+    p.d = near ? 3 + 4 * u(g) : 13 + 27 * u(g);
+    p.scale = 0.005;
+    const double b = near ? 3 * p.scale : p.scale;
+    const double r = (u(g) < 0.5 ? -1 : 1) * b * -std::log(1 - u(g));
+    p.d_hat = c.denormalize(c.normalize(p.d) + r);
+    if (p.d_hat >= 0) out.push_back(p);
+  }
+  return out;
+}
+
+// Coverage of `cal`'s intervals at `level` on the pairs whose estimate falls in `group`.
+double group_coverage(const std::vector<MatchedPair>& ps, const IntervalCalibration& cal, int group, double level) {
+  double hit = 0, n = 0;
+  for (const auto& p : ps) {
+    if (cal.group_of(p.d_hat) != group) continue;
+    double lo, hi;
+    cal.interval(p.d_hat, p.scale, level, lo, hi);
+    hit += p.d >= lo && p.d <= hi, n += 1;
+  }
+  return hit / n;
+}
+
+}  // namespace
+
+TEST_CASE("distance intervals: per-bin (Mondrian) calibration holds coverage bin by bin", "[eval][interval]") {
+  const DistanceCoding c{60.0, false};
+  const auto val = near_overconfident_pairs(4000, 5, c), test = near_overconfident_pairs(4000, 6, c);
+  const std::vector<double> edges{0, 10, 60};  // d_max: every estimate inside
+  const auto marginal = calibrate_intervals(val, "laplace", c);
+  const auto grouped = calibrate_intervals(val, "laplace", c, edges);
+  REQUIRE(grouped.grouped());
+  CHECK_FALSE(marginal.grouped());
+  REQUIRE(grouped.group_n.size() == 2);
+  CHECK(grouped.group_n[0] + grouped.group_n[1] == grouped.n);
+  // Score |r|/b is Exp(1)·3 near and Exp(1) far: 90 % quantiles 3·ln 10 and ln 10.
+  CHECK(grouped.quantile(0.9, 5.0) == Approx(3 * std::log(10.0)).epsilon(0.08));
+  CHECK(grouped.quantile(0.9, 25.0) == Approx(std::log(10.0)).epsilon(0.08));
+  CHECK(grouped.quantile(0.9) == marginal.quantile(0.9));  // the overall table is the marginal one
+  // Marginal: the mixture's 90 % quantile (≈ 3.8) covers 1 − e^(−3.8/3) ≈ 72 % near, ≈ 98 % far.
+  const IntervalCalibration& mg = grouped;  // its groups, to split the test pairs alike
+  auto marginal_in = [&](int k) {
+    double hit = 0, n = 0;
+    for (const auto& p : test) {
+      if (mg.group_of(p.d_hat) != k) continue;
+      double lo, hi;
+      marginal.interval(p.d_hat, p.scale, 0.9, lo, hi);
+      hit += p.d >= lo && p.d <= hi, n += 1;
+    }
+    return hit / n;
+  };
+  CHECK(marginal_in(0) < 0.8);
+  CHECK(marginal_in(1) > 0.95);
+  for (int k : {0, 1})
+    for (double level : {0.5, 0.8, 0.9, 0.95}) {
+      INFO("group " << k << " level " << level);
+      CHECK(std::abs(group_coverage(test, grouped, k, level) - level) < 0.03);
+    }
+  const auto m = interval_metrics(test, grouped, edges, 0.9);
+  CHECK(std::abs(m.at_levels[2].coverage - 0.9) < 0.03);
+  CHECK(interval_metrics_json(m).at("calibration_groups").get<std::vector<double>>() == edges);
+  // Bins of the estimate are the calibration's groups: there the per-bin calibration holds, the marginal not.
+  const auto mm = interval_metrics(test, marginal, edges, 0.9);
+  REQUIRE(m.per_predicted_bin.size() == 2);
+  for (int k : {0, 1}) {
+    CHECK(m.per_predicted_bin[k].scores.coverage == Approx(group_coverage(test, grouped, k, 0.9)));
+    CHECK(mm.per_predicted_bin[k].scores.coverage == Approx(marginal_in(k)));
+  }
+  CHECK(m.per_predicted_bin[0].n + m.per_predicted_bin[1].n == m.n);
+  const Json mj = interval_metrics_json(mm);
+  CHECK(mj.at("calibration_groups").empty());
+  CHECK(mj.at("per_predicted_bin").at(0).at("coverage").get<double>() == Approx(marginal_in(0)));
+  for (const auto& b : m.per_bin) CHECK(std::abs(b.scores.coverage - 0.9) < 0.04);  // true-distance bins: a little spill
+  CHECK(group_summary(grouped, 0.9).find("0-10 m: ") == 0);
+  CHECK(group_summary(marginal, 0.9).empty());
+}
+
+TEST_CASE("distance intervals: groups by predicted distance, the overall quantile where a group is too small", "[eval][interval]") {
+  const DistanceCoding c{12.0, false};
+  IntervalCalibration none;
+  CHECK(none.group_of(3.0) == -1);
+  // 40 pairs predicted at 6 m with score 1, 5 at 10 m with score 4 (b = 0.01, |r| in normalised units).
+  std::vector<MatchedPair> ps;
+  for (int i = 0; i < 45; ++i) {
+    MatchedPair p;
+    p.scale = 0.01;
+    p.d_hat = i < 40 ? 6.0 : 10.0;
+    p.d = p.d_hat + (i < 40 ? 1.0 : 4.0) * 0.01 * 12.0;
+    ps.push_back(p);
+  }
+  const auto cal = calibrate_intervals(ps, "laplace", c, {0, 4, 8, 12});
+  REQUIRE(cal.group_n == std::vector<long>{0, 40, 5});
+  CHECK(cal.group_of(-1) == 0);
+  CHECK(cal.group_of(3.9) == 0);
+  CHECK(cal.group_of(4.0) == 1);  // an inner edge belongs to the upper bin, as in the distance bins
+  CHECK(cal.group_of(8.0) == 2);
+  CHECK(cal.group_of(12.0) == 2);
+  CHECK(cal.group_of(50.0) == 2);  // above the last edge: the last bin
+  CHECK(cal.quantile(0.9, 6.0) == Approx(1.0));
+  CHECK(cal.quantile(0.5, 10.0) == Approx(4.0));  // rank ⌈6·0.5⌉ = 3 of 5
+  // 90 % needs rank ⌈6·0.9⌉ = 6 > 5 pairs: the overall quantile (rank 42 of 45 → 4).
+  CHECK(std::isinf(cal.group_quantiles[2][89]));  // levels[89] = 0.90
+  CHECK(cal.quantile(0.9, 10.0) == cal.quantile(0.9));
+  CHECK(cal.quantile(0.9, 2.0) == cal.quantile(0.9));  // an empty group
+  double lo, hi;
+  cal.interval(6.0, 0.01, 0.9, lo, hi);
+  CHECK(lo == Approx(6.0 - 0.12));
+  CHECK(hi == Approx(6.0 + 0.12));
+  // JSON: the groups round-trip, an old file without them reads as ungrouped, a short table is an error.
+  const auto back = IntervalCalibration::from_json(parse_json(dump_json(cal.to_json())), "g.ckpt");
+  CHECK(back.group_edges == cal.group_edges);
+  CHECK(back.group_n == cal.group_n);
+  REQUIRE(back.group_quantiles.size() == 3);
+  CHECK(std::isinf(back.group_quantiles[0][50]));
+  CHECK(back.quantile(0.9, 6.0) == Approx(1.0));
+  CHECK(back.quantile(0.9, 10.0) == back.quantile(0.9));
+  Json old = cal.to_json();
+  old.erase("groups");
+  CHECK_FALSE(IntervalCalibration::from_json(old, "g.ckpt").grouped());
+  Json bad = cal.to_json();
+  bad["groups"]["quantiles"].erase(2);
+  CHECK_THROWS_WITH(IntervalCalibration::from_json(bad, "g.ckpt"), Catch::Contains("g.ckpt") && Catch::Contains("groups"));
+  CHECK_THROWS_AS(calibrate_intervals(ps, "laplace", c, {5}), Error);
+}

@@ -322,4 +322,11 @@ TEST_CASE("intervals table: the head's scores and its constant-width baseline's"
   CHECK(cell(t, 1, 5).text == "0.950");
   CHECK(cell(t, 1, 8).text == "3.750");
   CHECK(intervals_table(load_ablation_results(make_fixture().string())).empty());  // nobody has intervals
+  // A calibration per predicted-distance bin is named in the head's row.
+  m.insert(m.find("\"at_levels\""), R"("calibration_groups": [0, 4, 8, 12], )");
+  omnidist::test::write_text(d / "y7-d/metrics.json", m);
+  const Table g = intervals_table(load_ablation_results(d.string()));
+  REQUIRE(g.rows.size() == 2);
+  CHECK(cell(g, 0, 0).text == "Y7-D (per-bin calibration)");
+  CHECK(cell(g, 1, 0).text == "Y7-D (constant width)");
 }

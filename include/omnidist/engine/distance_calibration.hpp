@@ -34,8 +34,14 @@ eval::DistanceCoding distance_coding(const model::YoloOptions& o);
 /// predicts no scale. InputError naming `source` when it is malformed.
 std::optional<eval::IntervalCalibration> checkpoint_calibration(const LoadedModel& lm, const std::string& source);
 
+/// Calibrates intervals of `family` on the matched pairs of `r`; with
+/// eo.interval_groups "distance" also per bin of r's distance bins (by the
+/// predicted distance). omnidist::Error when no pair carries a scale.
+eval::IntervalCalibration calibrate_report(const eval::MetricsReport& r, const std::string& family,
+                                           const eval::DistanceCoding& coding, const EvalOptions& eo);
+
 /// Evaluates `model` on `val` (learned distances) and calibrates its intervals on
-/// the matched pairs. omnidist::Error when the model predicts no scale.
+/// the matched pairs (calibrate_report). omnidist::Error when the model predicts no scale.
 eval::IntervalCalibration calibrate_model(const model::Yolo& model, data::Loader& val, EvalOptions eo,
                                           c10::Device device);
 

@@ -23,6 +23,7 @@ struct EvalOptions {
   std::string group_by;               ///< "" or "condition"
   std::string distance = "learned";   ///< learned | geometric | depth-model
   double interval_level = 0.9;        ///< nominal coverage of the distance intervals (eval.interval_level)
+  std::string interval_groups = "none";  ///< none | distance: calibrate per bin of the predicted distance (eval.interval_groups)
   int imgsz = 512, batch = 8, workers = 2;
   bool progress = true;
   /// ConfigError naming the key for bad values (e.g. group_by other than

@@ -6,6 +6,8 @@
 // Definitions in docs/metrics.md "Distance intervals".
 //
 //   auto cal = calibrate_intervals(val_report.pairs, "laplace", {d_max, /*log=*/false});
+//   // or one quantile table per bin of the predicted distance (Mondrian):
+//   auto by_bin = calibrate_intervals(val_report.pairs, "laplace", {d_max, false}, {0, 4, 8, 12});
 //   double lo, hi;
 //   cal.interval(/*mu=*/5.2, /*b=*/0.004, /*level=*/0.9, lo, hi);   // metres
 //   auto m = interval_metrics(test_report.pairs, cal, bins, 0.9);
@@ -46,13 +48,28 @@ struct IntervalCalibration {
   /// conformal quantiles of |y − μ| for its intervals.
   double constant_scale = nan;
   std::vector<double> constant_quantiles;
+  /// Mondrian groups (eval.interval_groups: distance): bins of the predicted
+  /// distance μ (metres, ascending edges; μ below the first edge falls in the
+  /// first bin, at or above the last in the last), each with the conformal
+  /// quantiles of its own calibration pairs. Empty: one group, `quantiles`.
+  std::vector<double> group_edges;
+  std::vector<long> group_n;                         ///< calibration pairs per group
+  std::vector<std::vector<double>> group_quantiles;  ///< per group, at `levels`
 
   bool valid() const { return n > 0 && quantiles.size() == levels.size(); }
+  bool grouped() const { return !group_quantiles.empty(); }
+  /// The group of a predicted distance (metres); -1 when not grouped.
+  int group_of(double mu_m) const;
   /// Score quantile at `level` ∈ (0, 1): exact at a table level, linear between
   /// neighbours, the last entry above 0.995 (omnidist::Error outside (0, 1)).
   double quantile(double level) const;
+  /// The quantile for an object predicted at `mu_m`: its group's where that is
+  /// finite, else (too few pairs in the group for the level, or not grouped)
+  /// the overall one.
+  double quantile(double level, double mu_m) const;
   double constant_quantile(double level) const;
-  /// Central interval in metres: y(μ) ∓ q·b mapped back (lower end ≥ 0 m).
+  /// Central interval in metres: y(μ) ∓ q·b mapped back (lower end ≥ 0 m),
+  /// q = quantile(level, mu_m).
   void interval(double mu_m, double b, double level, double& lo, double& hi) const;
   /// The same with the constant-width baseline.
   void constant_interval(double mu_m, double level, double& lo, double& hi) const;
@@ -63,10 +80,15 @@ struct IntervalCalibration {
   static const std::vector<double>& table_levels();
 };
 
-/// Calibrates on the scored pairs of `pairs` that carry a scale (b > 0).
-/// omnidist::Error when none does.
+/// Calibrates on the scored pairs of `pairs` that carry a scale (b > 0); with
+/// `group_edges` (metres, ≥ 2 ascending) also per bin of the predicted
+/// distance. omnidist::Error when no pair carries a scale.
 IntervalCalibration calibrate_intervals(const std::vector<MatchedPair>& pairs, const std::string& family,
-                                        const DistanceCoding& coding);
+                                        const DistanceCoding& coding, const std::vector<double>& group_edges = {});
+
+/// One line per group of a grouped calibration at `level`, e.g.
+/// "0-4 m: 18 pairs, q 2.310; 4-8 m: ..." ("" when not grouped).
+std::string group_summary(const IntervalCalibration& cal, double level);
 
 /// Scores of intervals at one nominal level.
 struct IntervalScores {
@@ -83,6 +105,7 @@ struct IntervalMetrics {
   static constexpr double nan = std::numeric_limits<double>::quiet_NaN();
   long n = 0;            ///< scored pairs with a scale
   double level = 0.9;    ///< the level of `per_bin` (eval.interval_level)
+  std::vector<double> calibration_groups;  ///< the calibration's group edges (m); empty: one quantile table
   double nll = nan;      ///< mean −log p(d) in metres (log-density of the true distance)
   double nll_constant = nan;  ///< the same with the constant-width baseline
   std::vector<IntervalScores> at_levels;  ///< 0.5, 0.8, 0.9, 0.95 (and `level` if another)
@@ -92,7 +115,8 @@ struct IntervalMetrics {
     double nll = nan;
     IntervalScores scores;  ///< at `level`
   };
-  std::vector<Bin> per_bin;
+  std::vector<Bin> per_bin;            ///< by the true distance, as the distance errors
+  std::vector<Bin> per_predicted_bin;  ///< the same bins by the predicted distance: what a user of μ sees
   /// Reliability: empirical coverage at nominal 0.05, 0.10, ..., 0.95.
   std::vector<double> nominal, empirical;
 };
