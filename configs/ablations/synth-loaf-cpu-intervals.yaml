@@ -2,7 +2,8 @@
 # intervals (Y7-D-U)"): Y7-D against the same model with the distance-scale
 # head (Laplace, detached-mean NLL), the data, overrides and 600 AdamW steps of
 # configs/ablations/synth-loaf-cpu.yaml with OTA and clipping at 10 as its
-# documented run; each calibrated on val when its training ends, scored on test:
+# documented run; the head's variant is calibrated on val when its training
+# ends, both are scored on test:
 #   omnidist ablate --config configs/ablations/synth-loaf-cpu-intervals.yaml
 # About 50 minutes a variant on 2 cores.
 seed: 0
