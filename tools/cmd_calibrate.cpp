@@ -31,7 +31,7 @@ to calibrate on another rig's data. The result goes into the checkpoint, and
 from there into eval, detect, track and exported ONNX files.
 eval.interval_groups=distance calibrates each bin of the predicted distance
 (eval.distance_bins) on its own pairs (Mondrian conformal): coverage then
-holds bin by bin, not only over all objects.
+holds within each bin of the estimate, not only over all objects.
 )";
 }  // namespace
 
