@@ -140,8 +140,9 @@ double IntervalCalibration::quantile(double level) const { return table_lookup(l
 
 int IntervalCalibration::group_of(double mu_m) const {
   if (!grouped()) return -1;
-  const auto it = std::upper_bound(group_edges.begin() + 1, group_edges.end() - 1, mu_m);
-  return int(it - group_edges.begin()) - 1;
+  // The distance bins' rule (distance_bin), with an estimate outside the edges in the nearest end bin.
+  const double lo = group_edges.front(), hi = group_edges.back();
+  return distance_bin(std::min(std::max(mu_m, lo), hi), group_edges);
 }
 
 double IntervalCalibration::quantile(double level, double mu_m) const {
