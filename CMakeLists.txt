@@ -236,8 +236,14 @@ if(OMNIDIST_BUILD_TESTS)
     endif()
   endforeach()
   # The precision and fused-conv tests once more as on a CPU without native bf16
-  # (AVX2 only, as AMD Zen 3): ATen's and oneDNN's kernels limited to AVX2 and
-  # `auto` told there is no bf16. On such a CPU this repeats the run above.
+  # (AVX2 only, as AMD Zen 3): ATen's kernels (ATEN_CPU_CAPABILITY) and
+  # oneDNN's (ONEDNN_MAX_CPU_ISA) limited to AVX2, CPUID's bf16 hidden from
+  # `auto` (OMNIDIST_CPU_BF16=0). On an AVX512 CPU LibTorch would still send
+  # bf16 convolutions to the capped oneDNN, which has none; the model layer
+  # then runs them on LibTorch's own kernels, as an AVX2 CPU does
+  # (model::ensure_cpu_bf16_kernels; fp32 convolutions too, there). Our own
+  # bf16 oneDNN primitives skip visibly (OMNIDIST-SKIPPED: no native bf16 in
+  # oneDNN's ISA). On an AVX2 CPU this repeats the run above.
   add_test(NAME model_precision_as_avx2_cpu COMMAND test_model "[precision],[fused_conv]")
   set_tests_properties(model_precision_as_avx2_cpu PROPERTIES WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
     ENVIRONMENT "OMP_NUM_THREADS=1;OMNIDIST_CPU_BF16=0;ATEN_CPU_CAPABILITY=avx2;ONEDNN_MAX_CPU_ISA=AVX2")

@@ -12,6 +12,7 @@ namespace omnidist::engine {
 
 LowPrecisionCopy::LowPrecisionCopy(model::Yolo master, LowPrecisionCopyOptions o) : master_(std::move(master)), o_(o) {
   OD_CHECK(o_.dtype == torch::kBFloat16 || o_.dtype == torch::kHalf, "LowPrecisionCopy: bf16 or fp16 only");
+  if (o_.dtype == torch::kBFloat16 && master_->parameters().front().is_cpu()) model::ensure_cpu_bf16_kernels();
   torch::NoGradGuard ng;
   // clone() keeps device, memory format (channels-last), train/eval flags and
   // the module order, so masters and copy pair up by position.

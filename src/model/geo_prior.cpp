@@ -6,7 +6,9 @@
 
 namespace omnidist::model {
 
-GeoPriorImpl::GeoPriorImpl() {
+GeoPriorImpl::GeoPriorImpl() { reset(); }
+
+void GeoPriorImpl::reset() {
   lut = register_buffer("lut", torch::zeros({kGeoPriorLutSize}));
   params = register_buffer("params", torch::zeros({8}));
   rot = register_buffer("rot", torch::eye(3));

@@ -56,6 +56,11 @@ std::string onednn_effective_isa() {
 
 }  // namespace
 
+bool CpuBf16Support::onednn_isa_lacks_bf16(const std::string& isa) {
+  return isa == "sse41" || isa == "avx" || isa == "avx2" || isa == "avx2_vnni" || isa == "avx512_core" ||
+         isa == "avx512_core_vnni";
+}
+
 CpuBf16Support detect_cpu_bf16() {
   CpuBf16Support s;
 #if defined(__x86_64__) || defined(__i386__)
@@ -69,7 +74,7 @@ CpuBf16Support detect_cpu_bf16() {
   if (const char* e = std::getenv("OMNIDIST_CPU_BF16")) {
     const std::string v = e;
     if (v == "0") s.avx512_bf16 = s.amx_bf16 = false;
-    if (v == "1") s.avx512_bf16 = true;
+    if (v == "1") s.avx512_bf16 = s.claimed = true;
   }
   return s;
 }
@@ -84,9 +89,11 @@ PrecisionChoice resolve_precision(const std::string& setting, const PrecisionTar
                              : "auto: fp32, the GPU lacks native bf16 (use fp16 explicitly if wanted)";
     } else {
       c.precision = t.cpu.native() ? Precision::kBF16 : Precision::kFP32;
+      const bool capped = (t.cpu.avx512_bf16 || t.cpu.amx_bf16) && !t.cpu.native();
       c.reason = t.cpu.native() ? std::string("auto: bf16, the CPU has ") +
                                       (t.cpu.amx_bf16 ? "AMX-BF16" : "AVX512-BF16") + isa
-                                : "auto: fp32, the CPU has no native bf16" + isa;
+                 : capped ? "auto: fp32, oneDNN is capped below the CPU's bf16 instructions (ONEDNN_MAX_CPU_ISA)" + isa
+                          : "auto: fp32, the CPU has no native bf16" + isa;
     }
     return c;
   }

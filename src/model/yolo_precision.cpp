@@ -12,6 +12,7 @@ void set_compute_dtype(YoloImpl& m, torch::Dtype dtype, int fp32_stem_layers) {
            "set_compute_dtype: fp32, bf16 or fp16 only");
   OD_CHECK(fp32_stem_layers >= 0, "set_compute_dtype: fp32_stem_layers must be >= 0, got ", fp32_stem_layers);
   torch::NoGradGuard ng;
+  if (dtype == torch::kBFloat16 && !m.parameters().empty() && m.parameters().front().is_cpu()) ensure_cpu_bf16_kernels();
   // The output layers stay fp32 (never rounded through the low dtype): the
   // Detect 1x1 convolutions and the height head are <1 % of the FLOPs, and in
   // bf16 their 8-bit outputs moved the mean distance error of an fp32

@@ -9,6 +9,7 @@
 #include <random>
 
 #include "omnidist/engine/geo_prior_setup.hpp"
+#include "omnidist/engine/low_precision_copy.hpp"
 #include "omnidist/eval/distance_estimator.hpp"
 #include "omnidist/geometry/foot_point.hpp"
 #include "omnidist/model/device_precision.hpp"
@@ -344,4 +345,32 @@ TEST_CASE("a bf16 hybrid keeps its head and prior in fp32: distances are Y7-Geo'
     ++on_prior;
   }
   CHECK(on_prior > 50);
+}
+
+TEST_CASE("a clone of a hybrid model keeps the prior's calibration: the bf16 training copy trains", "[geo_prior][precision]") {
+  torch::manual_seed(0);
+  const auto calib = square_calibration(0, 3, 96, 47.0, 49.5, /*level=*/true);
+  model::Yolo net(tiny_options());
+  net->set_geo_prior(engine::geo_prior_table(calib));
+  auto copy = std::dynamic_pointer_cast<model::YoloImpl>(net->clone());
+  REQUIRE(copy->geo_prior->ready());
+  const auto a = net->geo_prior->named_buffers(), b = copy->geo_prior->named_buffers();
+  REQUIRE(a.size() == b.size());
+  for (const auto& kv : a) CHECK(torch::equal(kv.value(), b[kv.key()]));
+  CHECK(a["lut"].data_ptr() != b["lut"].data_ptr());  // a copy, not shared storage
+  net->eval();
+  copy->eval();
+  torch::NoGradGuard ng;
+  auto x = torch::rand({1, 3, 96, 96});
+  CHECK(torch::equal(net->forward(x).decoded, copy->forward(x).decoded));
+  // The training copy (train.precision bf16 on the CPU) is such a clone: its
+  // forward needs the calibration, and computes the prior in fp32.
+  engine::LowPrecisionCopyOptions o;
+  o.dtype = torch::kBFloat16;
+  engine::LowPrecisionCopy lp(net, o);
+  REQUIRE(lp.working()->geo_prior->ready());
+  for (auto& buf : lp.working()->geo_prior->buffers()) CHECK(buf.scalar_type() == torch::kFloat);
+  lp.working()->train();
+  auto out = lp.working()->forward(x);
+  for (const auto& l : out.levels) CHECK(torch::isfinite(l.to(torch::kFloat)).all().item<bool>());
 }

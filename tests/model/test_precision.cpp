@@ -26,6 +26,7 @@ struct EnvVar {  // sets an environment variable for one scope
   std::string prev;
   bool had = false;
 };
+double max_abs_diff(const torch::Tensor& a, const torch::Tensor& b) { return (a - b).abs().max().item<double>(); }
 }  // namespace
 
 TEST_CASE("precision names parse and print", "[model][precision]") {
@@ -85,6 +86,35 @@ TEST_CASE("OMNIDIST_CPU_BF16=0 simulates a CPU without bf16: auto resolves to fp
     CHECK_FALSE(detect_cpu_bf16().onednn_isa.empty());
     ::dlclose(h);
   }
+}
+
+TEST_CASE("where oneDNN is capped below bf16 while LibTorch sends bf16 to it, LibTorch's own kernels run bf16",
+          "[model][precision]") {
+  // LibTorch routes a bf16 convolution to oneDNN on CPUID AVX512BW/VL/DQ;
+  // oneDNN has bf16 convolutions from avx512_core on (emulated there).
+  CHECK(aten_bf16_needs_native_kernels(true, "avx2"));
+  CHECK(aten_bf16_needs_native_kernels(true, "avx2_vnni"));
+  CHECK(aten_bf16_needs_native_kernels(true, "sse41"));
+  CHECK_FALSE(aten_bf16_needs_native_kernels(true, "avx512_core"));
+  CHECK_FALSE(aten_bf16_needs_native_kernels(true, "avx512_core_bf16"));
+  CHECK_FALSE(aten_bf16_needs_native_kernels(true, ""));       // a static oneDNN: not known
+  CHECK_FALSE(aten_bf16_needs_native_kernels(false, "avx2"));  // AVX2 CPU: LibTorch keeps bf16 to itself
+  // A capped oneDNN is no native bf16 for `auto`, whatever CPUID says.
+  PrecisionTarget capped;
+  capped.cpu.avx512_bf16 = true;
+  capped.cpu.onednn_isa = "avx2";
+  auto c = resolve_precision("auto", capped);
+  CHECK(c.precision == Precision::kFP32);
+  CHECK_THAT(c.reason, Catch::Contains("ONEDNN_MAX_CPU_ISA"));
+  // Whatever this process's CPU and oneDNN cap: a bf16 convolution runs and
+  // agrees with fp32 to bf16's rounding (8 bits of mantissa, 27 products).
+  omnidist::setup_threads(0);
+  ensure_cpu_bf16_kernels();
+  torch::manual_seed(3);
+  auto x = torch::rand({1, 3, 16, 16}), w = torch::randn({4, 3, 3, 3});
+  auto ref = torch::conv2d(x, w);
+  auto low = torch::conv2d(x.to(torch::kBFloat16), w.to(torch::kBFloat16)).to(torch::kFloat);
+  CHECK(max_abs_diff(ref, low) < 0.02 * ref.abs().max().item<double>() + 0.02);
 }
 
 namespace {
@@ -151,6 +181,7 @@ TEST_CASE("bf16 autocast on fp32 weights (the training path) stays within tolera
   torch::manual_seed(2);
   auto x = torch::rand({2, 3, 96, 96});
   auto a = m->forward(x);
+  ensure_cpu_bf16_kernels();  // as the trainer's choose_precision does before autocast
   ModelOutput b;
   {
     compat::AutocastGuard ac(true, at::kCPU, at::kBFloat16);

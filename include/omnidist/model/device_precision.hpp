@@ -14,6 +14,20 @@
 
 namespace omnidist::model {
 
+/// LibTorch sends a CPU bf16 convolution (and matmul) to oneDNN when CPUID
+/// shows AVX512BW, VL and DQ (ATen's mkldnn_bf16_device_check), whatever
+/// ONEDNN_MAX_CPU_ISA says; oneDNN capped below avx512_core has no bf16
+/// convolution, and the call fails ("could not create a primitive descriptor
+/// iterator"). Whether that is so for these facts:
+bool aten_bf16_needs_native_kernels(bool cpu_avx512_bw_vl_dq, const std::string& onednn_isa);
+/// Where it is so on this machine, turns LibTorch's oneDNN off (once, with a
+/// warning), so that LibTorch's own kernels run bf16, as they do on a CPU
+/// without AVX512 (AVX2, e.g. AMD Zen 3); our own oneDNN primitives
+/// (fused_conv, int8) check the ISA themselves. Called wherever bf16 is set up
+/// on the CPU (choose_precision, set_compute_dtype, the training copy).
+/// Returns whether LibTorch's oneDNN is off for this reason.
+bool ensure_cpu_bf16_kernels();
+
 /// `device` config value → torch device (auto | cpu | cuda | cuda:N);
 /// ConfigError naming `device` for an unknown value or CUDA without CUDA.
 c10::Device device_from_string(const std::string& want);

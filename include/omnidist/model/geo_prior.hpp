@@ -38,9 +38,14 @@ constexpr int64_t kGeoPriorLutSize = 4096;
 /// Polar features per box (GeoPriorImpl::polar_features): ρ, ρ², cos φ, sin φ.
 constexpr int64_t kGeoPriorPolarFeatures = 4;
 
-class GeoPriorImpl : public torch::nn::Module {
+// Cloneable (not a plain Module): Module::clone_ of a plain child keeps the
+// freshly built buffers, so a clone of the model (the bf16 training copy, a
+// bf16 inference copy) would lose the calibration.
+class GeoPriorImpl : public torch::nn::Cloneable<GeoPriorImpl> {
  public:
   GeoPriorImpl();
+  /// (Re)registers the buffers, uncalibrated (Cloneable::clone copies them after).
+  void reset() override;
   /// Fill the buffers (no gradient; keeps their device).
   void set(const GeoPriorTable& t);
   /// Whether set() was called (or a checkpoint restored a calibration).

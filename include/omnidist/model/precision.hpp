@@ -21,7 +21,14 @@ struct CpuBf16Support {
   bool avx512_bf16 = false;  ///< AVX512-BF16 (vdpbf16ps): oneDNN's native bf16 convolutions
   bool amx_bf16 = false;     ///< AMX tiles (Sapphire Rapids and later)
   std::string onednn_isa;    ///< oneDNN's effective ISA ("avx512_core_bf16", ...), "" if unknown
-  bool native() const { return avx512_bf16 || amx_bf16; }
+  bool claimed = false;      ///< OMNIDIST_CPU_BF16=1: native whatever the rest says
+  /// The CPU has bf16 instructions and oneDNN may use them: an ISA capped
+  /// below them (ONEDNN_MAX_CPU_ISA=AVX2) computes bf16 emulated, as a CPU
+  /// without them does.
+  bool native() const { return claimed || ((avx512_bf16 || amx_bf16) && !onednn_isa_lacks_bf16(onednn_isa)); }
+  /// oneDNN at this ISA has no native bf16 (sse41, avx, avx2, avx2_vnni,
+  /// avx512_core); "" (unknown: a LibTorch that links oneDNN statically) is not known to lack it.
+  static bool onednn_isa_lacks_bf16(const std::string& isa);
 };
 
 /// Reads CPUID (and oneDNN's effective ISA when the library is loaded).
