@@ -40,7 +40,7 @@ LowPrecisionCopy::LowPrecisionCopy(model::Yolo master, LowPrecisionCopyOptions o
         c->set_data(*m);
       } else {
         if (c->is_floating_point()) c->set_data(c->to(o_.dtype));
-        bn_buffers_.emplace_back(*m, *c);
+        bn_buffers_.push_back({*m, *c, m->_version()});
       }
     }
   }
@@ -55,30 +55,47 @@ LowPrecisionCopy::LowPrecisionCopy(model::Yolo master, LowPrecisionCopyOptions o
     const bool keep = o_.batchnorm_fp32 && bn_params.count(c.unsafeGetTensorImpl());
     if (c.is_floating_point() && !keep) c.set_data(c.data().to(o_.dtype));
     c.set_requires_grad(mp[i].value().requires_grad());  // frozen masters stay frozen
-    params_.emplace_back(mp[i].value(), c);
+    params_.push_back({mp[i].value(), c, mp[i].value()._version()});
   }
   sync_modes();
 }
 
 void LowPrecisionCopy::accumulate_grads() {
   torch::NoGradGuard ng;
-  for (auto& [m, c] : params_) {
-    auto& g = c.mutable_grad();
+  for (auto& p : params_) {
+    auto& g = p.copy.mutable_grad();
     if (!g.defined()) continue;
-    auto& mg = m.mutable_grad();
+    auto& mg = p.master.mutable_grad();
     if (mg.defined())
       mg.add_(g);  // fp32 += bf16: the sum is formed in fp32
     else
       mg = g.to(torch::kFloat);  // an fp32 BN gradient moves over as is (no copy)
     g = torch::Tensor();  // the next backward allocates a fresh one
   }
-  for (auto& [m, c] : bn_buffers_) m.copy_(c);
+  for (auto& b : bn_buffers_) {
+    b.master.copy_(b.copy);
+    b.synced = b.master._version();  // the copy already holds these values
+  }
 }
 
 void LowPrecisionCopy::pull_weights() {
   torch::NoGradGuard ng;
-  for (auto& [m, c] : params_) c.copy_(m);  // fp32 → bf16: round to nearest even
-  for (auto& [m, c] : bn_buffers_) c.copy_(m);
+  for (auto* pairs : {&params_, &bn_buffers_})
+    for (auto& p : *pairs) {
+      p.copy.copy_(p.master);  // fp32 → bf16: round to nearest even
+      p.synced = p.master._version();
+    }
+}
+
+void LowPrecisionCopy::sync_weights() {
+  torch::NoGradGuard ng;
+  for (auto* pairs : {&params_, &bn_buffers_})
+    for (auto& p : *pairs) {
+      const int64_t v = p.master._version();
+      if (v == p.synced) continue;
+      p.copy.copy_(p.master);
+      p.synced = v;
+    }
 }
 
 void LowPrecisionCopy::sync_modes() {

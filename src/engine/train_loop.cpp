@@ -236,6 +236,7 @@ model::ModelOutput Trainer::forward(const torch::Tensor& images) {
   model::compat::AutocastGuard amp(precision_ != model::Precision::kFP32 && !lp_copy_, run_.device.type(),
                                    model::to_dtype(precision_));
   auto x = images.to(run_.device, /*non_blocking=*/true);
+  if (lp_copy_) lp_copy_->sync_weights();
   model::Yolo& net = lp_copy_ ? lp_copy_->working() : modules_.model;
   return net->forward(channels_last_ ? model::compat::to_channels_last(x) : x);
 }

@@ -80,6 +80,21 @@ void DptScratchImpl::reset() {
   register_module("output_conv2", output_conv2);
 }
 
+namespace {
+// LibTorch 1.13 sends a CPU bf16 transposed convolution to oneDNN's forward
+// convolution on AVX512 CPUs: a wrong shape and wrong values (a 4×4 stride-4
+// layer turns 8×8 into 2×2; on smaller maps it throws). The two upsampling
+// layers (well under 1 % of the FLOPs) compute in fp32 there and return the
+// input's dtype.
+torch::Tensor upsample(torch::nn::ConvTranspose2dImpl& layer, const torch::Tensor& x) {
+  if (x.scalar_type() == torch::kFloat || !x.is_cpu()) return layer.forward(x);
+  // The layers built above: kernel = stride, no padding, one group.
+  auto w = layer.weight.to(torch::kFloat);
+  auto b = layer.bias.defined() ? layer.bias.to(torch::kFloat) : torch::Tensor();
+  return torch::conv_transpose2d(x.to(torch::kFloat), w, b, layer.options.stride()).to(x.scalar_type());
+}
+}  // namespace
+
 torch::Tensor DptHeadImpl::forward(const std::vector<torch::Tensor>& tokens, int64_t rows, int64_t cols,
                                    int64_t patch) {
   OD_CHECK(tokens.size() == 4, "DPT head: expected 4 token maps, got ", tokens.size());
@@ -88,8 +103,7 @@ torch::Tensor DptHeadImpl::forward(const std::vector<torch::Tensor>& tokens, int
     const auto& t = tokens[i];  // [B, rows·cols, C] → [B, C, rows, cols]
     auto x = t.permute({0, 2, 1}).reshape({t.size(0), t.size(2), rows, cols});
     x = projects[i]->as<Conv2d>()->forward(x);
-    if (i == 0) x = resize_layers[0]->as<torch::nn::ConvTranspose2d>()->forward(x);
-    if (i == 1) x = resize_layers[1]->as<torch::nn::ConvTranspose2d>()->forward(x);
+    if (i < 2) x = upsample(*resize_layers[i]->as<torch::nn::ConvTranspose2d>(), x);
     if (i == 3) x = resize_layers[3]->as<Conv2d>()->forward(x);
     layer[i] = scratch->layer_rn[i](x);
   }

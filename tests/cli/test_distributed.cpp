@@ -88,8 +88,10 @@ TEST_CASE("the real trainer: 2 Gloo processes on a global batch step like 1 proc
   const std::string ds = omnidist::test::write_equal_count_dataset(d / "ds", 8);
   // Frozen BatchNorm (the only batch-dependent layer), no augmentation, SGD,
   // one optimizer step per global batch of 4, 3-positive assignment, no EMA or
-  // clipping: after 4 steps the weights must agree whatever the split.
-  const std::string common = ddp_train_args(ds) + " train.save_period=1 eval.batch=8 project=" + (d / "runs").string();
+  // clipping: after 4 steps the weights must agree whatever the split, to
+  // fp32's rounding (train.precision=fp32; the bf16 case is the next test).
+  const std::string common =
+      ddp_train_args(ds) + " train.precision=fp32 train.save_period=1 eval.batch=8 project=" + (d / "runs").string();
   REQUIRE(run(exe() + common + " name=one 2>" + (d / "one.log").string()) == 0);
   REQUIRE(run(exe() + common + " name=two --nproc 2 2>" + (d / "two.log").string()) == 0);
   auto one = omnidist::model::load_checkpoint((d / "runs/one/last.ckpt").string());

@@ -158,27 +158,27 @@ void train_and_evaluate_folder(const std::string& folder, const std::string& pre
 
 }  // namespace
 
-TEST_CASE("experiment configs: quickstart in fp32 and bf16, evaluated in fp32, bf16 and int8",
+TEST_CASE("experiment configs: quickstart trained in fp32 and bf16 and evaluated in fp32 bf16 int8",
           "[engine][experiments][precision]") {
   train_and_evaluate_folder("quickstart", "ulm");
 }
 
-TEST_CASE("experiment configs: synth-ulm in fp32 and bf16, evaluated in fp32, bf16 and int8",
+TEST_CASE("experiment configs: synth-ulm trained in fp32 and bf16 and evaluated in fp32 bf16 int8",
           "[engine][experiments][precision]") {
   train_and_evaluate_folder("synth-ulm", "ulm");
 }
 
-TEST_CASE("experiment configs: synth-boat in fp32 and bf16, evaluated in fp32, bf16 and int8",
+TEST_CASE("experiment configs: synth-boat trained in fp32 and bf16 and evaluated in fp32 bf16 int8",
           "[engine][experiments][precision]") {
   train_and_evaluate_folder("synth-boat", "boat");
 }
 
-TEST_CASE("experiment configs: synth-loaf in fp32 and bf16, evaluated in fp32, bf16 and int8",
+TEST_CASE("experiment configs: synth-loaf trained in fp32 and bf16 and evaluated in fp32 bf16 int8",
           "[engine][experiments][precision]") {
   train_and_evaluate_folder("synth-loaf", "loaf");
 }
 
-TEST_CASE("head options the configs do not ship, in fp32 and bf16, evaluated in fp32, bf16 and int8",
+TEST_CASE("head options the configs do not ship trained in fp32 and bf16 and evaluated in fp32 bf16 int8",
           "[engine][experiments][precision]") {
   // The distance-scale head in both families, the log normalisation, and the
   // geometric prior with each of its options.

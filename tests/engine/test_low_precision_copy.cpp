@@ -157,6 +157,18 @@ TEST_CASE("a bf16 copy: bf16 weights, fp32 BatchNorm on the masters' statistics,
   lp.pull_weights();
   const auto cp = net->parameters();
   for (std::size_t i = 0; i < mp.size(); ++i) CHECK(torch::equal(cp[i], mp[i].detach().to(cp[i].scalar_type())));
+  // A master changed by anyone else (a hook, a restore) reaches the copy at
+  // the next sync too; the tensors nobody changed are not copied again.
+  std::vector<int64_t> versions;
+  for (const auto& c : cp) versions.push_back(c._version());
+  {
+    torch::NoGradGuard ng;
+    mp.back().fill_(0.25);
+  }
+  lp.sync_weights();
+  CHECK(torch::equal(cp.back(), torch::full_like(cp.back(), 0.25)));
+  for (std::size_t i = 0; i + 1 < cp.size(); ++i) CHECK(cp[i]._version() == versions[i]);
+  CHECK(cp.back()._version() > versions.back());
 }
 
 TEST_CASE("a bf16-copy training run resumes bit-for-bit", "[engine][trainer][precision][resume]") {

@@ -125,6 +125,26 @@ TEST_CASE("Depth-Anything: input sizes, relative and metric heads", "[model][dep
   CHECK(torch::allclose(torch::relu(z), y, 1e-3, 1e-3));
 }
 
+TEST_CASE("Depth-Anything in bf16 (the depth baseline's default on a bf16 CPU) stays near fp32", "[model][depth_anything][precision]") {
+  // The DPT head's transposed convolutions included: LibTorch 1.13 computes a
+  // CPU bf16 transposed convolution wrongly on AVX512 CPUs.
+  torch::NoGradGuard ng;
+  torch::manual_seed(5);
+  DepthAnything ref(tiny(false));
+  ref->eval();
+  auto low = std::dynamic_pointer_cast<DepthAnythingImpl>(ref->clone());
+  low->to(torch::kBFloat16);
+  for (const int64_t side : {28, 56}) {
+    INFO(side << " px");
+    auto x = torch::randn({1, 3, side, side});
+    auto a = ref->forward(x);
+    auto b = low->forward(x.to(torch::kBFloat16)).to(torch::kFloat);
+    REQUIRE(b.sizes() == a.sizes());
+    // bf16's 8-bit mantissa through a few blocks: a few % of the map's spread.
+    CHECK((a - b).abs().max().item<double>() < 0.05 * (a.max() - a.min()).item<double>() + 1e-3);
+  }
+}
+
 TEST_CASE("Depth-Anything weights: a wrong state dict names its keys", "[model][depth_anything]") {
   const std::string dir = tmp_dir("depth_anything_keys");
   DepthAnything m(tiny());

@@ -63,16 +63,26 @@ class LowPrecisionCopy {
   /// statistics are also written back to the masters here.
   void accumulate_grads();
   /// After each optimizer step: the masters' weights, rounded to the copy's
-  /// dtype, into the copy.
+  /// dtype, into the copy (LibTorch's optimizers write through .data(), which
+  /// leaves the version counters as they were).
   void pull_weights();
+  /// Before each forward: every master tensor changed in place since it was
+  /// last copied (its version counter moved: a hook, a restore), into the
+  /// copy. With pull_weights the copy computes with the masters as they are,
+  /// whoever changed them.
+  void sync_weights();
   /// Train/eval flags of every submodule as the masters' (train.freeze_bn).
   void sync_modes();
 
  private:
   model::Yolo master_{nullptr}, copy_{nullptr};
   LowPrecisionCopyOptions o_;
-  std::vector<std::pair<torch::Tensor, torch::Tensor>> params_;      ///< (master, copy)
-  std::vector<std::pair<torch::Tensor, torch::Tensor>> bn_buffers_;  ///< (master, copy), unshared only
+  struct Pair {
+    torch::Tensor master, copy;
+    int64_t synced = -1;  ///< the master's version counter when last copied
+  };
+  std::vector<Pair> params_;
+  std::vector<Pair> bn_buffers_;  ///< unshared only (batchnorm_fp32 false)
 };
 
 /// The trainer's entry point: `train.precision` (already resolved: fp32,
