@@ -11,6 +11,7 @@
 #include "omnidist/core/error.hpp"
 #include "omnidist/model/checkpoint.hpp"
 #include "omnidist/model/depth_anything.hpp"
+#include "omnidist/model/device_precision.hpp"
 #include "omnidist/model/torch_compat.hpp"
 #include "omnidist/model/weights_import.hpp"
 
@@ -128,6 +129,7 @@ TEST_CASE("Depth-Anything: input sizes, relative and metric heads", "[model][dep
 TEST_CASE("Depth-Anything in bf16 (the depth baseline's default on a bf16 CPU) stays near fp32", "[model][depth_anything][precision]") {
   // The DPT head's transposed convolutions included: LibTorch 1.13 computes a
   // CPU bf16 transposed convolution wrongly on AVX512 CPUs.
+  ensure_cpu_bf16_kernels();  // as the depth baseline's choose_precision does
   torch::NoGradGuard ng;
   torch::manual_seed(5);
   DepthAnything ref(tiny(false));
