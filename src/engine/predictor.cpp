@@ -111,7 +111,9 @@ std::vector<eval::Detection> Predictor::predict(const cv::Mat& bgr) {
       calibration_->interval(d.distance, d.distance_scale, interval_level_, lo, hi);
       d.distance_lo = float(lo), d.distance_hi = float(std::min(hi, 1e9));
       calibration_->interval(d.distance, d.distance_scale, 0.6827, lo, hi);
-      if (std::isfinite(hi)) d.distance_sigma = float(0.5 * (hi - lo));
+      // The head's σ as calibrated: a Laplace's is √2·b (its 68.27 % half-width is only ln(1/0.3173)·b).
+      const double to_sigma = calibration_->family == "laplace" ? std::sqrt(2.0) / std::log(1.0 / (1.0 - 0.6827)) : 1.0;
+      if (std::isfinite(hi)) d.distance_sigma = float(0.5 * (hi - lo) * to_sigma);
     }
   return dets;
 }

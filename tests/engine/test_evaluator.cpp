@@ -312,7 +312,8 @@ TEST_CASE("Predictor: calibrated distance intervals on detections, labels and JS
   CHECK(dets[0].distance_scale == Approx(0.02));
   CHECK(dets[0].distance_lo == Approx(5.4));
   CHECK(dets[0].distance_hi == Approx(6.6));
-  CHECK(dets[0].distance_sigma == Approx(0.6));  // the same q at 68.27 %
+  // The same q at 68.27 %: a Laplace of scale 2.5·b/ln(1/0.3173), whose σ is √2 times that.
+  CHECK(dets[0].distance_sigma == Approx(0.6 * std::sqrt(2.0) / std::log(1.0 / 0.3173)));
   CHECK(p.label(dets[0]) == "person 0.90 6.0 \u00b1 0.6 m");
   const Json j = parse_json(eval::format_prediction("img", dets[0]));
   CHECK(j.at("distance_scale").get<double>() == Approx(0.02));

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <random>
 
+#include "omnidist/core/config.hpp"
 #include "omnidist/track/byte_tracker.hpp"
 #include "omnidist/track/kalman.hpp"
 
@@ -204,12 +205,45 @@ TEST_CASE("tracker: a detection's own distance sigma is the range filter's measu
   CHECK(unsure.distance == Approx(expected(0.2, 2.0).mean(0)).epsilon(1e-5));
   CHECK(sure.distance < 28.5f);   // a sure reading moves the range most of the way
   CHECK(unsure.distance > 29.5f); // an unsure one hardly
-  // Without a σ the setting applies: (range_sigma + rel·d) / score.
+  // Without a σ the setting applies: (range_sigma + rel·d) / score, d the
+  // track's predicted range (30 m: the range rate starts at 0), not the 28 m read.
   const TrackerOptions o;
   ByteTracker t(o, 10);
   t.update({det(100, 100, 40, 60, 0.9f, 30.0f)});
   const auto out = t.update({det(100, 100, 40, 60, 0.9f, 28.0f)});
   REQUIRE(out.size() == 1);
-  const double s1 = (o.range_sigma + o.range_sigma_rel * 30) / 0.9, s2 = (o.range_sigma + o.range_sigma_rel * 28) / 0.9;
+  const double s1 = (o.range_sigma + o.range_sigma_rel * 30) / 0.9, s2 = s1;
   CHECK(out[0].distance == Approx(expected(s1, s2).mean(0)).epsilon(1e-5));
+}
+
+TEST_CASE("tracker: readings scattered symmetrically about a fixed range are filtered without bias",
+          "[track][tracker][range]") {
+  // 20 m, σ 15 % of it: with the noise taken from the measured range the low
+  // readings would weigh more and the filtered range would settle ~0.2 m
+  // short; from the predicted range the mean stays at the truth.
+  TrackerOptions o;
+  o.range_sigma = 0;
+  o.range_sigma_rel = 0.15;
+  ByteTracker t(o, 10);
+  std::mt19937 rng(11);
+  std::normal_distribution<double> noise(0, 3.0);
+  double sum = 0;
+  int n = 0;
+  for (int f = 0; f < 3000; ++f) {
+    const auto out = t.update({det(100, 100, 40, 60, 1.0f, float(20 + noise(rng)))});
+    REQUIRE(out.size() == 1);
+    if (f >= 100) sum += out[0].distance, ++n;
+  }
+  CHECK(sum / n == Approx(20).margin(0.08));
+}
+
+TEST_CASE("tracker: new_track_thresh follows high_thresh unless set", "[track][tracker]") {
+  auto birth = [](std::vector<std::string> over) {
+    return TrackerOptions::from_config(Config::defaults(std::move(over))).new_track_thresh;
+  };
+  CHECK(birth({}) == Approx(0.6));  // ByteTrack: det_thresh = track_thresh + 0.1
+  CHECK(birth({"track.high_thresh=0.3"}) == Approx(0.4));
+  CHECK(birth({"track.high_thresh=0.95"}) == Approx(1.0));
+  CHECK(birth({"track.high_thresh=0.3", "track.new_track_thresh=0.7"}) == Approx(0.7));
+  CHECK_THROWS_WITH(birth({"track.new_track_thresh=-0.5"}), Catch::Contains("track.new_track_thresh"));
 }

@@ -19,8 +19,9 @@ struct Detection {
   float distance_scale = -1;
   /// A calibrated interval [lo, hi] in metres (eval/distance_interval.hpp); lo < 0: none.
   float distance_lo = -1, distance_hi = -1;
-  /// Half the calibrated 68.27 % interval (m): a one-σ the tracker's range
-  /// filter takes as measurement noise; < 0: none.
+  /// The calibrated standard deviation of the distance (m): half the 68.27 %
+  /// interval for a Normal head, √2 times the calibrated scale for a Laplace
+  /// head; the tracker's range filter takes it as measurement noise; < 0: none.
   float distance_sigma = -1;
   bool has_interval() const { return distance_lo >= 0; }
 };
