@@ -137,7 +137,7 @@ quant:                    # int8 inference (precision: int8; docs/performance.md
 track:                    # omnidist track (docs/tracking.md): ByteTrack's association, the range filtered per track
   high_thresh: 0.5        # detections scoring above this are matched first (and may start tracks)
   low_thresh: 0.1         # above this (and not above high_thresh): the second stage, for tracks already held
-  new_track_thresh: 0.6   # a detection left unmatched that scores at least this starts a track
+  new_track_thresh: -1    # a detection left unmatched that scores at least this starts a track; -1 = high_thresh + 0.1 (as ByteTrack's det_thresh)
   match_thresh: 0.8       # first stage: a pair costs 1 - IoU*score and is made only below this
   buffer: 30              # frames (at 30 fps; scaled by the frame rate) a lost track is kept to be found again
   fuse_score: true        # first-stage cost 1 - IoU*score (false: 1 - IoU)
@@ -145,6 +145,14 @@ track:                    # omnidist track (docs/tracking.md): ByteTrack's assoc
   range_sigma_rel: 0.05   # ... plus this fraction of the distance; divided by the score (>= 0.1)
   range_accel: 2.0        # white acceleration noise of the range (m/s^2): how quickly the range rate may change
   range_velocity_sigma: 3.0  # initial range-rate uncertainty (m/s)
+  filter: auto            # per track: ground (position and velocity on the ground plane, from the distance and the foot point's azimuth through the calibration) | range (the range alone, range_accel) | auto (ground when a calibration is known, else range)
+  ground_accel: 1.5       # ground filter: white acceleration noise per axis (m/s^2)
+  ground_accel_per_class: []  # the same per class index (e.g. [1.0, 2.0]); classes past the list use ground_accel
+  ground_velocity_sigma: 5.0  # ground filter: initial velocity uncertainty per axis (m/s)
+  azimuth_sigma: 0.01     # azimuth measurement sigma (rad) of a detection scoring 1 ...
+  azimuth_sigma_box: 0.05 # ... plus this times the box size over its foot point's distance (px) from the principal point; divided by the score
+  gate: 9.21              # validation gate on the ground filter's innovation (squared Mahalanobis distance; 9.21 = chi^2 2-dof 99 %): a measurement outside it updates less; 0 = no gate
+  gate_reset: 3           # measurements outside the gate in a row that restart a track's ground state from the latest; 0 = never
   fps: 0                  # frames per second of a folder of frames (0: 10); a video's own fps otherwise
   min_box_area: 10        # tracks with a smaller box (px^2) are not written
 

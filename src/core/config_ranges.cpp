@@ -66,10 +66,12 @@ const std::vector<ConfigRange>& config_ranges() {
       // A pair needs IoU > match_iou: 0 pairs any overlap, 1 would pair nothing.
       half_open("eval.match_iou", 0, 1), ConfigRange{"eval.interval_level", 0, 1, true, true, false}, whole("eval.batch", 1), whole("eval.shift_pp", -1e9, 1e9),
       half_open("detect.conf", 0, 1), closed("detect.iou", 0, 1), whole("detect.max_det", 1),
-      half_open("track.high_thresh", 0, 1), half_open("track.low_thresh", 0, 1), closed("track.new_track_thresh", 0, 1),
+      half_open("track.high_thresh", 0, 1), half_open("track.low_thresh", 0, 1), closed("track.new_track_thresh", -1, 1),
       closed("track.match_thresh", 0, 1), whole("track.buffer", 0), closed("track.range_sigma", 0),
       closed("track.range_sigma_rel", 0), open_lo("track.range_accel", 0), open_lo("track.range_velocity_sigma", 0),
       closed("track.fps", 0), closed("track.min_box_area", 0),
+      open_lo("track.ground_accel", 0), open_lo("track.ground_velocity_sigma", 0), closed("track.azimuth_sigma", 0),
+      closed("track.azimuth_sigma_box", 0), closed("track.gate", 0), whole("track.gate_reset", 0),
       whole("quant.calib_images", 1), whole("quant.fp32_stem", 0), ConfigRange{"quant.percentile", 0, 100, true, false, false},
       whole("distributed.nproc", 1), whole("distributed.timeout_s", 1),
   };

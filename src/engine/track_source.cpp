@@ -21,6 +21,7 @@
 #include "omnidist/core/progress.hpp"
 #include "omnidist/engine/overlay_video.hpp"
 #include "omnidist/data/dataset.hpp"
+#include "omnidist/data/dataset_config.hpp"
 #include "omnidist/track/byte_tracker.hpp"
 #include "omnidist/track/mot_io.hpp"
 
@@ -137,6 +138,9 @@ cv::Scalar id_colour(int id) {
 std::string track_label(const track::TrackOutput& t, const std::vector<std::string>& names) {
   std::string s = fmt::format("#{} {}", t.id, t.cls >= 0 && t.cls < int(names.size()) ? names[size_t(t.cls)] : "");
   if (t.distance >= 0) s += fmt::format(" {:.1f}±{:.1f} m {:+.1f} m/s", t.distance, t.range_sigma, t.range_rate);
+  // What is coming: the closest approach ahead, and the time to collision while it closes in.
+  if (std::isfinite(t.cpa_distance) && t.cpa_time > 0) s += fmt::format(" CPA {:.1f} m in {:.1f} s", t.cpa_distance, t.cpa_time);
+  if (std::isfinite(t.ttc) && t.ttc < 60) s += fmt::format(" TTC {:.1f} s", t.ttc);
   return s;
 }
 
@@ -169,6 +173,15 @@ Json track_json(const track::TrackOutput& t, const std::vector<std::string>& nam
     j["range_rate"] = Json(t.range_rate);
   }
   if (t.measured_distance >= 0) j["measured_distance"] = Json(t.measured_distance);
+  if (std::isfinite(t.bearing)) {
+    j["bearing"] = Json(t.bearing);
+    j["bearing_rate"] = Json(t.bearing_rate);
+  }
+  if (std::isfinite(t.cpa_distance)) {
+    j["cpa_distance"] = Json(t.cpa_distance);
+    j["cpa_time"] = Json(t.cpa_time);
+  }
+  if (t.distance >= 0) j["ttc"] = std::isfinite(t.ttc) ? Json(t.ttc) : Json();  // null: not closing in
   j["age"] = Json(t.age);
   return j;
 }
@@ -178,23 +191,11 @@ Json track_json(const track::TrackOutput& t, const std::vector<std::string>& nam
 
 namespace {
 
-// A key of the seqinfo.ini in `folder` or its parent (img1/'s sequence): its value and the file, or "".
-std::pair<std::string, std::string> seqinfo_value(const std::string& folder, const std::string& key) {
-  for (const fs::path dir : {fs::path(folder), fs::path(folder).lexically_normal().parent_path()}) {
-    std::ifstream in(dir / "seqinfo.ini");
-    std::string line;
-    while (in && std::getline(in, line)) {
-      const auto eq = line.find('=');
-      if (eq == std::string::npos) continue;
-      std::string k = line.substr(0, eq), v = line.substr(eq + 1);
-      k.erase(0, k.find_first_not_of(" \t"));
-      k.erase(k.find_last_not_of(" \t") + 1);
-      v.erase(0, v.find_first_not_of(" \t"));
-      v.erase(v.find_last_not_of(" \t\r") + 1);
-      if (k == key) return {v, (dir / "seqinfo.ini").string()};
-    }
-  }
-  return {"", ""};
+// The seqinfo.ini in `folder` or its parent (img1/'s sequence), or "".
+std::string seqinfo_file(const std::string& folder) {
+  for (const fs::path& dir : {fs::path(folder), fs::path(folder).lexically_normal().parent_path()})
+    if (fs::is_regular_file(dir / "seqinfo.ini")) return (dir / "seqinfo.ini").string();
+  return "";
 }
 
 }  // namespace
@@ -204,16 +205,46 @@ bool is_camera_index(const std::string& source) {
 }
 
 double sequence_frame_rate(const std::string& folder) {
-  const auto [v, file] = seqinfo_value(folder, "frameRate");
-  if (file.empty()) return 0;
-  try {
-    return std::stod(v);
-  } catch (const std::exception&) {
-    throw InputError(file, 0, "frameRate is not a number: '" + v + "'");
-  }
+  const std::string ini = seqinfo_file(folder);
+  return ini.empty() ? 0 : track::seqinfo_frame_rate(ini);
 }
 
-std::string sequence_condition(const std::string& folder) { return seqinfo_value(folder, "condition").first; }
+long sequence_length(const std::string& folder) {
+  const std::string ini = seqinfo_file(folder);
+  return ini.empty() ? 0 : track::seqinfo_length(ini);
+}
+
+std::string sequence_condition(const std::string& folder) {
+  const std::string ini = seqinfo_file(folder);
+  return ini.empty() ? "" : track::seqinfo_value(ini, "condition").value;
+}
+
+std::optional<geometry::Calibration> find_track_calibration(const std::string& flag, const std::string& near,
+                                                            const Config& cfg, std::string& used) {
+  used.clear();
+  if (!flag.empty()) {
+    if (!fs::exists(flag)) throw InputError(flag, 0, "--calibration: no such file");
+    used = flag;
+    return geometry::read_calibration(flag);
+  }
+  if (!near.empty() && !is_camera_index(near)) {
+    const fs::path p = fs::path(near).lexically_normal(), here = fs::is_directory(p) ? p : p.parent_path();
+    for (const fs::path& dir : {here, here.parent_path()})
+      if (!dir.empty() && fs::exists(dir / "calibration.yaml")) {
+        used = (dir / "calibration.yaml").string();
+        return geometry::read_calibration(used);
+      }
+  }
+  const std::string data = cfg.get<std::string>("data.dataset", "");
+  if (!data.empty() && fs::exists(data)) {
+    const std::string cal = data::read_dataset_config(data).calibration_path();
+    if (!cal.empty() && fs::exists(cal)) {
+      used = cal;
+      return geometry::read_calibration(cal);
+    }
+  }
+  return std::nullopt;
+}
 
 namespace {
 
@@ -263,6 +294,33 @@ class TrackWriter {
   std::string lines_;
 };
 
+// The tracker of a run: the ground filter with the calibration (scaled to the
+// frames' size; a size it does not scale to is an error naming the file) when
+// track.filter allows it.
+track::ByteTracker make_tracker(const Config& cfg, double fps, const std::string& calibration_flag,
+                                const std::string& near, cv::Size frame, TrackSummary& s) {
+  auto opt = track::TrackerOptions::from_config(cfg);
+  std::optional<geometry::Camera> camera;
+  if (opt.filter != "range") {
+    if (auto cal = find_track_calibration(calibration_flag, near, cfg, s.calibration)) {
+      try {
+        if (frame.width > 0 && (frame.width != cal->width || frame.height != cal->height))
+          *cal = cal->scaled(frame.width, frame.height);
+      } catch (const std::exception& e) {
+        throw InputError(s.calibration, 0, fmt::format("does not fit the {}x{} frames: {}", frame.width, frame.height, e.what()));
+      }
+      camera = cal->camera();
+    } else if (opt.filter == "auto") {
+      spdlog::info("track: no calibration found (--calibration, the sequence's calibration.yaml or the dataset's): "
+                   "filtering the range alone");
+    }
+  }
+  if (!camera) s.calibration.clear();
+  track::ByteTracker t(opt, fps, camera);
+  s.filter = t.filter();
+  return t;
+}
+
 // (An undecodable frame of a folder shows as a gap in the times: counted as dropped.)
 void summarise_gaps(const std::string& source, const FrameSource& src, TrackSummary& s) {
   if (src.total > 0 && s.frames + s.duplicated + src.unreadable < src.total)
@@ -277,14 +335,46 @@ void summarise_gaps(const std::string& source, const FrameSource& src, TrackSumm
 
 }  // namespace
 
+namespace {
+
+// --fps (0: not given), else track.fps (0: not set); either, when set, a frame rate.
+double frame_rate_setting(const TrackRunOptions& opt, const Config& cfg) {
+  if (opt.fps != 0) {
+    track::check_frame_rate(opt.fps, "--fps");
+    return opt.fps;
+  }
+  const double c = cfg.get<double>("track.fps");
+  if (c != 0) track::check_frame_rate(c, "track.fps");
+  return c;
+}
+
+// Detections per frame; a frame past the sequence's seqLength is an error naming the line.
+std::map<int, std::vector<eval::Detection>> detections_by_frame(const std::vector<track::MotBox>& boxes,
+                                                                 const std::string& file, long length, int& last) {
+  std::map<int, std::vector<eval::Detection>> frames;
+  last = 0;
+  for (const auto& b : boxes) {
+    if (length > 0 && b.frame > length)
+      throw InputError(file, b.line, fmt::format("frame {} is past the sequence's {} frames (seqLength)", b.frame, length));
+    eval::Detection d;
+    d.x1 = b.x, d.y1 = b.y, d.x2 = b.x + b.w, d.y2 = b.y + b.h;
+    d.score = b.score, d.cls = b.cls, d.distance = b.distance;
+    frames[b.frame].push_back(d);
+    last = std::max(last, b.frame);
+  }
+  return frames;
+}
+
+}  // namespace
+
 TrackSummary track_source(Predictor& p, const Config& cfg, const std::string& source, const std::string& out_dir,
                           const TrackRunOptions& opt) {
-  const double setting = opt.fps > 0 ? opt.fps : cfg.get<double>("track.fps");
+  const double setting = frame_rate_setting(opt, cfg);
   auto src = open_source(source, setting, setting > 0 ? setting : 10.0);
   TrackSummary s;
   s.fps = src->fps, s.out_dir = out_dir, s.mot = out_dir + "/tracks.txt", s.jsonl = out_dir + "/tracks.jsonl";
   make_dirs(out_dir);
-  track::ByteTracker tracker(track::TrackerOptions::from_config(cfg), src->fps);
+  std::optional<track::ByteTracker> tracker;  // made on the first frame: the calibration scales to its size
   TrackWriter out(p, src->fps, cfg.get<double>("track.min_box_area"));
   if (opt.save_video) out.video = std::make_unique<OverlayVideo>(out_dir + "/" + src->stem + ".mp4", src->fps);
   std::unique_ptr<ProgressBar> bar;
@@ -301,10 +391,11 @@ TrackSummary track_source(Predictor& p, const Config& cfg, const std::string& so
       continue;
     }
     const auto dets = p.predict(f.image);
+    if (!tracker) tracker.emplace(make_tracker(cfg, src->fps, opt.calibration, source, f.image.size(), s));
     const auto ts = std::chrono::steady_clock::now();
-    for (long gap = last + 1; gap < k; ++gap) tracker.update({});  // dropped frames: time passes
+    for (long gap = last + 1; gap < k; ++gap) tracker->update({});  // dropped frames: time passes
     s.dropped += std::max(0L, k - last - 1);
-    auto tracks = tracker.update(dets);
+    auto tracks = tracker->update(dets);
     tracker_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count();
     last = k;
     const size_t n = out.add(k, f.image, std::move(tracks));
@@ -314,6 +405,7 @@ TrackSummary track_source(Predictor& p, const Config& cfg, const std::string& so
   }
   if (bar) bar->finish();
   if (s.frames == 0) throw InputError(source, 0, "no frame could be read (damaged or empty source)");
+  s.gated = tracker->gated(), s.gate_resets = tracker->gate_resets();
   summarise_gaps(source, *src, s);
   out.finish(s);
   s.tracker_ms_per_frame = 1e3 * tracker_s / static_cast<double>(s.frames);
@@ -324,24 +416,17 @@ TrackSummary track_source(Predictor& p, const Config& cfg, const std::string& so
 TrackSummary track_detections(const std::string& detections, const Config& cfg, const std::string& out_dir,
                               const TrackRunOptions& opt) {
   const auto boxes = track::read_mot_detections(detections);
-  std::map<int, std::vector<eval::Detection>> frames;
-  int last = 0;
-  for (const auto& b : boxes) {
-    eval::Detection d;
-    d.x1 = b.x, d.y1 = b.y, d.x2 = b.x + b.w, d.y2 = b.y + b.h;
-    d.score = b.score, d.cls = b.cls, d.distance = b.distance;
-    frames[b.frame].push_back(d);
-    last = std::max(last, b.frame);
-  }
-  if (last == 0) throw InputError(detections, 0, "no detections to track");
   const fs::path seq = fs::path(detections).parent_path().parent_path();
-  double fps = opt.fps > 0 ? opt.fps : cfg.get<double>("track.fps");
-  if (fps <= 0) fps = sequence_frame_rate(seq.string());
+  int last = 0;
+  const auto frames = detections_by_frame(boxes, detections, seq.empty() ? 0 : sequence_length(seq.string()), last);
+  if (last == 0) throw InputError(detections, 0, "no detections to track");
+  double fps = frame_rate_setting(opt, cfg);
+  if (fps <= 0 && !seq.empty()) fps = sequence_frame_rate(seq.string());
   if (fps <= 0) fps = 10;
   TrackSummary s;
   s.fps = fps, s.out_dir = out_dir, s.mot = out_dir + "/tracks.txt", s.jsonl = out_dir + "/tracks.jsonl";
   make_dirs(out_dir);
-  track::ByteTracker tracker(track::TrackerOptions::from_config(cfg), fps);
+  track::ByteTracker tracker = make_tracker(cfg, fps, opt.calibration, detections, cv::Size(), s);
   TrackWriter out(std::vector<std::string>{}, fps, cfg.get<double>("track.min_box_area"));
   const auto t0 = std::chrono::steady_clock::now();
   for (int f = 1; f <= last; ++f) {
@@ -353,6 +438,7 @@ TrackSummary track_detections(const std::string& detections, const Config& cfg, 
     ++s.frames;
   }
   out.finish(s);
+  s.gated = tracker.gated(), s.gate_resets = tracker.gate_resets();
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   s.tracker_ms_per_frame = 1e3 * s.seconds / static_cast<double>(s.frames);
   return s;

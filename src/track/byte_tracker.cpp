@@ -6,6 +6,7 @@
 
 #include "omnidist/core/config.hpp"
 #include "omnidist/core/error.hpp"
+#include "omnidist/geometry/foot_point.hpp"
 #include "omnidist/track/linear_assignment.hpp"
 
 namespace omnidist::track {
@@ -34,7 +35,11 @@ TrackerOptions TrackerOptions::from_config(const Config& cfg) {
   TrackerOptions o;
   o.high_thresh = cfg.get<double>("track.high_thresh");
   o.low_thresh = cfg.get<double>("track.low_thresh");
-  o.new_track_thresh = cfg.get<double>("track.new_track_thresh");
+  // As ByteTrack (det_thresh = track_thresh + 0.1) unless set: -1 = high_thresh + 0.1.
+  const double birth = cfg.get<double>("track.new_track_thresh");
+  if (birth != -1.0 && !(birth >= 0 && birth <= 1))
+    throw ConfigError("track.new_track_thresh", "must be -1 (high_thresh + 0.1) or in [0, 1], got " + std::to_string(birth));
+  o.new_track_thresh = birth == -1.0 ? std::min(1.0, o.high_thresh + 0.1) : birth;
   o.match_thresh = cfg.get<double>("track.match_thresh");
   o.buffer = cfg.get<int>("track.buffer");
   o.fuse_score = cfg.get<bool>("track.fuse_score");
@@ -42,6 +47,19 @@ TrackerOptions TrackerOptions::from_config(const Config& cfg) {
   o.range_sigma_rel = cfg.get<double>("track.range_sigma_rel");
   o.range.accel_sigma = cfg.get<double>("track.range_accel");
   o.range.velocity_sigma = cfg.get<double>("track.range_velocity_sigma");
+  o.filter = cfg.get<std::string>("track.filter");
+  if (o.filter != "auto" && o.filter != "ground" && o.filter != "range")
+    throw ConfigError("track.filter", "must be auto, ground or range, got '" + o.filter + "'");
+  o.ground.accel_sigma = cfg.get<double>("track.ground_accel");
+  o.ground.velocity_sigma = cfg.get<double>("track.ground_velocity_sigma");
+  o.ground.gate = cfg.get<double>("track.gate");
+  o.ground.reset_after = cfg.get<int>("track.gate_reset");
+  o.ground_accel_per_class = cfg.get<std::vector<double>>("track.ground_accel_per_class", {});
+  for (double a : o.ground_accel_per_class)
+    if (!(a > 0) || !std::isfinite(a))
+      throw ConfigError("track.ground_accel_per_class", "every value must be a number > 0, got " + std::to_string(a));
+  o.azimuth_sigma = cfg.get<double>("track.azimuth_sigma");
+  o.azimuth_sigma_box = cfg.get<double>("track.azimuth_sigma_box");
   if (!(o.low_thresh < o.high_thresh))
     throw ConfigError("track.low_thresh", "must be below track.high_thresh (" + std::to_string(o.high_thresh) + ")");
   return o;
@@ -49,15 +67,63 @@ TrackerOptions TrackerOptions::from_config(const Config& cfg) {
 
 // The range filter's measurement σ (m): the detector's own calibrated σ when it
 // has a distance-scale head (eval::Detection::distance_sigma), else the
-// track.range_sigma(+_rel) setting divided by the score.
-double ByteTracker::range_measurement_sigma(const eval::Detection& d) const {
+// track.range_sigma(+_rel) setting at `range` divided by the score. `range` is
+// the track's predicted range, not the measured one: with the measured one a
+// reading that comes out low would weigh more than one that comes out high,
+// and the filtered range would settle short of the truth.
+double ByteTracker::range_measurement_sigma(const eval::Detection& d, double range) const {
   if (d.distance_sigma > 0) return std::max(1e-3, double(d.distance_sigma));
-  return (opt_.range_sigma + opt_.range_sigma_rel * d.distance) / std::max(0.1f, d.score);
+  return (opt_.range_sigma + opt_.range_sigma_rel * std::max(0.0, range)) / std::max(0.1f, d.score);
 }
 
-ByteTracker::ByteTracker(TrackerOptions opt, double fps)
-    : opt_(opt), fps_(fps), max_lost_(static_cast<int>(fps / 30.0 * opt.buffer)), range_kf_(opt.range) {
-  OD_CHECK(fps > 0, "tracker: fps must be > 0, got ", fps);
+ByteTracker::ByteTracker(TrackerOptions opt, double fps, std::optional<geometry::Camera> camera)
+    : opt_(std::move(opt)),
+      fps_(fps),
+      max_lost_(static_cast<int>(fps / 30.0 * opt_.buffer)),
+      range_kf_(opt_.range),
+      ground_kf_(opt_.ground),
+      camera_(std::move(camera)) {
+  OD_CHECK(std::isfinite(fps) && fps > 0, "tracker: fps must be > 0, got ", fps);
+  if (opt_.filter == "auto") opt_.filter = camera_ ? "ground" : "range";
+  if (opt_.filter == "ground" && !camera_)
+    throw ConfigError("track.filter",
+                      "ground needs the camera's calibration (a dataset with one, --calibration, or a sequence's "
+                      "calibration.yaml); use track.filter=range without one");
+}
+
+// A detection's ground distance and its foot point's azimuth (world frame)
+// with their σ. The azimuth σ: azimuth_sigma plus azimuth_sigma_box times the
+// box's size over the foot point's distance from the principal point (a box
+// jittering by a fraction of its size turns its foot point by about that
+// much), divided by the score as the range's; a box over the principal point
+// (an object under the camera) says nothing about the azimuth.
+PolarMeasurement ByteTracker::polar(const Track& t, const eval::Detection& d) const {
+  const geometry::PixelBox b{d.x1, d.y1, d.x2, d.y2};
+  const Eigen::Vector2d pp(camera_->cx(), camera_->cy());
+  const bool under = b.contains(pp.x(), pp.y());
+  const Eigen::Vector2d px = under ? Eigen::Vector2d(b.cx(), b.cy()) : geometry::foot_point(b, *camera_);
+  PolarMeasurement z;
+  const auto ray = camera_->pixel_to_ray(px);
+  z.phi = ray ? std::atan2((*ray)(1), (*ray)(0)) : std::atan2(px.y() - pp.y(), px.x() - pp.x());
+  const double size = std::sqrt(std::max(0.0, b.width() * b.height())), rho = std::max(1.0, (px - pp).norm());
+  const double score = std::max(0.1f, d.score);
+  z.sigma_phi = under ? M_PI : std::min(M_PI, (opt_.azimuth_sigma + opt_.azimuth_sigma_box * size / rho) / score);
+  z.r = d.distance;
+  z.sigma_r = range_measurement_sigma(d, t.ground.initialised ? ground_range(t.ground) : double(d.distance));
+  return z;
+}
+
+// The distance filter takes a matched detection's distance (if it has one).
+void ByteTracker::measure(Track& t, const eval::Detection& d) {
+  if (!(d.distance >= 0)) return;
+  if (!ground()) {
+    range_kf_.update(t.range, d.distance,
+                     range_measurement_sigma(d, t.range.initialised ? t.range.mean(0) : double(d.distance)));
+    return;
+  }
+  const GroundUpdate u = ground_kf_.update(t.ground, polar(t, d));
+  gated_ += u.gated ? 1 : 0;
+  gate_resets_ += u.reset ? 1 : 0;
 }
 
 void ByteTracker::predict_all() {
@@ -65,7 +131,12 @@ void ByteTracker::predict_all() {
     if (t.status == TrackStatus::kRemoved) continue;
     // Time passes for every range; the box of an unconfirmed track is not
     // predicted (as ByteTrack: it is matched where it was born).
-    range_kf_.predict(t.range, 1.0 / fps_);
+    if (ground()) {
+      const auto& pc = opt_.ground_accel_per_class;
+      ground_kf_.predict(t.ground, 1.0 / fps_, t.cls >= 0 && t.cls < int(pc.size()) ? pc[size_t(t.cls)] : -1.0);
+    } else {
+      range_kf_.predict(t.range, 1.0 / fps_);
+    }
     if (t.status == TrackStatus::kTracked && !t.activated) continue;
     if (t.status != TrackStatus::kTracked) t.box.mean(7) = 0;  // a lost track keeps its height
     box_kf_.predict(t.box);
@@ -113,7 +184,7 @@ void ByteTracker::apply(Track& t, const eval::Detection& d) {
   t.score = d.score;
   t.cls = d.cls;
   t.measured = d.distance;
-  if (d.distance >= 0) range_kf_.update(t.range, d.distance, range_measurement_sigma(d));
+  measure(t, d);
 }
 
 void ByteTracker::start(const eval::Detection& d) {
@@ -123,7 +194,7 @@ void ByteTracker::start(const eval::Detection& d) {
   t.box = box_kf_.initiate(measurement(d));
   t.score = d.score;
   t.measured = d.distance;
-  if (d.distance >= 0) range_kf_.initiate(t.range, d.distance, range_measurement_sigma(d));
+  measure(t, d);
   t.activated = frame_ == 1;  // later births wait for a second detection
   t.start_frame = t.end_frame = frame_;
   tracks_.push_back(t);
@@ -154,11 +225,20 @@ TrackOutput ByteTracker::output(const Track& t) const {
   const auto b = corners(t.box);
   o.x1 = float(b[0]), o.y1 = float(b[1]), o.x2 = float(b[2]), o.y2 = float(b[3]);
   o.score = t.score;
-  if (t.range.initialised) {
+  if (t.ground.initialised) {
+    o.distance = float(ground_range(t.ground));
+    o.range_rate = float(range_rate(t.ground));
+    o.range_sigma = float(ground_range_sigma(t.ground));
+    o.bearing = float(bearing(t.ground));
+    o.bearing_rate = float(bearing_rate(t.ground));
+    const ClosestApproach c = closest_approach(t.ground);
+    o.cpa_distance = float(c.distance), o.cpa_time = float(c.time);
+  } else if (t.range.initialised) {
     o.distance = float(std::max(0.0, t.range.mean(0)));
     o.range_rate = float(t.range.mean(1));
     o.range_sigma = float(std::sqrt(std::max(0.0, t.range.cov(0, 0))));
   }
+  if (o.distance >= 0) o.ttc = float(time_to_collision(o.distance, o.range_rate));
   o.measured_distance = t.measured;
   o.age = frame_ - t.start_frame;
   return o;

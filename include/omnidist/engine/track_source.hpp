@@ -16,11 +16,13 @@
 //   auto lp = load_predictor("best.ckpt", {}, "");
 //   track::ByteTracker t(track::TrackerOptions::from_config(lp.cfg), fps);
 //   auto s = track_source(*lp.predictor, lp.cfg, "video.mp4", "runs/track");
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "omnidist/core/config.hpp"
 #include "omnidist/engine/predictor.hpp"
+#include "omnidist/geometry/calibration.hpp"
 
 namespace omnidist::engine {
 
@@ -29,6 +31,9 @@ struct TrackRunOptions {
   bool save_video = true;
   bool progress = true;
   long max_frames = 0;    ///< > 0: stop after this many frames (a camera runs until then or Ctrl-C)
+  /// The camera's calibration.yaml for the ground filter; "": the one of the
+  /// sequence (calibration.yaml beside or above the frames or det/), else the dataset's.
+  std::string calibration;
 };
 
 struct TrackSummary {
@@ -37,6 +42,9 @@ struct TrackSummary {
   long dropped = 0, duplicated = 0;  ///< frames missing (timestamp gaps) and repeated (skipped)
   double fps = 0, seconds = 0;
   double tracker_ms_per_frame = 0;   ///< the tracker's own time (without the detector)
+  std::string filter;                ///< the distance filter used: ground | range
+  std::string calibration;           ///< the calibration file it used ("" for none)
+  long gated = 0, gate_resets = 0;   ///< ground-filter measurements outside the gate, restarts
   std::string out_dir, mot, jsonl, video;
   std::vector<std::string> warnings;
 };
@@ -55,12 +63,22 @@ TrackSummary track_source(Predictor& p, const Config& cfg, const std::string& so
 TrackSummary track_detections(const std::string& detections, const Config& cfg, const std::string& out_dir,
                               const TrackRunOptions& opt = {});
 
+/// The calibration for the ground filter: `flag` (a file), else the
+/// calibration.yaml of the sequence at `near` (that folder or its parent),
+/// else the dataset's (`data.dataset` of cfg, when it names one); the path in
+/// `used`. nullopt when there is none.
+std::optional<geometry::Calibration> find_track_calibration(const std::string& flag, const std::string& near,
+                                                            const Config& cfg, std::string& used);
+
 /// A `--source` of digits only: a camera index.
 bool is_camera_index(const std::string& source);
 
 /// The frame rate of a folder of frames: its MOTChallenge seqinfo.ini
-/// (`frameRate`, in the folder or its parent), else 0.
+/// (`frameRate`, in the folder or its parent), else 0; InputError naming the
+/// file and line for one that is not a frame rate (nan, -5).
 double sequence_frame_rate(const std::string& folder);
+/// Its seqLength, else 0 (InputError naming the file and line for a bad one).
+long sequence_length(const std::string& folder);
 /// Its `condition` (steady | dynamic for synthetic boat sequences), else "".
 std::string sequence_condition(const std::string& folder);
 

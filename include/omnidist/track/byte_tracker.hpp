@@ -19,19 +19,28 @@
 // Deviations: IoU in continuous coordinates (ByteTrack's cython_bbox adds a
 // pixel to each side); a removed track is gone at once (ByteTrack keeps it in
 // its lost list for one more frame, where it can still be matched).
-// On top of that, each track filters its distance: a constant-velocity
-// Kalman filter on [range, range rate] in seconds (RangeKalman), updated
-// with the matched detection's distance, its measurement σ = (range_sigma +
-// range_sigma_rel · d) / max(score, 0.1): a less confident detection moves
-// the range less. Association is class-agnostic (as ByteTrack); a track
-// takes the class of its latest detection.
+// On top of that, each track filters its distance (track.filter), in seconds:
+//  - ground: its position and velocity on the ground plane (GroundKalman,
+//    track/ground_filter.hpp) from the detection's distance and its foot
+//    point's azimuth through the camera, with a validation gate; the range,
+//    range rate, bearing, closest approach and time to collision derive from it;
+//  - range: a constant-velocity filter on [range, range rate] (RangeKalman).
+// The distance's measurement σ is the detection's own (a calibrated
+// distance-scale head) or (range_sigma + range_sigma_rel · d̂) / max(score,
+// 0.1), d̂ the track's predicted range: a less confident detection moves the
+// range less. Association is class-agnostic (as ByteTrack); a track takes the
+// class of its latest detection.
 //
-//   ByteTracker t(TrackerOptions::from_config(cfg), /*fps=*/10);
+//   ByteTracker t(TrackerOptions::from_config(cfg), /*fps=*/10, calibration.camera());
 //   for (frame ...) { auto tracks = t.update(detections); ... }
+#include <cmath>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "omnidist/eval/detection.hpp"
+#include "omnidist/geometry/camera.hpp"
+#include "omnidist/track/ground_filter.hpp"
 #include "omnidist/track/kalman.hpp"
 
 namespace omnidist {
@@ -43,13 +52,19 @@ namespace omnidist::track {
 struct TrackerOptions {
   double high_thresh = 0.5;       ///< track.high_thresh: first-stage detections (score above it)
   double low_thresh = 0.1;        ///< track.low_thresh: second-stage detections (above this, below high_thresh)
-  double new_track_thresh = 0.6;  ///< track.new_track_thresh: a detection that may start a track
+  double new_track_thresh = 0.6;  ///< track.new_track_thresh: a detection that may start a track (-1 in the config: high_thresh + 0.1)
   double match_thresh = 0.8;      ///< track.match_thresh: first-stage cost limit
   int buffer = 30;                ///< track.buffer: frames (at 30 fps) a lost track is kept
   bool fuse_score = true;         ///< track.fuse_score: first-stage cost 1 − IoU·score
   double range_sigma = 0.3;       ///< track.range_sigma: distance measurement σ (m) at score 1
   double range_sigma_rel = 0.05;  ///< track.range_sigma_rel: plus this fraction of the distance
   RangeKalmanOptions range;       ///< track.range_accel (m/s²), track.range_velocity_sigma (m/s)
+  /// track.filter: ground | range | auto (ground when the tracker is given a camera, else range).
+  std::string filter = "auto";
+  GroundKalmanOptions ground;     ///< track.ground_accel, ground_velocity_sigma, gate, gate_reset
+  std::vector<double> ground_accel_per_class;  ///< track.ground_accel_per_class: by class index
+  double azimuth_sigma = 0.01;    ///< track.azimuth_sigma: azimuth σ (rad) at score 1 ...
+  double azimuth_sigma_box = 0.05;  ///< ... plus this × box size / the foot point's pixel radius
   /// The track.* keys; ConfigError naming a key out of range.
   static TrackerOptions from_config(const Config& cfg);
 };
@@ -67,24 +82,39 @@ struct TrackOutput {
   float range_sigma = 0;      ///< standard deviation of the filtered range (m)
   float measured_distance = -1;  ///< this frame's detection distance (the per-frame estimate)
   int age = 0;                ///< frames since birth
+  // The ground filter's (NaN with the range filter, or without a distance):
+  float bearing = NAN;        ///< rad, the world frame's atan2(y, x)
+  float bearing_rate = NAN;   ///< rad/s
+  float cpa_distance = NAN;   ///< closest-approach distance (m) of the current motion
+  float cpa_time = NAN;       ///< s until then (0: not closing in)
+  /// Time to collision r / −ṙ (s) while the range closes; +inf otherwise, NaN without a distance.
+  float ttc = NAN;
 };
 
 class ByteTracker {
  public:
-  /// `fps`: frames per second of the source (scales `buffer` and the range filter's time step).
-  ByteTracker(TrackerOptions opt, double fps);
+  /// `fps`: frames per second of the source (scales `buffer` and the filters' time step).
+  /// `camera`: the calibration's, for the ground filter's azimuths (track.filter ground
+  /// without one is a ConfigError).
+  ByteTracker(TrackerOptions opt, double fps, std::optional<geometry::Camera> camera = std::nullopt);
   /// One frame's detections (any order) → the confirmed tracks matched in this frame.
   std::vector<TrackOutput> update(const std::vector<eval::Detection>& dets);
   int frame() const { return frame_; }
   /// Tracks currently held (tracked, lost, unconfirmed).
   size_t held() const { return tracks_.size(); }
   const TrackerOptions& options() const { return opt_; }
+  /// The filter in use: "ground" or "range".
+  const std::string& filter() const { return opt_.filter; }
+  /// Measurements outside the ground filter's gate so far (updated less), and track restarts.
+  long gated() const { return gated_; }
+  long gate_resets() const { return gate_resets_; }
 
  private:
   struct Track {
     int id = 0, cls = 0;
     BoxState box;
     RangeState range;
+    GroundState ground;
     float score = 0, measured = -1;
     TrackStatus status = TrackStatus::kTracked;
     bool activated = false;
@@ -95,7 +125,10 @@ class ByteTracker {
              double limit, bool fuse, std::vector<std::pair<int, int>>& pairs) const;
   void apply(Track& t, const eval::Detection& d);
   void start(const eval::Detection& d);
-  double range_measurement_sigma(const eval::Detection& d) const;
+  double range_measurement_sigma(const eval::Detection& d, double range) const;
+  bool ground() const { return opt_.filter == "ground"; }
+  PolarMeasurement polar(const Track& t, const eval::Detection& d) const;
+  void measure(Track& t, const eval::Detection& d);
   void remove_duplicates();
   TrackOutput output(const Track& t) const;
 
@@ -105,6 +138,9 @@ class ByteTracker {
   int frame_ = 0, next_id_ = 1;
   BoxKalman box_kf_;
   RangeKalman range_kf_;
+  GroundKalman ground_kf_;
+  std::optional<geometry::Camera> camera_;
+  long gated_ = 0, gate_resets_ = 0;
   std::vector<Track> tracks_;
 };
 
