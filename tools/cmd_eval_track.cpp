@@ -35,6 +35,20 @@ std::vector<double> parse_edges(const std::string& s) {
 
 std::string cell(double v) { return std::isfinite(v) ? fmt::format("{:.3f}", v) : "–"; }
 
+// Per class of the ground truth and per bin: tracked | per-frame Abs.Err (pairs), range-rate error.
+void print_classes(const track::TrackEvalResult& r) {
+  for (const auto& c : r.classes) {
+    std::printf("class %d: tracked %s m, per-frame %s m (n %ld), range rate %s m/s\n", c.cls,
+                cell(c.tracked.abs_err()).c_str(), cell(c.per_frame.abs_err()).c_str(), c.tracked.n,
+                cell(c.rate.abs_err()).c_str());
+    for (const auto& b : c.bins)
+      if (b.tracked.n)
+        std::printf("  %g–%g m: tracked %s m, per-frame %s m (n %ld), range rate %s m/s\n", b.lo, b.hi,
+                    cell(b.tracked.abs_err()).c_str(), cell(b.per_frame.abs_err()).c_str(), b.tracked.n,
+                    cell(b.rate.abs_err()).c_str());
+  }
+}
+
 int run_eval_track(cli::Args& a) {
   std::string gt, tracks, out, bins;
   double iou = 0.5;
@@ -52,13 +66,18 @@ int run_eval_track(cli::Args& a) {
   std::printf("MOTA %s  IDF1 %s  HOTA %s (DetA %s, AssA %s)  ID switches %ld  TP %ld FP %ld FN %ld\n",
               cell(m.clear.mota).c_str(), cell(m.identity.idf1).c_str(), cell(m.hota.hota).c_str(),
               cell(m.hota.deta).c_str(), cell(m.hota.assa).c_str(), m.clear.idsw, m.clear.tp, m.clear.fp, m.clear.fn);
-  std::printf("distance on %ld matched pairs: tracked Abs.Err %s m  W.Err %s | per-frame Abs.Err %s m  W.Err %s\n",
+  std::printf("distance on %ld pairs with a per-frame distance: tracked Abs.Err %s m  W.Err %s | per-frame Abs.Err %s m  "
+              "W.Err %s\n",
               r.tracked.n, cell(r.tracked.abs_err()).c_str(), cell(r.tracked.w_err()).c_str(),
               cell(r.per_frame.abs_err()).c_str(), cell(r.per_frame.w_err()).c_str());
   for (const auto& b : r.bins)
     std::printf("  %g–%g m: tracked %s m, per-frame %s m (n %ld)\n", b.lo, b.hi, cell(b.tracked.abs_err()).c_str(),
                 cell(b.per_frame.abs_err()).c_str(), b.tracked.n);
   std::printf("range rate Abs.Err %s m/s (n %ld)\n", cell(r.rate_abs_err()).c_str(), r.rate_n);
+  print_classes(r);
+  std::printf("passing objects %ld: range rate Abs.Err %s m/s (n %ld), time to closest approach Abs.Err %s s (n %ld)\n",
+              r.passing_objects, cell(r.passing_rate.abs_err()).c_str(), r.passing_rate.n, cell(r.tcpa.abs_err()).c_str(),
+              r.tcpa.n);
   spdlog::info("wrote {}", out);
   return 0;
 }
@@ -66,8 +85,11 @@ int run_eval_track(cli::Args& a) {
 const char* const kMore = R"(
 MOTA, IDF1 and HOTA by TrackEval's definitions, ID switches, and the
 distance errors of the tracked range against each frame's own estimate on
-the same matched objects (overall and per --bins), and the range-rate error
-where the ground truth has one (docs/tracking.md).
+the same matched pairs (those with a per-frame distance in tracks.jsonl;
+overall, per --bins as eval bins distances, and per ground-truth class), the
+range-rate error where the ground truth has one, and for objects that pass
+the camera their range-rate error and the error of the predicted time to
+closest approach (docs/tracking.md).
 )";
 }  // namespace
 

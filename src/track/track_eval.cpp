@@ -5,7 +5,10 @@
 #include <filesystem>
 #include <fstream>
 
+#include <fmt/format.h>
+
 #include "omnidist/core/error.hpp"
+#include "omnidist/eval/distance_errors.hpp"
 #include "omnidist/eval/detection.hpp"
 #include "omnidist/track/linear_assignment.hpp"
 #include "omnidist/track/mot_io.hpp"
@@ -26,6 +29,12 @@ double DistanceError::abs_err() const { return n ? abs_sum / double(n) : NAN; }
 double DistanceError::w_err() const { return w_den > 0 ? w_num / w_den : NAN; }
 double TrackEvalResult::rate_abs_err() const { return rate_n ? rate_abs_sum / double(rate_n) : NAN; }
 
+void MeanError::add(double estimate, double truth) {
+  ++n;
+  abs_sum += std::abs(estimate - truth);
+}
+double MeanError::abs_err() const { return n ? abs_sum / double(n) : NAN; }
+
 namespace {
 
 double iou(const MotBox& a, const MotBox& b) {
@@ -38,23 +47,74 @@ std::map<int, std::vector<const MotBox*>> by_frame(const std::vector<MotBox>& v)
   return m;
 }
 
-// One matched pair's errors, overall and in its bin.
-void add_pair(TrackEvalResult& r, const MotBox& g, const MotBox& t, float measured) {
+// The frame of each passing ground-truth object's closest approach: its true
+// range has its minimum inside its track and is at least 1 m higher at both ends.
+std::map<int, int> passing_objects(const std::vector<MotBox>& gt) {
+  std::map<int, std::vector<const MotBox*>> by_id;
+  for (const auto& b : gt)
+    if (b.distance >= 0) by_id[b.id].push_back(&b);
+  std::map<int, int> out;
+  for (auto& [id, v] : by_id) {
+    std::sort(v.begin(), v.end(), [](const MotBox* a, const MotBox* b) { return a->frame < b->frame; });
+    const auto lowest = std::min_element(v.begin(), v.end(), [](auto* a, auto* b) { return a->distance < b->distance; });
+    const double d = (*lowest)->distance;
+    if (v.front()->distance >= d + 1 && v.back()->distance >= d + 1) out[id] = (*lowest)->frame;
+  }
+  return out;
+}
+
+struct PairContext {
+  const std::map<int, int>* passing;
+  const std::map<std::pair<int, int>, float>* cpa_time;
+  double fps;
+  bool need_measured;
+  std::vector<double> edges;
+};
+
+TrackClassResult& class_of(TrackEvalResult& r, int cls, const std::vector<double>& edges) {
+  for (auto& c : r.classes)
+    if (c.cls == cls) return c;
+  TrackClassResult c;
+  c.cls = cls;
+  for (size_t i = 0; i + 1 < edges.size(); ++i) c.bins.push_back({edges[i], edges[i + 1], {}, {}, {}});
+  r.classes.push_back(c);
+  std::sort(r.classes.begin(), r.classes.end(), [](const auto& a, const auto& b) { return a.cls < b.cls; });
+  for (auto& k : r.classes)
+    if (k.cls == cls) return k;
+  return r.classes.back();
+}
+
+// One matched pair's errors: overall, in its class, in its bin (eval's rule), and for a passing object.
+void add_pair(TrackEvalResult& r, const MotBox& g, const MotBox& t, float measured, const PairContext& ctx) {
   ++r.matched;
   if (!(g.distance >= 0) || !(t.distance >= 0)) return;
-  TrackDistanceBin* bin = nullptr;
-  for (auto& b : r.bins)
-    if (g.distance >= b.lo && g.distance < b.hi) bin = &b;
-  r.tracked.add(t.distance, g.distance, t.score);
-  if (bin) bin->tracked.add(t.distance, g.distance, t.score);
-  if (measured >= 0) {
-    r.per_frame.add(measured, g.distance, t.score);
-    if (bin) bin->per_frame.add(measured, g.distance, t.score);
+  if (ctx.need_measured && !(measured >= 0)) {
+    ++r.unmeasured;
+    return;
   }
-  if (std::isfinite(g.range_rate) && std::isfinite(t.range_rate)) {
+  const int b = eval::distance_bin(g.distance, ctx.edges);
+  TrackClassResult& c = class_of(r, g.cls, ctx.edges);
+  const bool rate = std::isfinite(g.range_rate) && std::isfinite(t.range_rate);
+  for (DistanceError* e : {&r.tracked, &c.tracked}) e->add(t.distance, g.distance, t.score);
+  if (b >= 0)
+    for (TrackDistanceBin* bin : {&r.bins[size_t(b)], &c.bins[size_t(b)]}) {
+      bin->tracked.add(t.distance, g.distance, t.score);
+      if (measured >= 0) bin->per_frame.add(measured, g.distance, t.score);
+      if (rate) bin->rate.add(t.range_rate, g.range_rate);
+    }
+  if (measured >= 0)
+    for (DistanceError* e : {&r.per_frame, &c.per_frame}) e->add(measured, g.distance, t.score);
+  if (rate) {
     ++r.rate_n;
     r.rate_abs_sum += std::abs(t.range_rate - g.range_rate);
+    c.rate.add(t.range_rate, g.range_rate);
   }
+  const auto p = ctx.passing->find(g.id);
+  if (p == ctx.passing->end()) return;
+  if (rate) r.passing_rate.add(t.range_rate, g.range_rate);
+  const auto ct = ctx.cpa_time->find({t.frame, t.id});
+  if (ctx.fps > 0 && g.frame < p->second && ct != ctx.cpa_time->end() && std::isfinite(ct->second))
+    r.tcpa.add(ct->second, (p->second - g.frame) / ctx.fps);
 }
 
 Json error_json(const DistanceError& e) {
@@ -65,11 +125,32 @@ Json error_json(const DistanceError& e) {
   return j;
 }
 
+Json mean_json(const MeanError& e) {
+  Json j = Json::object();
+  j["n"] = Json(e.n);
+  j["abs_err"] = Json(e.abs_err());
+  return j;
+}
+
+Json bins_json(const std::vector<TrackDistanceBin>& bins) {
+  Json list = Json::array();
+  for (const auto& b : bins) {
+    Json e = Json::object();
+    e["lo"] = Json(b.lo), e["hi"] = Json(b.hi);
+    e["tracked"] = error_json(b.tracked);
+    e["per_frame"] = error_json(b.per_frame);
+    e["range_rate"] = mean_json(b.rate);
+    list.push_back(e);
+  }
+  return list;
+}
+
 }  // namespace
 
 TrackEvalResult evaluate_tracks(const std::vector<MotBox>& gt, const std::vector<MotBox>& tracks,
                                 const std::map<std::pair<int, int>, float>& measured,
-                                const std::vector<double>& edges, double iou_thres) {
+                                const std::vector<double>& edges, double iou_thres,
+                                const std::map<std::pair<int, int>, float>& cpa_time, double fps) {
   TrackEvalResult r;
   MotSequence seq;
   seq.gt = gt;
@@ -77,7 +158,10 @@ TrackEvalResult evaluate_tracks(const std::vector<MotBox>& gt, const std::vector
   for (const auto& b : gt) seq.frames = std::max(seq.frames, b.frame);
   for (const auto& b : tracks) seq.frames = std::max(seq.frames, b.frame);
   r.mot = evaluate_mot(seq, iou_thres);
-  for (size_t i = 0; i + 1 < edges.size(); ++i) r.bins.push_back({edges[i], edges[i + 1], {}, {}});
+  for (size_t i = 0; i + 1 < edges.size(); ++i) r.bins.push_back({edges[i], edges[i + 1], {}, {}, {}});
+  const auto passing = passing_objects(gt);
+  r.passing_objects = static_cast<long>(passing.size());
+  const PairContext ctx{&passing, &cpa_time, fps, !measured.empty(), edges};
   const auto g_frames = by_frame(gt), t_frames = by_frame(tracks);
   for (const auto& [frame, gs] : g_frames) {
     auto it = t_frames.find(frame);
@@ -95,7 +179,7 @@ TrackEvalResult evaluate_tracks(const std::vector<MotBox>& gt, const std::vector
       if (col[size_t(i)] < 0) continue;
       const MotBox& t = *ts[size_t(col[size_t(i)])];
       const auto m = measured.find({frame, t.id});
-      add_pair(r, *gs[size_t(i)], t, m == measured.end() ? -1.0f : m->second);
+      add_pair(r, *gs[size_t(i)], t, m == measured.end() ? -1.0f : m->second, ctx);
     }
   }
   return r;
@@ -117,28 +201,38 @@ Json TrackEvalResult::to_json() const {
   m["gt"] = Json(mot.clear.gt);
   m["mostly_tracked"] = Json(mot.clear.mt), m["mostly_lost"] = Json(mot.clear.ml), m["fragmentations"] = Json(mot.clear.frag);
   j["mot"] = m;
-  Json d = Json::object(), bin_list = Json::array();
+  Json d = Json::object();
   d["matched"] = Json(matched);
+  d["unmeasured"] = Json(unmeasured);
   d["tracked"] = error_json(tracked);
   d["per_frame"] = error_json(per_frame);
-  for (const auto& b : bins) {
+  d["bins"] = bins_json(bins);
+  Json cl = Json::array();
+  for (const auto& c : classes) {
     Json e = Json::object();
-    e["lo"] = Json(b.lo), e["hi"] = Json(b.hi);
-    e["tracked"] = error_json(b.tracked);
-    e["per_frame"] = error_json(b.per_frame);
-    bin_list.push_back(e);
+    e["class"] = Json(c.cls);
+    e["tracked"] = error_json(c.tracked);
+    e["per_frame"] = error_json(c.per_frame);
+    e["range_rate"] = mean_json(c.rate);
+    e["bins"] = bins_json(c.bins);
+    cl.push_back(e);
   }
-  d["bins"] = bin_list;
+  d["classes"] = cl;
   j["distance"] = d;
   Json rr = Json::object();
   rr["n"] = Json(rate_n);
   rr["abs_err"] = Json(rate_abs_err());
   j["range_rate"] = rr;
+  Json pass = Json::object();
+  pass["objects"] = Json(passing_objects);
+  pass["range_rate"] = mean_json(passing_rate);
+  pass["tcpa"] = mean_json(tcpa);
+  j["passing"] = pass;
   return j;
 }
 
-std::map<std::pair<int, int>, float> read_measured_distances(const std::string& jsonl) {
-  std::map<std::pair<int, int>, float> out;
+TrackFrameValues read_track_frame_values(const std::string& jsonl) {
+  TrackFrameValues out;
   std::ifstream in(jsonl);
   if (!in) return out;
   std::string line;
@@ -149,13 +243,20 @@ std::map<std::pair<int, int>, float> read_measured_distances(const std::string& 
     try {
       const Json j = Json::parse(line);
       const int frame = j.at("frame").get<int>();
-      for (const auto& t : j.at("tracks"))
-        if (t.contains("measured_distance")) out[{frame, t.at("id").get<int>()}] = t.at("measured_distance").get<float>();
+      for (const auto& t : j.at("tracks")) {
+        const int id = t.at("id").get<int>();
+        if (t.contains("measured_distance")) out.measured[{frame, id}] = t.at("measured_distance").get<float>();
+        if (t.contains("cpa_time") && t.at("cpa_time").is_number()) out.cpa_time[{frame, id}] = t.at("cpa_time").get<float>();
+      }
     } catch (const std::exception& e) {
       throw InputError(jsonl, no, std::string("not a tracks.jsonl line: ") + e.what());
     }
   }
   return out;
+}
+
+std::map<std::pair<int, int>, float> read_measured_distances(const std::string& jsonl) {
+  return read_track_frame_values(jsonl).measured;
 }
 
 TrackEvalResult evaluate_track_files(const std::string& gt, const std::string& tracks,
@@ -165,9 +266,22 @@ TrackEvalResult evaluate_track_files(const std::string& gt, const std::string& t
   const std::string trk_file = fs::is_directory(tracks) ? (fs::path(tracks) / "tracks.txt").string() : tracks;
   if (!fs::exists(gt_file)) throw InputError(gt_file, 0, "no ground truth (a MOTChallenge sequence has gt/gt.txt)");
   if (!fs::exists(trk_file)) throw InputError(trk_file, 0, "no tracks (a track run writes tracks.txt)");
+  if (!(iou_thres > 0 && iou_thres <= 1))
+    throw Error(fmt::format("--iou must be in (0, 1] (the IoU a track needs with a ground-truth box), got {}", iou_thres));
+  // seqinfo.ini of the sequence (SEQ/seqinfo.ini beside gt/): its frame rate and length.
+  const fs::path ini = fs::path(gt_file).parent_path().parent_path() / "seqinfo.ini";
+  const double fps = seqinfo_frame_rate(ini.string());
+  const long length = seqinfo_length(ini.string());
+  const auto g = read_mot_file(gt_file, true), t = read_mot_file(trk_file, false);
+  for (const auto* set : {&g, &t})
+    for (const MotBox& b : *set)
+      if (length > 0 && b.frame > length)
+        throw InputError(set == &g ? gt_file : trk_file, b.line,
+                         fmt::format("frame {} is past the sequence's {} frames (seqLength in {})", b.frame, length,
+                                     ini.string()));
   const std::string jsonl = (fs::path(trk_file).parent_path() / "tracks.jsonl").string();
-  return evaluate_tracks(read_mot_file(gt_file, true), read_mot_file(trk_file, false), read_measured_distances(jsonl),
-                         edges, iou_thres);
+  const TrackFrameValues v = read_track_frame_values(jsonl);
+  return evaluate_tracks(g, t, v.measured, edges, iou_thres, v.cpa_time, fps);
 }
 
 }  // namespace omnidist::track
