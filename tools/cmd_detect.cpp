@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "cli.hpp"
+#include "track_command.hpp"
 #include "omnidist/core/error.hpp"
 #include "omnidist/engine/predictor.hpp"
 #include "omnidist/engine/predictor_loading.hpp"
@@ -25,7 +26,7 @@ int run_detect(cli::Args& a) {
   std::string weights, source, out_flag, data_flag;
   std::optional<double> conf, iou;
   std::optional<std::string> distance, precision;
-  bool no_fuse = false;
+  bool no_fuse = false, track = false;
   a.option("--weights", weights, "checkpoint (.ckpt) or exported model (.onnx)")->required();
   a.option("--source", source, "an image, a folder of images or a video")->required();
   a.option("--out", out_flag, "output folder (default: detect/ next to the weights; detect2, detect3, ... when taken)");
@@ -35,10 +36,12 @@ int run_detect(cli::Args& a) {
   a.option("--data", data_flag, "DATASET.yaml: class names, and the calibration the estimators need");
   a.flag("--no-fuse", no_fuse, "keep Conv+BN unfused");
   a.option("--precision", precision, "auto | fp32 | bf16 | fp16 | int8 (sets precision)");
+  a.flag("--track", track, "track the objects through a video, a folder of frames or a camera (as `omnidist track`)");
   a.operands();
   a.parse();
 
   std::vector<std::string> overrides = a.overrides();
+  if (track) overrides.insert(overrides.begin(), cli::kTrackConf);
   if (conf) overrides.push_back(fmt::format("detect.conf={}", *conf));
   if (iou) overrides.push_back(fmt::format("detect.iou={}", *iou));
   if (distance) overrides.push_back("eval.distance=" + *distance);
@@ -46,8 +49,10 @@ int run_detect(cli::Args& a) {
   if (no_fuse) overrides.push_back("detect.fuse=false");
   // Before the model loads (seconds for a large one): a typo in a path is
   // reported at once.
-  if (!fs::exists(source)) throw InputError(source, 0, "--source: no such file or folder");
+  if (!fs::exists(source) && !(track && engine::is_camera_index(source)))
+    throw InputError(source, 0, "--source: no such file or folder");
   auto lp = engine::load_predictor(weights, overrides, data_flag);
+  if (track) return cli::run_tracking(lp, weights, source, out_flag, {});
   const std::string out = out_flag.empty() ? engine::default_detect_dir(weights) : out_flag;
   report(engine::detect_source(*lp.predictor, source, out));
   return 0;
