@@ -34,7 +34,7 @@ def main():
             continue
         frame, tid = int(f[0]), int(f[1])
         x, y, w, h = (float(v) for v in f[2:6])
-        vis, d = float(f[8]), float(f[9])
+        cls, vis, d = int(float(f[7])) - 1, float(f[8]), float(f[9])
         frames, size = max(frames, frame), max(size, x + w, y + h)
         if vis < 0.3 or rng.random() < 0.05:
             continue
@@ -42,15 +42,16 @@ def main():
         j = lambda v, s: v + rng.gauss(0, 0.04 * s)
         score = min(0.95, max(0.15, 0.35 + 0.6 * vis + rng.gauss(0, 0.05)))
         dist = max(0.0, d * (1 + b) + rng.gauss(0, a.rel_noise * d))
-        rows.append((frame, j(x, w), j(y, h), w * (1 + rng.gauss(0, 0.04)), h * (1 + rng.gauss(0, 0.04)), score, dist))
+        rows.append((frame, j(x, w), j(y, h), w * (1 + rng.gauss(0, 0.04)), h * (1 + rng.gauss(0, 0.04)), score, dist,
+                     max(0, cls)))
     for _ in range(frames // 5):  # false positives: short-lived, low score
         frame = rng.randint(1, frames)
         rows.append((frame, rng.uniform(0, size - 20), rng.uniform(0, size - 20), 15, 15, rng.uniform(0.2, 0.6),
-                     rng.uniform(1, 50)))
+                     rng.uniform(1, 50), 0))
     rows.sort()
     with open(a.out, "w") as out:
-        for frame, x, y, w, h, s, d in rows:
-            out.write("%d,-1,%.2f,%.2f,%.2f,%.2f,%.3f,-1,-1,-1,%.3f\n" % (frame, x, y, w, h, s, d))
+        for frame, x, y, w, h, s, d, c in rows:
+            out.write("%d,-1,%.2f,%.2f,%.2f,%.2f,%.3f,%d,-1,-1,%.3f\n" % (frame, x, y, w, h, s, c, d))
 
 
 if __name__ == "__main__":

@@ -198,3 +198,67 @@ TEST_CASE("track precomputed detections (MOT det.txt with distances)", "[track][
   CHECK(r.mot.identity.idf1 > 0.95);
   CHECK_THROWS_WITH(track::read_mot_file((dir / "seq/det/det.txt").string(), false), Catch::Contains("det.txt:1"));
 }
+
+TEST_CASE("track --detections: bad frame rates and frames past the sequence are errors", "[track][engine][inputs]") {
+  const fs::path dir = test::temp_dir("track_dets_bad");
+  fs::create_directories(dir / "seq/det");
+  std::ofstream(dir / "seq/seqinfo.ini") << "[Sequence]\nframeRate=5\nseqLength=3\n";
+  const std::string det = (dir / "seq/det/det.txt").string(), out = (dir / "out").string();
+  std::ofstream(det) << "1,-1,0,0,10,10,0.9,-1,-1,-1,5\n4,-1,0,0,10,10,0.9,-1,-1,-1,5\n";
+  engine::TrackRunOptions o;
+  o.progress = false;
+  CHECK_THROWS_WITH(engine::track_detections(det, Config::defaults(), out, o),
+                    Catch::Contains("det.txt:2") && Catch::Contains("seqLength"));
+  std::ofstream(det) << "1,-1,0,0,10,10,0.9,-1,-1,-1,5\n3,-1,0,0,10,10,0.9,-1,-1,-1,5\n";
+  CHECK(engine::track_detections(det, Config::defaults(), out, o).fps == 5);
+  for (double bad : {1e-100, -5.0, double(NAN)}) {
+    o.fps = bad;
+    CHECK_THROWS_WITH(engine::track_detections(det, Config::defaults(), out, o), Catch::Contains("--fps"));
+  }
+  o.fps = 0;
+  CHECK_THROWS_WITH(engine::track_detections(det, Config::defaults({"track.fps=1e-100"}), out, o),
+                    Catch::Contains("track.fps"));
+  std::ofstream(dir / "seq/seqinfo.ini") << "[Sequence]\nframeRate=nan\n";
+  CHECK_THROWS_WITH(engine::track_detections(det, Config::defaults(), out, o),
+                    Catch::Contains("seqinfo.ini:2") && Catch::Contains("frameRate"));
+}
+
+TEST_CASE("track --detections: the ground filter through the sequence's calibration", "[track][engine][ground]") {
+  // A level equidistant camera 2 m up; one object walking along y = 6 m
+  // towards the closest approach at x = 0, its box's corner at the foot pixel.
+  const fs::path dir = test::temp_dir("track_dets_ground");
+  fs::create_directories(dir / "seq/det");
+  geometry::Calibration cal;
+  cal.lens = geometry::Lens::equidistant(100);
+  cal.cx = cal.cy = 256, cal.width = cal.height = 512, cal.camera_height = 2;
+  geometry::write_calibration((dir / "seq/calibration.yaml").string(), cal);
+  std::ofstream(dir / "seq/seqinfo.ini") << "[Sequence]\nframeRate=10\n";
+  {
+    std::ofstream det(dir / "seq/det/det.txt");
+    for (int f = 1; f <= 20; ++f) {
+      const double x = 12 - 0.3 * (f - 1);
+      const auto px = cal.camera().world_to_pixel(Eigen::Vector3d(x, 6, 2));
+      REQUIRE(px);
+      det << f << ",-1," << px->x() << "," << px->y() << ",30,50,0.9,-1,-1,-1," << std::hypot(x, 6.0) << "\n";
+    }
+  }
+  engine::TrackRunOptions o;
+  o.progress = false;
+  const auto s = engine::track_detections((dir / "seq/det/det.txt").string(), Config::defaults(), (dir / "out").string(), o);
+  CHECK(s.filter == "ground");
+  CHECK(fs::path(s.calibration).filename() == "calibration.yaml");
+  CHECK(s.gated == 0);
+  std::ifstream in(dir / "out/tracks.jsonl");
+  std::string line, last;
+  while (std::getline(in, line)) last = line;
+  const Json t = parse_json(last, "tracks.jsonl").at("tracks").at(0);
+  const double x = 12 - 0.3 * 19;
+  CHECK(t.at("cpa_distance").get<double>() == Approx(6).margin(0.4));
+  CHECK(t.at("cpa_time").get<double>() == Approx(x / 3).margin(0.3));
+  CHECK(t.at("bearing").get<double>() == Approx(std::atan2(6, x)).margin(0.02));
+  CHECK(t.at("ttc").is_number());
+  // track.filter=range: the range alone, no closest approach.
+  const auto r = engine::track_detections((dir / "seq/det/det.txt").string(), Config::defaults({"track.filter=range"}),
+                                          (dir / "out2").string(), o);
+  CHECK(r.filter == "range");
+}

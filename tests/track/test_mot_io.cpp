@@ -138,3 +138,56 @@ TEST_CASE("read_mot_file: bad lines are errors naming file and line", "[track][m
   }
   CHECK_THROWS_AS(read_mot_file((dir / "missing.txt").string(), true), omnidist::InputError);
 }
+
+TEST_CASE("read_mot_detections: values a detection cannot have are errors naming file and line", "[track][mot_io][inputs]") {
+  const auto dir = omnidist::test::temp_dir("mot_io_det_errors");
+  const auto p = dir / "det.txt";
+  const std::string ok = "1,-1,0,0,10,10,0.9,-1,-1,-1,5.5\n";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"2000000000,-1,0,0,10,10,0.9,-1,-1,-1,5", "frame 2000000000"},
+      {"2,-1,0,0,10,10,nan,-1,-1,-1,5", "score (column 7) is not finite"},
+      {"2,-1,0,0,10,10,7.5,-1,-1,-1,5", "score 7.5"},
+      {"2,-1,0,0,10,10,-0.2,-1,-1,-1,5", "score -0.2"},
+      {"2,-1,0,0,10,10,0.9,-1,-1,-1,nan", "distance nan (column 11)"},
+      {"2,-1,0,0,10,10,0.9,-1,-1,-1,-3", "distance -3"},
+      {"2,-1,0,0,1e30,10,0.9,-1,-1,-1,5", "beyond"},
+      {"2,-1,1e30,0,10,10,0.9,-1,-1,-1,5", "beyond"},
+      {"2,-1,0,0,10,10,0.9,-1,-1,-1,5,inf", "range rate (column 12)"},
+  };
+  for (const auto& [line, says] : cases) {
+    INFO(line);
+    omnidist::test::write_text(p, ok + line + "\n");
+    try {
+      read_mot_detections(p.string());
+      FAIL("no error");
+    } catch (const omnidist::InputError& e) {
+      CHECK(e.line() == 2);
+      CHECK_THAT(e.what(), Catch::StartsWith(p.string() + ":2: ") && Catch::Contains(says));
+    }
+  }
+  // -1: the distance is unknown (the documented convention), not an error.
+  omnidist::test::write_text(p, ok + "2,-1,0,0,10,10,0.9,-1,-1,-1,-1\n");
+  CHECK(read_mot_detections(p.string()).at(1).distance == -1);
+  // Ground truth: the same id twice in a frame names both lines.
+  const auto g = dir / "gt.txt";
+  const omnidist::InputError e = read_error(g, "1,4,0,0,10,10,1,1,1\n2,4,0,0,10,10,1,1,1\n2,4,9,0,10,10,1,1,1\n", true);
+  CHECK(e.line() == 3);
+  CHECK_THAT(e.what(), Catch::Contains("id 4 appears twice in frame 2 (also on line 2)"));
+}
+
+TEST_CASE("seqinfo.ini: frame rate and length are checked, naming file and line", "[track][mot_io][inputs]") {
+  const auto dir = omnidist::test::temp_dir("mot_io_seqinfo");
+  const auto ini = (dir / "seqinfo.ini").string();
+  CHECK(seqinfo_frame_rate(ini) == 0);  // no file
+  omnidist::test::write_text(ini, "[Sequence]\nname=x\nframeRate = 12.5\nseqLength=300\n");
+  CHECK(seqinfo_frame_rate(ini) == 12.5);
+  CHECK(seqinfo_length(ini) == 300);
+  for (const std::string bad : {"nan", "-5", "0", "1e-100", "inf", "fast"}) {
+    omnidist::test::write_text(ini, "[Sequence]\nframeRate=" + bad + "\nseqLength=3.5\n");
+    CHECK_THROWS_WITH(seqinfo_frame_rate(ini), Catch::StartsWith(ini + ":2: ") && Catch::Contains("frameRate"));
+    CHECK_THROWS_WITH(seqinfo_length(ini), Catch::StartsWith(ini + ":3: ") && Catch::Contains("seqLength"));
+  }
+  for (double bad : {1e-100, -5.0, 0.0, double(NAN), 1e9})
+    CHECK_THROWS_WITH(check_frame_rate(bad, "--fps"), Catch::Contains("--fps"));
+  CHECK_NOTHROW(check_frame_rate(29.97, "--fps"));
+}

@@ -15,7 +15,9 @@
 //
 // Columns past the sixth may be left off (consider / conf read as 1, distance
 // as -1, range rate as NaN). Blank lines are skipped. Every line needs an
-// id ≥ 0 and a frame ≥ 1.
+// id ≥ 0 and a frame in [1, kMaxFrame]; box values within ±kMaxPixels; a
+// finite score (detections: in [0, 1]); a distance ≥ 0, or -1 (unknown); a
+// finite range rate. An id twice in one frame is an error naming both lines.
 #include <string>
 #include <vector>
 
@@ -23,16 +25,44 @@
 
 namespace omnidist::track {
 
-/// Boxes in file order. A malformed line (too few columns, a column that is
+/// The largest frame number read (ten million: a day at more than 100 fps);
+/// anything larger is a mistake, not a sequence.
+constexpr int kMaxFrame = 10000000;
+/// The largest |x|, |y|, w or h of a box (px).
+constexpr double kMaxPixels = 1e6;
+/// Frame rates a sequence or `--fps` may have (frames per second).
+constexpr double kMinFrameRate = 1e-3, kMaxFrameRate = 1e5;
+
+/// Boxes in file order (MotBox::line: the line each came from). A malformed line (too few columns, a column that is
 /// not a number, a non-integer frame or id, a non-finite or negative-sized
 /// box), an id < 0 or a frame < 1 is an omnidist::InputError naming file:line.
 std::vector<MotBox> read_mot_file(const std::string& path, bool ground_truth);
 
 /// Detections to track (MOTChallenge det.txt with OmniDist's distance
-/// column): the tracker-results layout, ids -1 (any id is read and unused).
+/// column): the tracker-results layout, ids -1 (any id is read and unused),
+/// column 8 the class index when it is >= 0 (MOTChallenge writes -1 there:
+/// class 0).
 std::vector<MotBox> read_mot_detections(const std::string& path);
 /// The reader of both: `need_id` refuses ids < 0.
 std::vector<MotBox> read_mot_lines(const std::string& path, bool ground_truth, bool need_id);
+
+/// A key of a MOTChallenge seqinfo.ini: its value (trimmed) and line; line 0
+/// when the key is absent, `found` false when the file is.
+struct SeqInfoValue {
+  bool found = false;
+  std::string value;
+  long line = 0;
+};
+SeqInfoValue seqinfo_value(const std::string& ini, const std::string& key);
+/// frameRate of the file: 0 when absent; an InputError naming the file and
+/// line when it is not a number in [kMinFrameRate, kMaxFrameRate].
+double seqinfo_frame_rate(const std::string& ini);
+/// seqLength: 0 when absent; an InputError naming the file and line when it
+/// is not a whole number in [1, kMaxFrame].
+long seqinfo_length(const std::string& ini);
+/// A frame rate given on the command line or in track.fps: finite and in
+/// [kMinFrameRate, kMaxFrameRate], else an omnidist::Error naming `what`.
+void check_frame_rate(double fps, const std::string& what);
 
 /// Writes `boxes` in the layout above (numbers in their shortest exact form,
 /// so reading gives the same floats back), atomically. The range rate column

@@ -27,7 +27,7 @@
 
 namespace omnidist::track {
 
-struct MotBox { int frame = 0; int id = -1; float x = 0, y = 0, w = 0, h = 0; float score = 1; int cls = 0; float distance = -1; float range_rate = NAN; };
+struct MotBox { int frame = 0; int id = -1; float x = 0, y = 0, w = 0, h = 0; float score = 1; int cls = 0; float distance = -1; float range_rate = NAN; long line = 0; /* of its file; 0: not read from one */ };
 /// One sequence: ground truth and tracker output, per frame (frames 1..n; a frame may be empty).
 /// frames = 0: the last frame with a box; otherwise a box past it is an error.
 struct MotSequence { int frames = 0; std::vector<MotBox> gt, tracks; };
