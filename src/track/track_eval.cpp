@@ -58,7 +58,16 @@ std::map<int, int> passing_objects(const std::vector<MotBox>& gt) {
     std::sort(v.begin(), v.end(), [](const MotBox* a, const MotBox* b) { return a->frame < b->frame; });
     const auto lowest = std::min_element(v.begin(), v.end(), [](auto* a, auto* b) { return a->distance < b->distance; });
     const double d = (*lowest)->distance;
-    if (v.front()->distance >= d + 1 && v.back()->distance >= d + 1) out[id] = (*lowest)->frame;
+    if (!(v.front()->distance >= d + 1 && v.back()->distance >= d + 1)) continue;
+    // An extended object (a car alongside) stays at its least range for a
+    // while: the closest approach is the middle of those frames.
+    int first = -1, last = -1;
+    for (const MotBox* b : v)
+      if (b->distance <= d + 0.01) {
+        if (first < 0) first = b->frame;
+        last = b->frame;
+      }
+    out[id] = (first + last) / 2;
   }
   return out;
 }

@@ -109,3 +109,20 @@ TEST_CASE("eval-track from files: seqinfo's length and frame rate, --iou, duplic
   CHECK_THROWS_WITH(evaluate_track_files(seq, trk, {}),
                     Catch::Contains("trk.txt:2") && Catch::Contains("id 3 appears twice in frame 1 (also on line 1)"));
 }
+
+TEST_CASE("eval-track: the closest approach of an object that stays at its least range is the middle of it",
+          "[track][eval]") {
+  // A car alongside: the range to its nearest point stays 3 m from frame 4 to frame 8.
+  const std::vector<float> d = {6, 5, 4, 3, 3, 3, 3, 3, 4, 5, 6};
+  std::vector<MotBox> gt, trk;
+  std::map<std::pair<int, int>, float> cpa;
+  for (int f = 1; f <= int(d.size()); ++f) {
+    gt.push_back(box(f, 1, 0, d[size_t(f - 1)]));
+    trk.push_back(box(f, 2, 0, d[size_t(f - 1)]));
+    cpa[{f, 2}] = float(std::max(0, 6 - f) / 10.0);  // frame 6 at 10 fps
+  }
+  const auto r = evaluate_tracks(gt, trk, {}, {}, 0.5, cpa, 10);
+  REQUIRE(r.passing_objects == 1);
+  CHECK(r.tcpa.n == 5);
+  CHECK(r.tcpa.abs_err() == Approx(0).margin(1e-6));
+}
