@@ -195,3 +195,23 @@ TEST_CASE("tracker: the ground filter through a calibrated camera", "[track][gro
   CHECK_THROWS_WITH(TrackerOptions::from_config(Config::defaults({"track.filter=plane"})),
                     Catch::Contains("track.filter"));
 }
+
+TEST_CASE("ground filter: process noise per class", "[track][ground]") {
+  // Q per axis: σa² [[dt⁴/4, dt³/2], [dt³/2, dt²]], from the options or a per-class σa.
+  GroundKalman kf({2.0, 5.0, 9.21, 3});
+  GroundState s;
+  s.initialised = true;
+  s.cov.setZero();
+  kf.predict(s, 0.1);
+  CHECK(s.cov(0, 0) == Approx(4 * 1e-4 / 4));
+  CHECK(s.cov(0, 2) == Approx(4 * 1e-3 / 2));
+  CHECK(s.cov(3, 3) == Approx(4 * 1e-2));
+  s.cov.setZero();
+  kf.predict(s, 0.1, 10.0);
+  CHECK(s.cov(3, 3) == Approx(100 * 1e-2));
+  const auto o = TrackerOptions::from_config(Config::defaults({"track.ground_accel_per_class=[1.5,15]"}));
+  REQUIRE(o.ground_accel_per_class.size() == 2);
+  CHECK(o.ground_accel_per_class[1] == 15);
+  CHECK_THROWS_WITH(TrackerOptions::from_config(Config::defaults({"track.ground_accel_per_class=[1,0]"})),
+                    Catch::Contains("track.ground_accel_per_class"));
+}
