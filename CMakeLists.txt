@@ -138,6 +138,9 @@ function(omnidist_layer name)
     target_include_directories(omnidist_${name} PUBLIC ${PROJECT_SOURCE_DIR}/include)
     target_link_libraries(omnidist_${name} PUBLIC ${L_DEPS})
     target_compile_options(omnidist_${name} PRIVATE ${OMNIDIST_WARNINGS})
+    # Position-independent: the layers also go into the shared API library
+    # and the Python module (the API section below).
+    set_target_properties(omnidist_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
     omnidist_pch(omnidist_${name})
   else()
     add_library(omnidist_${name} INTERFACE)
@@ -204,6 +207,8 @@ target_link_libraries(omnidist_cli PRIVATE omnidist CLI11::CLI11)
 target_compile_options(omnidist_cli PRIVATE ${OMNIDIST_WARNINGS})
 omnidist_pch(omnidist_cli)
 
+include(${PROJECT_SOURCE_DIR}/cmake/omnidist_api.cmake)
+
 if(OMNIDIST_BUILD_TESTS)
   enable_testing()
   find_package(Catch2 REQUIRED)
@@ -252,6 +257,10 @@ if(OMNIDIST_BUILD_TESTS)
       COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_function_length.py --max 80
               ${PROJECT_SOURCE_DIR}/src)
   endif()
+endif()
+
+if(OMNIDIST_BUILD_TESTS)
+  include(${PROJECT_SOURCE_DIR}/cmake/omnidist_api_tests.cmake)
 endif()
 
 if(OMNIDIST_BUILD_FUZZ)

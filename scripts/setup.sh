@@ -20,6 +20,7 @@ PACKAGES=(
   libonnx-dev libprotobuf-dev   # ONNX export: protobuf classes, checker, shape inference
   libdnnl-dev   # oneDNN headers: fused conv+activation for inference (the libdnnl2 LibTorch links)
   python3-torch   # only for the converter script and a cross-check test
+  python3-dev pybind11-dev python3-numpy   # the Python module omnidist (python/, docs/api.md)
   clang libclang-rt-14-dev   # only for the fuzz targets (bench/fuzz.sh, .ci/run)
   texlive-latex-base texlive-latex-recommended   # only for the tables.tex pdflatex test (~50 MB)
 )

@@ -95,8 +95,15 @@ std::vector<eval::Detection> Predictor::predict(const cv::Mat& bgr) {
   std::vector<eval::Detection> dets;
   {
     model::compat::InferenceGuard guard;
-    const torch::Tensor decoded = backend_.forward ? backend_.forward(x)
-                                                   : model_->forward(model::compat::to_channels_last(x.to(device_))).decoded;
+    torch::Tensor decoded;
+    camera_height_.reset();
+    if (backend_.forward) {
+      decoded = backend_.forward(x);
+    } else {
+      const model::ModelOutput out = model_->forward(model::compat::to_channels_last(x.to(device_)));
+      decoded = out.decoded;
+      if (out.height_m.defined() && out.height_m.numel() > 0) camera_height_ = out.height_m.flatten()[0].item<float>();
+    }
     const model::AnchorLayout& layout = backend_.forward ? backend_.layout : model_->layout();
     const auto nms = eval::non_max_suppression(
         decoded, layout,

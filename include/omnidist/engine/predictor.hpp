@@ -67,6 +67,9 @@ class Predictor {
   /// Intervals at nominal `level` for the detections of a distance-scale head.
   void set_calibration(eval::IntervalCalibration cal, double level);
   const std::vector<std::string>& names() const { return names_; }
+  /// The camera height (m) the latest predict() estimated, for a model with
+  /// the camera-height head (model.camera_height); empty otherwise.
+  std::optional<float> camera_height() const { return camera_height_; }
 
  private:
   model::Yolo model_{nullptr};
@@ -77,6 +80,7 @@ class Predictor {
   eval::DistanceEstimator* estimator_;
   std::optional<eval::IntervalCalibration> calibration_;
   double interval_level_ = 0.9;
+  std::optional<float> camera_height_;
 };
 
 struct DetectSummary {

@@ -1,0 +1,13 @@
+#pragma once
+// What a public Detector holds (shared with the Tracker, which reads its config).
+#include "omnidist/api/detector.hpp"
+#include "omnidist/engine/predictor_loading.hpp"
+
+namespace omnidist {
+
+struct Detector::Impl {
+  engine::LoadedPredictor loaded;
+  double interval_level = 0.9;  ///< eval.interval_level: the level of the calibrated intervals
+};
+
+}  // namespace omnidist

@@ -1,0 +1,64 @@
+"""The example consumer's lines (examples/cpp/detect_track.cpp) against the
+command line's files on the same images (tests/api/make_fixture.sh):
+  compare_example.py OBJECTS.txt detections.jsonl TRACKS.txt tracks.jsonl
+Objects must equal detections.jsonl's and tracks tracks.jsonl's, number for
+number (both print 9 significant digits of the same floats)."""
+import collections
+import json
+import sys
+
+
+def read_lines(path, kind):
+    with open(path) as f:
+        return [line.split() for line in f if line.startswith(kind + " ")]
+
+
+def number(text):
+    return None if text == "-" else float(text)
+
+
+def compare_objects(example, jsonl):
+    cli = collections.defaultdict(list)
+    with open(jsonl) as f:
+        for line in f:
+            if line.strip():
+                d = json.loads(line)
+                cli[d["image"]].append((d["class"], d["name"], d["score"], *d["bbox"], d.get("distance")))
+    mine = collections.defaultdict(list)
+    for w in example:
+        mine[w[1]].append((int(w[2]), w[3], *[float(x) for x in w[4:9]], number(w[9])))
+    if mine != cli:
+        for key in sorted(set(mine) | set(cli)):
+            if mine.get(key) != cli.get(key):
+                sys.exit(f"objects of {key} differ:\n example {mine.get(key)}\n omnidist detect {cli.get(key)}")
+    return sum(len(v) for v in cli.values())
+
+
+def compare_tracks(example, jsonl):
+    cli = []
+    with open(jsonl) as f:
+        for line in f:
+            if line.strip():
+                d = json.loads(line)
+                for t in d["tracks"]:
+                    cli.append((d["frame"] - 1, t["id"], t["class"], t["score"], *t["box"], t.get("distance"),
+                                t.get("range_rate", 0.0)))
+    mine = [(int(w[1]), int(w[2]), int(w[3]), *[float(x) for x in w[4:9]], number(w[9]), float(w[10]))
+            for w in example]
+    if mine != cli:
+        for a, b in zip(mine + [None] * len(cli), cli + [None] * len(mine)):
+            if a != b:
+                sys.exit(f"tracks differ:\n example {a}\n omnidist track {b}")
+    return len(cli)
+
+
+def main():
+    objects, detections, tracks, tracks_jsonl = sys.argv[1:5]
+    n = compare_objects(read_lines(objects, "object"), detections)
+    m = compare_tracks(read_lines(tracks, "track"), tracks_jsonl)
+    if n == 0 or m == 0:
+        sys.exit(f"nothing compared: {n} objects, {m} track rows")
+    print(f"the example's {n} objects and {m} track rows equal the command line's")
+
+
+main()
