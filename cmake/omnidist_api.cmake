@@ -41,6 +41,11 @@ endif()
 option(OMNIDIST_BUILD_PYTHON "build the Python module omnidist (pybind11) into <build>/python" ON)
 set(OMNIDIST_PYTHON_READY OFF)
 if(OMNIDIST_BUILD_PYTHON)
+  # Debian's interpreter, whose NumPy is python3-numpy, before another python3
+  # on PATH (pyenv, a virtual environment): the module is built for one ABI.
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "the Python the module omnidist is built for")
+  endif()
   find_package(Python3 COMPONENTS Interpreter Development.Module)
   if(Python3_FOUND)
     find_package(pybind11 2.6 CONFIG)

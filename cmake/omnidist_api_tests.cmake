@@ -13,13 +13,13 @@ set_tests_properties(api_fixture PROPERTIES FIXTURES_SETUP api_checkpoint ENVIRO
 file(GLOB api_tsrcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/api/*.cpp)
 add_executable(test_api ${api_tsrcs} ${PROJECT_BINARY_DIR}/generated/test_paths.cpp)
 # Only the public library: what a program that links OmniDist::omnidist sees.
-target_link_libraries(test_api PRIVATE omnidist_api Catch2::Catch2WithMain)
+target_link_libraries(test_api PRIVATE omnidist_api opencv_imgcodecs Catch2::Catch2WithMain)
 target_include_directories(test_api PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_options(test_api PRIVATE ${OMNIDIST_WARNINGS} -include ${PROJECT_SOURCE_DIR}/tests/test_paths.hpp)
 add_dependencies(test_api omnidist_cli)
 catch_discover_tests(test_api WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
-  PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1;OMNIDIST_API_FIXTURE=${OMNIDIST_API_FIXTURE}"
-             FIXTURES_REQUIRED api_checkpoint SKIP_REGULAR_EXPRESSION "OMNIDIST-SKIPPED")
+  PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1" FIXTURES_REQUIRED api_checkpoint
+             SKIP_REGULAR_EXPRESSION "OMNIDIST-SKIPPED")
 
 # The umbrella header on its own: OpenCV's and LibTorch's include folders and
 # a copy of the public headers, nothing else (cmake/check_public_header.cmake).

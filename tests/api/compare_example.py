@@ -2,10 +2,16 @@
 command line's files on the same images (tests/api/make_fixture.sh):
   compare_example.py OBJECTS.txt detections.jsonl TRACKS.txt tracks.jsonl
 Objects must equal detections.jsonl's and tracks tracks.jsonl's, number for
-number (both print 9 significant digits of the same floats)."""
+number: the same 32-bit floats (printed with 9 significant digits, or as the
+double they convert to)."""
 import collections
 import json
+import struct
 import sys
+
+
+def f32(x):
+    return None if x is None else struct.unpack("f", struct.pack("f", x))[0]
 
 
 def read_lines(path, kind):
@@ -14,7 +20,7 @@ def read_lines(path, kind):
 
 
 def number(text):
-    return None if text == "-" else float(text)
+    return None if text == "-" else f32(float(text))
 
 
 def compare_objects(example, jsonl):
@@ -23,10 +29,11 @@ def compare_objects(example, jsonl):
         for line in f:
             if line.strip():
                 d = json.loads(line)
-                cli[d["image"]].append((d["class"], d["name"], d["score"], *d["bbox"], d.get("distance")))
+                cli[d["image"]].append((d["class"], d["name"], *[f32(x) for x in [d["score"], *d["bbox"]]],
+                                        f32(d.get("distance"))))
     mine = collections.defaultdict(list)
     for w in example:
-        mine[w[1]].append((int(w[2]), w[3], *[float(x) for x in w[4:9]], number(w[9])))
+        mine[w[1]].append((int(w[2]), w[3], *[number(x) for x in w[4:9]], number(w[9])))
     if mine != cli:
         for key in sorted(set(mine) | set(cli)):
             if mine.get(key) != cli.get(key):
@@ -41,9 +48,9 @@ def compare_tracks(example, jsonl):
             if line.strip():
                 d = json.loads(line)
                 for t in d["tracks"]:
-                    cli.append((d["frame"] - 1, t["id"], t["class"], t["score"], *t["box"], t.get("distance"),
-                                t.get("range_rate", 0.0)))
-    mine = [(int(w[1]), int(w[2]), int(w[3]), *[float(x) for x in w[4:9]], number(w[9]), float(w[10]))
+                    cli.append((d["frame"] - 1, t["id"], t["class"], *[f32(x) for x in [t["score"], *t["box"]]],
+                                f32(t.get("distance")), f32(t.get("range_rate", 0.0))))
+    mine = [(int(w[1]), int(w[2]), int(w[3]), *[number(x) for x in w[4:9]], number(w[9]), number(w[10]))
             for w in example]
     if mine != cli:
         for a, b in zip(mine + [None] * len(cli), cli + [None] * len(mine)):

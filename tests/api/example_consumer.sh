@@ -39,10 +39,11 @@ done
   -DCMAKE_PREFIX_PATH="$prefix" >"$work/configure.log" 2>&1 || { cat "$work/configure.log"; exit 1; }
 "$cmake" --build "$work/build" >"$work/build.log" 2>&1 || { cat "$work/build.log"; exit 1; }
 exe=$work/build/omnidist_detect_track
-ldd "$exe" | grep -q "$prefix/lib/libomnidist.so" || { echo "the example does not link the installed library:"; ldd "$exe"; exit 1; }
+linked=$(ldd "$exe" | grep libomnidist || true)
+[[ "$linked" == *"$prefix/lib/libomnidist.so"* ]] || { echo "the example does not link the installed library: $linked"; exit 1; }
 
-"$exe" "$WEIGHTS" "$IMAGES" --conf "$CONF" >"$work/images.txt"
+"$exe" "$WEIGHTS" "$IMAGES" --conf "$CONF" "precision=$PRECISION" >"$work/images.txt"
 # shellcheck disable=SC2086  # TRACK is several key=value words
-"$exe" "$WEIGHTS" "$FRAMES" --fps "$FPS" --conf "$CONF" $TRACK >"$work/frames.txt"
+"$exe" "$WEIGHTS" "$FRAMES" --fps "$FPS" --conf "$CONF" "precision=$PRECISION" $TRACK >"$work/frames.txt"
 python3 "$src/tests/api/compare_example.py" "$work/images.txt" "$fixture/cli/detect/detections.jsonl" \
   "$work/frames.txt" "$fixture/cli/track/tracks.jsonl"

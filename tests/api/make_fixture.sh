@@ -19,9 +19,12 @@ cd "$out"
 # An untrained model's scores are low: thresholds far below the defaults give
 # every test objects and tracks to compare.
 CONF=0.001
-TRACK="track.high_thresh=0.03 track.low_thresh=0.005 track.new_track_thresh=0.03 track.min_box_area=0"
+# fp32 on every CPU: the runs compared are the same whatever `auto` picks here.
+PRECISION=fp32
+TRACK="track.high_thresh=0.005 track.low_thresh=0.001 track.new_track_thresh=0.005 track.min_box_area=0"
 cat > settings.env <<SETTINGS
 CONF=$CONF
+PRECISION=$PRECISION
 TRACK="$TRACK"
 FPS=10
 WEIGHTS=$out/runs/tiny/best.ckpt
@@ -39,9 +42,9 @@ SETTINGS
 test -f runs/tiny/best.ckpt
 
 w=runs/tiny/best.ckpt
-"$exe" detect --weights $w --source data/images/test --out cli/detect --conf $CONF
+"$exe" detect --weights $w --source data/images/test --out cli/detect --conf $CONF --precision $PRECISION
 # shellcheck disable=SC2086  # TRACK is several key=value words
-"$exe" track --weights $w --source seq/img1 --out cli/track --no-video --conf $CONF $TRACK
-"$exe" eval --weights $w --split test --out cli/eval >/dev/null
+"$exe" track --weights $w --source seq/img1 --out cli/track --no-video --conf $CONF --precision $PRECISION $TRACK
+"$exe" eval --weights $w --split test --out cli/eval --precision $PRECISION >/dev/null
 "$exe" eval --predictions cli/detect/detections.jsonl --data data/dataset.yaml --split test --out cli/eval_pred >/dev/null
 echo "api fixture ready: $(wc -l < cli/detect/detections.jsonl) detections, $(wc -l < cli/track/tracks.jsonl) tracked frames"

@@ -75,6 +75,7 @@ TEST_CASE("api: Detector::detect gives omnidist detect's detections", "[api]") {
 
   omnidist::DetectorOptions o;
   o.conf = std::stod(f.get("CONF"));
+  o.precision = f.get("PRECISION");
   omnidist::Detector det(f.get("WEIGHTS"), o);
   CHECK(det.names() == std::vector<std::string>{"person", "car"});
   std::vector<cv::Mat> batch;
@@ -119,6 +120,7 @@ TEST_CASE("api: Tracker::update gives omnidist track's tracks", "[api]") {
   const auto cli = omnidist::test::read_json_lines(f.dir / "cli/track/tracks.jsonl");
   omnidist::DetectorOptions o;
   o.conf = std::stod(f.get("CONF"));
+  o.precision = f.get("PRECISION");
   omnidist::Detector det(f.get("WEIGHTS"), o);
   const double fps = std::stod(f.get("FPS"));
   omnidist::Tracker tracker(det, {fps, f.track_overrides()});

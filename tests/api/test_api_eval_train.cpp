@@ -38,7 +38,9 @@ void check_same_overall(const omnidist::Evaluation& e, const nlohmann::json& cli
   }
   CHECK(numbers == e.overall.size());
   CHECK(e.overall.count("map50"));
-  CHECK(e.overall.count("abs_err"));
+  // The tiny model's objects: counted, none matched (abs_err is null, so absent).
+  CHECK(e.overall.at("n_pred") > 0);
+  CHECK(e.overall.count("abs_err") == (overall.at("abs_err").is_number() ? 1u : 0u));
   const auto mine = nlohmann::json::parse(e.metrics_json);
   CHECK(mine.at("overall") == overall);
   CHECK(mine.at("per_class") == cli.at("per_class"));
@@ -53,6 +55,7 @@ TEST_CASE("api: evaluate and evaluate_predictions give omnidist eval's metrics",
   omnidist::EvaluateOptions o;
   o.split = "test";
   o.out = (out / "weights").string();
+  o.overrides = {"precision=" + f.get("PRECISION")};
   const omnidist::Evaluation e = omnidist::evaluate(f.get("WEIGHTS"), o);
   CHECK(e.metrics_path == (out / "weights" / "metrics.json").string());
   CHECK(fs::exists(e.metrics_path));

@@ -28,6 +28,7 @@ def settings():
 
 S = settings()
 CONF = float(S["CONF"])
+PRECISION = S["PRECISION"]
 TRACK = dict(w.split("=", 1) for w in S["TRACK"].split())
 
 
@@ -54,7 +55,7 @@ def f32(x):
 class DetectTrack(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        cls.det = omnidist.Detector(S["WEIGHTS"], conf=CONF)
+        cls.det = omnidist.Detector(S["WEIGHTS"], conf=CONF, precision=PRECISION)
 
     def test_detect_equals_omnidist_detect(self):
         cli = {}
@@ -91,7 +92,7 @@ class DetectTrack(unittest.TestCase):
         self.assertTrue((drawn != image).any())
 
     def test_tracker_equals_omnidist_track(self):
-        det = omnidist.Detector(S["WEIGHTS"], conf=CONF, **TRACK)
+        det = omnidist.Detector(S["WEIGHTS"], conf=CONF, precision=PRECISION, **TRACK)
         tracker = omnidist.Tracker(det, fps=float(S["FPS"]))
         cli = json_lines(os.path.join(FIXTURE, "cli/track/tracks.jsonl"))
         frames = images(S["FRAMES"])
@@ -142,7 +143,7 @@ class EvaluateTrain(unittest.TestCase):
         shutil.rmtree(self.dir, ignore_errors=True)
 
     def test_evaluate_equals_omnidist_eval(self):
-        m = omnidist.evaluate(S["WEIGHTS"], split="test", out=os.path.join(self.dir, "e"))
+        m = omnidist.evaluate(S["WEIGHTS"], split="test", out=os.path.join(self.dir, "e"), precision=PRECISION)
         with open(os.path.join(FIXTURE, "cli/eval/metrics.json")) as f:
             cli = json.load(f)
         self.assertIsInstance(m, dict)

@@ -27,7 +27,9 @@ struct EvaluateOptions {
 
 struct Evaluation {
   /// metrics.json's `overall` numbers: precision, recall, map50, map50_95,
-  /// abs_err, w_err, cw_abs_err, n_matched, … (docs/metrics.md "Outputs").
+  /// abs_err, w_err, cw_abs_err, n_matched, n_pred, … (docs/metrics.md
+  /// "Outputs"); one without a value (null there: abs_err when no pair
+  /// matched) is absent.
   std::map<std::string, double> overall;
   std::string metrics_json;  ///< the whole metrics.json (per class, per bin, per group, settings)
   std::string metrics_path;  ///< where it was written
