@@ -128,7 +128,8 @@ void bind_object(py::module_& m) {
 }
 
 void bind_detector(py::module_& m) {
-  using Batch = std::vector<py::array_t<uint8_t, py::array::c_style | py::array::forcecast>>;
+  using Image = py::array_t<uint8_t, py::array::c_style | py::array::forcecast>;
+  using Batch = std::vector<Image>;
   py::class_<omnidist::Detector>(m, "Detector", "A model from a checkpoint (.ckpt) or an ONNX file.")
       .def(py::init([](const std::string& weights, const std::string& device, const std::string& precision,
                        std::optional<double> conf, std::optional<double> iou, std::optional<int> max_det,
@@ -144,21 +145,31 @@ void bind_detector(py::module_& m) {
            py::arg("distance") = "", py::arg("data") = "", py::arg("fuse") = true)
       .def(
           "detect",
-          [](omnidist::Detector& d, const py::array_t<uint8_t, py::array::c_style | py::array::forcecast>& image) {
-            const cv::Mat m = as_mat(image);
-            py::gil_scoped_release release;
-            return d.detect(m);
+          [](omnidist::Detector& d, const py::object& images) -> py::object {
+            // A list (or tuple) is a batch; anything else one image.
+            if (py::isinstance<py::list>(images) || py::isinstance<py::tuple>(images)) {
+              Batch arrays;
+              for (const auto& x : images) arrays.push_back(x.cast<Image>());
+              std::vector<cv::Mat> mats;
+              for (const auto& a : arrays) mats.push_back(as_mat(a));
+              std::vector<std::vector<omnidist::Object>> out;
+              {
+                py::gil_scoped_release release;
+                out = d.detect(mats);
+              }
+              return py::cast(out);
+            }
+            const Image array = images.cast<Image>();
+            const cv::Mat m = as_mat(array);
+            std::vector<omnidist::Object> out;
+            {
+              py::gil_scoped_release release;
+              out = d.detect(m);
+            }
+            return py::cast(out);
           },
-          py::arg("image"), "Objects of one H x W x 3 uint8 BGR image, by decreasing score.")
-      .def(
-          "detect",
-          [](omnidist::Detector& d, const Batch& images) {
-            std::vector<cv::Mat> mats;
-            for (const auto& a : images) mats.push_back(as_mat(a));
-            py::gil_scoped_release release;
-            return d.detect(mats);
-          },
-          py::arg("images"), "Objects of each image of a list.")
+          py::arg("image"),
+          "Objects of one H x W x 3 uint8 BGR image, by decreasing score; of a list of images, one list each.")
       .def(
           "draw",
           [](const omnidist::Detector& d, const py::array_t<uint8_t, py::array::c_style | py::array::forcecast>& image,

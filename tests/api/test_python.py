@@ -87,6 +87,7 @@ class DetectTrack(unittest.TestCase):
         image = read_image(paths[0])
         view = np.ascontiguousarray(image[:, ::-1])[:, ::-1]
         self.assertEqual([o.box for o in self.det.detect(view)], [o.box for o in self.det.detect(image)])
+        self.assertEqual([o.box for o in self.det.detect((view,))[0]], [o.box for o in self.det.detect(image)])
         drawn = self.det.draw(image, self.det.detect(image))
         self.assertEqual(drawn.shape, image.shape)
         self.assertTrue((drawn != image).any())
