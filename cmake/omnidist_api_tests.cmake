@@ -30,8 +30,12 @@ add_test(NAME api_header_alone COMMAND ${CMAKE_COMMAND}
   "-DINCLUDES=${_api_torch_inc};${_api_cv_inc}" "-DIMPLICIT=${CMAKE_CXX_IMPLICIT_INCLUDE_DIRECTORIES}" -P ${PROJECT_SOURCE_DIR}/cmake/check_public_header.cmake)
 
 # examples/cpp against `cmake --install` into a temporary prefix.
+set(_api_python "")
+if(OMNIDIST_PYTHON_READY)
+  set(_api_python ${Python3_EXECUTABLE})
+endif()
 add_test(NAME api_example_consumer COMMAND bash ${PROJECT_SOURCE_DIR}/tests/api/example_consumer.sh
-  ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR} ${OMNIDIST_API_FIXTURE} ${CMAKE_COMMAND} ${CMAKE_GENERATOR})
+  ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR} ${OMNIDIST_API_FIXTURE} ${CMAKE_COMMAND} ${CMAKE_GENERATOR} ${_api_python})
 set_tests_properties(api_example_consumer PROPERTIES FIXTURES_REQUIRED api_checkpoint ENVIRONMENT "OMP_NUM_THREADS=1")
 
 # The Python module, with the interpreter it was built for.

@@ -4,9 +4,10 @@
 # examples/cpp configured against that prefix alone, built and run on the
 # fixture's images and frames, and its objects and tracks compared with
 # `omnidist detect` / `omnidist track` (tests/api/compare_example.py).
-#   example_consumer.sh SOURCE_DIR BUILD_DIR FIXTURE_DIR CMAKE GENERATOR
+#   example_consumer.sh SOURCE_DIR BUILD_DIR FIXTURE_DIR CMAKE GENERATOR [PYTHON]
+# PYTHON: the interpreter of the Python module, which must import from the prefix too.
 set -euo pipefail
-src=$1 bin=$2 fixture=$3 cmake=$4 generator=$5
+src=$1 bin=$2 fixture=$3 cmake=$4 generator=$5 python=${6:-}
 work=$(mktemp -d "${TMPDIR:-/tmp}/omnidist_example.XXXXXX")
 trap 'rm -rf "$work"' EXIT
 # shellcheck source=/dev/null
@@ -22,8 +23,11 @@ done
 ls "$prefix"/lib/libomnidist.so* >/dev/null
 internal=$(find "$prefix/include/omnidist" -name '*.hpp' | grep -v -E '/omnidist/(omnidist\.hpp|api/[a-z_]+\.hpp)$' || true)
 [[ -z "$internal" ]] || { echo "internal headers installed: $internal"; exit 1; }
-# The installed command runs from the prefix.
+# The installed command runs from the prefix, and the installed module imports.
 "$prefix/bin/omnidist" --help >/dev/null
+if [[ -n "$python" ]]; then
+  PYTHONPATH="$prefix/lib/python3/dist-packages" "$python" -c "import omnidist; assert omnidist.__file__.startswith('$prefix')"
+fi
 
 # The version file: 0.1 is this package; 0.2 and 1.0 are not.
 for want in 0.2 1.0; do
