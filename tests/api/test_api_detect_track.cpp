@@ -219,3 +219,28 @@ TEST_CASE("api: bad input is an error naming it", "[api]") {
   CHECK_THAT(message([&] { omnidist::Tracker x(det, {10, {"track.high_thresh=2"}}); }),
              Catch::Contains("track.high_thresh"));
 }
+
+TEST_CASE("api: an object's distance_sigma weighs its distance in the track's range", "[api]") {
+  // The same track, measured at 5 m with sigma 0.1 m for three frames, then
+  // at 8 m: with a small sigma for that measurement the filtered range moves
+  // nearly all the way, with a large one hardly at all (the Kalman gain).
+  auto run = [](float sigma) {
+    omnidist::Tracker t({10, {}});
+    std::vector<omnidist::Track> last;
+    for (int k = 0; k < 4; ++k) {
+      omnidist::Object o;
+      o.box = {10, 10, 30, 40}, o.score = 0.9f;
+      o.distance = k < 3 ? 5.0f : 8.0f;
+      o.distance_sigma = k < 3 ? 0.1f : sigma;
+      last = t.update({o});
+    }
+    REQUIRE(last.size() == 1);
+    REQUIRE(last[0].distance.has_value());
+    REQUIRE(last[0].measured_distance.has_value());
+    CHECK(*last[0].measured_distance == 8.0f);
+    return *last[0].distance;
+  };
+  const float confident = run(0.01f), doubtful = run(100.0f);
+  CHECK(confident > 7.9f);
+  CHECK(doubtful < 5.2f);
+}
