@@ -11,6 +11,7 @@
 #include "omnidist/core/error.hpp"
 #include "omnidist/model/checkpoint.hpp"
 #include "omnidist/model/depth_anything.hpp"
+#include "omnidist/model/device_precision.hpp"
 #include "omnidist/model/torch_compat.hpp"
 #include "omnidist/model/weights_import.hpp"
 
@@ -123,6 +124,27 @@ TEST_CASE("Depth-Anything: input sizes, relative and metric heads", "[model][dep
   CHECK((m < 20).all().item<bool>());
   const auto z = torch::logit(m / 20.0);
   CHECK(torch::allclose(torch::relu(z), y, 1e-3, 1e-3));
+}
+
+TEST_CASE("Depth-Anything in bf16 (the depth baseline's default on a bf16 CPU) stays near fp32", "[model][depth_anything][precision]") {
+  // The DPT head's transposed convolutions included: LibTorch 1.13 computes a
+  // CPU bf16 transposed convolution wrongly on AVX512 CPUs.
+  ensure_cpu_bf16_kernels();  // as the depth baseline's choose_precision does
+  torch::NoGradGuard ng;
+  torch::manual_seed(5);
+  DepthAnything ref(tiny(false));
+  ref->eval();
+  auto low = std::dynamic_pointer_cast<DepthAnythingImpl>(ref->clone());
+  low->to(torch::kBFloat16);
+  for (const int64_t side : {28, 56}) {
+    INFO(side << " px");
+    auto x = torch::randn({1, 3, side, side});
+    auto a = ref->forward(x);
+    auto b = low->forward(x.to(torch::kBFloat16)).to(torch::kFloat);
+    REQUIRE(b.sizes() == a.sizes());
+    // bf16's 8-bit mantissa through a few blocks: a few % of the map's spread.
+    CHECK((a - b).abs().max().item<double>() < 0.05 * (a.max() - a.min()).item<double>() + 1e-3);
+  }
 }
 
 TEST_CASE("Depth-Anything weights: a wrong state dict names its keys", "[model][depth_anything]") {
