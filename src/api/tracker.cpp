@@ -1,7 +1,8 @@
 // The public Tracker: the engine's ByteTracker (track/byte_tracker.hpp, its
 // only use in the API) stepped by time as `omnidist track` steps it
 // (engine/track_source.cpp): missing frames pass empty, a repeated time is
-// skipped, tracks under track.min_box_area are left out.
+// skipped, tracks under track.min_box_area are left out. No camera: the
+// range filter (track.filter auto or range; ground needs a calibration).
 #include "omnidist/api/tracker.hpp"
 
 #include <cmath>

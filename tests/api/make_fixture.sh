@@ -21,7 +21,7 @@ cd "$out"
 CONF=0.001
 # fp32 on every CPU: the runs compared are the same whatever `auto` picks here.
 PRECISION=fp32
-TRACK="track.high_thresh=0.005 track.low_thresh=0.001 track.new_track_thresh=0.005 track.min_box_area=0"
+TRACK="track.high_thresh=0.005 track.low_thresh=0.001 track.new_track_thresh=0.005 track.min_box_area=0 track.filter=range"
 cat > settings.env <<SETTINGS
 CONF=$CONF
 PRECISION=$PRECISION

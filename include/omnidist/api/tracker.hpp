@@ -1,7 +1,8 @@
 #pragma once
 // Multi-object tracking with distance, frame by frame: a ByteTrack-style
 // tracker whose tracks carry a filtered range and range rate. The same
-// tracker and settings as `omnidist track` (docs/tracking.md, docs/api.md).
+// tracker and settings as `omnidist track` with its range filter
+// (track.filter=range; docs/tracking.md, docs/api.md).
 //
 //   omnidist::DetectorOptions d;
 //   d.conf = 0.1;  // the tracker's second stage needs the low-score objects
