@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include <fmt/format.h>
+
 #include "omnidist/core/error.hpp"
 
 namespace omnidist::eval {
@@ -18,17 +20,23 @@ double nll_y(const std::string& family, double y, double mu, double b) {
   return std::log(2.0 * b) + r / b;
 }
 
+void check_level(double level) {
+  if (!(level > 0 && level < 1))
+    throw ConfigError("eval.interval_level", fmt::format("an interval level must be in (0, 1), got {}", level));
+}
+
+// The stored table's entry at exactly `level` (a calibration stored without
+// its scores): another level cannot be computed from it and is refused.
 double table_lookup(const std::vector<double>& levels, const std::vector<double>& q, double level) {
-  OD_CHECK(level > 0 && level < 1, "interval level must be in (0, 1), got ", level);
+  check_level(level);
   OD_CHECK(!levels.empty() && levels.size() == q.size(), "interval calibration has no quantile table");
-  if (level <= levels.front()) return q.front();
-  if (level >= levels.back()) return q.back();
-  const auto it = std::lower_bound(levels.begin(), levels.end(), level - 1e-12);
-  const std::size_t i = std::size_t(it - levels.begin());
-  if (std::abs(levels[i] - level) < 1e-9) return q[i];
-  const double t = (level - levels[i - 1]) / (levels[i] - levels[i - 1]);
-  if (!std::isfinite(q[i])) return t > 0 ? q[i] : q[i - 1];
-  return q[i - 1] + t * (q[i] - q[i - 1]);
+  for (std::size_t i = 0; i < levels.size(); ++i)
+    if (std::abs(levels[i] - level) < 1e-9) return q[i];
+  throw ConfigError("eval.interval_level",
+                    fmt::format("{} is not one of the levels this calibration stores (0.01, 0.02, ..., 0.99, 0.995; "
+                                "it was written without its scores): use one of them, or calibrate again "
+                                "(omnidist calibrate --weights ...) for any level",
+                                level));
 }
 
 std::vector<double> quantile_table(const std::vector<double>& sorted) {
@@ -56,7 +64,8 @@ IntervalScores scores_at(const std::vector<const MatchedPair*>& ps, const Interv
   IntervalScores s;
   s.level = level;
   s.n = long(ps.size());
-  if (ps.empty()) return s;
+  s.calibrated = cal.calibrated_at(level);
+  if (ps.empty() || !s.calibrated) return s;
   double cov = 0, w = 0, is = 0, ccov = 0, cw = 0, cis = 0;
   const double a = 1.0 - level;
   for (const MatchedPair* p : ps) {
@@ -99,6 +108,7 @@ Json scores_json(const IntervalScores& s) {
   Json j;
   j["level"] = s.level;
   j["n"] = s.n;
+  j["calibrated"] = s.calibrated;
   j["coverage"] = s.coverage;
   j["width"] = s.width;
   j["interval_score"] = s.interval_score;
@@ -136,7 +146,29 @@ const std::vector<double>& IntervalCalibration::table_levels() {
   return l;
 }
 
-double IntervalCalibration::quantile(double level) const { return table_lookup(levels, quantiles, level); }
+long min_calibration_pairs(double level) {
+  check_level(level);
+  // The smallest n with ceil((n + 1)·level) <= n, as conformal_quantile computes the rank.
+  long n = std::max(1L, long(std::floor(level / (1.0 - level))));
+  while (std::ceil((double(n) + 1.0) * level - 1e-9) > double(n)) ++n;
+  return n;
+}
+
+double IntervalCalibration::exact_or_table(const std::vector<double>& sorted, const std::vector<double>& table,
+                                           double level) const {
+  check_level(level);
+  return exact() ? conformal_quantile(sorted, level) : table_lookup(levels, table, level);
+}
+
+double IntervalCalibration::quantile(double level) const { return exact_or_table(scores, quantiles, level); }
+
+bool IntervalCalibration::calibrated_at(double level) const { return std::isfinite(quantile(level)); }
+
+std::string IntervalCalibration::uncalibrated_reason(double level) const {
+  if (calibrated_at(level)) return "";
+  return fmt::format("{} calibration pair{} {} too few for a {:g}% interval (it needs at least {})", n,
+                     n == 1 ? "" : "s", n == 1 ? "is" : "are", 100 * level, min_calibration_pairs(level));
+}
 
 int IntervalCalibration::group_of(double mu_m) const {
   if (!grouped()) return -1;
@@ -148,11 +180,12 @@ int IntervalCalibration::group_of(double mu_m) const {
 double IntervalCalibration::quantile(double level, double mu_m) const {
   const double overall = quantile(level);
   if (!grouped()) return overall;
-  const double q = table_lookup(levels, group_quantiles[std::size_t(group_of(mu_m))], level);
+  const std::size_t g = std::size_t(group_of(mu_m));
+  const double q = exact_or_table(exact() ? group_scores[g] : std::vector<double>{}, group_quantiles[g], level);
   return std::isfinite(q) ? q : overall;
 }
 double IntervalCalibration::constant_quantile(double level) const {
-  return table_lookup(levels, constant_quantiles, level);
+  return exact_or_table(residuals, constant_quantiles, level);
 }
 
 void IntervalCalibration::interval(double mu_m, double b, double level, double& lo, double& hi) const {
@@ -179,12 +212,15 @@ Json IntervalCalibration::to_json() const {
   j["quantiles"] = quantiles;
   j["constant_scale"] = constant_scale;
   j["constant_quantiles"] = constant_quantiles;
+  // The scores themselves: the exact conformal quantile at any level.
+  if (exact()) j["scores"] = scores, j["residuals"] = residuals;
   if (grouped()) {
     Json g;
     g["by"] = "predicted_distance";
     g["edges"] = group_edges;
     g["n"] = group_n;
     g["quantiles"] = group_quantiles;
+    if (exact()) g["scores"] = group_scores;
     j["groups"] = g;
   }
   return j;
@@ -216,6 +252,11 @@ IntervalCalibration IntervalCalibration::from_json(const Json& j, const std::str
       c.group_edges = g.at("edges").get<std::vector<double>>();
       c.group_n = g.at("n").get<std::vector<long>>();
       for (const auto& q : g.at("quantiles")) c.group_quantiles.push_back(read(q));
+      if (g.contains("scores")) c.group_scores = g.at("scores").get<std::vector<std::vector<double>>>();
+    }
+    if (j.contains("scores")) {
+      c.scores = j.at("scores").get<std::vector<double>>();
+      c.residuals = j.at("residuals").get<std::vector<double>>();
     }
   } catch (const Json::exception& e) {
     return fail(e.what());
@@ -231,6 +272,17 @@ IntervalCalibration IntervalCalibration::from_json(const Json& j, const std::str
       return fail("groups: one n and one quantile table per bin of groups.edges");
     for (const auto& q : c.group_quantiles)
       if (q.size() != c.levels.size()) return fail("groups.quantiles and levels differ in length");
+  }
+  if (!c.scores.empty()) {
+    auto sorted = [](const std::vector<double>& v) { return std::is_sorted(v.begin(), v.end()); };
+    if (long(c.scores.size()) != c.n || c.residuals.size() != c.scores.size() || !sorted(c.scores) ||
+        !sorted(c.residuals))
+      return fail("scores and residuals must hold n ascending values each");
+    long in_groups = 0;
+    bool ascending = true;
+    for (const auto& g : c.group_scores) in_groups += long(g.size()), ascending = ascending && sorted(g);
+    if (c.grouped() && (c.group_scores.size() != c.group_quantiles.size() || in_groups != c.n || !ascending))
+      return fail("groups.scores: one ascending list per bin, n scores in all");
   }
   return c;
 }
@@ -271,13 +323,17 @@ IntervalCalibration calibrate_intervals(const std::vector<MatchedPair>& pairs, c
     c.group_n.push_back(long(group_scores[k].size()));
     c.group_quantiles[k] = quantile_table(group_scores[k]);
   }
+  c.scores = std::move(scores);
+  c.residuals = std::move(residuals);
+  c.group_scores = std::move(group_scores);
   return c;
 }
 
 std::string group_summary(const IntervalCalibration& cal, double level) {
   std::string out;
   for (std::size_t k = 0; k < cal.group_quantiles.size(); ++k) {
-    const double q = table_lookup(cal.levels, cal.group_quantiles[k], level);
+    const double q = cal.exact() ? conformal_quantile(cal.group_scores[k], level)
+                                 : table_lookup(cal.levels, cal.group_quantiles[k], level);
     char qs[32] = "the overall";  // too few pairs in the group for the level
     if (std::isfinite(q)) std::snprintf(qs, sizeof qs, "%.3f", q);
     out += (k ? "; " : "") + bin_label(cal.group_edges, int(k)) + " m: " + std::to_string(cal.group_n[k]) +

@@ -3,6 +3,7 @@
 // scale, NLL against the closed form, the metres mapping, the JSON round trip.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -132,8 +133,7 @@ TEST_CASE("distance intervals: calibration JSON round trip and errors", "[eval][
     else CHECK(back.quantiles[i] == Approx(cal.quantiles[i]).epsilon(1e-8));
   }
   CHECK(std::isinf(cal.quantile(0.995)));
-  CHECK(cal.quantile(0.905) >= cal.quantile(0.90));  // between table levels: interpolated, monotone
-  CHECK(cal.quantile(0.905) <= cal.quantile(0.91));
+  CHECK(back.quantile(0.905) == Approx(cal.quantile(0.905)).epsilon(1e-8));  // the scores travel with it
   CHECK_THROWS_AS(cal.quantile(1.0), Error);
   Json bad = cal.to_json();
   bad["family"] = "cauchy";
@@ -279,4 +279,91 @@ TEST_CASE("distance intervals: groups by predicted distance, the overall quantil
   bad["groups"]["quantiles"].erase(2);
   CHECK_THROWS_WITH(IntervalCalibration::from_json(bad, "g.ckpt"), Catch::Contains("g.ckpt") && Catch::Contains("groups"));
   CHECK_THROWS_AS(calibrate_intervals(ps, "laplace", c, {5}), Error);
+}
+
+namespace {
+
+// The calibration scores |y - mu| / b of `ps`, ascending: the independent truth.
+std::vector<double> sorted_scores(const std::vector<MatchedPair>& ps, const DistanceCoding& c) {
+  std::vector<double> s;
+  for (const auto& p : ps)
+    if (p.scored() && p.scale > 0) s.push_back(std::abs(c.normalize(p.d) - c.normalize(p.d_hat)) / p.scale);
+  std::sort(s.begin(), s.end());
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("distance intervals: any level is the exact conformal quantile, none interpolated", "[eval][interval]") {
+  const DistanceCoding c{40.0, false};
+  const auto ps = synthetic_pairs(2000, 11, false, c);
+  const auto cal = calibrate_intervals(ps, "laplace", c);
+  const auto s = sorted_scores(ps, c);
+  REQUIRE(long(s.size()) == cal.n);
+  // Between table levels and above the last one: the ⌈(n + 1)·level⌉-th smallest score itself.
+  for (double level : {0.905, 0.9137, 0.997, 0.999, 0.5}) {
+    INFO("level " << level);
+    const std::size_t rank = std::size_t(std::ceil((double(s.size()) + 1) * level - 1e-9));
+    CHECK(cal.quantile(level) == s[rank - 1]);
+  }
+  CHECK(cal.quantile(0.999) > cal.quantile(0.995));  // not the 0.995 quantile under another label
+  // The same after a round trip through the checkpoint's JSON.
+  const auto back = IntervalCalibration::from_json(parse_json(dump_json(cal.to_json())), "x.ckpt");
+  CHECK(back.quantile(0.9137) == Approx(cal.quantile(0.9137)).epsilon(1e-8));
+}
+
+TEST_CASE("distance intervals: too few calibration pairs for a level give no interval, said so", "[eval][interval]") {
+  CHECK(min_calibration_pairs(0.9) == 9);    // ⌈10·0.9⌉ = 9 ≤ 9; with 8: ⌈8.1⌉ = 9 > 8
+  CHECK(min_calibration_pairs(0.95) == 19);
+  CHECK(min_calibration_pairs(0.5) == 1);
+  CHECK(min_calibration_pairs(0.999) == 999);
+  const DistanceCoding c{40.0, false};
+  auto ps = synthetic_pairs(7, 5, false, c);
+  REQUIRE(ps.size() == 7);
+  const auto cal = calibrate_intervals(ps, "laplace", c);
+  CHECK_FALSE(cal.calibrated_at(0.9));
+  CHECK(cal.calibrated_at(0.8));  // ⌈8·0.8⌉ = 7 ≤ 7
+  CHECK_THAT(cal.uncalibrated_reason(0.9), Catch::Contains("7 calibration pairs") && Catch::Contains("at least 9"));
+  CHECK(cal.uncalibrated_reason(0.8).empty());
+  // Scored, the level says it is uncalibrated: no coverage, no width, not an infinite one.
+  const auto m = interval_metrics(ps, cal, {0, 20, 40}, 0.9);
+  bool seen = false;
+  for (const auto& s : m.at_levels) {
+    if (std::abs(s.level - 0.9) > 1e-9) continue;
+    seen = true;
+    CHECK_FALSE(s.calibrated);
+    CHECK(std::isnan(s.coverage));
+    CHECK(std::isnan(s.width));
+  }
+  CHECK(seen);
+  const Json j = interval_metrics_json(m);
+  bool json_seen = false;
+  for (const auto& s : j.at("at_levels"))
+    if (std::abs(s.at("level").get<double>() - 0.9) < 1e-9) {
+      json_seen = true;
+      CHECK(s.at("calibrated") == false);
+    } else if (std::abs(s.at("level").get<double>() - 0.5) < 1e-9) {
+      CHECK(s.at("calibrated") == true);
+    }
+  CHECK(json_seen);
+}
+
+TEST_CASE("distance intervals: a calibration stored without its scores gives its table levels and refuses others",
+          "[eval][interval]") {
+  const DistanceCoding c{40.0, false};
+  const auto ps = synthetic_pairs(400, 7, false, c);
+  const auto cal = calibrate_intervals(ps, "laplace", c);
+  Json old = cal.to_json();
+  old.erase("scores");
+  old.erase("residuals");
+  const auto table = IntervalCalibration::from_json(old, "old.ckpt");
+  CHECK_FALSE(table.exact());
+  CHECK(table.quantile(0.9) == Approx(cal.quantile(0.9)).epsilon(1e-8));
+  CHECK(table.quantile(0.95) == Approx(cal.quantile(0.95)).epsilon(1e-8));
+  CHECK_THROWS_WITH(table.quantile(0.905), Catch::Contains("eval.interval_level") && Catch::Contains("0.905"));
+  CHECK_THROWS_WITH(table.quantile(0.999), Catch::Contains("eval.interval_level"));
+  CHECK_THROWS_AS(table.quantile(0.999), ConfigError);
+  Json bad = cal.to_json();
+  bad["scores"] = std::vector<double>{3, 2, 1};
+  CHECK_THROWS_WITH(IntervalCalibration::from_json(bad, "x.ckpt"), Catch::Contains("scores"));
 }

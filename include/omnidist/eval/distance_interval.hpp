@@ -35,7 +35,14 @@ struct DistanceCoding {
 /// 2018): a new exchangeable score is ≤ it with probability ≥ level.
 double conformal_quantile(const std::vector<double>& sorted, double level);
 
-/// What a checkpoint stores to turn (μ, b) into an interval.
+/// The fewest calibration pairs that give a finite split-conformal quantile at
+/// `level`: ⌈(n + 1)·level⌉ ≤ n, i.e. n ≥ level / (1 − level) (9 at 0.9).
+long min_calibration_pairs(double level);
+
+/// What a checkpoint stores to turn (μ, b) into an interval. The sorted
+/// calibration scores are stored with it, so the quantile at any level is the
+/// exact conformal one; a calibration stored with only the table (an older
+/// checkpoint) gives exactly its table levels and refuses others.
 struct IntervalCalibration {
   static constexpr double nan = std::numeric_limits<double>::quiet_NaN();
   std::string family = "laplace";  ///< the head's: laplace | gaussian
@@ -43,11 +50,13 @@ struct IntervalCalibration {
   long n = 0;                       ///< calibration pairs
   std::vector<double> levels;       ///< kLevels(): 0.01, 0.02, ..., 0.99, 0.995
   std::vector<double> quantiles;    ///< conformal quantile of |y − μ|/b at each level
+  std::vector<double> scores;       ///< the n calibration scores |y − μ|/b, ascending (empty: table only)
   /// The constant-width baseline: the family's maximum-likelihood scale of
   /// one b for every object (Laplace: mean |y − μ|; Normal: RMS), and the
   /// conformal quantiles of |y − μ| for its intervals.
   double constant_scale = nan;
   std::vector<double> constant_quantiles;
+  std::vector<double> residuals;    ///< the n residuals |y − μ|, ascending (empty: table only)
   /// Mondrian groups (eval.interval_groups: distance): bins of the predicted
   /// distance μ (metres, ascending edges; μ below the first edge falls in the
   /// first bin, at or above the last in the last), each with the conformal
@@ -55,21 +64,32 @@ struct IntervalCalibration {
   std::vector<double> group_edges;
   std::vector<long> group_n;                         ///< calibration pairs per group
   std::vector<std::vector<double>> group_quantiles;  ///< per group, at `levels`
+  std::vector<std::vector<double>> group_scores;     ///< per group, its scores ascending (empty: table only)
 
   bool valid() const { return n > 0 && quantiles.size() == levels.size(); }
   bool grouped() const { return !group_quantiles.empty(); }
+  /// Whether the scores are stored (any level exact), not only the table.
+  bool exact() const { return n > 0 && long(scores.size()) == n; }
   /// The group of a predicted distance (metres); -1 when not grouped.
   int group_of(double mu_m) const;
-  /// Score quantile at `level` ∈ (0, 1): exact at a table level, linear between
-  /// neighbours, the last entry above 0.995 (omnidist::Error outside (0, 1)).
+  /// Score quantile at `level` ∈ (0, 1): the exact conformal quantile of the
+  /// stored scores; +inf when the calibration has too few pairs for the level
+  /// (no finite interval holds it: the outputs say "uncalibrated").
+  /// ConfigError naming eval.interval_level outside (0, 1), or for a level
+  /// off the table of a calibration stored without its scores.
   double quantile(double level) const;
+  /// Whether `level` has a finite interval (enough calibration pairs).
+  bool calibrated_at(double level) const;
+  /// "" when calibrated at `level`, else why not, e.g. "7 calibration pairs
+  /// are too few for a 90% interval (it needs at least 9)".
+  std::string uncalibrated_reason(double level) const;
   /// The quantile for an object predicted at `mu_m`: its group's where that is
   /// finite, else (too few pairs in the group for the level, or not grouped)
   /// the overall one.
   double quantile(double level, double mu_m) const;
   double constant_quantile(double level) const;
   /// Central interval in metres: y(μ) ∓ q·b mapped back (lower end ≥ 0 m),
-  /// q = quantile(level, mu_m).
+  /// q = quantile(level, mu_m); [0, +inf] where not calibrated_at(level).
   void interval(double mu_m, double b, double level, double& lo, double& hi) const;
   /// The same with the constant-width baseline.
   void constant_interval(double mu_m, double level, double& lo, double& hi) const;
@@ -78,6 +98,9 @@ struct IntervalCalibration {
   /// omnidist::InputError naming `source` for a malformed object.
   static IntervalCalibration from_json(const Json& j, const std::string& source);
   static const std::vector<double>& table_levels();
+
+ private:
+  double exact_or_table(const std::vector<double>& sorted, const std::vector<double>& table, double level) const;
 };
 
 /// Calibrates on the scored pairs of `pairs` that carry a scale (b > 0); with
@@ -99,6 +122,9 @@ struct IntervalScores {
   double width = nan;           ///< mean hi − lo (m)
   double interval_score = nan;  ///< Gneiting & Raftery 2007: width + (2/α)·miss, α = 1 − level (m)
   double constant_coverage = nan, constant_width = nan, constant_interval_score = nan;  ///< the baseline's
+  /// False when the calibration has too few pairs for this level: no interval,
+  /// the scores stay NaN (metrics.json: "calibrated": false, nulls).
+  bool calibrated = true;
 };
 
 struct IntervalMetrics {
