@@ -15,10 +15,7 @@ int run_calibrate(cli::Args& a) {
   a.option("--split", split, "split to calibrate on (default: the checkpoint's data.val_split)");
   a.operands();  // key=value overrides (device, eval.*)
   a.parse();
-  const auto cal = engine::calibrate_checkpoint(weights, data, split, a.overrides());
-  spdlog::info("{}: calibrated on {} pairs; score quantiles 50% {:.3f}, 80% {:.3f}, 90% {:.3f}, 95% {:.3f} (x b)", weights,
-               cal.n, cal.quantile(0.5), cal.quantile(0.8), cal.quantile(0.9), cal.quantile(0.95));
-  if (cal.grouped()) spdlog::info("per predicted-distance bin, 90%: {}", eval::group_summary(cal, 0.9));
+  engine::calibrate_checkpoint(weights, data, split, a.overrides());  // logs the quantiles (and a too-small split)
   return 0;
 }
 

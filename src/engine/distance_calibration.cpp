@@ -1,5 +1,6 @@
 #include "omnidist/engine/distance_calibration.hpp"
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
@@ -11,6 +12,7 @@
 #include "omnidist/engine/device.hpp"
 #include "omnidist/engine/evaluator.hpp"
 #include "omnidist/engine/hooks.hpp"
+#include "omnidist/engine/run_checkpoint.hpp"
 #include "omnidist/engine/trainer.hpp"
 #include "omnidist/model/checkpoint.hpp"
 
@@ -45,13 +47,48 @@ eval::IntervalCalibration calibrate_model(const model::Yolo& model, data::Loader
 }
 
 void store_calibration(const std::string& path, const eval::IntervalCalibration& cal) {
+  remove_dead_temp_copies(path);  // a kill during an earlier rewrite left its temporary copy
   model::Checkpoint c = model::load_checkpoint(path);
   c.strings[model::kDistanceCalibrationKey] = dump_json(cal.to_json());
   model::save_checkpoint(path, c);
 }
 
+void log_calibration(const eval::IntervalCalibration& cal, double level, const std::string& source) {
+  auto q = [&](double l) {
+    return cal.calibrated_at(l) ? fmt::format("{:g}% {:.3f}", 100 * l, cal.quantile(l))
+                                : fmt::format("{:g}% uncalibrated", 100 * l);
+  };
+  spdlog::info("{}: distance intervals calibrated on {} pairs; score quantiles {}, {}, {}, {} (x b), constant-width b "
+               "{:.5f}", source, cal.n, q(0.5), q(0.8), q(0.9), q(0.95), cal.constant_scale);
+  if (!cal.calibrated_at(level))
+    spdlog::warn("{}: {}: eval, detect, track and ONNX files report the {:g}% intervals as uncalibrated; calibrate "
+                 "on a larger split (omnidist calibrate --weights {} --split ...) or lower eval.interval_level",
+                 source, cal.uncalibrated_reason(level), 100 * level, source);
+  else if (cal.grouped())
+    spdlog::info("distance intervals per predicted-distance bin at {:g}%: {}", 100 * level, group_summary(cal, level));
+}
+
 void add_interval_metrics(eval::MetricsReport& r, const eval::IntervalCalibration& cal, double level) {
+  if (!cal.calibrated_at(level))
+    spdlog::warn("distance intervals uncalibrated at {:g}%: {}; metrics.json says \"calibrated\": false there",
+                 100 * level, cal.uncalibrated_reason(level));
   r.intervals = eval::interval_metrics(r.pairs, cal, r.options.distance_bins, level);
+}
+
+std::string interval_table(const eval::IntervalMetrics& m) {
+  std::string out = fmt::format("distance intervals ({} matched objects with a scale; NLL {:.3f}, constant width {:.3f})\n",
+                                m.n, m.nll, m.nll_constant);
+  out += fmt::format("{:>7} {:>9} {:>9} {:>9} {:>11} {:>11}\n", "level", "coverage", "width m", "IS m", "const cov",
+                     "const width");
+  for (const auto& s : m.at_levels) {
+    if (!s.calibrated) {
+      out += fmt::format("{:>6g}% {:>9}\n", 100 * s.level, "uncalibrated (too few calibration pairs)");
+      continue;
+    }
+    out += fmt::format("{:>6g}% {:>9.3f} {:>9.3f} {:>9.3f} {:>11.3f} {:>11.3f}\n", 100 * s.level, s.coverage, s.width,
+                       s.interval_score, s.constant_coverage, s.constant_width);
+  }
+  return out;
 }
 
 eval::IntervalCalibration calibrate_checkpoint(const std::string& weights, const std::string& data,
@@ -76,6 +113,7 @@ eval::IntervalCalibration calibrate_checkpoint(const std::string& weights, const
   data::Loader loader(ds, lo);
   const auto cal = calibrate_model(lm.model, loader, eo, device_from_string(cfg.get<std::string>("device")));
   store_calibration(weights, cal);
+  log_calibration(cal, eo.interval_level, weights);
   return cal;
 }
 
@@ -102,9 +140,7 @@ class CalibrationHook : public HookBase {
     for (const auto& p : {best, last})
       if (fs::exists(p)) store_calibration(p, cal);
     write_json_file(t.run().dir + "/distance_calibration.json", cal.to_json());
-    spdlog::info("distance intervals: {} calibration pairs, {:.0f}% score quantile {:.3f} (x b), constant-width b {:.5f}",
-                 cal.n, 100 * eo.interval_level, cal.quantile(eo.interval_level), cal.constant_scale);
-    if (cal.grouped()) spdlog::info("distance intervals per predicted-distance bin: {}", group_summary(cal, eo.interval_level));
+    log_calibration(cal, eo.interval_level, source);
   }
 };
 

@@ -21,6 +21,7 @@
 #include "omnidist/data/dataset.hpp"
 #include "omnidist/data/letterbox.hpp"
 #include "omnidist/engine/evaluator.hpp"
+#include "omnidist/engine/overlay_labels.hpp"
 #include "omnidist/engine/overlay_video.hpp"
 #include "omnidist/eval/nms.hpp"
 #include "omnidist/eval/plot.hpp"
@@ -71,6 +72,14 @@ Predictor::Predictor(DecodedBackend backend, PredictOptions opt, std::vector<std
 
 void Predictor::set_calibration(eval::IntervalCalibration cal, double level) {
   check_range("eval.interval_level", level);
+  // Refuses here a level the calibration cannot give (ConfigError naming eval.interval_level).
+  interval_calibrated_ = cal.calibrated_at(level);
+  if (!interval_calibrated_)
+    spdlog::warn("distance intervals uncalibrated at {:g}%: {}; detections carry no interval (calibrate on a "
+                 "larger split with omnidist calibrate, or lower eval.interval_level)",
+                 100 * level, cal.uncalibrated_reason(level));
+  // sigma: the half-width of the central 68.27 % interval (a table level, 0.68, for a calibration without scores).
+  sigma_level_ = cal.exact() ? 0.6827 : 0.68;
   calibration_ = std::move(cal);
   interval_level_ = level;
 }
@@ -108,9 +117,12 @@ std::vector<eval::Detection> Predictor::predict(const cv::Mat& bgr) {
     for (auto& d : dets) {
       if (d.distance < 0 || d.distance_scale <= 0) continue;
       double lo, hi;
-      calibration_->interval(d.distance, d.distance_scale, interval_level_, lo, hi);
-      d.distance_lo = float(lo), d.distance_hi = float(std::min(hi, 1e9));
-      calibration_->interval(d.distance, d.distance_scale, 0.6827, lo, hi);
+      // Too few calibration pairs for the level: no interval at all, never a made-up bound.
+      if (interval_calibrated_) {
+        calibration_->interval(d.distance, d.distance_scale, interval_level_, lo, hi);
+        d.distance_lo = float(lo), d.distance_hi = float(hi);
+      }
+      calibration_->interval(d.distance, d.distance_scale, sigma_level_, lo, hi);
       if (std::isfinite(hi)) d.distance_sigma = float(0.5 * (hi - lo));
     }
   return dets;
@@ -118,24 +130,10 @@ std::vector<eval::Detection> Predictor::predict(const cv::Mat& bgr) {
 
 cv::Mat Predictor::draw(const cv::Mat& bgr, const std::vector<eval::Detection>& dets) const {
   cv::Mat img = bgr.clone();
-  const int font = cv::FONT_HERSHEY_SIMPLEX;
-  const double scale = std::max(0.35, img.cols / 1400.0);
-  const int thick = std::max(1, img.cols / 600);
-  for (const auto& d : dets) {
-    const cv::Scalar col = eval::palette_color(d.cls);
-    cv::rectangle(img, cv::Point(cvRound(d.x1), cvRound(d.y1)), cv::Point(cvRound(d.x2), cvRound(d.y2)), col, thick,
-                  cv::LINE_AA);
-    std::string text = label(d);
-    // OpenCV's Hershey fonts are ASCII only: the overlay writes ± as +/-.
-    for (auto at = text.find("\u00b1"); at != std::string::npos; at = text.find("\u00b1")) text.replace(at, 2, "+/-");
-    const char* buf = text.c_str();
-    int base = 0;
-    const auto sz = cv::getTextSize(buf, font, scale, 1, &base);
-    const int x = std::clamp(cvRound(d.x1), 0, std::max(0, img.cols - sz.width));
-    const int y = cvRound(d.y1) - sz.height - base >= 0 ? cvRound(d.y1) : cvRound(d.y1) + sz.height + base;
-    cv::rectangle(img, cv::Point(x, y - sz.height - base), cv::Point(x + sz.width, y), col, -1);
-    cv::putText(img, buf, cv::Point(x, y - base), font, scale, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
-  }
+  std::vector<BoxLabel> labels;
+  for (const auto& d : dets)
+    labels.push_back({cv::Rect2d(d.x1, d.y1, d.x2 - d.x1, d.y2 - d.y1), label(d), eval::palette_color(d.cls)});
+  draw_box_labels(img, labels);  // by decreasing score: the best keeps its place
   return img;
 }
 
@@ -163,9 +161,11 @@ std::string Predictor::label(const eval::Detection& d) const {
     // Symmetric about d (linear normalisation, away from 0 m): d ± h; else the ends.
     const double h = 0.5 * (d.distance_hi - d.distance_lo), mid = 0.5 * (d.distance_hi + d.distance_lo);
     if (std::abs(mid - d.distance) <= 0.05 * std::max(h, 1e-3))
-      return fmt::format("{} {:.2f} {:.1f} \u00b1 {:.1f} m", name, d.score, d.distance, h);
+      return fmt::format("{} {:.2f} {:.1f} {} {:.1f} m", name, d.score, d.distance, kPlusMinus, h);
     return fmt::format("{} {:.2f} {:.1f} m [{:.1f}, {:.1f}]", name, d.score, d.distance, d.distance_lo, d.distance_hi);
   }
+  if (d.distance >= 0 && calibration_ && !interval_calibrated_ && d.distance_scale > 0)
+    return fmt::format("{} {:.2f} {:.1f} m (uncalibrated)", name, d.score, d.distance);
   if (d.distance >= 0) return fmt::format("{} {:.2f} {:.1f} m", name, d.score, d.distance);
   return fmt::format("{} {:.2f}", name, d.score);
 }
@@ -243,7 +243,13 @@ void detect_video(Predictor& p, const std::string& source, const std::string& ou
 }  // namespace
 
 std::string default_detect_dir(const std::string& weights, std::string name) {
-  return resolve_run_dir(fs::path(weights).parent_path().string(), name, /*exist_ok=*/false, /*resume=*/false);
+  const fs::path w(weights);
+  // An exported file outside a run folder: under runs/<name>/, as Ultralytics' runs/detect/predict.
+  if (w.extension() == ".onnx" && !fs::exists(w.parent_path() / "config.yaml")) {
+    std::string stem = w.stem().string();
+    return resolve_run_dir((fs::path("runs") / name).string(), stem, /*exist_ok=*/false, /*resume=*/false);
+  }
+  return resolve_run_dir(w.parent_path().string(), name, /*exist_ok=*/false, /*resume=*/false);
 }
 
 DetectSummary detect_source(Predictor& p, const std::string& source, const std::string& out_dir, bool save_overlays,

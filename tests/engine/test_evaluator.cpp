@@ -313,13 +313,46 @@ TEST_CASE("Predictor: calibrated distance intervals on detections, labels and JS
   CHECK(dets[0].distance_lo == Approx(5.4));
   CHECK(dets[0].distance_hi == Approx(6.6));
   CHECK(dets[0].distance_sigma == Approx(0.6));  // the same q at 68.27 %
-  CHECK(p.label(dets[0]) == "person 0.90 6.0 \u00b1 0.6 m");
+  CHECK(p.label(dets[0]) == "person 0.90 6.0 +/- 0.6 m");  // one ASCII spelling of ±, terminal and overlay
   const Json j = parse_json(eval::format_prediction("img", dets[0]));
   CHECK(j.at("distance_scale").get<double>() == Approx(0.02));
   CHECK(j.at("distance_interval")[0].get<double>() == Approx(5.4));
   CHECK(j.at("distance_interval")[1].get<double>() == Approx(6.6));
-  CHECK_FALSE(p.draw(img, dets).empty());  // the overlay writes ± as +/- (ASCII fonts)
+  CHECK_FALSE(p.draw(img, dets).empty());
   CHECK_THROWS_WITH(p.set_calibration(cal, 1.0), Catch::Contains("eval.interval_level"));
+  // A table-only calibration cannot give a level between its entries: refused, naming the key.
+  CHECK_THROWS_WITH(p.set_calibration(cal, 0.905), Catch::Contains("eval.interval_level"));
+}
+
+TEST_CASE("Predictor: a calibration too small for the level gives no interval and says uncalibrated", "[interval]") {
+  engine::DecodedBackend b;
+  b.layout = model::AnchorLayout::of(1, true, model::DistanceUncertainty::kLaplace);
+  b.width = b.height = 64;
+  b.forward = [](const torch::Tensor&) { return torch::tensor({32.f, 32.f, 40.f, 40.f, 0.9f, 1.f, 6.f, 0.02f}).view({1, 1, 8}); };
+  engine::PredictOptions po;
+  po.imgsz = 64;
+  engine::Predictor p(b, po, {"person"});
+  // 7 calibration pairs: a 90 % interval needs 9 (⌈8·0.9⌉ = 8 > 7).
+  std::vector<eval::MatchedPair> pairs;
+  for (int i = 0; i < 7; ++i) {
+    eval::MatchedPair m;
+    m.d = 5.0 + i, m.d_hat = m.d + 0.1 * (i - 3), m.scale = 0.02;
+    pairs.push_back(m);
+  }
+  const auto cal = eval::calibrate_intervals(pairs, "laplace", {12.0, false});
+  p.set_calibration(cal, 0.9);
+  CHECK_FALSE(p.has_intervals());
+  const cv::Mat img(64, 64, CV_8UC3, cv::Scalar(90, 90, 90));
+  const auto dets = p.predict(img);
+  REQUIRE(dets.size() == 1);
+  CHECK_FALSE(dets[0].has_interval());  // never [0, 1e9]
+  CHECK(p.label(dets[0]) == "person 0.90 6.0 m (uncalibrated)");
+  const Json j = parse_json(eval::format_prediction("img", dets[0]));
+  CHECK_FALSE(j.contains("distance_interval"));
+  // At a level the 7 pairs do give (⌈8·0.5⌉ = 4), the interval is there.
+  p.set_calibration(cal, 0.5);
+  CHECK(p.has_intervals());
+  CHECK(p.predict(img).at(0).has_interval());
 }
 
 TEST_CASE("distance calibration: eval.interval_groups picks one quantile table or one per distance bin", "[interval]") {

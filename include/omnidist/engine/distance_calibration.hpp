@@ -48,8 +48,19 @@ eval::IntervalCalibration calibrate_model(const model::Yolo& model, data::Loader
 /// Writes `cal` into the checkpoint at `path` (atomically; the rest unchanged).
 void store_calibration(const std::string& path, const eval::IntervalCalibration& cal);
 
+/// Logs the calibration (pairs, score quantiles at 50/80/90/95 %), and warns
+/// when it has too few pairs for `level` (eval.interval_level): the outputs
+/// then say "uncalibrated".
+void log_calibration(const eval::IntervalCalibration& cal, double level, const std::string& source);
+
 /// Scores `cal`'s intervals on `r`'s pairs into r.intervals (bins: r's).
 void add_interval_metrics(eval::MetricsReport& r, const eval::IntervalCalibration& cal, double level);
+
+/// The terminal's table of r.intervals: coverage, mean width and interval
+/// score at each level (0.5, 0.8, 0.9, 0.95 and eval.interval_level), beside
+/// the constant-width baseline's; "uncalibrated" where the calibration has
+/// too few pairs for the level.
+std::string interval_table(const eval::IntervalMetrics& m);
 
 /// `omnidist calibrate`: calibrates the checkpoint at `weights` on `split` of
 /// `data` ("" = its own dataset and data.val_split) and stores the result in it.

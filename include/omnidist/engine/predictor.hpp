@@ -62,10 +62,18 @@ class Predictor {
   std::vector<eval::Detection> predict(const cv::Mat& bgr);
   /// The image with boxes and "name score d m" labels drawn.
   cv::Mat draw(const cv::Mat& bgr, const std::vector<eval::Detection>& dets) const;
-  /// "name score d m", or "name score d ± h m" with a calibrated interval (the overlay text).
+  /// "name score d m", "name score d +/- h m" with a calibrated interval (one
+  /// ASCII spelling of ±, engine/overlay_labels.hpp), "name score d m [lo, hi]"
+  /// for an asymmetric one, "name score d m (uncalibrated)" when the
+  /// calibration has too few pairs for the level: the overlay and terminal text.
   std::string label(const eval::Detection& d) const;
   /// Intervals at nominal `level` for the detections of a distance-scale head.
+  /// A calibration with too few pairs for `level` gives no interval (a
+  /// warning here; labels say "uncalibrated"); ConfigError naming
+  /// eval.interval_level for a level it cannot compute.
   void set_calibration(eval::IntervalCalibration cal, double level);
+  /// Whether detections get an interval (a calibration with enough pairs for its level).
+  bool has_intervals() const { return calibration_ && interval_calibrated_; }
   const std::vector<std::string>& names() const { return names_; }
 
  private:
@@ -76,7 +84,8 @@ class Predictor {
   torch::Device device_;
   eval::DistanceEstimator* estimator_;
   std::optional<eval::IntervalCalibration> calibration_;
-  double interval_level_ = 0.9;
+  double interval_level_ = 0.9, sigma_level_ = 0.6827;
+  bool interval_calibrated_ = false;  ///< the calibration has enough pairs for interval_level_
 };
 
 struct DetectSummary {
@@ -89,7 +98,8 @@ struct DetectSummary {
 };
 
 /// `detect/` (or `name/`) next to the weights, or `detect2`, `detect3`, …
-/// when taken (as run folders).
+/// when taken (as run folders); for an .onnx file outside a run folder
+/// `runs/detect/<stem>` (`<stem>2`, … when taken).
 std::string default_detect_dir(const std::string& weights, std::string name = "detect");
 
 /// `source`: an image file, a folder of images or a video. Writes
