@@ -10,6 +10,7 @@
 #include "omnidist/data/diagnostics.hpp"
 #include "omnidist/data/letterbox.hpp"
 #include "omnidist/engine/device.hpp"
+#include "omnidist/engine/run_checkpoint.hpp"
 #include "omnidist/model/checkpoint.hpp"
 #include "omnidist/model/torch_compat.hpp"
 
@@ -76,6 +77,7 @@ model::Int8Calibration quantize_checkpoint(const std::string& weights, const std
   LoadedModel lm = load_model_checkpoint(weights, device_from_overrides(ov), /*fuse=*/true, ov);
   apply_runtime(lm.cfg);
   const auto cal = calibrate_loaded(lm, data, split);
+  remove_dead_temp_copies(out.empty() ? weights : out);  // a kill during an earlier rewrite left its copy
   model::Checkpoint c = model::load_checkpoint(weights);
   c.strings[model::kInt8CalibrationKey] = cal.to_json();
   model::save_checkpoint(out.empty() ? weights : out, c);

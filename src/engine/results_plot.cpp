@@ -111,7 +111,7 @@ bool plot_results(const std::string& csv_path, const std::string& png_path) {
   auto cols = read_columns(csv_path, order);
   if (!cols.count("epoch") || cols["epoch"].empty()) return false;
   std::vector<double> x;
-  for (double e : cols["epoch"]) x.push_back(e + 1);
+  for (double e : cols["epoch"]) x.push_back(e);  // results.csv counts epochs from 1
   std::vector<cv::Mat> tiles;
   for (const auto& p : panels()) tiles.push_back(render_panel(p, cols, x));
   cv::Mat row0, row1, grid;

@@ -36,6 +36,16 @@ void write_run_status(const std::string& run_dir, const std::string& status, int
   write_json_file((fs::path(run_dir) / "status.json").string(), j);
 }
 
+std::string no_checkpoint_message(const std::string& run_dir) {
+  const fs::path dir(run_dir);
+  std::string s = "--resume: no last.ckpt to resume from (the run stopped before its first epoch was saved)";
+  if (fs::exists(dir / "best.ckpt"))
+    return s + "; the folder holds best.ckpt: start a new run from it with model.weights=" +
+           (dir / "best.ckpt").string();
+  return s + "; start the run again (omnidist train --config " + (dir / "config.yaml").string() +
+         ", or with the same command without --resume after removing " + run_dir + ")";
+}
+
 std::string describe_config_difference(const Config& saved, const Config& live, const std::vector<std::string>& keys,
                                        const std::string& folder) {
   auto text = [](const Config& c, const std::string& k) {
@@ -71,7 +81,8 @@ bool is_resumable(const std::string& assignment) {
 Config saved_config(const fs::path& run_dir, const std::vector<std::string>& overrides) {
   const fs::path yaml = run_dir / "config.yaml";
   if (!fs::exists(yaml)) throw InputError(yaml.string(), 0, "--resume: not a run folder (no config.yaml)");
-  if (!fs::exists(run_dir / "last.ckpt")) throw InputError((run_dir / "last.ckpt").string(), 0, "--resume: no checkpoint to resume from");
+  if (!fs::exists(run_dir / "last.ckpt"))
+    throw InputError((run_dir / "last.ckpt").string(), 0, no_checkpoint_message(run_dir.string()));
   Config cfg(merge_yaml(Config::defaults().root(), Config::from_string(read_file(yaml.string()), yaml.string()).root()));
   absolutize_paths(cfg, {""});  // runs saved before paths were stored absolute
   Config changed(YAML::Clone(cfg.root()));  // Config copies share their YAML nodes

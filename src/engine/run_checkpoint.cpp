@@ -2,6 +2,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include <signal.h>
+
+#include <cerrno>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -51,6 +54,25 @@ void save_inference_checkpoint(Trainer& t, const std::string& path, bool fp16) {
   c.scalars["best_epoch"] = t.record().best.epoch();
   add_run_info(c, t.config(), t.class_names(), /*training=*/false);
   model::save_checkpoint(path, model::inference_checkpoint(c, fp16));
+}
+
+int remove_dead_temp_copies(const std::string& path) {
+  const fs::path p(path);
+  const std::string prefix = p.filename().string() + ".tmp.";
+  std::error_code ec;
+  const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
+  int removed = 0;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string n = e.path().filename().string();
+    if (n.rfind(prefix, 0) != 0) continue;
+    const std::string pid = n.substr(prefix.size());
+    if (pid.empty() || pid.find_first_not_of("0123456789") != std::string::npos || pid.size() > 9) continue;
+    // kill(pid, 0): ESRCH is a process that no longer exists; EPERM is alive (another user's).
+    if (::kill(static_cast<pid_t>(std::stol(pid)), 0) == 0 || errno != ESRCH) continue;
+    spdlog::info("removing {} (left by an interrupted rewrite of {})", e.path().string(), p.filename().string());
+    if (fs::remove(e.path(), ec)) ++removed;
+  }
+  return removed;
 }
 
 }  // namespace omnidist::engine

@@ -1,5 +1,6 @@
 #include "omnidist/engine/run_outputs.hpp"
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
@@ -10,6 +11,9 @@
 #include "omnidist/core/tb_events.hpp"
 #include "omnidist/data/loader.hpp"
 #include "omnidist/engine/batch_plots.hpp"
+#include "omnidist/engine/checkpoint_loading.hpp"
+#include "omnidist/engine/eval_options.hpp"
+#include "omnidist/engine/evaluator.hpp"
 #include "omnidist/engine/trainer.hpp"
 #include "omnidist/eval/console_table.hpp"
 #include "omnidist/eval/metrics.hpp"
@@ -53,7 +57,8 @@ std::string resolve_run_dir(const std::string& project, std::string& name, bool 
 namespace {
 
 // TensorBoard: every results.csv cell of the epoch as a scalar (step = the
-// csv's epoch), and the pictures as images when they are (re)drawn.
+// 0-based epoch, TensorBoard's habit; results.csv's epoch is step + 1), and
+// the pictures as images when they are (re)drawn.
 class TensorBoardHook : public HookBase {
  public:
   explicit TensorBoardHook(bool enabled) : enabled_(enabled) {}
@@ -114,22 +119,57 @@ class TrainBatchHook : public HookBase {
   int n_ = 0;
 };
 
-// After the last epoch: the final validation's plots and the summary.
+// best.ckpt evaluated on the val loader as the validator does (the learned
+// head, plain images): the run's final validation, as Ultralytics validates best.pt.
+std::shared_ptr<const eval::MetricsReport> validate_best(Trainer& t, const std::string& best) {
+  const LoadedModel lm = load_model_checkpoint(best, t.run().device, /*fuse=*/true);
+  EvalOptions o = t.settings().eval;
+  o.shift_pp = 0;
+  o.distance = "learned";
+  Evaluator ev(lm.model, o, t.run().device);
+  return std::make_shared<const eval::MetricsReport>(ev.run(*t.loaders().val, nullptr));
+}
+
+// After the last epoch: best.ckpt's validation (the final one; the last
+// epoch's when there is no best.ckpt), its plots and the summary.
 class FinalOutputsHook : public HookBase {
  public:
   FinalOutputsHook(bool plots, std::string run_name) : plots_(plots), run_name_(std::move(run_name)) {}
   void after_train(Trainer& t) override {
     if (!t.is_main()) return;
-    if (plots_ && t.record().last_val.report) {
-      spdlog::info("writing validation plots (confusion matrix, P/R/F1/PR curves, distance) to {}", t.run().dir);
-      eval::write_report_plots(t.run().dir, *t.record().last_val.report, run_name_);
-    }
     const std::string best = t.run().dir + "/best.ckpt";
+    final_validation(t, best);
+    const auto& report = t.record().final_val.report;
+    if (plots_ && report) {
+      spdlog::info("writing the plots of {} (confusion matrix, P/R/F1/PR curves, distance) to {}",
+                   t.record().final_source, t.run().dir);
+      eval::write_report_plots(t.run().dir, *report, run_name_ + " " + t.record().final_source);
+    }
     const std::string msg = fmt::format("training finished: {} epoch(s), best epoch {} (fitness {:.4f}){}", t.state().epoch,
                       t.record().best.epoch() >= 0 ? std::to_string(t.record().best.epoch() + 1) : std::string("\xE2\x80\x93"),
                       t.record().best.fitness() > BestFitness::kNone ? t.record().best.fitness() : 0.0, t.state().early_stopped ? ", stopped early" : "");
     spdlog::info("{}", msg);
-    if (t.record().last_val.report) spdlog::info("final validation:\n{}", eval::class_table(t.record().last_val.report->overall));
+    if (report) spdlog::info("final validation ({}):\n{}", t.record().final_source, eval::class_table(report->overall));
+    summary_lines(t, best);
+  }
+
+ private:
+  // record().final_val / final_source: best.ckpt's validation, else the last epoch's.
+  static void final_validation(Trainer& t, const std::string& best) {
+    t.record().final_val = t.record().last_val;
+    t.record().final_source = "the last epoch";
+    if (!fs::exists(best) || !t.loaders().val) return;
+    const int epoch = t.record().best.epoch();
+    spdlog::info("validating best.ckpt{} on the {} split", epoch >= 0 ? fmt::format(" (epoch {})", epoch + 1) : "",
+                 t.loaders().val->dataset().split());
+    try {
+      t.record().final_val.report = validate_best(t, best);
+      t.record().final_source = epoch >= 0 ? fmt::format("best.ckpt, epoch {}", epoch + 1) : "best.ckpt";
+    } catch (const Error& e) {
+      spdlog::warn("best.ckpt could not be validated ({}); the final validation is the last epoch's", e.what());
+    }
+  }
+  static void summary_lines(Trainer& t, const std::string& best) {
     auto line = [&](const char* what, const std::string& path) {
       if (fs::exists(path)) spdlog::info("  {:<12} {}", what, path);
     };

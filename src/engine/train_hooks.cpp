@@ -51,7 +51,7 @@ class TrainLossHook : public HookBase {
  public:
   explicit TrainLossHook(std::string precision) : precision_(std::move(precision)) {}
   void after_epoch(Trainer& t) override {
-    t.record().metrics.put("epoch", t.state().epoch);
+    t.record().metrics.put("epoch", t.state().epoch + 1);  // from 1, as the terminal, status.json and "best epoch"
     loss::LossItems mean{t.state().epoch_steps ? t.state().epoch_loss.values / double(t.state().epoch_steps) : t.state().epoch_loss.values.clone()};
     if (t.run().pg) {  // the mean of the ranks' means, over the ranks that trained a step
       auto both = torch::cat({mean.values.to(torch::kFloat), torch::ones({1}) * (t.state().epoch_steps > 0 ? 1.0f : 0.0f)});
@@ -221,14 +221,15 @@ class CsvHook : public HookBase {
         continue;
       }
       const bool keep = epoch_col >= 0 && size_t(epoch_col) < cells.size() &&
-                        std::atol(cells[size_t(epoch_col)].c_str()) < t.state().start_epoch;
+                        std::atol(cells[size_t(epoch_col)].c_str()) <= t.state().start_epoch;  // epochs count from 1
       if (keep)
         out += line + "\n";
       else
         ++dropped;
     }
     if (dropped) {
-      spdlog::info("results.csv: dropped {} row(s) of epochs after the checkpoint (epoch {})", dropped, t.state().start_epoch);
+      spdlog::info("results.csv: dropped {} row(s) of epochs after the checkpoint ({} epoch(s) done)", dropped,
+                   t.state().start_epoch);
       write_file_atomic(path, out);
     }
   }

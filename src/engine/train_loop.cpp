@@ -97,6 +97,7 @@ void Trainer::run_epochs() {
     if (interrupted_at_ > 0) stop_interrupted();
     state_.start_epoch = state_.epoch + 1;  // the epoch is trained: a checkpoint from here on resumes after it
     for (auto& h : hooks_) h->after_epoch(*this);
+    set_status(stop_signal_ ? "interrupted" : "running");  // status.json counts the epochs done, as results.csv
   }
   for (auto& h : hooks_) h->after_train(*this);
 }
@@ -105,7 +106,8 @@ void Trainer::run_epochs() {
 void Trainer::set_status(const std::string& status) const {
   if (!is_main()) return;
   try {
-    write_run_status(run_.dir, status, status == "running" ? state_.start_epoch : state_.epoch, state_.epochs);
+    // Epochs done: start_epoch while the loop runs (the first epoch not yet trained).
+    write_run_status(run_.dir, status, status == "finished" ? state_.epoch : state_.start_epoch, state_.epochs);
   } catch (const std::exception& e) {  // the run itself must not fail on it
     spdlog::warn("status.json not written: {}", e.what());
   }
@@ -114,8 +116,11 @@ void Trainer::set_status(const std::string& status) const {
 void Trainer::train_one_epoch() {
   const int first_batch = begin_epoch();
   const auto t0 = std::chrono::steady_clock::now();
-  ProgressBar bar("epoch " + std::to_string(state_.epoch + 1) + "/" + std::to_string(state_.epochs), state_.batches_per_epoch, "it");
-  if (first_batch > 0) bar.update(first_batch);
+  // A resumed epoch counts (and times) only the batches it trains: the skipped
+  // ones took no time and would inflate the rate.
+  const std::string label = "epoch " + std::to_string(state_.epoch + 1) + "/" + std::to_string(state_.epochs) +
+                            (first_batch > 0 ? " from batch " + std::to_string(first_batch + 1) : "");
+  ProgressBar bar(label, state_.batches_per_epoch - first_batch, "it");
   for (int i = first_batch; i < state_.batches_per_epoch; ++i) {
     lap_start_ = std::chrono::steady_clock::now();
     auto batch = loaders_.train->next();  // none: this rank's samples ran out (bad ones are left out)
@@ -189,7 +194,11 @@ Trainer::StepResult Trainer::run_step(const data::Batch* batch, int i) {
   const bool finite = !batch || std::isfinite(r.total.item<double>());
   const StepVote v = vote(batch != nullptr, finite);
   if (v.with_batch == 0) return StepResult::kEnd;
-  if (v.signal) stop_signal_ = v.signal;
+  if (v.signal && !stop_signal_) {
+    stop_signal_ = v.signal;
+    // Said now: a second signal exits at once, with no chance to say it later.
+    set_status("interrupted");
+  }
   if (v.non_finite > 0) {  // on any rank: every rank skips this step
     restore_batchnorm_state(*modules_.model, bn_before);
     skip_bad_step(batch, i, finite, v.non_finite);
@@ -266,8 +275,9 @@ void Trainer::skip_bad_step(const data::Batch* batch, int i, bool finite, int ra
   if (batch && batch->info.size() > 4) files += ", ...";
   const std::string where = run_.pg ? fmt::format(" on {} of {} ranks", ranks_bad, run_.dist.world_size) : "";
   if (!finite || is_main())
-    spdlog::warn("non-finite loss{} at epoch {} iteration {} (bad step {}/{} in a row): step skipped{}{}", where, state_.epoch,
-                 i, state_.bad_steps, max_bad, finite ? "" : "; batch: ", finite ? "" : files);
+    spdlog::warn("non-finite loss{} at epoch {}/{} batch {} (bad step {}/{} in a row): step skipped{}{}", where,
+                 state_.epoch + 1, state_.epochs, i + 1, state_.bad_steps, max_bad, finite ? "" : "; batch: ",
+                 finite ? "" : files);
   modules_.optimizer->zero_grad();
   if (state_.bad_steps > max_bad) {
     const std::string saved = save_mid_epoch(i);
@@ -309,11 +319,17 @@ void Trainer::lap(Phase p) {
 // the run with the signal's exit code.
 void Trainer::stop_interrupted() {
   const std::string saved = save_mid_epoch(interrupted_at_);
-  remove_log_files();
   const std::string what = "interrupted by signal " + std::to_string(stop_signal_) + " at epoch " +
-                           std::to_string(state_.epoch + 1) + " iteration " + std::to_string(interrupted_at_);
-  if (!is_main()) throw Interrupted(stop_signal_, what + " (rank " + std::to_string(run_.dist.rank) + "; rank 0 saves)");
-  throw Interrupted(stop_signal_, what + saved + "; continue with: " + resume_command());
+                           std::to_string(state_.epoch + 1) + "/" + std::to_string(state_.epochs) + " batch " +
+                           std::to_string(interrupted_at_);
+  if (!is_main()) {
+    remove_log_files();
+    throw Interrupted(stop_signal_, what + " (rank " + std::to_string(run_.dist.rank) + "; rank 0 saves)");
+  }
+  const std::string full = what + saved + "; continue with: " + resume_command();
+  spdlog::warn("{}", full);  // into train.log too, before it closes
+  remove_log_files();
+  throw Interrupted(stop_signal_, full);
 }
 
 TrainSummary Trainer::summary() const {

@@ -84,7 +84,7 @@ void Trainer::open_run_folder(bool resume) {
     remove_stale_temp_files(run_.dir);
   }
   if (resume) {
-    if (!fs::exists(last)) throw InputError(last, 0, "--resume: no checkpoint to resume from");
+    if (!fs::exists(last)) throw InputError(last, 0, no_checkpoint_message(run_.dir));
   } else if (fs::exists(last)) {
     throw InputError(run_.dir, 0, "run folder already holds a checkpoint; pass --resume or choose another name=...");
   }
@@ -228,7 +228,10 @@ void Trainer::build_optimisation() {
 
 void Trainer::restore(const std::string& last) {
   load_checkpoint(last);
-  spdlog::info("resumed {} at epoch {}/{}", last, state_.start_epoch, state_.epochs);
+  // Epochs count from 1 here as on the terminal; a mid-epoch checkpoint continues inside its epoch.
+  spdlog::info("resumed {}: {} epoch(s) done, continuing with epoch {}/{}{}", last, state_.start_epoch,
+               state_.start_epoch + 1, state_.epochs,
+               resume_batch_ > 0 ? " at batch " + std::to_string(resume_batch_ + 1) : std::string());
 }
 
 }  // namespace omnidist::engine

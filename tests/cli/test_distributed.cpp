@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
+#include <regex>
 #include <sstream>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -215,7 +216,9 @@ TEST_CASE("a non-finite loss on one rank: every rank skips that step, as one pro
                               " name=two --nproc 2");
   INFO(o2);
   REQUIRE(r2 == 0);
-  CHECK(o2.find("non-finite loss on 1 of 2 ranks at epoch 0 iteration 1") != std::string::npos);
+  // Epochs and batches count from 1, as on the progress bar.
+  CHECK(o2.find("non-finite loss on 1 of 2 ranks at epoch 1/") != std::string::npos);
+  CHECK(std::regex_search(o2, std::regex("non-finite loss on 1 of 2 ranks at epoch 1/[0-9]+ batch 2 ")));
   CHECK(o2.find("weights identical on all 2 ranks") != std::string::npos);
   auto [r3, o3] = run_watched("env -u OMNIDIST_FAULT " + exe() + common + " name=clean");
   REQUIRE(r3 == 0);

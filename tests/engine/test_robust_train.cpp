@@ -10,6 +10,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -17,6 +18,7 @@
 #include "omnidist/core/atomic_file.hpp"
 #include "omnidist/core/config.hpp"
 #include "omnidist/core/runtime.hpp"
+#include "omnidist/core/json_io.hpp"
 #include "omnidist/data/synth.hpp"
 #include "omnidist/engine/resume.hpp"
 #include "omnidist/engine/trainer.hpp"
@@ -124,7 +126,7 @@ TEST_CASE("kill -9 right after last.ckpt is renamed still leaves best.ckpt", "[e
   REQUIRE(res.exit_code == 0);
   CHECK(fs::exists(proj / "r" / "best.ckpt"));
   CHECK(omnidist::model::load_checkpoint((proj / "r" / "last.ckpt").string()).epoch == 3);
-  CHECK(csv_epochs(proj / "r" / "results.csv") == std::vector<long>{0, 1, 2});
+  CHECK(csv_epochs(proj / "r" / "results.csv") == std::vector<long>{1, 2, 3});
 }
 
 TEST_CASE("kill -9 or a full disk while best.ckpt is written: resume writes it, no temp file stays",
@@ -147,7 +149,7 @@ TEST_CASE("kill -9 or a full disk while best.ckpt is written: resume writes it, 
     REQUIRE(again.exit_code == 0);
     CHECK(fs::exists(proj / "k" / "best.ckpt"));
     CHECK(temp_files(proj / "k").empty());
-    CHECK(csv_epochs(proj / "k" / "results.csv") == std::vector<long>{0, 1, 2});
+    CHECK(csv_epochs(proj / "k" / "results.csv") == std::vector<long>{1, 2, 3});
   }
   SECTION("a full disk while best.ckpt is written") {
     auto ov = overrides("f", proj, dataset(), {"train.epochs=2"});
@@ -174,11 +176,11 @@ TEST_CASE("kill -9 between the results.csv row and the checkpoint: no repeated e
     auto r = train_bin(ov, fault);
     INFO(fault << "\n" << r.log);
     REQUIRE(r.signal == SIGKILL);
-    CHECK(csv_epochs(proj / name / "results.csv") == std::vector<long>{0, 1});  // epoch 1's row, not its checkpoint
+    CHECK(csv_epochs(proj / name / "results.csv") == std::vector<long>{1, 2});  // epoch 2's row, not its checkpoint
     auto res = train_bin(ov, "", true);
     INFO(res.log);
     REQUIRE(res.exit_code == 0);
-    CHECK(csv_epochs(proj / name / "results.csv") == std::vector<long>{0, 1, 2});
+    CHECK(csv_epochs(proj / name / "results.csv") == std::vector<long>{1, 2, 3});
     CHECK(temp_files(proj / name).empty());
   }
 }
@@ -227,16 +229,47 @@ TEST_CASE("SIGINT finishes the step, saves last.ckpt, exits non-zero and resumes
   auto mid = omnidist::model::load_checkpoint((proj / "cut" / "last.ckpt").string());
   CHECK(mid.epoch == 1);
   CHECK(mid.scalars.at("epoch_batch") == 2);
+  // train.log has the stop too; status.json says interrupted after 1 epoch; epochs count from 1.
+  const std::string log = omnidist::read_file((proj / "cut" / "train.log").string());
+  CHECK(log.find("interrupted by signal 2 at epoch 2/3 batch 2") != std::string::npos);
+  const auto status = omnidist::read_json_file((proj / "cut" / "status.json").string());
+  CHECK(status.at("status") == "interrupted");
+  CHECK(status.at("epoch").get<int>() == 1);
+  // A copy whose CPU random state is another one: the weights do not depend on it.
+  fs::copy(proj / "cut", proj / "rng", fs::copy_options::recursive);
+  fs::remove(proj / "rng" / "train.lock");
+  {
+    auto c = omnidist::model::load_checkpoint((proj / "rng" / "last.ckpt").string());
+    REQUIRE(c.tensors.count("rng_cpu"));
+    auto gen = at::detail::createCPUGenerator(12345);
+    c.tensors["rng_cpu"] = gen.get_state();
+    CHECK_FALSE(torch::equal(c.tensors["rng_cpu"], mid.tensors.at("rng_cpu")));
+    omnidist::model::save_checkpoint((proj / "rng" / "last.ckpt").string(), c);
+  }
   auto res = train_bin(ov, "", true);
   INFO(res.log);
   REQUIRE(res.exit_code == 0);
+  CHECK(res.log.find("1 epoch(s) done, continuing with epoch 2/3 at batch 3") != std::string::npos);
+  CHECK(res.log.find("epoch 2/3 from batch 3") != std::string::npos);
+  // The resumed epoch's rate counts only the batches it trains (the skipped ones took no time).
+  const std::regex rate(R"(([0-9.]+) it/s)");
+  for (auto it = std::sregex_iterator(res.log.begin(), res.log.end(), rate); it != std::sregex_iterator(); ++it) {
+    INFO((*it)[0]);
+    CHECK(std::stod((*it)[1]) < 1000);  // tiny steps on a 64 px model: tens per second at most here
+  }
   auto a = omnidist::model::load_checkpoint((proj / "straight" / "last.ckpt").string());
   auto b = omnidist::model::load_checkpoint((proj / "cut" / "last.ckpt").string());
   CHECK(b.epoch == 3);
   CHECK(differing_tensors(a.model, b.model) == 0);
   CHECK(differing_tensors(a.ema, b.ema) == 0);
   CHECK(a.scalars.at("best_fitness") == b.scalars.at("best_fitness"));
-  CHECK(csv_epochs(proj / "cut" / "results.csv") == std::vector<long>{0, 1, 2});
+  CHECK(csv_epochs(proj / "cut" / "results.csv") == std::vector<long>{1, 2, 3});
+  auto other = train_bin({(proj / "rng").string()}, "", true);
+  INFO(other.log);
+  REQUIRE(other.exit_code == 0);
+  auto c = omnidist::model::load_checkpoint((proj / "rng" / "last.ckpt").string());
+  CHECK(differing_tensors(a.model, c.model) == 0);
+  CHECK(differing_tensors(a.ema, c.ema) == 0);
 }
 
 TEST_CASE("empty train or val split is an error before training", "[engine][robust]") {

@@ -17,6 +17,8 @@
 #include "omnidist/core/json_io.hpp"
 #include "omnidist/core/runtime.hpp"
 #include "omnidist/data/synth.hpp"
+#include "omnidist/engine/checkpoint_loading.hpp"
+#include "omnidist/engine/evaluator.hpp"
 #include "omnidist/engine/run_outputs.hpp"
 #include "omnidist/engine/trainer.hpp"
 #include "engine_test_util.hpp"
@@ -216,4 +218,50 @@ TEST_CASE("user hooks run after the standard hooks and before the output hooks",
       if (v.has_simple && v.tag == "user/epoch_seen") seen[e.step] = v.simple;
   CHECK(seen == std::map<int64_t, float>{{0, 1.0f}, {1, 2.0f}});
   CHECK(omnidist::read_file((proj / "exp" / "results.csv").string()).find("user/") == std::string::npos);
+}
+
+namespace {
+// What status.json and results.csv say at the start of each epoch.
+struct StatusHook : omnidist::engine::HookBase {
+  void before_epoch(Trainer& t) override {
+    const auto s = omnidist::read_json_file(t.run().dir + "/status.json");
+    status.push_back(s.at("status").get<std::string>());
+    epochs_done.push_back(s.at("epoch").get<int>());
+  }
+  std::vector<std::string> status;
+  std::vector<int> epochs_done;
+};
+}  // namespace
+
+TEST_CASE("status.json counts epochs as results.csv does, from 1; the final validation is best.ckpt's",
+          "[engine][outputs]") {
+  omnidist::setup_threads(0);
+  const auto proj = omnidist::test::temp_dir("run_outputs_status");
+  Trainer t(micro_config(proj, {"train.epochs=3", "train.plots=true", "train.precision=fp32", "precision=fp32"}));
+  auto hook = std::make_shared<StatusHook>();
+  t.register_hook(hook);
+  t.train();
+  CHECK(hook->status == std::vector<std::string>{"running", "running", "running"});
+  CHECK(hook->epochs_done == std::vector<int>{0, 1, 2});  // each epoch done is said at once
+  const auto s = omnidist::read_json_file((proj / "exp" / "status.json").string());
+  CHECK(s.at("status") == "finished");
+  CHECK(s.at("epoch").get<int>() == 3);
+  std::ifstream f(proj / "exp" / "results.csv");
+  std::string line;
+  std::getline(f, line);
+  std::vector<long> epochs;
+  while (std::getline(f, line)) epochs.push_back(std::stol(line.substr(0, line.find(','))));
+  CHECK(epochs == std::vector<long>{1, 2, 3});
+  // The final validation is best.ckpt's: the same numbers as evaluating best.ckpt itself.
+  const int best = t.record().best.epoch() + 1;
+  CHECK(t.record().final_source == "best.ckpt, epoch " + std::to_string(best));
+  REQUIRE(t.record().final_val.report);
+  const auto lm = omnidist::engine::load_model_checkpoint((proj / "exp" / "best.ckpt").string(), torch::kCPU, true);
+  auto eo = t.settings().eval;
+  eo.progress = false;
+  const auto direct = omnidist::engine::Evaluator(lm.model, eo, torch::kCPU).run(*t.loaders().val, nullptr);
+  CHECK(t.record().final_val.report->overall.map50 == Approx(direct.overall.map50).margin(1e-12));
+  CHECK(t.record().final_val.report->overall.n_pred == direct.overall.n_pred);
+  CHECK(omnidist::read_file((proj / "exp" / "train.log").string()).find("final validation (best.ckpt, epoch " +
+                                                                         std::to_string(best) + ")") != std::string::npos);
 }

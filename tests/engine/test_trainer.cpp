@@ -221,7 +221,7 @@ TEST_CASE("with val_interval 2 results.csv keeps one header and leaves unvalidat
     CHECK_FALSE(lines[3][col(name)].empty());
   }
   for (int e = 0; e < 3; ++e) {
-    CHECK(lines[1 + e][col("epoch")] == std::to_string(e));
+    CHECK(lines[1 + e][col("epoch")] == std::to_string(e + 1));  // epochs count from 1
     CHECK_FALSE(lines[1 + e][col("train/box")].empty());
     CHECK_FALSE(lines[1 + e][col("images_per_s")].empty());
   }

@@ -41,6 +41,10 @@ ResumePlan plan_resume_at(const std::string& where, const std::vector<std::strin
 /// outside resumable_keys().
 ResumePlan plan_resume_latest(const Config& requested, const std::vector<std::string>& overrides);
 
+/// `--resume` on a folder without last.ckpt: what happened and what to do
+/// (start from its best.ckpt with model.weights=, or start the run again).
+std::string no_checkpoint_message(const std::string& run_dir);
+
 /// Error text for config differences: "key: saved 640, now 320 (in runs/x/config.yaml)" per key.
 std::string describe_config_difference(const Config& saved, const Config& live, const std::vector<std::string>& keys,
                                        const std::string& folder);

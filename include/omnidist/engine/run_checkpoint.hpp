@@ -20,4 +20,9 @@ void add_run_info(model::Checkpoint& c, const Config& cfg, const std::vector<std
 /// RNG or counters (model/checkpoint_slim.hpp).
 void save_inference_checkpoint(Trainer& t, const std::string& path, bool fp16);
 
+/// Removes `<path>.tmp.<pid>` copies left by a process that is gone (a kill
+/// while `calibrate` or `quantize` rewrote the checkpoint), saying so; a live
+/// process's copy is left alone. Returns how many were removed.
+int remove_dead_temp_copies(const std::string& path);
+
 }  // namespace omnidist::engine

@@ -112,6 +112,10 @@ struct TrainLoaders {
 struct RunRecord {
   BestFitness best;     ///< best fitness so far and the patience count (saved in last.ckpt)
   ValMetrics last_val;  ///< the latest validation (of this epoch or an earlier one)
+  /// After training: the final validation, best.ckpt's (report only), and what
+  /// it validated ("best.ckpt, epoch 7"; "the last epoch" without a best.ckpt).
+  ValMetrics final_val;
+  std::string final_source;
   EpochMetrics metrics; ///< this epoch's values
 };
 
