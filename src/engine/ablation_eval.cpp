@@ -36,6 +36,7 @@ struct EvalJob {
   std::string folder;  ///< relative to plan.out
   std::string estimator = "learned";
   std::string weights;
+  std::string title;  ///< what the plots are titled with: "Y7-D", "Y7-Geo (geometric distance, boxes of Y7-D)"
 };
 
 // One model (or baseline) at every shift; config.yaml in its folder is `cfg`.
@@ -67,7 +68,9 @@ void evaluate_at_shifts(const AblationPlan& p, const EvalJob& job, const LoadedM
     settings["config"] = Json(join(p.out, job.folder + "/config.yaml"));
     settings["fused"] = Json(true);
     settings["precision"] = Json(model::inference_precision_name(*lm.model));
-    eval::write_report(fs::path(path).parent_path().string(), report, settings, /*plots=*/s == 0);
+    const std::string dir = fs::path(path).parent_path().string();
+    eval::write_report(dir, report, settings, /*plots=*/false);
+    if (s == 0) eval::write_report_plots(dir, report, job.title);
   }
 }
 
@@ -78,7 +81,7 @@ void evaluate_variant(const AblationPlan& p, const AblationVariant& v, bool reev
   const std::string weights = join(run, "best.ckpt");
   const auto lm = load_model_checkpoint(weights, device_from_overrides({}), true);
   // The trainer wrote config.yaml (the resolved config) into the run folder.
-  EvalJob job{p.dataset_yaml(v.equirect), v.folder, "learned", weights};
+  EvalJob job{p.dataset_yaml(v.equirect), v.folder, "learned", weights, v.name};
   evaluate_at_shifts(p, job, lm, lm.cfg, shifts_for(p, v.equirect), reeval);
 }
 
@@ -104,9 +107,21 @@ std::string evaluate_baseline(const AblationPlan& p, const AblationBaseline& b, 
   write_file_atomic(join(dir, "config.yaml"), "# " + b.name + ": distances from the " + b.estimator +
                                                   " estimator on the boxes of " + v->name + " (" + weights + ")\n" +
                                                   cfg.dump());
-  EvalJob job{p.dataset_yaml(false), b.folder, b.estimator, weights};
+  EvalJob job{p.dataset_yaml(false), b.folder, b.estimator, weights,
+              b.name + " (" + b.estimator + " distance, boxes of " + v->name + ")"};
   evaluate_at_shifts(p, job, lm, cfg, shifts_for(p, false), reeval);
   return "";
+}
+
+// Forward + NMS contains the forward pass: timed alone, it cannot be slower on an idle machine.
+std::string timing_load_note(double min_ms, double max_ms, double forward_median_ms, double forward_post_median_ms) {
+  std::string why;
+  if (min_ms > 0 && max_ms > 2 * min_ms)
+    why = fmt::format("runs spread {:.1f}-{:.1f} ms (slowest over twice the fastest)", min_ms, max_ms);
+  if (forward_median_ms > forward_post_median_ms)
+    why += fmt::format("{}forward alone ({:.1f} ms) slower than forward + NMS ({:.1f} ms)", why.empty() ? "" : "; ",
+                       forward_median_ms, forward_post_median_ms);
+  return why;
 }
 
 void time_variant(const AblationPlan& p, const AblationVariant& v, bool reeval) {
@@ -147,6 +162,15 @@ void time_variant(const AblationPlan& p, const AblationVariant& v, bool reeval) 
   j["threads"] = Json(at::get_num_threads());
   j["model_cfg"] = Json(o.cfg);
   j["note"] = Json(std::string("forward + NMS under InferenceMode on random input of the variant's architecture"));
+  // A machine busy with other work gives times that say more about it than about the model.
+  const std::string load =
+      timing_load_note(r.forward_post.min_ms, r.forward_post.max_ms, r.forward.median_ms, r.forward_post.median_ms);
+  j["loaded"] = Json(!load.empty());
+  if (!load.empty()) {
+    j["load_note"] = Json(load);
+    spdlog::warn("ablation: {} timed under load ({}): re-run the speed test on an idle machine "
+                 "(omnidist ablate --config ... --only {} --force) before quoting it", v.name, load, v.name);
+  }
   write_json_file(path, j);
 }
 

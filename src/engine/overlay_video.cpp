@@ -1,6 +1,9 @@
 #include "omnidist/engine/overlay_video.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <filesystem>
+#include <vector>
 
 #include "omnidist/core/error.hpp"
 #include "omnidist/core/fault.hpp"
@@ -19,11 +22,32 @@ OverlayVideo::~OverlayVideo() {
   if (!done_) fs::remove(tmp_, ec);
 }
 
-void OverlayVideo::write(const cv::Mat& frame) {
-  if (!writer_.isOpened()) {
-    writer_.open(tmp_, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps_, frame.size());
-    if (!writer_.isOpened()) throw Error("cannot write video " + path_ + " (no mp4v encoder)");
+void OverlayVideo::open(const cv::Size& size) {
+  // H.264 plays in browsers; MPEG-4 Part 2 (mp4v) is what every OpenCV build
+  // writes. H.264 (4:2:0) needs an even width and height.
+  struct Codec {
+    const char* fourcc;
+    const char* name;
+  };
+  std::vector<Codec> codecs;
+  if (size.width % 2 == 0 && size.height % 2 == 0) codecs = {{"avc1", "H.264 (avc1)"}, {"H264", "H.264 (H264)"}};
+  codecs.push_back({"mp4v", "MPEG-4 Part 2 (mp4v)"});
+  for (const auto& c : codecs) {
+    if (!allow_h264_ && c.fourcc[0] != 'm') continue;
+    const auto f = c.fourcc;
+    if (writer_.open(tmp_, cv::VideoWriter::fourcc(f[0], f[1], f[2], f[3]), fps_, size)) {
+      codec_ = c.name;
+      spdlog::info("{}: writing the overlay video as {}{}", path_, codec_,
+                   c.fourcc[0] == 'm' && allow_h264_ ? " (this OpenCV build has no H.264 encoder: browsers may not "
+                                                       "play it; VLC and ffmpeg do)" : "");
+      return;
+    }
   }
+  throw Error("cannot write video " + path_ + " (no H.264 or mp4v encoder in this OpenCV build)");
+}
+
+void OverlayVideo::write(const cv::Mat& frame) {
+  if (!writer_.isOpened()) open(frame.size());
   writer_.write(frame);
 }
 

@@ -234,7 +234,22 @@ void draw_titles(cv::Mat& img, const PlotOptions& opt, const cv::Rect& area, int
   }
 }
 
-// Legend: top-right inside the plot, on a framed white box so that lines under it stay readable.
+// Pixels of `r` that the data drew on (neither the white background nor the grid).
+long ink_pixels(const cv::Mat& img, const cv::Rect& r) {
+  long n = 0;
+  const cv::Mat sub = img(r & cv::Rect(0, 0, img.cols, img.rows));
+  for (int y = 0; y < sub.rows; ++y)
+    for (int x = 0; x < sub.cols; ++x) {
+      const cv::Vec3b p = sub.at<cv::Vec3b>(y, x);
+      const bool white = p[0] > 245 && p[1] > 245 && p[2] > 245;
+      const bool grid = p[0] == kGridColor[0] && p[1] == kGridColor[1] && p[2] == kGridColor[2];
+      n += !(white || grid);
+    }
+  return n;
+}
+
+// Legend: in the corner of the plot where the data drew least (top-right on a
+// tie), on a framed white box so that lines under it stay readable.
 void draw_legend(cv::Mat& img, const std::vector<PlotSeries>& series, const cv::Rect& area, int font, double fs) {
   int base = 0;
   const double lf = 0.5 * fs;
@@ -247,7 +262,14 @@ void draw_legend(cv::Mat& img, const std::vector<PlotSeries>& series, const cv::
     }
   if (n_leg == 0) return;
   const int box_w = lw + int(40 * fs), box_h = legend_height(series, font, fs);
-  const cv::Rect box(area.x + area.width - box_w - 8, area.y + 8, box_w, box_h);
+  const int left = area.x + 8, right = area.x + area.width - box_w - 8;
+  const int top = area.y + 8, bottom = area.y + area.height - box_h - 8;
+  cv::Rect box(right, top, box_w, box_h);
+  long least = ink_pixels(img, box);
+  for (const cv::Point c : {cv::Point(left, top), cv::Point(right, bottom), cv::Point(left, bottom)}) {
+    const cv::Rect cand(c.x, c.y, box_w, box_h);
+    if (const long n = ink_pixels(img, cand); n < least) least = n, box = cand;
+  }
   cv::Mat sub = img(box & cv::Rect(0, 0, img.cols, img.rows));
   cv::addWeighted(sub, 0.15, cv::Mat(sub.size(), sub.type(), cv::Scalar(255, 255, 255)), 0.85, 0, sub);
   cv::rectangle(img, box, cv::Scalar(160, 160, 160), 1);

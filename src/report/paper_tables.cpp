@@ -262,16 +262,20 @@ Table speed_table(const AblationResults& r) {
   Table t("speed", "Inference speed (forward + NMS, batch 1)",
           {"Model", "Image size", "FPS", "Median (ms)", "Min–max (ms)", "Runs", "Device", "Threads", "Precision"});
   std::vector<const ModelResult*> rows;
-  std::vector<std::string> depth_notes;
+  std::vector<std::string> depth_notes, load_notes;
   for (const auto& m : r.models) {
     if (!m.speed && m.ok()) continue;  // e.g. Y7-Geo: the detector's speed plus geometry
     const Json* j = m.speed ? &m.speed->json : nullptr;
+    // Timed on a busy machine (speed.json "loaded"): the spread says so, and a note says why.
+    const Json* loaded = j ? json_find(*j, "loaded") : nullptr;
+    const bool busy = loaded && loaded->is_boolean() && loaded->get<bool>();
+    if (busy) load_notes.push_back(m.name + ": timed under load (" + text_field(j, "load_note") + ")");
     const double sz = j ? metric(*j, {"imgsz"}) : NAN;
     std::vector<Cell> cells{name_cell(m),
                             Cell::label(std::isfinite(sz) ? shift_key(sz) + "×" + shift_key(sz) : "–"),
                             Cell::number(j ? metric(*j, {"fps"}) : NAN, 2),
                             Cell::number(j ? metric(*j, {"median_ms"}) : NAN, 1),
-                            Cell::label(spread(j)),
+                            Cell::label(spread(j) + (busy ? " (loaded)" : "")),
                             Cell::number(j ? metric(*j, {"iters"}) : NAN, 0),
                             Cell::label(text_field(j, "device")),
                             Cell::number(j ? metric(*j, {"threads"}) : NAN, 0),
@@ -284,6 +288,7 @@ Table speed_table(const AblationResults& r) {
   finish(t, r, rows, {{2, false}});
   t.notes.push_back("Median of the timed runs after the warm-up; min–max: their spread on this machine.");
   for (auto& n : depth_notes) t.notes.push_back(std::move(n));
+  for (auto& n : load_notes) t.notes.push_back(std::move(n) + ": the machine was busy; time it again on an idle one.");
   return t;
 }
 

@@ -93,4 +93,10 @@ std::string resolve_group_by(const AblationPlan& plan, const std::string& datase
 /// Machine description for the manifest (uname, cores, LibTorch version, threads, device).
 Json machine_info();
 
+/// Why a speed test looks timed on a loaded machine, "" when it does not: its
+/// slowest forward + NMS run over twice its fastest, or the forward pass alone
+/// slower than forward + NMS. speed.json records it ("loaded", "load_note")
+/// and the report's speed table flags the row.
+std::string timing_load_note(double min_ms, double max_ms, double forward_median_ms, double forward_post_median_ms);
+
 }  // namespace omnidist::engine
