@@ -1,8 +1,16 @@
 #!/usr/bin/env bash
-# Install every Debian package OmniDist needs (only what is missing) and build.
-# Idempotent: a second run installs nothing and rebuilds only what changed.
+# Install the Debian packages OmniDist needs for a purpose (only what is
+# missing) and build. Idempotent: a second run installs nothing and rebuilds
+# only what changed.
 #   BUILD_DIR=build  BUILD_TYPE=Release  OMNIDIST_SKIP_APT=1 (skip the install step)
 #   BUILD_TARGETS="omnidist_cli"  only these targets (default: everything, tests included)
+#   OMNIDIST_PURPOSE="build test fuzz"  what to install for (default: "build" when
+#     BUILD_TARGETS names no test target, as the quickstart's does, else "build test"):
+#       build  compiler, LibTorch, OpenCV, ...: the `omnidist` command (PACKAGES)
+#       test   + the test suite's extras: python3-torch (cross-checks), pdflatex (TEST_PACKAGES)
+#       fuzz   + clang and its sanitizer runtime for bench/fuzz.sh (FUZZ_PACKAGES)
+#   OMNIDIST_LIST_PACKAGES=1  print the packages the purpose needs, one a line, and stop
+#   OMNIDIST_SKIP_BUILD=1  install only
 #   CI=true  compiler warnings in the project's sources are errors
 #   OMNIDIST_TORCH=pip  the second build: LibTorch 2.x with CUDA from PyPI's
 #     `torch` wheel (pinned below, in the virtual environment .venv-lt2), into
@@ -19,26 +27,55 @@ PACKAGES=(
   nlohmann-json3-dev libcli11-dev   # JSON files; command-line flags (both header-only)
   libonnx-dev libprotobuf-dev   # ONNX export: protobuf classes, checker, shape inference
   libdnnl-dev   # oneDNN headers: fused conv+activation for inference (the libdnnl2 LibTorch links)
-  python3-torch   # only for the converter script and a cross-check test
-  clang libclang-rt-14-dev   # only for the fuzz targets (bench/fuzz.sh, .ci/run)
-  texlive-latex-base texlive-latex-recommended   # only for the tables.tex pdflatex test (~50 MB)
 )
+# The test suite's extras (purpose "test").
+TEST_PACKAGES=(
+  python3-torch   # the weight converter (scripts/convert_yolov7_weights.py) and its cross-check test
+  texlive-latex-base texlive-latex-recommended   # the tables.tex pdflatex test (~50 MB)
+)
+# The libFuzzer targets (purpose "fuzz": bench/fuzz.sh).
+FUZZ_PACKAGES=(
+  clang libclang-rt-14-dev
+)
+
+if [[ -z "${OMNIDIST_PURPOSE:-}" ]]; then
+  OMNIDIST_PURPOSE="build test"
+  if [[ -n "${BUILD_TARGETS:-}" ]]; then
+    OMNIDIST_PURPOSE="build"
+    for t in ${BUILD_TARGETS}; do [[ "$t" == test* ]] && OMNIDIST_PURPOSE="build test"; done
+  fi
+fi
+WANTED=()
+for purpose in ${OMNIDIST_PURPOSE}; do
+  case "$purpose" in
+    build) WANTED+=("${PACKAGES[@]}") ;;
+    test) WANTED+=("${PACKAGES[@]}" "${TEST_PACKAGES[@]}") ;;
+    fuzz) WANTED+=("${PACKAGES[@]}" "${FUZZ_PACKAGES[@]}") ;;
+    *) echo "[setup] OMNIDIST_PURPOSE: unknown purpose '$purpose' (build, test, fuzz)" >&2; exit 2 ;;
+  esac
+done
+mapfile -t WANTED < <(printf '%s\n' "${WANTED[@]}" | awk '!seen[$0]++')
+if [[ "${OMNIDIST_LIST_PACKAGES:-0}" == "1" ]]; then
+  printf '%s\n' "${WANTED[@]}"
+  exit 0
+fi
 
 if [[ "${OMNIDIST_SKIP_APT:-0}" != "1" ]]; then
   missing=()
-  for p in "${PACKAGES[@]}"; do
+  for p in "${WANTED[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
   done
   if ((${#missing[@]})); then
-    echo "[setup] installing: ${missing[*]}"
+    echo "[setup] installing for ${OMNIDIST_PURPOSE}: ${missing[*]}"
     SUDO=""
     [[ $(id -u) -ne 0 ]] && SUDO="sudo"
     $SUDO apt-get update -qq
     DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}"
   else
-    echo "[setup] all packages present"
+    echo "[setup] all packages for ${OMNIDIST_PURPOSE} present"
   fi
 fi
+[[ "${OMNIDIST_SKIP_BUILD:-0}" == "1" ]] && exit 0
 
 CMAKE_ARGS=()
 if [[ "${OMNIDIST_TORCH:-debian}" == "pip" ]]; then

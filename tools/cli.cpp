@@ -60,6 +60,28 @@ void Args::operands(const std::string& name, const std::string& help) {
   operands_declared_ = true;
 }
 
+namespace {
+
+// `epochs=3` where the key is `train.epochs`: Ultralytics' flat keys sit under
+// a section here. The error names the key to use (and the value typed).
+void refuse_flat_keys(const std::vector<std::string>& overrides) {
+  const Config defaults = Config::defaults();
+  for (const auto& o : overrides) {
+    const std::string key = o.substr(0, o.find('=')), value = o.substr(o.find('=') + 1);
+    if (key.find('.') != std::string::npos || defaults.has(key)) continue;
+    std::vector<std::string> under;
+    for (const auto& section : defaults.root())
+      if (section.second.IsMap() && section.second[key]) under.push_back(section.first.as<std::string>() + "." + key);
+    if (under.empty()) continue;  // Config's own error lists the keys
+    std::string alts;
+    for (const auto& u : under) alts += (alts.empty() ? "" : " or ") + u + "=" + value;
+    throw ConfigError(key, "unknown key; did you mean " + alts + "? (keys sit under their section, "
+                           "configs/default.yaml)");
+  }
+}
+
+}  // namespace
+
 void Args::parse() {
   if (!operands_declared_) app_.add_option("words", bare_)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)->group("");
   // A required flag has no default to show (--help would say both).
@@ -75,6 +97,7 @@ void Args::parse() {
     throw Error(fmt::format("{}{} (omnidist {} --help lists the flags)", e.what(), suggest_flag(), command_));
   }
   for (const auto& w : bare_) (is_override(w) ? overrides_ : positional_).push_back(w);
+  refuse_flat_keys(overrides_);
   // The common flags are overrides of the config keys they name, so every
   // command (and every config a command loads) sees the same value.
   if (threads_) runtime_overrides_.push_back(fmt::format("threads={}", *threads_));

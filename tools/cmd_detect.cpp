@@ -24,7 +24,8 @@ void report(const engine::DetectSummary& s) {
 int run_detect(cli::Args& a) {
   std::string weights, source, out_flag, data_flag;
   std::optional<double> conf, iou;
-  std::optional<std::string> distance, precision;
+  std::optional<std::string> distance, precision, device;
+  std::optional<int> imgsz;
   bool no_fuse = false;
   a.option("--weights", weights, "checkpoint (.ckpt) or exported model (.onnx)")->required();
   a.option("--source", source, "an image, a folder of images or a video")->required();
@@ -35,6 +36,8 @@ int run_detect(cli::Args& a) {
   a.option("--data", data_flag, "DATASET.yaml: class names, and the calibration the estimators need");
   a.flag("--no-fuse", no_fuse, "keep Conv+BN unfused");
   a.option("--precision", precision, "auto | fp32 | bf16 | fp16 | int8 (sets precision)");
+  a.option("--imgsz", imgsz, "sets data.imgsz (an ONNX file keeps its exported size)")->group("Shortcuts");
+  a.option("--device", device, "auto | cpu | cuda | cuda:N (sets device)")->group("Shortcuts");
   a.operands();
   a.parse();
 
@@ -44,6 +47,8 @@ int run_detect(cli::Args& a) {
   if (distance) overrides.push_back("eval.distance=" + *distance);
   if (precision) overrides.push_back("precision=" + *precision);
   if (no_fuse) overrides.push_back("detect.fuse=false");
+  if (imgsz) overrides.push_back(fmt::format("data.imgsz={}", *imgsz));
+  if (device) overrides.push_back("device=" + *device);
   // Before the model loads (seconds for a large one): a typo in a path is
   // reported at once.
   if (!fs::exists(source)) throw InputError(source, 0, "--source: no such file or folder");

@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "cli.hpp"
+#include "omnidist/engine/distance_calibration.hpp"
 #include "omnidist/engine/eval_command.hpp"
 #include "omnidist/eval/console_table.hpp"
 
@@ -15,11 +16,14 @@ using namespace omnidist;
 void print_summary(const eval::MetricsReport& r) {
   std::printf("%s\n\n%s\n", eval::summary_table(r.overall, r.groups).c_str(), eval::class_table(r.overall).c_str());
   if (!r.overall.per_bin.empty()) std::printf("\n%s\n", eval::bin_table(r.overall).c_str());
+  if (r.intervals) std::printf("\n%s", engine::interval_table(*r.intervals).c_str());
 }
 
 int run_eval(cli::Args& a) {
   std::optional<std::string> weights, preds_path, distance, group_by, precision;
   std::optional<double> shift;
+  std::optional<int> imgsz, batch;
+  std::optional<std::string> device;
   std::string data_flag, split_flag, out_flag, cfg_path;
   bool no_fuse = false;
   a.option("--weights", weights, "checkpoint to score (its config, with key=value overrides)");
@@ -33,6 +37,9 @@ int run_eval(cli::Args& a) {
   a.option("--group-by", group_by, "condition: rows per meta/<split>.csv condition (sets eval.group_by)");
   a.flag("--no-fuse", no_fuse, "keep Conv+BN unfused");
   a.option("--precision", precision, "auto | fp32 | bf16 | fp16 | int8 (sets precision)");
+  a.option("--imgsz", imgsz, "sets data.imgsz")->group("Shortcuts");
+  a.option("--batch", batch, "sets eval.batch")->group("Shortcuts");
+  a.option("--device", device, "auto | cpu | cuda | cuda:N (sets device)")->group("Shortcuts");
   a.operands();
   a.parse();
 
@@ -49,6 +56,9 @@ int run_eval(cli::Args& a) {
   if (shift) r.overrides.push_back(fmt::format("eval.shift_pp={}", *shift));
   if (group_by) r.overrides.push_back("eval.group_by=" + *group_by);
   if (precision) r.overrides.push_back("precision=" + *precision);
+  if (imgsz) r.overrides.push_back(fmt::format("data.imgsz={}", *imgsz));
+  if (batch) r.overrides.push_back(fmt::format("eval.batch={}", *batch));
+  if (device) r.overrides.push_back("device=" + *device);
   const engine::EvalOutcome o = engine::run_eval(r);
   print_summary(o.report);
   spdlog::info("wrote {} (+ per_image.csv and plots)", o.metrics_path);

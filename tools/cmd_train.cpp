@@ -27,7 +27,7 @@ int run_train(omnidist::cli::Args& a) {
          "run of the config's <project>/<name>");
   a.option("--nproc", nproc_flag, "data-parallel on N local processes (sets distributed.nproc; train.batch is the global batch)");
   // The flags Ultralytics users type, each just the override of its key.
-  std::optional<std::string> data, project, name;
+  std::optional<std::string> data, project, name, weights, device;
   std::optional<int> epochs, imgsz, batch;
   a.option("--data", data, "DATASET.yaml (sets data.dataset)")->group("Shortcuts");
   a.option("--epochs", epochs, "sets train.epochs")->group("Shortcuts");
@@ -35,6 +35,9 @@ int run_train(omnidist::cli::Args& a) {
   a.option("--imgsz", imgsz, "sets data.imgsz")->group("Shortcuts");
   a.option("--project", project, "sets project (the parent of run folders)")->group("Shortcuts");
   a.option("--name", name, "sets name (the run folder)")->group("Shortcuts");
+  a.option("--weights", weights, "initial weights: a checkpoint or an official .pt dict (sets model.weights)")
+      ->group("Shortcuts");
+  a.option("--device", device, "auto | cpu | cuda | cuda:N (sets device)")->group("Shortcuts");
   a.operands("[RUN_DIR] overrides", "with --resume: the run folder to continue; key=value config overrides");
   a.parse();
   const auto& where = a.positionals();
@@ -47,6 +50,8 @@ int run_train(omnidist::cli::Args& a) {
   if (imgsz) shortcuts.push_back(fmt::format("data.imgsz={}", *imgsz));
   if (project) shortcuts.push_back("project=" + *project);
   if (name) shortcuts.push_back("name=" + *name);
+  if (weights) shortcuts.push_back("model.weights=" + *weights);
+  if (device) shortcuts.push_back("device=" + *device);
   // The shortcuts come first: a key=value word of the same key wins, as typed later.
   std::vector<std::string> ov = shortcuts, user = shortcuts;
   for (const auto& o : a.overrides()) ov.push_back(o);

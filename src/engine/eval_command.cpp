@@ -1,5 +1,7 @@
 #include "omnidist/engine/eval_command.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <filesystem>
 #include <memory>
 #include <set>
@@ -13,6 +15,7 @@
 #include "omnidist/engine/distance_calibration.hpp"
 #include "omnidist/engine/evaluate_predictions.hpp"
 #include "omnidist/engine/evaluator.hpp"
+#include "omnidist/engine/run_outputs.hpp"
 #include "omnidist/eval/predictions.hpp"
 #include "omnidist/eval/report.hpp"
 #include "omnidist/model/int8_model.hpp"
@@ -23,11 +26,29 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// The folder a checkpoint's evaluation goes to unless --out names one.
-std::string default_out_for_weights(const std::string& weights, const std::string& split, const EvalOptions& eo) {
-  std::string out = (fs::path(weights).parent_path() / ("eval_" + split + "_" + eo.distance)).string();
-  if (eo.shift_pp != 0) out += "_shift" + std::to_string(static_cast<int>(eo.shift_pp));
-  return out;
+// The folder a checkpoint's evaluation goes to unless --out names one:
+// eval_<split>_<estimator>[_shift<px>][_<precision>] beside the weights (the
+// precision unless fp32), numbered 2, 3, ... as run folders when taken, so a
+// second evaluation never replaces the first.
+std::string default_out_for_weights(const std::string& weights, const std::string& split, const EvalOptions& eo,
+                                    const std::string& precision) {
+  std::string name = "eval_" + split + "_" + eo.distance;
+  if (eo.shift_pp != 0) name += "_shift" + std::to_string(static_cast<int>(eo.shift_pp));
+  if (!precision.empty() && precision != "fp32") name += "_" + precision;
+  return resolve_run_dir(fs::path(weights).parent_path().string(), name, /*exist_ok=*/false, /*resume=*/false);
+}
+
+// eval_<split> beside a predictions file, numbered when taken.
+std::string default_out_for_predictions(const std::string& predictions, const std::string& split) {
+  std::string name = "eval_" + split;
+  return resolve_run_dir(fs::path(predictions).parent_path().string(), name, /*exist_ok=*/false, /*resume=*/false);
+}
+
+// An explicit --out that already holds an evaluation is replaced, and says so.
+void note_replaced(const std::string& out) {
+  if (fs::exists(fs::path(out) / "metrics.json"))
+    spdlog::warn("eval: replacing the evaluation in {} (--out names it; leave --out out for a new numbered folder)",
+                 out);
 }
 
 eval::MetricsReport score_predictions(const std::string& path, const data::Dataset& ds, const EvalOptions& eo,
@@ -36,6 +57,15 @@ eval::MetricsReport score_predictions(const std::string& path, const data::Datas
   for (const auto& r : ds.refs()) stems.insert(r.stem);
   const auto preds = eval::read_predictions(path, stems, ds.config().nc());
   return evaluate_predictions(ds, preds, eo, est);
+}
+
+// The plots' titles name what was scored: the weights' run folder and file
+// (with the estimator when it is not the learned head), or the predictions file.
+std::string plot_title(const EvalRequest& r, const std::string& estimator) {
+  if (!r.weights) return fs::path(*r.predictions).filename().string();
+  const fs::path p(*r.weights);
+  const std::string model = p.parent_path().filename().string() + "/" + p.filename().string();
+  return estimator == "learned" ? model : estimator + " distance, boxes of " + model;
 }
 
 }  // namespace
@@ -79,21 +109,23 @@ EvalOutcome run_eval(const EvalRequest& r) {
     settings["weights"] = Json(*weights);
     settings["fused"] = Json(r.fuse);
     settings["precision"] = Json(model::inference_precision_name(*lm.model));
-    if (out.empty()) out = default_out_for_weights(*weights, split, eo);
+    if (out.empty()) out = default_out_for_weights(*weights, split, eo, model::inference_precision_name(*lm.model));
     Evaluator ev(lm.model, eo, device_from_string(cfg.get<std::string>("device")));
     outcome.report = ev.run(ds, est.get());
     if (eo.distance == "learned")
       if (auto cal = checkpoint_calibration(lm, *weights)) add_interval_metrics(outcome.report, *cal, eo.interval_level);
   } else {
     settings["predictions"] = Json(*r.predictions);
-    if (out.empty()) out = (fs::path(*r.predictions).parent_path() / ("eval_" + split)).string();
+    if (out.empty()) out = default_out_for_predictions(*r.predictions, split);
     outcome.report = score_predictions(*r.predictions, ds, eo, est.get());
   }
   if (outcome.report.overall.n_images == 0)
     throw InputError(data_path, 0, "eval: no image of split '" + split + "' could be read (" +
                                        std::to_string(ds.size()) + " listed; see the warnings above): nothing to score");
   settings["threads"] = Json(static_cast<int64_t>(at::get_num_threads()));  // what the run used
-  outcome.metrics_path = eval::write_report(out, outcome.report, settings, true);
+  if (!r.out.empty()) note_replaced(out);
+  outcome.metrics_path = eval::write_report(out, outcome.report, settings, /*plots=*/false);
+  eval::write_report_plots(out, outcome.report, plot_title(r, cfg.get<std::string>("eval.distance")));
   return outcome;
 }
 

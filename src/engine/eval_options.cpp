@@ -64,6 +64,7 @@ Json settings_json(const EvalOptions& o) {
   s["group_by"] = Json(o.group_by);
   s["distance"] = Json(o.distance);
   s["imgsz"] = Json(o.imgsz);
+  s["batch"] = Json(o.batch);
   return s;
 }
 

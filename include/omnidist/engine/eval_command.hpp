@@ -20,7 +20,9 @@ struct EvalRequest {
   std::optional<std::string> predictions;  ///< a predictions file (JSONL) to score
   std::string data;    ///< dataset; "" = the config's data.dataset
   std::string split;   ///< "" = data.val_split for a checkpoint, "val" for predictions
-  std::string out;     ///< "" = eval_<split>_<distance>[_shift<px>] beside the weights, eval_<split> beside predictions
+  /// "" = eval_<split>_<distance>[_shift<px>][_<precision> unless fp32] beside the
+  /// weights, eval_<split> beside predictions; numbered 2, 3, ... when taken.
+  std::string out;
   std::string config;  ///< experiment config for predictions ("" = defaults); a checkpoint carries its own
   bool fuse = true;
   std::vector<std::string> overrides;  ///< key=value, the flags that set keys included
