@@ -113,17 +113,6 @@ std::string evaluate_baseline(const AblationPlan& p, const AblationBaseline& b, 
   return "";
 }
 
-// Forward + NMS contains the forward pass: timed alone, it cannot be slower on an idle machine.
-std::string timing_load_note(double min_ms, double max_ms, double forward_median_ms, double forward_post_median_ms) {
-  std::string why;
-  if (min_ms > 0 && max_ms > 2 * min_ms)
-    why = fmt::format("runs spread {:.1f}-{:.1f} ms (slowest over twice the fastest)", min_ms, max_ms);
-  if (forward_median_ms > forward_post_median_ms)
-    why += fmt::format("{}forward alone ({:.1f} ms) slower than forward + NMS ({:.1f} ms)", why.empty() ? "" : "; ",
-                       forward_median_ms, forward_post_median_ms);
-  return why;
-}
-
 void time_variant(const AblationPlan& p, const AblationVariant& v, bool reeval) {
   const std::string path = join(join(p.out, v.folder), "speed.json");
   if (!reeval && fs::exists(path)) return;
@@ -164,7 +153,7 @@ void time_variant(const AblationPlan& p, const AblationVariant& v, bool reeval) 
   j["note"] = Json(std::string("forward + NMS under InferenceMode on random input of the variant's architecture"));
   // A machine busy with other work gives times that say more about it than about the model.
   const std::string load =
-      timing_load_note(r.forward_post.min_ms, r.forward_post.max_ms, r.forward.median_ms, r.forward_post.median_ms);
+      engine::timing_load_note(r.forward_post.min_ms, r.forward_post.max_ms, r.forward.median_ms, r.forward_post.median_ms);
   j["loaded"] = Json(!load.empty());
   if (!load.empty()) {
     j["load_note"] = Json(load);
@@ -251,3 +240,18 @@ std::string time_depth_baseline(const AblationPlan& p, const AblationBaseline& b
 }
 
 }  // namespace omnidist::engine::ablation_detail
+
+namespace omnidist::engine {
+
+// Forward + NMS contains the forward pass: timed alone, it cannot be slower on an idle machine.
+std::string timing_load_note(double min_ms, double max_ms, double forward_median_ms, double forward_post_median_ms) {
+  std::string why;
+  if (min_ms > 0 && max_ms > 2 * min_ms)
+    why = fmt::format("runs spread {:.1f}-{:.1f} ms (slowest over twice the fastest)", min_ms, max_ms);
+  if (forward_median_ms > forward_post_median_ms)
+    why += fmt::format("{}forward alone ({:.1f} ms) slower than forward + NMS ({:.1f} ms)", why.empty() ? "" : "; ",
+                       forward_median_ms, forward_post_median_ms);
+  return why;
+}
+
+}  // namespace omnidist::engine

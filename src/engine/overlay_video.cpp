@@ -37,9 +37,11 @@ void OverlayVideo::open(const cv::Size& size) {
     const auto f = c.fourcc;
     if (writer_.open(tmp_, cv::VideoWriter::fourcc(f[0], f[1], f[2], f[3]), fps_, size)) {
       codec_ = c.name;
-      spdlog::info("{}: writing the overlay video as {}{}", path_, codec_,
-                   c.fourcc[0] == 'm' && allow_h264_ ? " (this OpenCV build has no H.264 encoder: browsers may not "
-                                                       "play it; VLC and ffmpeg do)" : "");
+      const bool even = size.width % 2 == 0 && size.height % 2 == 0;
+      const char* why = c.fourcc[0] != 'm' || !allow_h264_ ? ""
+                        : even ? " (this OpenCV build writes no H.264: browsers may not play it; VLC and ffmpeg do)"
+                               : " (H.264 needs an even width and height: browsers may not play it)";
+      spdlog::info("{}: writing the overlay video as {}{}", path_, codec_, why);
       return;
     }
   }

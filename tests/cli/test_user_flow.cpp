@@ -224,9 +224,9 @@ TEST_CASE("a speed test timed under load is flagged in speed.json's terms and in
   CHECK(engine::timing_load_note(301, 320, 250, 307).empty());  // an idle machine's
   const fs::path d = test::temp_dir("speed_flag_report");
   test::write_text(d / "y7-d/metrics.json", R"({"overall": {"map50": 0.9}, "per_bin": [], "per_group": {}})");
-  test::write_text(d / "y7-d/speed.json", R"({"imgsz": 320, "fps": 1.5, "median_ms": 650.0, "min_ms": 268.0,
+  test::write_text(d / "y7-d/speed.json", R"J({"imgsz": 320, "fps": 1.5, "median_ms": 650.0, "min_ms": 268.0,
     "max_ms": 2116.0, "iters": 10, "device": "cpu", "threads": 2, "precision": "fp32", "loaded": true,
-    "load_note": "runs spread 268.0-2116.0 ms (slowest over twice the fastest)"})");
+    "load_note": "runs spread 268.0-2116.0 ms (slowest over twice the fastest)"})J");
   test::write_text(d / "ablation.json", R"({"name": "f", "shift_pp": [0], "models": [
     {"name": "Y7-D", "folder": "y7-d", "kind": "variant", "status": "ok", "metrics": {"0": "y7-d/metrics.json"},
      "speed": "y7-d/speed.json"}]})");

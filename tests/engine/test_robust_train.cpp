@@ -143,7 +143,8 @@ TEST_CASE("kill -9 or a full disk while best.ckpt is written: resume writes it, 
     INFO(res.log);
     // No last.ckpt was committed: the run starts over (a fresh run, not --resume).
     CHECK(res.exit_code != 0);
-    CHECK(res.log.find("--resume: no checkpoint") != std::string::npos);
+    CHECK(res.log.find("--resume: no last.ckpt to resume from") != std::string::npos);
+    CHECK(res.log.find("start the run again") != std::string::npos);  // what to do, not only what is missing
     auto again = train_bin(ov);
     INFO(again.log);
     REQUIRE(again.exit_code == 0);
@@ -477,4 +478,15 @@ TEST_CASE("a run in a relative project folder resumes by its folder and by its c
     CHECK(code == 0);
   }
   CHECK(omnidist::engine::run_status((work / "runs" / "rel").string()) == "finished");
+}
+
+TEST_CASE("--resume before the first checkpoint says what to do with the folder", "[engine][robust][resume]") {
+  auto d = omnidist::test::temp_dir("robust_resume_nothing");
+  omnidist::test::write_text(d / "r" / "config.yaml", "train:\n  epochs: 3\n");
+  CHECK_THROWS_WITH(omnidist::engine::plan_resume_at((d / "r").string(), {}),
+                    Catch::Contains("no last.ckpt to resume from") && Catch::Contains("start the run again"));
+  omnidist::test::write_text(d / "r" / "best.ckpt", "x");  // a best.ckpt without a last.ckpt
+  CHECK_THROWS_WITH(omnidist::engine::plan_resume_at((d / "r").string(), {}),
+                    Catch::Contains("holds best.ckpt") &&
+                        Catch::Contains("model.weights=" + (d / "r" / "best.ckpt").string()));
 }

@@ -93,8 +93,9 @@ TEST_CASE("distance intervals: NLL in metres and the interval by hand", "[eval][
   // Laplace in metres: b_m = 1 m, |r| = 2 m → log(2·1) + 2.
   CHECK(m.nll == Approx(std::log(2.0) + 2.0));
   CHECK(m.nll_constant == Approx(std::log(2.0 * 2.0) + 1.0));
-  // With a hand-set score quantile of 1.5: 12 ∓ 1.5 m; the interval score adds the miss.
+  // With a hand-set score quantile of 1.5 (a table without its scores): 12 ∓ 1.5 m; the interval score adds the miss.
   std::fill(cal.quantiles.begin(), cal.quantiles.end(), 1.5);
+  cal.scores.clear(), cal.residuals.clear();
   double lo, hi;
   cal.interval(12, 0.01, 0.8, lo, hi);
   CHECK(lo == Approx(10.5));
