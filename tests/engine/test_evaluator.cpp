@@ -2,6 +2,8 @@
 // and the predictor, on a tiny synthetic dataset.
 #include "catch_torch.hpp"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -379,4 +381,27 @@ TEST_CASE("distance calibration: eval.interval_groups picks one quantile table o
   const auto marginal = engine::calibrate_report(r, "laplace", lin, eo);
   CHECK_FALSE(marginal.grouped());
   CHECK(marginal.quantile(0.9, 2.0) == Approx(0.15 / 0.12));  // the largest score covers 90 % of 60
+}
+
+TEST_CASE("eval's interval table: coverage and width per level, uncalibrated where too few pairs", "[interval]") {
+  // 7 calibration pairs: 50 % and 80 % are calibrated (⌈8·0.8⌉ = 7), 90 % and 95 % are not.
+  std::vector<eval::MatchedPair> pairs;
+  for (int i = 0; i < 7; ++i) {
+    eval::MatchedPair m;
+    m.d = 5.0 + i, m.d_hat = m.d + 0.1 * (i - 3), m.scale = 0.02;
+    pairs.push_back(m);
+  }
+  const auto cal = eval::calibrate_intervals(pairs, "laplace", {12.0, false});
+  const auto m = eval::interval_metrics(pairs, cal, {0, 6, 12}, 0.9);
+  const std::string t = engine::interval_table(m);
+  INFO(t);
+  CHECK(t.find("coverage") != std::string::npos);
+  CHECK(t.find("width m") != std::string::npos);
+  // The 80 % row: coverage and mean width as computed, to 3 decimals.
+  const auto& s80 = m.at_levels.at(1);
+  REQUIRE(s80.level == Approx(0.8));
+  REQUIRE(s80.calibrated);
+  CHECK(t.find(fmt::format("{:>6g}% {:>9.3f} {:>9.3f}", 80.0, s80.coverage, s80.width)) != std::string::npos);
+  CHECK(t.find("    90% uncalibrated") != std::string::npos);
+  CHECK(t.find("    95% uncalibrated") != std::string::npos);
 }
