@@ -5,6 +5,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -66,6 +67,26 @@ const std::vector<Panel>& panels() {
   return p;
 }
 
+// A y range with a free band above the curves as tall as the legend, so the
+// legend (drawn in the corner the curves leave most free) covers none of them
+// (a loss curve that stays near its maximum the whole run, as the box loss).
+void leave_legend_room(const std::vector<eval::PlotSeries>& series, eval::PlotOptions& o) {
+  double lo = INFINITY, hi = -INFINITY;
+  int labels = 0;
+  for (const auto& s : series) {
+    labels += !s.label.empty();
+    for (double v : s.y)
+      if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
+  }
+  if (!std::isfinite(lo) || !(hi > lo)) return;  // flat or empty: render_plot's own range
+  const double area_h = o.height - 50 * o.font_scale - 65 * o.font_scale;    // render_plot's plot area
+  const double legend_h = labels * int(22 * o.font_scale) + 8 + 16;           // its legend box and margins
+  const double band = std::min(0.6, legend_h / area_h);
+  const double span = hi - lo;
+  o.y_min = lo >= 0 ? std::max(0.0, lo - 0.05 * span) : lo - 0.05 * span;  // losses stay above 0
+  o.y_max = o.y_min + (hi + 0.05 * span - o.y_min) / (1.0 - band);
+}
+
 cv::Mat render_panel(const Panel& p, std::map<std::string, std::vector<double>>& cols, const std::vector<double>& x) {
   std::vector<eval::PlotSeries> series;
   for (size_t si = 0; si < p.series.size(); ++si) {
@@ -94,6 +115,7 @@ cv::Mat render_panel(const Panel& p, std::map<std::string, std::vector<double>>&
   o.font_scale = 1.1;
   o.integer_x = true;
   if (p.title == "Detection") o.y_min = 0, o.y_max = 1.02;  // scores live in [0, 1]
+  else if (!series.empty()) leave_legend_room(series, o);
   if (series.empty()) {  // keep the grid regular: an empty panel says so
     o.x_min = x.front() - 0.04 * std::max(1.0, x.back() - x.front());  // the same epochs as its neighbours
     o.x_max = x.back() + 0.04 * std::max(1.0, x.back() - x.front());

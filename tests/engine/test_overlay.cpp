@@ -3,16 +3,20 @@
 // curves, and temporary checkpoint copies a kill left behind.
 #include "catch_torch.hpp"
 
+#include <fmt/format.h>
+
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
 #include "omnidist/engine/overlay_labels.hpp"
 #include "omnidist/engine/overlay_video.hpp"
+#include "omnidist/engine/results_plot.hpp"
 #include "omnidist/engine/run_checkpoint.hpp"
 #include "omnidist/eval/plot.hpp"
 #include "test_support.hpp"
@@ -115,4 +119,33 @@ TEST_CASE("a temporary checkpoint copy of a process that is gone is removed, a l
   CHECK(fs::exists(live));   // a rewrite in progress
   CHECK(fs::exists(other));  // another file's
   CHECK(fs::exists(ckpt));
+}
+
+TEST_CASE("results.png: the legend covers none of the curves, a flat box loss at the top included",
+          "[engine][overlay][plot]") {
+  const auto dir = test::temp_dir("results_png_legend");
+  std::string csv = "epoch,train/box,train/obj,train/cls,train/dist,train/height\n";
+  for (int e = 1; e <= 10; ++e)  // the box loss stays near its maximum the whole run
+    csv += fmt::format("{},{},{},{},{},{}\n", e, 0.042 - 0.0001 * (e % 3), 0.001 + 0.0001 * e, 0.0, 0.014 - 0.0002 * e, 0.0);
+  test::write_text(dir / "results.csv", csv);
+  REQUIRE(engine::plot_results((dir / "results.csv").string(), (dir / "results.png").string()));
+  const cv::Mat img = cv::imread((dir / "results.png").string());
+  REQUIRE(!img.empty());
+  const cv::Mat tile = img(cv::Rect(0, 0, img.cols / 4, img.rows / 2));  // "Training loss"
+  // The legend box: its frame's grey pixels.
+  cv::Mat frame;
+  cv::inRange(tile, cv::Scalar(160, 160, 160), cv::Scalar(160, 160, 160), frame);
+  std::vector<cv::Point> pts;
+  cv::findNonZero(frame, pts);
+  REQUIRE(pts.size() > 20);
+  const cv::Rect legend = cv::boundingRect(pts);
+  // No pixel of the box-loss curve (palette colour 0, also blended under the box) inside it.
+  const cv::Scalar c = eval::palette_color(0);
+  cv::Mat curve, blended;
+  cv::inRange(tile, c, c, curve);
+  CHECK(cv::countNonZero(curve) > 200);  // the curve is drawn
+  const cv::Scalar under(0.15 * c[0] + 0.85 * 255, 0.15 * c[1] + 0.85 * 255, 0.15 * c[2] + 0.85 * 255);
+  const cv::Rect past_samples(legend.x + 40, legend.y, std::max(1, legend.width - 40), legend.height);  // the text column
+  cv::inRange(tile(past_samples), under - cv::Scalar(3, 3, 3), under + cv::Scalar(3, 3, 3), blended);
+  CHECK(cv::countNonZero(blended) < 5);
 }
