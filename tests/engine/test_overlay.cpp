@@ -132,20 +132,34 @@ TEST_CASE("results.png: the legend covers none of the curves, a flat box loss at
   const cv::Mat img = cv::imread((dir / "results.png").string());
   REQUIRE(!img.empty());
   const cv::Mat tile = img(cv::Rect(0, 0, img.cols / 4, img.rows / 2));  // "Training loss"
-  // The legend box: its frame's grey pixels.
+  // The legend box: the rows and columns of its grey (160) frame, long runs of that grey.
   cv::Mat frame;
   cv::inRange(tile, cv::Scalar(160, 160, 160), cv::Scalar(160, 160, 160), frame);
-  std::vector<cv::Point> pts;
-  cv::findNonZero(frame, pts);
-  REQUIRE(pts.size() > 20);
-  const cv::Rect legend = cv::boundingRect(pts);
-  // No pixel of the box-loss curve (palette colour 0, also blended under the box) inside it.
-  const cv::Scalar c = eval::palette_color(0);
-  cv::Mat curve, blended;
-  cv::inRange(tile, c, c, curve);
-  CHECK(cv::countNonZero(curve) > 200);  // the curve is drawn
-  const cv::Scalar under(0.15 * c[0] + 0.85 * 255, 0.15 * c[1] + 0.85 * 255, 0.15 * c[2] + 0.85 * 255);
-  const cv::Rect past_samples(legend.x + 40, legend.y, std::max(1, legend.width - 40), legend.height);  // the text column
-  cv::inRange(tile(past_samples), under - cv::Scalar(3, 3, 3), under + cv::Scalar(3, 3, 3), blended);
-  CHECK(cv::countNonZero(blended) < 5);
+  int top = -1, bottom = -1, left = -1, right = -1;
+  for (int y = 0; y < frame.rows; ++y)
+    if (cv::countNonZero(frame.row(y)) > 60) (top < 0 ? top : bottom) = y;
+  for (int x = 0; x < frame.cols; ++x)
+    if (cv::countNonZero(frame.col(x)) > 40) (left < 0 ? left : right) = x;
+  REQUIRE(top >= 0);
+  REQUIRE(bottom > top);
+  REQUIRE(left >= 0);
+  REQUIRE(right > left);
+  const cv::Rect legend(left, top, right - left + 1, bottom - top + 1);
+  // The box-loss curve (palette colour 0; the legend's sample line has it too) runs, visible, from the
+  // first epoch to the last, as far as the distance curve (colour 3) that no legend covers.
+  auto extent = [&](int k) {
+    const cv::Scalar c = eval::palette_color(k);
+    cv::Mat curve;
+    cv::inRange(tile, c, c, curve);
+    curve(legend).setTo(0);
+    std::vector<cv::Point> cp;
+    cv::findNonZero(curve, cp);
+    return cp.empty() ? cv::Rect() : cv::boundingRect(cp);
+  };
+  const cv::Rect box = extent(0), dist = extent(3);
+  INFO("legend " << legend << ", box curve " << box << ", distance curve " << dist);
+  REQUIRE(dist.width > 200);
+  CHECK(std::abs(box.x - dist.x) <= 3);
+  CHECK(std::abs((box.x + box.width) - (dist.x + dist.width)) <= 3);
+  CHECK((box & legend).area() == 0);
 }
