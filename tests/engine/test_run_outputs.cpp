@@ -51,7 +51,7 @@ Config micro_config(const fs::path& project, std::vector<std::string> extra = {}
 TEST_CASE("one epoch on the micro dataset leaves every expected file; TensorBoard reads back", "[engine][outputs]") {
   omnidist::setup_threads(0);
   const auto proj = omnidist::test::temp_dir("run_outputs");
-  Trainer t(micro_config(proj));
+  Trainer t(micro_config(proj, {"train.precision=fp32"}));  // the precision column says what ran: fp32 asked
   t.train();
   const fs::path run = proj / "exp";
   for (const char* f : {"config.yaml", "results.csv", "results.png", "train.log", "last.ckpt", "best.ckpt",
