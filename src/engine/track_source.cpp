@@ -19,6 +19,7 @@
 #include "omnidist/core/interrupt.hpp"
 #include "omnidist/core/json_io.hpp"
 #include "omnidist/core/progress.hpp"
+#include "omnidist/engine/overlay_labels.hpp"
 #include "omnidist/engine/overlay_video.hpp"
 #include "omnidist/data/dataset.hpp"
 #include "omnidist/data/dataset_config.hpp"
@@ -137,7 +138,8 @@ cv::Scalar id_colour(int id) {
 
 std::string track_label(const track::TrackOutput& t, const std::vector<std::string>& names) {
   std::string s = fmt::format("#{} {}", t.id, t.cls >= 0 && t.cls < int(names.size()) ? names[size_t(t.cls)] : "");
-  if (t.distance >= 0) s += fmt::format(" {:.1f}±{:.1f} m {:+.1f} m/s", t.distance, t.range_sigma, t.range_rate);
+  if (t.distance >= 0)
+    s += fmt::format(" {:.1f} {} {:.1f} m {:+.1f} m/s", t.distance, kPlusMinus, t.range_sigma, t.range_rate);
   // What is coming: the closest approach ahead, and the time to collision while it closes in.
   if (std::isfinite(t.cpa_distance) && t.cpa_time > 0) s += fmt::format(" CPA {:.1f} m in {:.1f} s", t.cpa_distance, t.cpa_time);
   if (std::isfinite(t.ttc) && t.ttc < 60) s += fmt::format(" TTC {:.1f} s", t.ttc);
@@ -147,16 +149,11 @@ std::string track_label(const track::TrackOutput& t, const std::vector<std::stri
 cv::Mat draw_tracks(const cv::Mat& img, const std::vector<track::TrackOutput>& tracks,
                     const std::vector<std::string>& names) {
   cv::Mat out = img.clone();
-  const double scale = std::max(0.35, img.cols / 1600.0);
-  for (const auto& t : tracks) {
-    const cv::Scalar c = id_colour(t.id);
-    cv::rectangle(out, cv::Point(int(t.x1), int(t.y1)), cv::Point(int(t.x2), int(t.y2)), c, 2);
-    // OpenCV's Hershey fonts have no '±': "+-" reads the same.
-    std::string text = track_label(t, names);
-    if (auto k = text.find("±"); k != std::string::npos) text.replace(k, std::string("±").size(), "+-");
-    cv::putText(out, text, cv::Point(int(t.x1), std::max(12, int(t.y1) - 4)), cv::FONT_HERSHEY_SIMPLEX, scale, c, 1,
-                cv::LINE_AA);
-  }
+  std::vector<BoxLabel> labels;
+  labels.reserve(tracks.size());
+  for (const auto& t : tracks)
+    labels.push_back({cv::Rect2d(t.x1, t.y1, t.x2 - t.x1, t.y2 - t.y1), track_label(t, names), id_colour(t.id)});
+  draw_box_labels(out, labels);
   return out;
 }
 

@@ -113,14 +113,21 @@ TEST_CASE("a second eval, or one at another precision, never replaces the first"
   auto [r1, o1] = test::run_capture(exe() + " eval --weights " + best + " --split test");
   INFO(o1);
   REQUIRE(r1 == 0);
-  REQUIRE(fs::exists(t.run / "eval_test_learned" / "metrics.json"));
-  const std::string first = slurp(t.run / "eval_test_learned" / "metrics.json");
+  // The default folder names the precision `auto` ran, unless fp32 (bf16 on
+  // a CPU with native bf16): read it from the file the run wrote.
+  fs::path folder = t.run / "eval_test_learned";
+  if (!fs::exists(folder / "metrics.json")) folder = t.run / "eval_test_learned_bf16";
+  REQUIRE(fs::exists(folder / "metrics.json"));
+  const std::string ran = read_json_file((folder / "metrics.json").string())["settings"]["precision"].get<std::string>();
+  CHECK(folder.filename().string() == (ran == "fp32" ? "eval_test_learned" : "eval_test_learned_" + ran));
+  const std::string first = slurp(folder / "metrics.json");
   auto [r2, o2] = test::run_capture(exe() + " eval --weights " + best + " --split test");
   INFO(o2);
   REQUIRE(r2 == 0);
-  CHECK(fs::exists(t.run / "eval_test_learned2" / "metrics.json"));  // numbered, as detect's folders
-  CHECK(o2.find("eval_test_learned2/metrics.json") != std::string::npos);
-  CHECK(slurp(t.run / "eval_test_learned" / "metrics.json") == first);
+  const std::string second = folder.filename().string() + "2";
+  CHECK(fs::exists(t.run / second / "metrics.json"));  // numbered, as detect's folders
+  CHECK(o2.find(second + "/metrics.json") != std::string::npos);
+  CHECK(slurp(folder / "metrics.json") == first);
   // The precision is in the name (int8 after quantize, the README's flow), where oneDNN runs here.
   auto [rq, oq] = test::run_capture(exe() + " quantize --weights " + best + " --split val");
   if (rq == 0) {
@@ -128,13 +135,12 @@ TEST_CASE("a second eval, or one at another precision, never replaces the first"
     INFO(o3);
     REQUIRE(r3 == 0);
     CHECK(fs::exists(t.run / "eval_test_learned_int8" / "metrics.json"));
-    CHECK(slurp(t.run / "eval_test_learned" / "metrics.json") == first);
+    CHECK(slurp(folder / "metrics.json") == first);
   } else {
     WARN("quantize did not run here (" << oq.substr(0, 200) << "): the int8 folder name is not checked");
   }
   // An explicit --out that holds an evaluation is replaced, and the log says so.
-  auto [r4, o4] = test::run_capture(exe() + " eval --weights " + best + " --split test --out " +
-                                    (t.run / "eval_test_learned").string());
+  auto [r4, o4] = test::run_capture(exe() + " eval --weights " + best + " --split test --out " + folder.string());
   REQUIRE(r4 == 0);
   CHECK(o4.find("replacing the evaluation in") != std::string::npos);
 }

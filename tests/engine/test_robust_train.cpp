@@ -480,7 +480,7 @@ TEST_CASE("a run in a relative project folder resumes by its folder and by its c
   CHECK(omnidist::engine::run_status((work / "runs" / "rel").string()) == "finished");
 }
 
-TEST_CASE("--resume before the first checkpoint says what to do with the folder", "[engine][robust][resume]") {
+TEST_CASE("resume before the first checkpoint says what to do with the folder", "[engine][robust][resume]") {
   auto d = omnidist::test::temp_dir("robust_resume_nothing");
   omnidist::test::write_text(d / "r" / "config.yaml", "train:\n  epochs: 3\n");
   CHECK_THROWS_WITH(omnidist::engine::plan_resume_at((d / "r").string(), {}),
