@@ -20,6 +20,12 @@ TARGETS=("$@")
 B="${FUZZ_BUILD:-build-fuzz}"
 OMNIDIST="${OMNIDIST:-build/omnidist}"
 
+# clang and its libFuzzer runtime come with the "fuzz" purpose of the set-up
+# (which also builds the omnidist command that renders the seeds).
+if ! command -v clang++ >/dev/null 2>&1; then
+  OMNIDIST_PURPOSE=fuzz BUILD_TARGETS=omnidist_cli bash scripts/setup.sh
+fi
+
 # -O1 -g: libFuzzer's advice; vptr off (torch's shared library carries no
 # UBSan type info); every UB report aborts so the input is saved.
 FLAGS="-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined,fuzzer-no-link -fno-sanitize=vptr -fno-sanitize-recover=undefined"
