@@ -30,5 +30,6 @@ export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
 export LSAN_OPTIONS="suppressions=$PWD/scripts/lsan.supp:print_suppressions=0"
 # Only the chosen layers' binaries exist in $B: ctest runs what it finds.
 source scripts/ctest_tmp.sh
-# (model_precision_as_avx2_cpu runs test_model, which this build leaves out.)
-run_ctest --test-dir "$B" --output-on-failure -j "$(nproc)" -E 'tune_allocator|NOT_BUILT|model_precision_as_avx2_cpu' "$@"
+# (model_precision_as_avx2_cpu runs test_model, and the api and python tests the
+# installed library and the omnidist command, which this build leaves out.)
+run_ctest --test-dir "$B" --output-on-failure -j "$(nproc)" -E 'tune_allocator|NOT_BUILT|model_precision_as_avx2_cpu|^api_|^python_api$' "$@"
