@@ -12,6 +12,7 @@
 
 #include "omnidist/data/synth.hpp"
 #include "omnidist/data/synth_sequence.hpp"
+#include "cli_test_util.hpp"
 #include "test_support.hpp"
 
 namespace fs = std::filesystem;
@@ -19,15 +20,6 @@ using namespace omnidist;
 
 namespace {
 std::string exe() { return std::string(OMNIDIST_BINARY_DIR) + "/omnidist"; }
-std::pair<int, std::string> run(const std::string& cmd) {
-  std::string out;
-  FILE* p = ::popen((cmd + " 2>&1").c_str(), "r");
-  REQUIRE(p);
-  char buf[4096];
-  while (size_t n = std::fread(buf, 1, sizeof buf, p)) out.append(buf, n);
-  const int s = ::pclose(p);
-  return {WIFEXITED(s) ? WEXITSTATUS(s) : 128, out};
-}
 std::string slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), {});
@@ -44,7 +36,7 @@ TEST_CASE("detect --track is track; eval-track --iou must be in (0, 1]", "[cli][
   sq.preset = "ulm", sq.frames = 6, sq.imgsz = 64, sq.supersample = 1, sq.workers = 1, sq.progress = false;
   data::write_synth_sequence(sq, (root / "seq").string());
   const std::string cd = "cd " + root.string() + " && ";
-  auto [rt, ot] = run(cd + exe() +
+  auto [rt, ot] = test::run_capture(cd + exe() +
                       " train name=r project=runs data.dataset=data/dataset.yaml data.imgsz=64 data.workers=1 model.cfg=" +
                       std::string(OMNIDIST_SOURCE_DIR) +
                       "/configs/models/yolov7-tiny.yaml train.batch=4 train.nbs=4 train.epochs=1 train.max_iters=1"
@@ -53,22 +45,22 @@ TEST_CASE("detect --track is track; eval-track --iou must be in (0, 1]", "[cli][
   REQUIRE(rt == 0);
   const std::string weights = (root / "runs/r/best.ckpt").string();
   // conf 0.001: an untrained model's boxes still reach the tracker.
-  auto [ra, oa] = run(cd + exe() + " detect --track --weights " + weights + " --source seq/img1 --out t_alias --conf 0.001");
+  auto [ra, oa] = test::run_capture(cd + exe() + " detect --track --weights " + weights + " --source seq/img1 --out t_alias --conf 0.001");
   INFO(oa);
   REQUIRE(ra == 0);
   CHECK(oa.find("distance filter: ground plane (") != std::string::npos);  // seq/calibration.yaml
-  auto [rk, ok] = run(cd + exe() + " track --weights " + weights + " --source seq/img1 --out t_track --conf 0.001");
+  auto [rk, ok] = test::run_capture(cd + exe() + " track --weights " + weights + " --source seq/img1 --out t_track --conf 0.001");
   INFO(ok);
   REQUIRE(rk == 0);
   REQUIRE(fs::exists(root / "t_alias/tracks.jsonl"));
   CHECK(slurp(root / "t_alias/tracks.txt") == slurp(root / "t_track/tracks.txt"));
   CHECK(slurp(root / "t_alias/tracks.jsonl") == slurp(root / "t_track/tracks.jsonl"));
   for (const char* bad : {"1.5", "nan", "-1"}) {
-    auto [re, oe] = run(cd + exe() + " eval-track --gt seq --tracks t_track --iou " + bad);
+    auto [re, oe] = test::run_capture(cd + exe() + " eval-track --gt seq --tracks t_track --iou " + bad);
     CHECK(re != 0);
     CHECK(oe.find("--iou must be in (0, 1]") != std::string::npos);
   }
-  auto [rf, of] = run(cd + exe() + " track --weights " + weights + " --source seq/img1 --out t_fps --fps -5");
+  auto [rf, of] = test::run_capture(cd + exe() + " track --weights " + weights + " --source seq/img1 --out t_fps --fps -5");
   CHECK(rf != 0);
   CHECK(of.find("--fps must be a frame rate") != std::string::npos);
 }

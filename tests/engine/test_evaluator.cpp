@@ -287,17 +287,23 @@ TEST_CASE("Trainer validator, checkpoint evaluation, predictor and detect round 
                       Catch::Contains("husk.avi"));
 }
 
-TEST_CASE("Predictor: calibrated distance intervals on detections, labels and JSON", "[interval]") {
-  // One decoded row of a 1-class model with the scale head: a 40×40 box at
-  // the centre of a 64×64 input, obj 0.9, class 1, distance 6 m, b = 0.02
-  // (normalised; d_max 12 linear → 0.24 m).
+namespace {
+// A Predictor on one decoded row of a 1-class model with the scale head: a
+// 40×40 box at the centre of a 64×64 input, obj 0.9, class 1, distance 6 m,
+// b = 0.02 (normalised; d_max 12 linear → 0.24 m).
+engine::Predictor one_row_predictor() {
   engine::DecodedBackend b;
   b.layout = model::AnchorLayout::of(1, true, model::DistanceUncertainty::kLaplace);
   b.width = b.height = 64;
   b.forward = [](const torch::Tensor&) { return torch::tensor({32.f, 32.f, 40.f, 40.f, 0.9f, 1.f, 6.f, 0.02f}).view({1, 1, 8}); };
   engine::PredictOptions po;
   po.imgsz = 64;
-  engine::Predictor p(b, po, {"person"});
+  return engine::Predictor(b, po, {"person"});
+}
+}  // namespace
+
+TEST_CASE("Predictor: calibrated distance intervals on detections, labels and JSON", "[interval]") {
+  auto p = one_row_predictor();
   eval::IntervalCalibration cal;
   cal.coding = {12.0, false};
   cal.n = 100;
@@ -328,13 +334,7 @@ TEST_CASE("Predictor: calibrated distance intervals on detections, labels and JS
 }
 
 TEST_CASE("Predictor: a calibration too small for the level gives no interval and says uncalibrated", "[interval]") {
-  engine::DecodedBackend b;
-  b.layout = model::AnchorLayout::of(1, true, model::DistanceUncertainty::kLaplace);
-  b.width = b.height = 64;
-  b.forward = [](const torch::Tensor&) { return torch::tensor({32.f, 32.f, 40.f, 40.f, 0.9f, 1.f, 6.f, 0.02f}).view({1, 1, 8}); };
-  engine::PredictOptions po;
-  po.imgsz = 64;
-  engine::Predictor p(b, po, {"person"});
+  auto p = one_row_predictor();
   // 7 calibration pairs: a 90 % interval needs 9 (⌈8·0.9⌉ = 8 > 7).
   std::vector<eval::MatchedPair> pairs;
   for (int i = 0; i < 7; ++i) {
