@@ -96,6 +96,7 @@ train:
   channels_last: true     # NHWC weights and inputs (oneDNN: ~25% faster training on CPU)
   grad_clip: 10.0         # max gradient norm; 0 = off (official YOLOv7 and the distance forks: off)
   freeze_bn: false        # BatchNorm in eval mode while training (frozen running statistics)
+  trainable: auto         # all | new (train only what model.weights left at init, hold the rest: fine-tuning into an interval or height head keeps the detector) | auto (new when model.weights is an OmniDist checkpoint that set all but extra head rows, else all)
   patience: 100           # early stop after this many epochs without better fitness
   val_interval: 1         # validate every N epochs
   fitness_dist_weight: 0.0 # fitness += w * (1 - min(1, abs_err / d_max))

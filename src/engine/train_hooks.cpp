@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -174,10 +175,15 @@ class ThroughputHook : public HookBase {
 };
 
 // Updates the best-fitness tracker with this epoch's fitness (the latest
-// validation's). Reads last_val; writes best.
+// validation's), its total loss breaking a tie. Reads last_val; writes best.
 class BestFitnessHook : public HookBase {
  public:
-  void after_epoch(Trainer& t) override { t.record().best.update(t.state().epoch, t.record().last_val.fitness); }
+  void after_epoch(Trainer& t) override {
+    double val_loss = std::numeric_limits<double>::quiet_NaN();
+    for (const auto& [name, v] : t.record().last_val.values)
+      if (name == "val/total") val_loss = v;
+    t.record().best.update(t.state().epoch, t.record().last_val.fitness, val_loss);
+  }
 };
 
 // Logs the epoch's fixed-column row (eval/console_table.hpp; "–" where this

@@ -154,6 +154,10 @@ void Trainer::train_one_epoch() {
 int Trainer::begin_epoch() {
   modules_.model->train();
   if (settings_.freeze_bn) freeze_batchnorm(*modules_.model);
+  if (held_) {  // train.trainable=new: the values the run holds, taken once (after a resume loaded them)
+    if (!held_->captured()) held_->capture(*modules_.model);
+    held_->set_modes(*modules_.model);
+  }
   const int first_batch = resume_batch_;
   resume_batch_ = 0;
   loaders_.train->start_epoch(state_.epoch);
@@ -257,8 +261,10 @@ void Trainer::optimizer_step() {
     if (const double clip = settings_.grad_clip; clip > 0)
       torch::nn::utils::clip_grad_norm_(modules_.model->parameters(), clip);
     modules_.optimizer->step();
+    if (held_) held_->restore(*modules_.model);  // before the bf16 copy and the EMA read the masters
     if (lp_copy_) lp_copy_->pull_weights();
     if (modules_.ema) modules_.ema->update(*modules_.model);
+    if (held_ && modules_.ema) held_->restore(*modules_.ema->module());  // exact, not d·v + (1−d)·v
   }
   grad_scaler_.update(grads_ok);
   modules_.optimizer->zero_grad();

@@ -73,6 +73,7 @@ void Trainer::save_checkpoint(const std::string& path) {
   record_.best.save(c);
   c.tensors["rng_cpu"] = at::detail::getDefaultCPUGenerator().get_state();
   add_run_info(c, cfg_, names_, /*training=*/true);
+  if (held_) held_->save(c);
   // > 0 only for the mid-epoch save after SIGINT/SIGTERM: the epoch continues
   // at this batch with its running sums.
   c.scalars["epoch_batch"] = resume_batch_;
@@ -95,6 +96,8 @@ void Trainer::load_checkpoint(const std::string& path) {
     modules_.ema->set_updates(static_cast<long>(scalar(c, "ema_updates", path)));
   }
   if (!c.optimizer.empty()) model::deserialize_optimizer(*modules_.optimizer, c.optimizer);
+  held_ = HeldWeights::from_checkpoint(c);  // what train.trainable resolved to when the run began
+  cfg_.set("train.trainable", YAML::Node(std::string(held_ ? "new" : "all")));
   state_.start_epoch = static_cast<int>(c.epoch);
   state_.global_iter = static_cast<long>(scalar(c, "global_iter", path));
   state_.last_opt_step = static_cast<long>(scalar(c, "last_opt_step", path));

@@ -6,6 +6,7 @@
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
+#include <optional>
 
 #include "omnidist/core/atomic_file.hpp"
 #include "omnidist/core/config_resume.hpp"
@@ -162,21 +163,7 @@ void Trainer::record_config(bool resume) {
 void Trainer::build_model(const data::Dataset& train_ds, bool resume) {
   modules_.model = model::Yolo(model::yolo_options_from_config(cfg_, nc_, d_max_));
   set_geo_prior_from_dataset(*modules_.model, train_ds);
-  const std::string init = cfg_.get<std::string>("model.weights");
-  if (!init.empty() && !resume) {
-    auto rep = model::import_weights(*modules_.model, init, cfg_.get<int>("model.weights_nc"));
-    // Missing tensors would train from init unnoticed (yolov7-tiny weights
-    // into yolov7): an error unless asked for.
-    if (!rep.missing.empty() && !cfg_.get<bool>("model.weights_partial"))
-      throw ConfigError("model.weights", init + ": " + std::to_string(rep.missing.size()) +
-                                             " model tensors are not in the file (another architecture?); set "
-                                             "model.weights_partial=true to train with them at init. " +
-                                             rep.summary());
-    if (rep.complete() && rep.class_count_change.empty())
-      spdlog::info("initialised from {}: {}", init, rep.summary());
-    else
-      spdlog::warn("initialised PARTIALLY from {}: {}", init, rep.summary());
-  }
+  if (!resume) import_initial_weights();
   modules_.model->to(run_.device);
   channels_last_ = cfg_.get<bool>("train.channels_last");
   if (channels_last_) model::compat::module_to_channels_last(*modules_.model);
@@ -204,6 +191,32 @@ void Trainer::build_loaders(const Splits& splits) {
   loaders_.val = std::make_unique<data::Loader>(splits.val, val_opt);
   state_.batches_per_epoch = static_cast<int>(loaders_.train->batches_per_epoch());
   if (int mi = cfg_.get<int>("train.max_iters"); mi > 0) state_.batches_per_epoch = std::min(state_.batches_per_epoch, mi);
+}
+
+// model.weights into the fresh model, and train.trainable resolved against
+// what it set (a resume takes the held elements from its checkpoint).
+void Trainer::import_initial_weights() {
+  const std::string init = cfg_.get<std::string>("model.weights");
+  std::optional<model::ImportReport> rep;
+  if (!init.empty()) {
+    rep = model::import_weights(*modules_.model, init, cfg_.get<int>("model.weights_nc"));
+    // Missing tensors would train from init unnoticed (yolov7-tiny weights
+    // into yolov7): an error unless asked for.
+    if (!rep->missing.empty() && !cfg_.get<bool>("model.weights_partial"))
+      throw ConfigError("model.weights", init + ": " + std::to_string(rep->missing.size()) +
+                                             " model tensors are not in the file (another architecture?); set "
+                                             "model.weights_partial=true to train with them at init. " +
+                                             rep->summary());
+    if (rep->complete() && rep->class_count_change.empty())
+      spdlog::info("initialised from {}: {}", init, rep->summary());
+    else
+      spdlog::warn("initialised PARTIALLY from {}: {}", init, rep->summary());
+  }
+  const Trainable t = resolve_trainable(cfg_.get<std::string>("train.trainable"), rep ? &*rep : nullptr);
+  cfg_.set("train.trainable", YAML::Node(std::string(trainable_name(t))));
+  if (t != Trainable::kNew) return;
+  held_ = std::make_unique<HeldWeights>(*rep);
+  spdlog::info("train.trainable=new: {}", held_->summary(*modules_.model));
 }
 
 // Schedule, optimizer, EMA and the training and validation losses.

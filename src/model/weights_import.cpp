@@ -123,6 +123,7 @@ StateDict read_state_dict_file(const std::string& path, HeadLayout* layout) {
   }
   if (is_checkpoint(v)) {
     Checkpoint c = checkpoint_from_ivalue(v, path);
+    if (layout) layout->from_checkpoint = true;
     // Our checkpoints record the class count (the head's row layout).
     if (layout && !c.config_yaml.empty()) {
       try {
@@ -159,6 +160,31 @@ void save_state_dict_file(const std::string& path, const StateDict& sd, const He
 
 HeadLayout head_layout(const YoloImpl& model) { return {model.nc(), model.num_extras()}; }
 
+namespace {
+
+// Before anything is copied: a head whose rows could be copied needs the
+// file's class count, because 5 + nc + E rows read the same for every split
+// of nc + E (a 2-class distance head is a 3-class official head).
+void refuse_unknown_head_layout(const std::map<std::string, torch::Tensor>& ours, const StateDict& sd,
+                                int detect_index, int64_t na, int64_t nc) {
+  for (const auto& [key, dst] : ours) {
+    const int d = head_row_dim(key, detect_index);
+    auto it = sd.find(key);
+    if (d < 0 || it == sd.end()) continue;
+    const int64_t rows = head_rows(it->second, dst, d, na);
+    if (rows - AnchorLayout::kCls >= nc)
+      throw Error("the detection head's layout cannot be told apart: '" + key + "' has " + std::to_string(rows) +
+                  " rows per anchor, box 4 + objectness 1 + " + std::to_string(rows - AnchorLayout::kCls) +
+                  " that are classes and extra outputs in any split (" + std::to_string(rows - AnchorLayout::kCls) +
+                  " official classes, or " + std::to_string(rows - AnchorLayout::kCls - 1) +
+                  " classes and a distance, ...), and the file does not say which; give its class count with "
+                  "model.weights_nc=N (omnidist raw: --weights-nc N), or re-save it with "
+                  "scripts/convert_yolov7_weights.py, which records it");
+  }
+}
+
+}  // namespace
+
 ImportReport import_state_dict(YoloImpl& model, const StateDict& sd, const HeadLayout& file) {
   ImportReport rep;
   torch::NoGradGuard ng;
@@ -171,24 +197,7 @@ ImportReport import_state_dict(YoloImpl& model, const StateDict& sd, const HeadL
   for (auto& p : model.named_parameters()) ours[p.key()] = p.value();
   for (auto& b : model.named_buffers()) ours[b.key()] = b.value();
 
-  // Before anything is copied: a head whose rows could be copied needs the
-  // file's class count, because 5 + nc + E rows read the same for every split
-  // of nc + E (a 2-class distance head is a 3-class official head).
-  if (!file.known())
-    for (auto& [key, dst] : ours) {
-      const int d = head_row_dim(key, detect_index);
-      auto it = sd.find(key);
-      if (d < 0 || it == sd.end()) continue;
-      const int64_t rows = head_rows(it->second, dst, d, na);
-      if (rows - AnchorLayout::kCls >= nc)
-        throw Error("the detection head's layout cannot be told apart: '" + key + "' has " + std::to_string(rows) +
-                    " rows per anchor, box 4 + objectness 1 + " + std::to_string(rows - AnchorLayout::kCls) +
-                    " that are classes and extra outputs in any split (" + std::to_string(rows - AnchorLayout::kCls) +
-                    " official classes, or " + std::to_string(rows - AnchorLayout::kCls - 1) +
-                    " classes and a distance, ...), and the file does not say which; give its class count with "
-                    "model.weights_nc=N (omnidist raw: --weights-nc N), or re-save it with "
-                    "scripts/convert_yolov7_weights.py, which records it");
-    }
+  if (!file.known()) refuse_unknown_head_layout(ours, sd, detect_index, na, nc);
 
   for (auto& [key, dst] : ours) {
     auto it = sd.find(key);
@@ -231,9 +240,17 @@ ImportReport import_state_dict(YoloImpl& model, const StateDict& sd, const HeadL
     }
     const int64_t extras_ours = model.layout().num_extras();
     const int64_t shared = model.layout().extras_begin() + std::min(their_extras, extras_ours);
-    for (int64_t a = 0; a < na; ++a)
+    torch::Tensor set = torch::zeros(dst.sizes(), torch::TensorOptions().dtype(torch::kBool).device(dst.device()));
+    for (int64_t a = 0; a < na; ++a) {
       dst.narrow(d, a * no_ours, shared).copy_(src.narrow(d, a * rows, shared));
-    (their_extras == extras_ours ? rep.loaded : rep.partially_loaded).push_back(key);
+      set.narrow(d, a * no_ours, shared).fill_(true);
+    }
+    if (their_extras == extras_ours) {
+      rep.loaded.push_back(key);
+    } else {
+      rep.partially_loaded.push_back(key);
+      rep.partial_masks[key] = set;
+    }
   }
   for (const auto& [key, v] : sd)
     if (!ours.count(key)) rep.unexpected.push_back(key);
@@ -251,7 +268,9 @@ ImportReport import_weights(YoloImpl& model, const std::string& path, int64_t we
     layout.nc = weights_nc;
   }
   try {
-    return import_state_dict(model, sd, layout);
+    ImportReport rep = import_state_dict(model, sd, layout);
+    rep.from_checkpoint = layout.from_checkpoint;
+    return rep;
   } catch (const InputError&) {
     throw;
   } catch (const Error& e) {

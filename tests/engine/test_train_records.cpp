@@ -66,3 +66,33 @@ TEST_CASE("BestFitness tracks the best, the patience count, and round-trips a ch
     CHECK(r.improved());
   }
 }
+
+TEST_CASE("BestFitness breaks a tie by a strictly lower validation loss and saves it", "[engine][fitness]") {
+  BestFitness b;
+  b.update(0, 0.2, 0.5);
+  b.update(1, 0.2, 0.4);  // the held fine-tune: same metrics, the new rows' loss fell
+  CHECK(b.improved());
+  CHECK(b.epoch() == 1);
+  b.update(2, 0.2, 0.4);  // equal loss: no improvement
+  CHECK_FALSE(b.improved());
+  b.update(3, 0.2);  // no loss (NaN): the fitness alone decides, as YOLOv7
+  CHECK_FALSE(b.improved());
+  b.update(4, 0.1, 0.01);  // a lower fitness never wins on loss
+  CHECK_FALSE(b.improved());
+  CHECK(b.epochs_without_improvement() == 3);
+  omnidist::model::Checkpoint c;
+  b.save(c);
+  CHECK(c.scalars.at("best_val_loss") == 0.4);
+  BestFitness r;
+  r.load(c);
+  CHECK(r.val_loss() == 0.4);
+  r.update(5, 0.2, 0.3);
+  CHECK(r.improved());
+  SECTION("without best_val_loss a tie is no improvement") {
+    c.scalars.erase("best_val_loss");
+    BestFitness o;
+    o.load(c);
+    o.update(5, 0.2, 0.3);
+    CHECK_FALSE(o.improved());
+  }
+}

@@ -27,6 +27,7 @@
 #include "omnidist/engine/ema.hpp"
 #include "omnidist/engine/epoch_metrics.hpp"
 #include "omnidist/engine/grad_scaler.hpp"
+#include "omnidist/engine/held_weights.hpp"
 #include "omnidist/engine/hooks.hpp"
 #include "omnidist/engine/schedule.hpp"
 #include "omnidist/engine/train_settings.hpp"
@@ -171,6 +172,7 @@ class Trainer {
   Splits open_datasets();
   void record_config(bool resume);
   void build_model(const data::Dataset& train_ds, bool resume);
+  void import_initial_weights();
   void build_loaders(const Splits& splits);
   void build_optimisation();
   void restore(const std::string& last);
@@ -218,6 +220,7 @@ class Trainer {
   bool channels_last_ = false;
   model::Precision precision_ = model::Precision::kFP32;  ///< train.precision, resolved
   GradScaler grad_scaler_;                                ///< fp16 only; new each epoch
+  std::unique_ptr<HeldWeights> held_;  ///< train.trainable=new: what model.weights set, held; null: all train
   std::unique_ptr<LowPrecisionCopy> lp_copy_;  ///< bf16 copy of the model (train.precision_mode); new each epoch
   std::chrono::steady_clock::time_point lap_start_;
   std::unique_ptr<RunLock> run_lock_;  ///< held for the whole run (rank 0)

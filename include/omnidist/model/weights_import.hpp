@@ -8,6 +8,7 @@
 //
 //   auto rep = import_weights(*net, "yolov7-tiny.dict.pt");
 //   spdlog::info("{}", rep.summary());
+#include <map>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,7 @@ namespace omnidist::model {
 struct HeadLayout {
   int64_t nc = -1;
   int64_t extras = -1;  ///< < 0 with nc known: whatever rows follow the classes
+  bool from_checkpoint = false;  ///< the file is an OmniDist checkpoint (a model this code trained)
   bool known() const { return nc >= 0; }
 };
 
@@ -42,6 +44,9 @@ struct ImportReport {
   std::vector<std::string> unexpected;        ///< in the file, not in the model
   std::vector<ShapeMismatch> mismatched;      ///< same key, incompatible shapes (left at init)
   std::string class_count_change;             ///< non-empty: the file's head has another class count
+  /// Per partially loaded key: true where the file set the element (the shared head rows).
+  std::map<std::string, torch::Tensor> partial_masks;
+  bool from_checkpoint = false;  ///< read from an OmniDist checkpoint (HeadLayout::from_checkpoint)
   /// One line of counts, then one line per missing / unexpected / mismatched key.
   std::string summary() const;
   /// Every model tensor got its value from the file (fully or by shared rows).
