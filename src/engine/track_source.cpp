@@ -255,11 +255,19 @@ class TrackWriter {
 
   TrackWriter(std::vector<std::string> names, double fps, double min_area)
       : names_(std::move(names)), fps_(fps), min_area_(min_area) {}
-  /// Frame index `k` (0-based, from its time) with its tracks.
-  size_t add(long k, const cv::Mat& image, std::vector<track::TrackOutput> tracks) {
+  /// Frame index `k` (0-based, from its time) with its tracks, as `tracker`
+  /// returned them; with track.smooth the files get them smoothed at finish.
+  size_t add(long k, const cv::Mat& image, std::vector<track::TrackOutput> tracks, const track::ByteTracker& tracker) {
     tracks.erase(std::remove_if(tracks.begin(), tracks.end(),
                                 [&](const auto& t) { return (t.x2 - t.x1) * (t.y2 - t.y1) < min_area_; }),
                  tracks.end());
+    if (video && !image.empty()) video->write(draw_tracks(image, tracks, names_));
+    const size_t n = tracks.size();
+    if (tracker.options().smooth) pending_.push_back({k, tracker.frame(), std::move(tracks)});
+    else record(k, tracks);
+    return n;
+  }
+  void record(long k, const std::vector<track::TrackOutput>& tracks) {
     Json frame = Json::object(), arr = Json::array();
     frame["frame"] = Json(k + 1);
     frame["time"] = Json(static_cast<double>(k) / fps_);
@@ -274,10 +282,14 @@ class TrackWriter {
     }
     frame["tracks"] = Json(arr);
     lines_ += frame.dump() + "\n";
-    if (video && !image.empty()) video->write(draw_tracks(image, tracks, names_));
-    return tracks.size();
   }
-  void finish(TrackSummary& s) {
+  void finish(TrackSummary& s, track::ByteTracker& tracker) {
+    tracker.smooth_tracks();
+    for (auto& p : pending_) {
+      tracker.smoothed(p.tracks, p.tracker_frame);
+      record(p.k, p.tracks);
+    }
+    pending_.clear();
     track::write_mot_file(s.mot, rows, /*ground_truth=*/false);
     write_file_atomic(s.jsonl, lines_);
     if (video && video->finish(" (tracks.txt and tracks.jsonl are written)")) s.video = video->path();
@@ -289,6 +301,12 @@ class TrackWriter {
   std::vector<std::string> names_;
   double fps_, min_area_;
   std::string lines_;
+  struct Pending {
+    long k;
+    int tracker_frame;
+    std::vector<track::TrackOutput> tracks;
+  };
+  std::vector<Pending> pending_;  // track.smooth: written at finish
 };
 
 // The tracker of a run: the ground filter with the calibration (scaled to the
@@ -395,7 +413,7 @@ TrackSummary track_source(Predictor& p, const Config& cfg, const std::string& so
     auto tracks = tracker->update(dets);
     tracker_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count();
     last = k;
-    const size_t n = out.add(k, f.image, std::move(tracks));
+    const size_t n = out.add(k, f.image, std::move(tracks), *tracker);
     s.detections += static_cast<long>(dets.size());
     ++s.frames;
     if (bar) bar->update(1, fmt::format("{} tracks", n));
@@ -404,7 +422,7 @@ TrackSummary track_source(Predictor& p, const Config& cfg, const std::string& so
   if (s.frames == 0) throw InputError(source, 0, "no frame could be read (damaged or empty source)");
   s.gated = tracker->gated(), s.gate_resets = tracker->gate_resets();
   summarise_gaps(source, *src, s);
-  out.finish(s);
+  out.finish(s, *tracker);
   s.tracker_ms_per_frame = 1e3 * tracker_s / static_cast<double>(s.frames);
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return s;
@@ -430,11 +448,11 @@ TrackSummary track_detections(const std::string& detections, const Config& cfg, 
     const auto it = frames.find(f);
     const std::vector<eval::Detection> none;
     const auto& dets = it == frames.end() ? none : it->second;
-    out.add(f - 1, cv::Mat(), tracker.update(dets));
+    out.add(f - 1, cv::Mat(), tracker.update(dets), tracker);
     s.detections += static_cast<long>(dets.size());
     ++s.frames;
   }
-  out.finish(s);
+  out.finish(s, tracker);
   s.gated = tracker.gated(), s.gate_resets = tracker.gate_resets();
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   s.tracker_ms_per_frame = 1e3 * s.seconds / static_cast<double>(s.frames);

@@ -29,6 +29,58 @@ double iou(const BoxState& s, const eval::Detection& d) {
   return eval::box_iou(b[0], b[1], b[2], b[3], d.x1, d.y1, d.x2, d.y2);
 }
 
+// A filter's step of this frame after its prediction (track.smooth).
+template <int N, class State>
+void record_predicted(std::vector<FilterStep<N>>& steps, const State& s, const Eigen::Matrix<double, N, N>& f, int frame) {
+  FilterStep<N> st;
+  st.frame = frame, st.f = f;
+  st.pred_mean = st.mean = s.mean;
+  st.pred_cov = st.cov = s.cov;
+  steps.push_back(st);
+}
+
+// ... and after its update; a state (re)initialised here starts a new run.
+template <int N, class State>
+void record_updated(std::vector<FilterStep<N>>& steps, const State& s, int frame, bool restarted) {
+  const bool here = !steps.empty() && steps.back().frame == frame;
+  if (restarted) {
+    if (here) steps.pop_back();
+    FilterStep<N> st;
+    st.frame = frame, st.start = true;
+    st.pred_mean = st.mean = s.mean;
+    st.pred_cov = st.cov = s.cov;
+    steps.push_back(st);
+  } else if (here) {
+    steps.back().mean = s.mean, steps.back().cov = s.cov;
+  }
+}
+
+template <int N>
+const FilterStep<N>* step_at(const std::vector<FilterStep<N>>& steps, int frame) {
+  const auto it = std::lower_bound(steps.begin(), steps.end(), frame,
+                                   [](const FilterStep<N>& st, int f) { return st.frame < f; });
+  return it != steps.end() && it->frame == frame ? &*it : nullptr;
+}
+
+// The outputs derived from a distance filter's state.
+void derive_ground(TrackOutput& o, const GroundState& g) {
+  o.distance = float(ground_range(g));
+  o.range_rate = float(range_rate(g));
+  o.range_sigma = float(ground_range_sigma(g));
+  o.bearing = float(bearing(g));
+  o.bearing_rate = float(bearing_rate(g));
+  const ClosestApproach c = closest_approach(g);
+  o.cpa_distance = float(c.distance), o.cpa_time = float(c.time);
+  o.ttc = float(time_to_collision(o.distance, o.range_rate));
+}
+
+void derive_range(TrackOutput& o, const RangeState& r) {
+  o.distance = float(std::max(0.0, r.mean(0)));
+  o.range_rate = float(r.mean(1));
+  o.range_sigma = float(std::sqrt(std::max(0.0, r.cov(0, 0))));
+  o.ttc = float(time_to_collision(o.distance, o.range_rate));
+}
+
 }  // namespace
 
 TrackerOptions TrackerOptions::from_config(const Config& cfg) {
@@ -60,6 +112,7 @@ TrackerOptions TrackerOptions::from_config(const Config& cfg) {
       throw ConfigError("track.ground_accel_per_class", "every value must be a number > 0, got " + std::to_string(a));
   o.azimuth_sigma = cfg.get<double>("track.azimuth_sigma");
   o.azimuth_sigma_box = cfg.get<double>("track.azimuth_sigma_box");
+  o.smooth = cfg.get<bool>("track.smooth");
   if (!(o.low_thresh < o.high_thresh))
     throw ConfigError("track.low_thresh", "must be below track.high_thresh (" + std::to_string(o.high_thresh) + ")");
   return o;
@@ -117,13 +170,62 @@ PolarMeasurement ByteTracker::polar(const Track& t, const eval::Detection& d) co
 void ByteTracker::measure(Track& t, const eval::Detection& d) {
   if (!(d.distance >= 0)) return;
   if (!ground()) {
-    range_kf_.update(t.range, d.distance,
-                     range_measurement_sigma(d, t.range.initialised ? t.range.mean(0) : double(d.distance)));
+    const bool fresh = !t.range.initialised;
+    range_kf_.update(t.range, d.distance, range_measurement_sigma(d, fresh ? double(d.distance) : t.range.mean(0)));
+    record_update(t, fresh);
     return;
   }
+  const bool fresh = !t.ground.initialised;
   const GroundUpdate u = ground_kf_.update(t.ground, polar(t, d));
   gated_ += u.gated ? 1 : 0;
   gate_resets_ += u.reset ? 1 : 0;
+  record_update(t, fresh || u.reset);
+}
+
+void ByteTracker::record_prediction(Track& t, double dt) {
+  if (!opt_.smooth) return;
+  if (ground() && t.ground.initialised) {
+    Mat4g f = Mat4g::Identity();
+    f(0, 2) = f(1, 3) = dt;
+    record_predicted<4>(t.ground_steps, t.ground, f, frame_);
+  } else if (!ground() && t.range.initialised) {
+    Eigen::Matrix2d f;
+    f << 1, dt, 0, 1;
+    record_predicted<2>(t.range_steps, t.range, f, frame_);
+  }
+}
+
+void ByteTracker::record_update(Track& t, bool restarted) {
+  if (!opt_.smooth) return;
+  if (ground()) record_updated<4>(t.ground_steps, t.ground, frame_, restarted);
+  else record_updated<2>(t.range_steps, t.range, frame_, restarted);
+}
+
+void ByteTracker::smooth_tracks() {
+  if (!opt_.smooth || smoothed_) return;
+  for (auto& t : tracks_) history_[t.id] = History{std::move(t.ground_steps), std::move(t.range_steps)};
+  for (auto& [id, h] : history_) {
+    rts_smooth(h.ground);
+    rts_smooth(h.range);
+  }
+  smoothed_ = true;
+}
+
+void ByteTracker::smoothed(std::vector<TrackOutput>& tracks, int frame) const {
+  if (!smoothed_) return;
+  for (auto& o : tracks) {
+    const auto it = history_.find(o.id);
+    if (it == history_.end()) continue;
+    if (const auto* g = step_at(it->second.ground, frame)) {
+      GroundState s;
+      s.mean = g->mean, s.cov = g->cov, s.initialised = true;
+      derive_ground(o, s);
+    } else if (const auto* r = step_at(it->second.range, frame)) {
+      RangeState s;
+      s.mean = r->mean, s.cov = r->cov, s.initialised = true;
+      derive_range(o, s);
+    }
+  }
 }
 
 void ByteTracker::predict_all() {
@@ -137,6 +239,7 @@ void ByteTracker::predict_all() {
     } else {
       range_kf_.predict(t.range, 1.0 / fps_);
     }
+    record_prediction(t, 1.0 / fps_);
     if (t.status == TrackStatus::kTracked && !t.activated) continue;
     if (t.status != TrackStatus::kTracked) t.box.mean(7) = 0;  // a lost track keeps its height
     box_kf_.predict(t.box);
@@ -225,20 +328,8 @@ TrackOutput ByteTracker::output(const Track& t) const {
   const auto b = corners(t.box);
   o.x1 = float(b[0]), o.y1 = float(b[1]), o.x2 = float(b[2]), o.y2 = float(b[3]);
   o.score = t.score;
-  if (t.ground.initialised) {
-    o.distance = float(ground_range(t.ground));
-    o.range_rate = float(range_rate(t.ground));
-    o.range_sigma = float(ground_range_sigma(t.ground));
-    o.bearing = float(bearing(t.ground));
-    o.bearing_rate = float(bearing_rate(t.ground));
-    const ClosestApproach c = closest_approach(t.ground);
-    o.cpa_distance = float(c.distance), o.cpa_time = float(c.time);
-  } else if (t.range.initialised) {
-    o.distance = float(std::max(0.0, t.range.mean(0)));
-    o.range_rate = float(t.range.mean(1));
-    o.range_sigma = float(std::sqrt(std::max(0.0, t.range.cov(0, 0))));
-  }
-  if (o.distance >= 0) o.ttc = float(time_to_collision(o.distance, o.range_rate));
+  if (t.ground.initialised) derive_ground(o, t.ground);
+  else if (t.range.initialised) derive_range(o, t.range);
   o.measured_distance = t.measured;
   o.age = frame_ - t.start_frame;
   return o;
@@ -285,6 +376,10 @@ std::vector<TrackOutput> ByteTracker::update(const std::vector<eval::Detection>&
     if (t.status == TrackStatus::kLost && !lost_now[i] && frame_ - t.end_frame > max_lost_) t.status = TrackStatus::kRemoved;
   }
   remove_duplicates();
+  if (opt_.smooth)
+    for (auto& t : tracks_)
+      if (t.status == TrackStatus::kRemoved)
+        history_[t.id] = History{std::move(t.ground_steps), std::move(t.range_steps)};
   tracks_.erase(std::remove_if(tracks_.begin(), tracks_.end(),
                                [](const Track& t) { return t.status == TrackStatus::kRemoved; }),
                 tracks_.end());

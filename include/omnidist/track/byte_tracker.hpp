@@ -34,6 +34,7 @@
 //   ByteTracker t(TrackerOptions::from_config(cfg), /*fps=*/10, calibration.camera());
 //   for (frame ...) { auto tracks = t.update(detections); ... }
 #include <cmath>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -42,6 +43,7 @@
 #include "omnidist/geometry/camera.hpp"
 #include "omnidist/track/ground_filter.hpp"
 #include "omnidist/track/kalman.hpp"
+#include "omnidist/track/smoother.hpp"
 
 namespace omnidist {
 class Config;
@@ -65,6 +67,9 @@ struct TrackerOptions {
   std::vector<double> ground_accel_per_class;  ///< track.ground_accel_per_class: by class index
   double azimuth_sigma = 0.01;    ///< track.azimuth_sigma: azimuth σ (rad) at score 1 ...
   double azimuth_sigma_box = 0.05;  ///< ... plus this × box size / the foot point's pixel radius
+  /// track.smooth: record every track's distance filter for the offline smoother
+  /// (smooth_tracks after the last frame); the online outputs are unchanged.
+  bool smooth = false;
   /// The track.* keys; ConfigError naming a key out of range.
   static TrackerOptions from_config(const Config& cfg);
 };
@@ -109,6 +114,16 @@ class ByteTracker {
   long gated() const { return gated_; }
   long gate_resets() const { return gate_resets_; }
 
+  /// Offline (track.smooth): after the last frame, the Rauch–Tung–Striebel
+  /// backward pass over every track's recorded distance filter
+  /// (track/smoother.hpp). Then `smoothed` re-derives the distance, its σ, the
+  /// range rate, bearing, closest approach and time to collision of the outputs
+  /// of tracker frame `frame` (frame() after the update that returned them)
+  /// from the smoothed states: estimates that use the measurements after them
+  /// as well. Without track.smooth both do nothing.
+  void smooth_tracks();
+  void smoothed(std::vector<TrackOutput>& tracks, int frame) const;
+
  private:
   struct Track {
     int id = 0, cls = 0;
@@ -119,6 +134,13 @@ class ByteTracker {
     TrackStatus status = TrackStatus::kTracked;
     bool activated = false;
     int start_frame = 0, end_frame = 0, length = 0;
+    // track.smooth: one step per frame of each distance filter.
+    std::vector<FilterStep<4>> ground_steps;
+    std::vector<FilterStep<2>> range_steps;
+  };
+  struct History {
+    std::vector<FilterStep<4>> ground;
+    std::vector<FilterStep<2>> range;
   };
   void predict_all();
   void match(std::vector<int>& tracks, std::vector<int>& dets, const std::vector<eval::Detection>& all,
@@ -129,6 +151,8 @@ class ByteTracker {
   bool ground() const { return opt_.filter == "ground"; }
   PolarMeasurement polar(const Track& t, const eval::Detection& d) const;
   void measure(Track& t, const eval::Detection& d);
+  void record_prediction(Track& t, double dt);
+  void record_update(Track& t, bool restarted);
   void remove_duplicates();
   TrackOutput output(const Track& t) const;
 
@@ -142,6 +166,8 @@ class ByteTracker {
   std::optional<geometry::Camera> camera_;
   long gated_ = 0, gate_resets_ = 0;
   std::vector<Track> tracks_;
+  std::map<int, History> history_;  ///< track.smooth: removed tracks' filters, then all smoothed, by id
+  bool smoothed_ = false;
 };
 
 }  // namespace omnidist::track
