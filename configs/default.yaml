@@ -153,6 +153,9 @@ track:                    # omnidist track (docs/tracking.md): ByteTrack's assoc
   azimuth_sigma_box: 0.05 # ... plus this times the box size over its foot point's distance (px) from the principal point; divided by the score
   gate: 9.21              # validation gate on the ground filter's innovation (squared Mahalanobis distance; 9.21 = chi^2 2-dof 99 %): a measurement outside it updates less; 0 = no gate
   gate_reset: 3           # measurements outside the gate in a row that restart a track's ground state from the latest; 0 = never
+  foot_range_classes: []  # ground filter: class indices whose range also takes the foot point's ground distance through the calibration (the geometric baseline's), fused by inverse variance with the detection's
+  foot_sigma_box: 0.05    # ... its sigma: the change of that distance when the foot point moves this fraction of the box size along its radius ...
+  foot_sigma_rel: 0.08    # ... plus this fraction of it; divided by the score
   smooth: false           # offline: tracks.txt / tracks.jsonl from the Rauch-Tung-Striebel smoother (every estimate uses the whole track, before and after it); the overlay and live use stay online
   fps: 0                  # frames per second of a folder of frames (0: 10); a video's own fps otherwise
   min_box_area: 10        # tracks with a smaller box (px^2) are not written

@@ -113,6 +113,13 @@ TrackerOptions TrackerOptions::from_config(const Config& cfg) {
   o.azimuth_sigma = cfg.get<double>("track.azimuth_sigma");
   o.azimuth_sigma_box = cfg.get<double>("track.azimuth_sigma_box");
   o.smooth = cfg.get<bool>("track.smooth");
+  o.foot_range_classes = cfg.get<std::vector<int>>("track.foot_range_classes", {});
+  for (int c : o.foot_range_classes)
+    if (c < 0) throw ConfigError("track.foot_range_classes", "class indices must be >= 0, got " + std::to_string(c));
+  o.foot_sigma_box = cfg.get<double>("track.foot_sigma_box");
+  o.foot_sigma_rel = cfg.get<double>("track.foot_sigma_rel");
+  if (!(o.foot_sigma_box > 0) || !(o.foot_sigma_rel >= 0))
+    throw ConfigError("track.foot_sigma_box", "track.foot_sigma_box must be > 0 and track.foot_sigma_rel >= 0");
   if (!(o.low_thresh < o.high_thresh))
     throw ConfigError("track.low_thresh", "must be below track.high_thresh (" + std::to_string(o.high_thresh) + ")");
   return o;
@@ -163,7 +170,35 @@ PolarMeasurement ByteTracker::polar(const Track& t, const eval::Detection& d) co
   z.sigma_phi = under ? M_PI : std::min(M_PI, (opt_.azimuth_sigma + opt_.azimuth_sigma_box * size / rho) / score);
   z.r = d.distance;
   z.sigma_r = range_measurement_sigma(d, t.ground.initialised ? ground_range(t.ground) : double(d.distance));
+  if (!under) fuse_foot_range(z, d, px);
   return z;
+}
+
+// For the classes of track.foot_range_classes: the foot point's ground
+// distance through the calibration, a second reading of the range
+// independent of the detector's, weighted with the detector's by inverse
+// variance. Its σ: how far that distance moves when the foot point moves by
+// foot_sigma_box × the box's size along its radius (the ground distance grows
+// fast towards the horizon, so far objects get little from it), plus
+// foot_sigma_rel of it (the camera's height and the ground's evenness),
+// divided by the score.
+void ByteTracker::fuse_foot_range(PolarMeasurement& z, const eval::Detection& d, const Eigen::Vector2d& foot) const {
+  const auto& fc = opt_.foot_range_classes;
+  if (std::find(fc.begin(), fc.end(), d.cls) == fc.end()) return;
+  const Eigen::Vector2d pp(camera_->cx(), camera_->cy()), radial = foot - pp;
+  const double rho = radial.norm();
+  const auto rg = camera_->ground_distance(foot);
+  if (!rg || rho < 1) return;
+  const double size = std::sqrt(std::max(0.0, double(d.x2 - d.x1) * double(d.y2 - d.y1)));
+  const double step = std::min(opt_.foot_sigma_box * size, 0.9 * rho);
+  const auto out = camera_->ground_distance(foot + step * radial / rho);
+  const auto in = camera_->ground_distance(foot - step * radial / rho);
+  if (!out || !in) return;  // towards the horizon: no reading
+  const double sg = (0.5 * std::abs(*out - *in) + opt_.foot_sigma_rel * *rg) / std::max(0.1f, d.score);
+  if (!(sg > 0) || !std::isfinite(sg)) return;
+  const double wl = 1 / (z.sigma_r * z.sigma_r), wg = 1 / (sg * sg);
+  z.r = (wl * z.r + wg * *rg) / (wl + wg);
+  z.sigma_r = 1 / std::sqrt(wl + wg);
 }
 
 // The distance filter takes a matched detection's distance (if it has one).

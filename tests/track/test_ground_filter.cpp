@@ -215,3 +215,43 @@ TEST_CASE("ground filter: process noise per class", "[track][ground]") {
   CHECK_THROWS_WITH(TrackerOptions::from_config(Config::defaults({"track.ground_accel_per_class=[1,0]"})),
                     Catch::Contains("track.ground_accel_per_class"));
 }
+
+TEST_CASE("tracker: the foot point's ground distance corrects a biased distance, per class", "[track][ground][tracker]") {
+  // A level equidistant camera 2 m up; an object walks along y = 5 m from
+  // x = 8 m to x = 2 m; the detector reads its distance 20 % long. Its box has
+  // the true foot pixel as the point nearest the principal point.
+  const geometry::Camera cam(geometry::Lens::equidistant(100), 256, 256, 512, 512, geometry::Pose{2.0});
+  auto run = [&](std::vector<int> classes, int cls, double rel = 0.01) {
+    TrackerOptions o;
+    o.filter = "ground";
+    o.foot_range_classes = std::move(classes);
+    o.foot_sigma_rel = rel;
+    ByteTracker t(o, 10, cam);
+    TrackOutput last;
+    for (int f = 0; f < 20; ++f) {
+      const double x = 8 - 0.3 * f;
+      const auto px = cam.world_to_pixel(Eigen::Vector3d(x, 5, 2));
+      REQUIRE(px);
+      eval::Detection d;
+      const float w = 20, h = 30, u = float(px->x()), v = float(px->y());
+      d.x1 = u < 256 ? u - w : u, d.x2 = d.x1 + w;  // the corner at the foot pixel faces the centre
+      d.y1 = v < 256 ? v - h : v, d.y2 = d.y1 + h;
+      d.score = 0.9f, d.cls = cls;
+      d.distance = float(1.2 * std::hypot(x, 5.0));
+      const auto out = t.update({d});
+      REQUIRE(out.size() == 1);
+      last = out[0];
+    }
+    return last.distance;
+  };
+  const double truth = std::hypot(8 - 0.3 * 19, 5.0);
+  CHECK(run({}, 0) > truth + 0.6);           // the detector's bias alone
+  CHECK(run({0}, 0) == Approx(truth).margin(0.2));  // the geometric reading, precise here, takes over
+  // With a wider geometric σ the two are weighed: between the truth and the biased reading.
+  const double weighed = run({0}, 0, 0.08);
+  CHECK(weighed > truth + 0.1);
+  CHECK(weighed < run({}, 0) - 0.1);
+  CHECK(run({0}, 1) == Approx(run({}, 1)));  // a class not listed is untouched
+  CHECK_THROWS_WITH(TrackerOptions::from_config(Config::defaults({"track.foot_range_classes=[-1]"})),
+                    Catch::Contains("track.foot_range_classes"));
+}

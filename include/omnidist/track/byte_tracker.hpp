@@ -67,6 +67,14 @@ struct TrackerOptions {
   std::vector<double> ground_accel_per_class;  ///< track.ground_accel_per_class: by class index
   double azimuth_sigma = 0.01;    ///< track.azimuth_sigma: azimuth σ (rad) at score 1 ...
   double azimuth_sigma_box = 0.05;  ///< ... plus this × box size / the foot point's pixel radius
+  /// track.foot_range_classes: classes whose range measurement also takes the
+  /// foot point's ground distance through the calibration (the geometric
+  /// baseline's), fused by inverse variance with the detection's distance;
+  /// σ = (half the change of that distance when the foot point moves
+  /// ±foot_sigma_box × box size along its radius + foot_sigma_rel × it) / score.
+  std::vector<int> foot_range_classes;
+  double foot_sigma_box = 0.05;   ///< track.foot_sigma_box
+  double foot_sigma_rel = 0.08;   ///< track.foot_sigma_rel
   /// track.smooth: record every track's distance filter for the offline smoother
   /// (smooth_tracks after the last frame); the online outputs are unchanged.
   bool smooth = false;
@@ -150,6 +158,7 @@ class ByteTracker {
   double range_measurement_sigma(const eval::Detection& d, double range) const;
   bool ground() const { return opt_.filter == "ground"; }
   PolarMeasurement polar(const Track& t, const eval::Detection& d) const;
+  void fuse_foot_range(PolarMeasurement& z, const eval::Detection& d, const Eigen::Vector2d& foot) const;
   void measure(Track& t, const eval::Detection& d);
   void record_prediction(Track& t, double dt);
   void record_update(Track& t, bool restarted);
