@@ -149,6 +149,7 @@ track:                    # omnidist track (docs/tracking.md): ByteTrack's assoc
   ground_accel: 1.5       # ground filter: white acceleration noise per axis (m/s^2)
   ground_accel_per_class: []  # the same per class index (e.g. [1.0, 2.0]); classes past the list use ground_accel
   ground_velocity_sigma: 5.0  # ground filter: initial velocity uncertainty per axis (m/s)
+  ground_velocity_sigma_per_class: []  # the same per class index; classes past the list use ground_velocity_sigma
   azimuth_sigma: 0.01     # azimuth measurement sigma (rad) of a detection scoring 1 ...
   azimuth_sigma_box: 0.05 # ... plus this times the box size over its foot point's distance (px) from the principal point; divided by the score
   gate: 9.21              # validation gate on the ground filter's innovation (squared Mahalanobis distance; 9.21 = chi^2 2-dof 99 %): a measurement outside it updates less; 0 = no gate

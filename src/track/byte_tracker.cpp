@@ -29,6 +29,11 @@ double iou(const BoxState& s, const eval::Detection& d) {
   return eval::box_iou(b[0], b[1], b[2], b[3], d.x1, d.y1, d.x2, d.y2);
 }
 
+// A per-class setting of class `cls`; -1 (the filter's own) past the list.
+double per_class(const std::vector<double>& values, int cls) {
+  return cls >= 0 && cls < int(values.size()) ? values[size_t(cls)] : -1.0;
+}
+
 // A filter's step of this frame after its prediction (track.smooth).
 template <int N, class State>
 void record_predicted(std::vector<FilterStep<N>>& steps, const State& s, const Eigen::Matrix<double, N, N>& f, int frame) {
@@ -106,10 +111,12 @@ TrackerOptions TrackerOptions::from_config(const Config& cfg) {
   o.ground.velocity_sigma = cfg.get<double>("track.ground_velocity_sigma");
   o.ground.gate = cfg.get<double>("track.gate");
   o.ground.reset_after = cfg.get<int>("track.gate_reset");
-  o.ground_accel_per_class = cfg.get<std::vector<double>>("track.ground_accel_per_class", {});
-  for (double a : o.ground_accel_per_class)
-    if (!(a > 0) || !std::isfinite(a))
-      throw ConfigError("track.ground_accel_per_class", "every value must be a number > 0, got " + std::to_string(a));
+  for (const char* key : {"track.ground_accel_per_class", "track.ground_velocity_sigma_per_class"}) {
+    auto& v = std::string(key) == "track.ground_accel_per_class" ? o.ground_accel_per_class : o.ground_velocity_sigma_per_class;
+    v = cfg.get<std::vector<double>>(key, {});
+    for (double a : v)
+      if (!(a > 0) || !std::isfinite(a)) throw ConfigError(key, "every value must be a number > 0, got " + std::to_string(a));
+  }
   o.azimuth_sigma = cfg.get<double>("track.azimuth_sigma");
   o.azimuth_sigma_box = cfg.get<double>("track.azimuth_sigma_box");
   o.smooth = cfg.get<bool>("track.smooth");
@@ -211,7 +218,7 @@ void ByteTracker::measure(Track& t, const eval::Detection& d) {
     return;
   }
   const bool fresh = !t.ground.initialised;
-  const GroundUpdate u = ground_kf_.update(t.ground, polar(t, d));
+  const GroundUpdate u = ground_kf_.update(t.ground, polar(t, d), per_class(opt_.ground_velocity_sigma_per_class, d.cls));
   gated_ += u.gated ? 1 : 0;
   gate_resets_ += u.reset ? 1 : 0;
   record_update(t, fresh || u.reset);
@@ -269,8 +276,7 @@ void ByteTracker::predict_all() {
     // Time passes for every range; the box of an unconfirmed track is not
     // predicted (as ByteTrack: it is matched where it was born).
     if (ground()) {
-      const auto& pc = opt_.ground_accel_per_class;
-      ground_kf_.predict(t.ground, 1.0 / fps_, t.cls >= 0 && t.cls < int(pc.size()) ? pc[size_t(t.cls)] : -1.0);
+      ground_kf_.predict(t.ground, 1.0 / fps_, per_class(opt_.ground_accel_per_class, t.cls));
     } else {
       range_kf_.predict(t.range, 1.0 / fps_);
     }

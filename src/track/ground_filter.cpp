@@ -24,13 +24,14 @@ double wrap_angle(double a) {
   return a <= -M_PI ? a + 2 * M_PI : a;
 }
 
-void GroundKalman::initiate(GroundState& s, const PolarMeasurement& z) const {
+void GroundKalman::initiate(GroundState& s, const PolarMeasurement& z, double velocity_sigma) const {
+  const double vs = velocity_sigma >= 0 ? velocity_sigma : opt_.velocity_sigma;
   s.mean << z.r * std::cos(z.phi), z.r * std::sin(z.phi), 0, 0;
   s.cov.setZero();
   s.cov.topLeftCorner<2, 2>() = polar_covariance(z.r, z.phi, z.sigma_r, z.sigma_phi);
   // A floor keeps the position covariance positive definite at r = 0.
   s.cov(0, 0) += 1e-6, s.cov(1, 1) += 1e-6;
-  s.cov(2, 2) = s.cov(3, 3) = opt_.velocity_sigma * opt_.velocity_sigma;
+  s.cov(2, 2) = s.cov(3, 3) = vs * vs;
   s.initialised = true;
   s.gated_in_row = 0;
 }
@@ -49,10 +50,10 @@ void GroundKalman::predict(GroundState& s, double dt, double accel_sigma) const 
   s.cov = f * s.cov * f.transpose() + q;
 }
 
-GroundUpdate GroundKalman::update(GroundState& s, const PolarMeasurement& z) const {
+GroundUpdate GroundKalman::update(GroundState& s, const PolarMeasurement& z, double velocity_sigma) const {
   GroundUpdate u;
   if (!s.initialised) {
-    initiate(s, z);
+    initiate(s, z, velocity_sigma);
     return u;
   }
   const Eigen::Vector2d pos(z.r * std::cos(z.phi), z.r * std::sin(z.phi));
@@ -69,7 +70,7 @@ GroundUpdate GroundKalman::update(GroundState& s, const PolarMeasurement& z) con
     ++s.gated;
     if (opt_.reset_after > 0 && ++s.gated_in_row >= opt_.reset_after) {
       const long g = s.gated, k = s.resets + 1;
-      initiate(s, z);
+      initiate(s, z, velocity_sigma);
       s.gated = g, s.resets = k;
       u.reset = true;
       return u;

@@ -214,6 +214,17 @@ TEST_CASE("ground filter: process noise per class", "[track][ground]") {
   CHECK(o.ground_accel_per_class[1] == 15);
   CHECK_THROWS_WITH(TrackerOptions::from_config(Config::defaults({"track.ground_accel_per_class=[1,0]"})),
                     Catch::Contains("track.ground_accel_per_class"));
+  // The initial velocity σ: the options', or the one given (per class), also on a restart.
+  GroundState a, b;
+  kf.initiate(a, polar_of(4, 3, 0.3, 0.01));
+  kf.update(b, polar_of(4, 3, 0.3, 0.01), 10.0);
+  CHECK(a.cov(2, 2) == Approx(25));
+  CHECK(b.cov(3, 3) == Approx(100));
+  const auto v = TrackerOptions::from_config(Config::defaults({"track.ground_velocity_sigma_per_class=[5,10]"}));
+  REQUIRE(v.ground_velocity_sigma_per_class.size() == 2);
+  CHECK(v.ground_velocity_sigma_per_class[1] == 10);
+  CHECK_THROWS_WITH(TrackerOptions::from_config(Config::defaults({"track.ground_velocity_sigma_per_class=[-1]"})),
+                    Catch::Contains("track.ground_velocity_sigma_per_class"));
 }
 
 TEST_CASE("tracker: the foot point's ground distance corrects a biased distance, per class", "[track][ground][tracker]") {

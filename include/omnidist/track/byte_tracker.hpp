@@ -65,6 +65,7 @@ struct TrackerOptions {
   std::string filter = "auto";
   GroundKalmanOptions ground;     ///< track.ground_accel, ground_velocity_sigma, gate, gate_reset
   std::vector<double> ground_accel_per_class;  ///< track.ground_accel_per_class: by class index
+  std::vector<double> ground_velocity_sigma_per_class;  ///< track.ground_velocity_sigma_per_class: by class index
   double azimuth_sigma = 0.01;    ///< track.azimuth_sigma: azimuth σ (rad) at score 1 ...
   double azimuth_sigma_box = 0.05;  ///< ... plus this × box size / the foot point's pixel radius
   /// track.foot_range_classes: classes whose range measurement also takes the

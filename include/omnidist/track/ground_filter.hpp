@@ -70,10 +70,12 @@ struct GroundUpdate {
 class GroundKalman {
  public:
   explicit GroundKalman(GroundKalmanOptions o = {}) : opt_(o) {}
-  void initiate(GroundState& s, const PolarMeasurement& z) const;
+  /// `velocity_sigma` < 0: the options' initial velocity σ (else a per-class one).
+  void initiate(GroundState& s, const PolarMeasurement& z, double velocity_sigma = -1) const;
   /// `accel_sigma` < 0: the options' value (else a per-class one).
   void predict(GroundState& s, double dt, double accel_sigma = -1) const;
-  GroundUpdate update(GroundState& s, const PolarMeasurement& z) const;
+  /// A first measurement, or a restart after the gate, initiates with `velocity_sigma`.
+  GroundUpdate update(GroundState& s, const PolarMeasurement& z, double velocity_sigma = -1) const;
   const GroundKalmanOptions& options() const { return opt_; }
 
  private:
