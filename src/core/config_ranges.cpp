@@ -72,6 +72,7 @@ const std::vector<ConfigRange>& config_ranges() {
       closed("track.fps", 0), closed("track.min_box_area", 0),
       open_lo("track.ground_accel", 0), open_lo("track.ground_velocity_sigma", 0), closed("track.azimuth_sigma", 0),
       closed("track.azimuth_sigma_box", 0), closed("track.gate", 0), whole("track.gate_reset", 0),
+      open_lo("track.foot_sigma_box", 0), closed("track.foot_sigma_rel", 0),
       whole("quant.calib_images", 1), whole("quant.fp32_stem", 0), ConfigRange{"quant.percentile", 0, 100, true, false, false},
       whole("distributed.nproc", 1), whole("distributed.timeout_s", 1),
   };
