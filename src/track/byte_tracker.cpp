@@ -29,6 +29,63 @@ double iou(const BoxState& s, const eval::Detection& d) {
   return eval::box_iou(b[0], b[1], b[2], b[3], d.x1, d.y1, d.x2, d.y2);
 }
 
+// A per-class setting of class `cls`; -1 (the filter's own) past the list.
+double per_class(const std::vector<double>& values, int cls) {
+  return cls >= 0 && cls < int(values.size()) ? values[size_t(cls)] : -1.0;
+}
+
+// A filter's step of this frame after its prediction (track.smooth).
+template <int N, class State>
+void record_predicted(std::vector<FilterStep<N>>& steps, const State& s, const Eigen::Matrix<double, N, N>& f, int frame) {
+  FilterStep<N> st;
+  st.frame = frame, st.f = f;
+  st.pred_mean = st.mean = s.mean;
+  st.pred_cov = st.cov = s.cov;
+  steps.push_back(st);
+}
+
+// ... and after its update; a state (re)initialised here starts a new run.
+template <int N, class State>
+void record_updated(std::vector<FilterStep<N>>& steps, const State& s, int frame, bool restarted) {
+  const bool here = !steps.empty() && steps.back().frame == frame;
+  if (restarted) {
+    if (here) steps.pop_back();
+    FilterStep<N> st;
+    st.frame = frame, st.start = true;
+    st.pred_mean = st.mean = s.mean;
+    st.pred_cov = st.cov = s.cov;
+    steps.push_back(st);
+  } else if (here) {
+    steps.back().mean = s.mean, steps.back().cov = s.cov;
+  }
+}
+
+template <int N>
+const FilterStep<N>* step_at(const std::vector<FilterStep<N>>& steps, int frame) {
+  const auto it = std::lower_bound(steps.begin(), steps.end(), frame,
+                                   [](const FilterStep<N>& st, int f) { return st.frame < f; });
+  return it != steps.end() && it->frame == frame ? &*it : nullptr;
+}
+
+// The outputs derived from a distance filter's state.
+void derive_ground(TrackOutput& o, const GroundState& g) {
+  o.distance = float(ground_range(g));
+  o.range_rate = float(range_rate(g));
+  o.range_sigma = float(ground_range_sigma(g));
+  o.bearing = float(bearing(g));
+  o.bearing_rate = float(bearing_rate(g));
+  const ClosestApproach c = closest_approach(g);
+  o.cpa_distance = float(c.distance), o.cpa_time = float(c.time);
+  o.ttc = float(time_to_collision(o.distance, o.range_rate));
+}
+
+void derive_range(TrackOutput& o, const RangeState& r) {
+  o.distance = float(std::max(0.0, r.mean(0)));
+  o.range_rate = float(r.mean(1));
+  o.range_sigma = float(std::sqrt(std::max(0.0, r.cov(0, 0))));
+  o.ttc = float(time_to_collision(o.distance, o.range_rate));
+}
+
 }  // namespace
 
 TrackerOptions TrackerOptions::from_config(const Config& cfg) {
@@ -54,12 +111,22 @@ TrackerOptions TrackerOptions::from_config(const Config& cfg) {
   o.ground.velocity_sigma = cfg.get<double>("track.ground_velocity_sigma");
   o.ground.gate = cfg.get<double>("track.gate");
   o.ground.reset_after = cfg.get<int>("track.gate_reset");
-  o.ground_accel_per_class = cfg.get<std::vector<double>>("track.ground_accel_per_class", {});
-  for (double a : o.ground_accel_per_class)
-    if (!(a > 0) || !std::isfinite(a))
-      throw ConfigError("track.ground_accel_per_class", "every value must be a number > 0, got " + std::to_string(a));
+  for (const char* key : {"track.ground_accel_per_class", "track.ground_velocity_sigma_per_class"}) {
+    auto& v = std::string(key) == "track.ground_accel_per_class" ? o.ground_accel_per_class : o.ground_velocity_sigma_per_class;
+    v = cfg.get<std::vector<double>>(key, {});
+    for (double a : v)
+      if (!(a > 0) || !std::isfinite(a)) throw ConfigError(key, "every value must be a number > 0, got " + std::to_string(a));
+  }
   o.azimuth_sigma = cfg.get<double>("track.azimuth_sigma");
   o.azimuth_sigma_box = cfg.get<double>("track.azimuth_sigma_box");
+  o.smooth = cfg.get<bool>("track.smooth");
+  o.foot_range_classes = cfg.get<std::vector<int>>("track.foot_range_classes", {});
+  for (int c : o.foot_range_classes)
+    if (c < 0) throw ConfigError("track.foot_range_classes", "class indices must be >= 0, got " + std::to_string(c));
+  o.foot_sigma_box = cfg.get<double>("track.foot_sigma_box");
+  o.foot_sigma_rel = cfg.get<double>("track.foot_sigma_rel");
+  if (!(o.foot_sigma_box > 0) || !(o.foot_sigma_rel >= 0))
+    throw ConfigError("track.foot_sigma_box", "track.foot_sigma_box must be > 0 and track.foot_sigma_rel >= 0");
   if (!(o.low_thresh < o.high_thresh))
     throw ConfigError("track.low_thresh", "must be below track.high_thresh (" + std::to_string(o.high_thresh) + ")");
   return o;
@@ -110,20 +177,97 @@ PolarMeasurement ByteTracker::polar(const Track& t, const eval::Detection& d) co
   z.sigma_phi = under ? M_PI : std::min(M_PI, (opt_.azimuth_sigma + opt_.azimuth_sigma_box * size / rho) / score);
   z.r = d.distance;
   z.sigma_r = range_measurement_sigma(d, t.ground.initialised ? ground_range(t.ground) : double(d.distance));
+  if (!under) fuse_foot_range(z, d, px);
   return z;
+}
+
+// For the classes of track.foot_range_classes: the foot point's ground
+// distance through the calibration, a second reading of the range
+// independent of the detector's, weighted with the detector's by inverse
+// variance. Its σ: how far that distance moves when the foot point moves by
+// foot_sigma_box × the box's size along its radius (the ground distance grows
+// fast towards the horizon, so far objects get little from it), plus
+// foot_sigma_rel of it (the camera's height and the ground's evenness),
+// divided by the score.
+void ByteTracker::fuse_foot_range(PolarMeasurement& z, const eval::Detection& d, const Eigen::Vector2d& foot) const {
+  const auto& fc = opt_.foot_range_classes;
+  if (std::find(fc.begin(), fc.end(), d.cls) == fc.end()) return;
+  const Eigen::Vector2d pp(camera_->cx(), camera_->cy()), radial = foot - pp;
+  const double rho = radial.norm();
+  const auto rg = camera_->ground_distance(foot);
+  if (!rg || rho < 1) return;
+  const double size = std::sqrt(std::max(0.0, double(d.x2 - d.x1) * double(d.y2 - d.y1)));
+  const double step = std::min(opt_.foot_sigma_box * size, 0.9 * rho);
+  const auto out = camera_->ground_distance(foot + step * radial / rho);
+  const auto in = camera_->ground_distance(foot - step * radial / rho);
+  if (!out || !in) return;  // towards the horizon: no reading
+  const double sg = (0.5 * std::abs(*out - *in) + opt_.foot_sigma_rel * *rg) / std::max(0.1f, d.score);
+  if (!(sg > 0) || !std::isfinite(sg)) return;
+  const double wl = 1 / (z.sigma_r * z.sigma_r), wg = 1 / (sg * sg);
+  z.r = (wl * z.r + wg * *rg) / (wl + wg);
+  z.sigma_r = 1 / std::sqrt(wl + wg);
 }
 
 // The distance filter takes a matched detection's distance (if it has one).
 void ByteTracker::measure(Track& t, const eval::Detection& d) {
   if (!(d.distance >= 0)) return;
   if (!ground()) {
-    range_kf_.update(t.range, d.distance,
-                     range_measurement_sigma(d, t.range.initialised ? t.range.mean(0) : double(d.distance)));
+    const bool fresh = !t.range.initialised;
+    range_kf_.update(t.range, d.distance, range_measurement_sigma(d, fresh ? double(d.distance) : t.range.mean(0)));
+    record_update(t, fresh);
     return;
   }
-  const GroundUpdate u = ground_kf_.update(t.ground, polar(t, d));
+  const bool fresh = !t.ground.initialised;
+  const GroundUpdate u = ground_kf_.update(t.ground, polar(t, d), per_class(opt_.ground_velocity_sigma_per_class, d.cls));
   gated_ += u.gated ? 1 : 0;
   gate_resets_ += u.reset ? 1 : 0;
+  record_update(t, fresh || u.reset);
+}
+
+void ByteTracker::record_prediction(Track& t, double dt) {
+  if (!opt_.smooth) return;
+  if (ground() && t.ground.initialised) {
+    Mat4g f = Mat4g::Identity();
+    f(0, 2) = f(1, 3) = dt;
+    record_predicted<4>(t.ground_steps, t.ground, f, frame_);
+  } else if (!ground() && t.range.initialised) {
+    Eigen::Matrix2d f;
+    f << 1, dt, 0, 1;
+    record_predicted<2>(t.range_steps, t.range, f, frame_);
+  }
+}
+
+void ByteTracker::record_update(Track& t, bool restarted) {
+  if (!opt_.smooth) return;
+  if (ground()) record_updated<4>(t.ground_steps, t.ground, frame_, restarted);
+  else record_updated<2>(t.range_steps, t.range, frame_, restarted);
+}
+
+void ByteTracker::smooth_tracks() {
+  if (!opt_.smooth || smoothed_) return;
+  for (auto& t : tracks_) history_[t.id] = History{std::move(t.ground_steps), std::move(t.range_steps)};
+  for (auto& [id, h] : history_) {
+    rts_smooth(h.ground);
+    rts_smooth(h.range);
+  }
+  smoothed_ = true;
+}
+
+void ByteTracker::smoothed(std::vector<TrackOutput>& tracks, int frame) const {
+  if (!smoothed_) return;
+  for (auto& o : tracks) {
+    const auto it = history_.find(o.id);
+    if (it == history_.end()) continue;
+    if (const auto* g = step_at(it->second.ground, frame)) {
+      GroundState s;
+      s.mean = g->mean, s.cov = g->cov, s.initialised = true;
+      derive_ground(o, s);
+    } else if (const auto* r = step_at(it->second.range, frame)) {
+      RangeState s;
+      s.mean = r->mean, s.cov = r->cov, s.initialised = true;
+      derive_range(o, s);
+    }
+  }
 }
 
 void ByteTracker::predict_all() {
@@ -132,11 +276,11 @@ void ByteTracker::predict_all() {
     // Time passes for every range; the box of an unconfirmed track is not
     // predicted (as ByteTrack: it is matched where it was born).
     if (ground()) {
-      const auto& pc = opt_.ground_accel_per_class;
-      ground_kf_.predict(t.ground, 1.0 / fps_, t.cls >= 0 && t.cls < int(pc.size()) ? pc[size_t(t.cls)] : -1.0);
+      ground_kf_.predict(t.ground, 1.0 / fps_, per_class(opt_.ground_accel_per_class, t.cls));
     } else {
       range_kf_.predict(t.range, 1.0 / fps_);
     }
+    record_prediction(t, 1.0 / fps_);
     if (t.status == TrackStatus::kTracked && !t.activated) continue;
     if (t.status != TrackStatus::kTracked) t.box.mean(7) = 0;  // a lost track keeps its height
     box_kf_.predict(t.box);
@@ -225,20 +369,8 @@ TrackOutput ByteTracker::output(const Track& t) const {
   const auto b = corners(t.box);
   o.x1 = float(b[0]), o.y1 = float(b[1]), o.x2 = float(b[2]), o.y2 = float(b[3]);
   o.score = t.score;
-  if (t.ground.initialised) {
-    o.distance = float(ground_range(t.ground));
-    o.range_rate = float(range_rate(t.ground));
-    o.range_sigma = float(ground_range_sigma(t.ground));
-    o.bearing = float(bearing(t.ground));
-    o.bearing_rate = float(bearing_rate(t.ground));
-    const ClosestApproach c = closest_approach(t.ground);
-    o.cpa_distance = float(c.distance), o.cpa_time = float(c.time);
-  } else if (t.range.initialised) {
-    o.distance = float(std::max(0.0, t.range.mean(0)));
-    o.range_rate = float(t.range.mean(1));
-    o.range_sigma = float(std::sqrt(std::max(0.0, t.range.cov(0, 0))));
-  }
-  if (o.distance >= 0) o.ttc = float(time_to_collision(o.distance, o.range_rate));
+  if (t.ground.initialised) derive_ground(o, t.ground);
+  else if (t.range.initialised) derive_range(o, t.range);
   o.measured_distance = t.measured;
   o.age = frame_ - t.start_frame;
   return o;
@@ -285,6 +417,10 @@ std::vector<TrackOutput> ByteTracker::update(const std::vector<eval::Detection>&
     if (t.status == TrackStatus::kLost && !lost_now[i] && frame_ - t.end_frame > max_lost_) t.status = TrackStatus::kRemoved;
   }
   remove_duplicates();
+  if (opt_.smooth)
+    for (auto& t : tracks_)
+      if (t.status == TrackStatus::kRemoved)
+        history_[t.id] = History{std::move(t.ground_steps), std::move(t.range_steps)};
   tracks_.erase(std::remove_if(tracks_.begin(), tracks_.end(),
                                [](const Track& t) { return t.status == TrackStatus::kRemoved; }),
                 tracks_.end());
