@@ -40,6 +40,16 @@ double resolve_fps(const Config& cfg, double option) {
   return setting > 0 ? setting : 10.0;
 }
 
+// The library's Tracker answers frame by frame: the offline smoother, which
+// needs the whole sequence first, is `omnidist track`'s.
+track::TrackerOptions online_options(const Config& cfg) {
+  track::TrackerOptions o = track::TrackerOptions::from_config(cfg);
+  if (o.smooth)
+    throw ConfigError("track.smooth", "the library's Tracker is online (tracks per frame); the offline smoother "
+                                      "runs in omnidist track / detect --track");
+  return o;
+}
+
 }  // namespace
 
 struct Tracker::Impl {
@@ -47,7 +57,7 @@ struct Tracker::Impl {
       : names(std::move(class_names)),
         fps(resolve_fps(cfg, fps_setting)),
         min_area(cfg.get<double>("track.min_box_area")),
-        tracker(track::TrackerOptions::from_config(cfg), fps) {}
+        tracker(online_options(cfg), fps) {}
   std::vector<std::string> names;
   double fps, min_area;
   track::ByteTracker tracker;

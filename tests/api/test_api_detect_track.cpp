@@ -218,6 +218,8 @@ TEST_CASE("api: bad input is an error naming it", "[api]") {
   CHECK_THAT(message([&] { omnidist::Tracker x({10, {"track.hig_thresh=0.3"}}); }), Catch::Contains("track.hig_thresh"));
   CHECK_THAT(message([&] { omnidist::Tracker x(det, {10, {"track.high_thresh=2"}}); }),
              Catch::Contains("track.high_thresh"));
+  // The offline smoother needs the whole sequence: the online Tracker refuses it.
+  CHECK_THAT(message([&] { omnidist::Tracker x({10, {"track.smooth=true"}}); }), Catch::Contains("track.smooth"));
 }
 
 TEST_CASE("api: an object's distance_sigma weighs its distance in the track's range", "[api]") {
