@@ -13,11 +13,20 @@ namespace omnidist::eval {
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// Per-element NLL of y under the family with location mu and scale b (normalised units).
-double nll_y(const std::string& family, double y, double mu, double b) {
+// Per-element NLL of y with location mu and scale b (normalised units), and
+// the maximum-likelihood scale of one b for every residual.
+double laplace_nll(double y, double mu, double b) { return std::log(2.0 * b) + std::abs(y - mu) / b; }
+double gaussian_nll(double y, double mu, double b) {
   const double r = std::abs(y - mu);
-  if (family == "gaussian") return 0.5 * std::log(2.0 * M_PI) + std::log(b) + 0.5 * r * r / (b * b);
-  return std::log(2.0 * b) + r / b;
+  return 0.5 * std::log(2.0 * M_PI) + std::log(b) + 0.5 * r * r / (b * b);
+}
+double laplace_scale(double s1, double, double n) { return s1 / n; }    // mean |r|
+double gaussian_scale(double, double s2, double n) { return std::sqrt(s2 / n); }  // RMS
+
+const IntervalFamily& family_or_throw(const std::string& name) {
+  const IntervalFamily* f = find_interval_family(name);
+  OD_CHECK(f, "distance intervals: unknown family '", name, "'");
+  return *f;
 }
 
 void check_level(double level) {
@@ -119,12 +128,25 @@ Json scores_json(const IntervalScores& s) {
 }
 }  // namespace
 
-double DistanceCoding::normalize(double d) const {
-  return log ? std::log(d + 1.0) / std::log(d_max + 1.0) : d / d_max;
+const std::vector<IntervalFamily>& interval_families() {
+  static const std::vector<IntervalFamily> t = {
+      {"laplace", laplace_nll, laplace_scale},
+      {"gaussian", gaussian_nll, gaussian_scale},
+  };
+  return t;
 }
-double DistanceCoding::denormalize(double y) const {
-  return log ? std::exp(y * std::log(d_max + 1.0)) - 1.0 : y * d_max;
+
+const IntervalFamily* find_interval_family(const std::string& name) {
+  for (const auto& f : interval_families())
+    if (name == f.name) return &f;
+  return nullptr;
 }
+
+model::DistanceHeadOptions DistanceCoding::head() const {
+  return model::DistanceHeadOptions().d_max(d_max).norm(log ? model::DistanceNorm::kLog : model::DistanceNorm::kLinear);
+}
+double DistanceCoding::normalize(double d) const { return model::normalize_distance(d, head()); }
+double DistanceCoding::denormalize(double y) const { return model::denormalize_distance(y, head()); }
 double DistanceCoding::dy_dd(double d) const {
   return log ? 1.0 / ((d + 1.0) * std::log(d_max + 1.0)) : 1.0 / d_max;
 }
@@ -261,7 +283,7 @@ IntervalCalibration IntervalCalibration::from_json(const Json& j, const std::str
   } catch (const Json::exception& e) {
     return fail(e.what());
   }
-  if (c.family != "laplace" && c.family != "gaussian") return fail("unknown family '" + c.family + "'");
+  if (!find_interval_family(c.family)) return fail("unknown family '" + c.family + "'");
   if (c.levels.size() != c.quantiles.size() || c.levels.size() != c.constant_quantiles.size() || c.levels.empty())
     return fail("levels and quantiles differ in length");
   if (!(c.coding.d_max > 0)) return fail("d_max must be > 0");
@@ -289,7 +311,7 @@ IntervalCalibration IntervalCalibration::from_json(const Json& j, const std::str
 
 IntervalCalibration calibrate_intervals(const std::vector<MatchedPair>& pairs, const std::string& family,
                                         const DistanceCoding& coding, const std::vector<double>& group_edges) {
-  OD_CHECK(family == "laplace" || family == "gaussian", "calibrate_intervals: unknown family '", family, "'");
+  const IntervalFamily& fam = family_or_throw(family);
   OD_CHECK(group_edges.empty() || (group_edges.size() >= 2 && std::is_sorted(group_edges.begin(), group_edges.end())),
            "calibrate_intervals: group edges must be at least 2 ascending values");
   IntervalCalibration c;
@@ -313,7 +335,7 @@ IntervalCalibration calibrate_intervals(const std::vector<MatchedPair>& pairs, c
   for (double r : residuals) s1 += r, s2 += r * r;
   const double n = double(residuals.size());
   // The MLE of one scale; floored so that a perfect calibration set keeps a usable density.
-  c.constant_scale = std::max(1e-6, family == "gaussian" ? std::sqrt(s2 / n) : s1 / n);
+  c.constant_scale = std::max(1e-6, fam.ml_scale(s1, s2, n));
   std::sort(scores.begin(), scores.end());
   std::sort(residuals.begin(), residuals.end());
   c.quantiles = quantile_table(scores);
@@ -352,9 +374,10 @@ IntervalMetrics interval_metrics(const std::vector<MatchedPair>& pairs, const In
     if (usable(p)) ps.push_back(&p);
   m.n = long(ps.size());
   if (ps.empty()) return m;
+  const IntervalFamily& fam = family_or_throw(cal.family);
   auto nll_of = [&](const MatchedPair& p, double b) {
     const auto& c = cal.coding;
-    return nll_y(cal.family, c.normalize(p.d), c.normalize(p.d_hat), b) - std::log(c.dy_dd(p.d));
+    return fam.nll(c.normalize(p.d), c.normalize(p.d_hat), b) - std::log(c.dy_dd(p.d));
   };
   double nll = 0, nllc = 0;
   for (const MatchedPair* p : ps) nll += nll_of(*p, p->scale), nllc += nll_of(*p, cal.constant_scale);

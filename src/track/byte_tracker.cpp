@@ -177,7 +177,6 @@ void ByteTracker::match(std::vector<int>& tracks, std::vector<int>& dets, const 
 // A matched detection: the box and the range filters update; a lost track is found again.
 void ByteTracker::apply(Track& t, const eval::Detection& d) {
   box_kf_.update(t.box, measurement(d));
-  t.length = t.status == TrackStatus::kTracked ? t.length + 1 : 0;
   t.status = TrackStatus::kTracked;
   t.activated = true;
   t.end_frame = frame_;

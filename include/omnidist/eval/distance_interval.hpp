@@ -17,18 +17,38 @@
 
 #include "omnidist/core/json_io.hpp"
 #include "omnidist/eval/distance_errors.hpp"
+#include "omnidist/model/head_options.hpp"
 
 namespace omnidist::eval {
 
-/// The model's distance normalisation: y = d/d_max, or log(d+1)/log(d_max+1).
+/// The model's distance normalisation: y = d/d_max, or log(d+1)/log(d_max+1)
+/// (model::normalize_distance of the head with this d_max and norm).
 struct DistanceCoding {
   double d_max = 100;
   bool log = false;
+  model::DistanceHeadOptions head() const;
   double normalize(double d) const;
   double denormalize(double y) const;
   /// dy/dd at d: the density of d is the density of y times this.
   double dy_dd(double d) const;
 };
+
+/// A family of distance intervals: the distribution of the normalised distance
+/// about the head's μ with its scale b (model.distance_uncertainty). The
+/// families are rows of interval_families(); a calibration names its family
+/// and everything that depends on it looks the row up once.
+struct IntervalFamily {
+  const char* name;  ///< model.distance_uncertainty's value: laplace | gaussian
+  /// −log density of y under the family at location mu, scale b.
+  double (*nll)(double y, double mu, double b);
+  /// The maximum-likelihood single scale of n residuals r from s1 = Σ|r| and s2 = Σr².
+  double (*ml_scale)(double s1, double s2, double n);
+};
+/// Every family, one row each: to add one, add its row (src/eval/distance_interval.cpp)
+/// and its model.distance_uncertainty value (model/anchor_layout.hpp).
+const std::vector<IntervalFamily>& interval_families();
+/// The row named `name`, or nullptr.
+const IntervalFamily* find_interval_family(const std::string& name);
 
 /// The split-conformal quantile of `sorted` (ascending) scores at `level`: the
 /// ⌈(n + 1)·level⌉-th smallest, +inf when that rank exceeds n (Lei et al.

@@ -118,7 +118,7 @@ class ByteTracker {
     float score = 0, measured = -1;
     TrackStatus status = TrackStatus::kTracked;
     bool activated = false;
-    int start_frame = 0, end_frame = 0, length = 0;
+    int start_frame = 0, end_frame = 0;
   };
   void predict_all();
   void match(std::vector<int>& tracks, std::vector<int>& dets, const std::vector<eval::Detection>& all,
