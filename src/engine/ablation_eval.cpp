@@ -17,6 +17,7 @@
 #include "omnidist/engine/checkpoint_loading.hpp"
 #include "omnidist/engine/device.hpp"
 #include "omnidist/engine/evaluator.hpp"
+#include "omnidist/engine/run_inputs.hpp"
 #include "omnidist/eval/depth_distance.hpp"
 #include "omnidist/eval/distance_estimator.hpp"
 #include "omnidist/eval/nms.hpp"
@@ -45,9 +46,11 @@ void evaluate_at_shifts(const AblationPlan& p, const EvalJob& job, const LoadedM
   auto ds = data::Dataset::open(job.dataset_yaml, p.split);
   const double d_max = ds.config().d_max > 0 ? ds.config().d_max : lm.d_max;
   const std::string group_by = resolve_group_by(p, job.dataset_yaml);
+  const eval::DistanceSource source = eval::parse_distance_source(job.estimator, "ablation.baselines.estimator");
+  const bool learned = source == eval::DistanceSource::kLearned;
   std::unique_ptr<eval::DistanceEstimator> est;
-  if (job.estimator != "learned") est = eval::make_distance_estimator(job.estimator, cfg, ds, d_max);
-  const auto calibration = job.estimator == "learned" ? checkpoint_calibration(lm, job.weights) : std::nullopt;
+  if (!learned) est = eval::make_distance_estimator(source, RunInputs::from_config(cfg).estimator_inputs(cfg, ds, d_max));
+  const auto calibration = learned ? checkpoint_calibration(lm, job.weights) : std::nullopt;
   for (double s : shifts) {
     const std::string rel = metrics_rel(job.folder, s);
     const std::string path = join(p.out, rel);
@@ -55,10 +58,10 @@ void evaluate_at_shifts(const AblationPlan& p, const EvalJob& job, const LoadedM
     EvalOptions eo = EvalOptions::from_config(cfg);
     eo.shift_pp = s;
     eo.group_by = group_by;
-    eo.distance = job.estimator;
+    eo.distance = source;
     eo.progress = false;
     spdlog::info("ablation: evaluating {} ({}) on {} at shift {} px", job.folder, job.estimator, p.split, s);
-    Evaluator ev(lm.model, eo, device_from_string(cfg.get<std::string>("device")));
+    Evaluator ev(lm.model, eo, RunInputs::from_config(cfg).torch_device());
     eval::MetricsReport report = ev.run(ds, est.get());
     if (calibration) add_interval_metrics(report, *calibration, eo.interval_level);
     Json settings = settings_json(eo);
@@ -86,7 +89,7 @@ void evaluate_variant(const AblationPlan& p, const AblationVariant& v, bool reev
 }
 
 std::string evaluate_baseline(const AblationPlan& p, const AblationBaseline& b, bool reeval) {
-  if (b.estimator == "depth-model") {
+  if (b.source == eval::DistanceSource::kDepthModel) {
     const std::string file = depth_model_file(b.depth_model);
     if (file.empty()) {
       spdlog::warn("ablation: {} not run: no depth model given (ablation.baselines[].depth_model: arch + weights, or path)",
@@ -124,7 +127,7 @@ void time_variant(const AblationPlan& p, const AblationVariant& v, bool reeval) 
   o.imgsz = p.speed_imgsz;
   o.iters = p.speed_iters;
   o.warmup = p.speed_warmup;
-  o.fp32_stem = cfg.get<int>("precision_fp32_stem");  // the variant's own stems, as its eval uses
+  o.fp32_stem = RunInputs::from_config(cfg).fp32_stem;  // the variant's own stems, as its eval uses
   o.int8_fp32_stem = cfg.get<int>("quant.fp32_stem");
   // fused + channels-last (+ bf16 where native under auto): the deployed form
   o.variants = {model::BenchVariant{true, true, model::choose_precision(p.speed_precision, torch::kCPU, "speed test")}};

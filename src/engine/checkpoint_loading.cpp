@@ -7,6 +7,7 @@
 #include "omnidist/core/error.hpp"
 #include "omnidist/engine/config_paths.hpp"
 #include "omnidist/engine/int8_calibration.hpp"
+#include "omnidist/engine/run_inputs.hpp"
 #include "omnidist/model/checkpoint.hpp"
 #include "omnidist/model/device_precision.hpp"
 #include "omnidist/model/fused_conv.hpp"
@@ -28,12 +29,13 @@ LoadedModel load_model_checkpoint(const std::string& path, c10::Device device, b
   model::compat::module_to_channels_last(*lm.model);  // inputs go in channels-last too (docs/architecture.md, conventions)
   // Low precision for inference: the fused channels-last model cast to bf16
   // is faster than autocast on fp32 weights (docs/performance.md).
-  const auto prec = model::choose_precision(lm.cfg.get<std::string>("precision"), device, "inference");
+  const RunInputs in = RunInputs::from_config(lm.cfg);
+  const auto prec = model::choose_precision(in.precision, device, "inference");
   if (prec == model::Precision::kINT8) {
     if (!fuse) throw Error("precision int8 runs fused models only (detect.fuse: true)");
     prepare_int8(lm, path);
   } else if (prec != model::Precision::kFP32) {
-    const int stem = lm.cfg.get<int>("precision_fp32_stem");
+    const int stem = in.fp32_stem;
     model::set_compute_dtype(*lm.model, model::to_dtype(prec), stem);
     spdlog::info("{} inference: the first {} layer(s) (precision_fp32_stem) and the output layers stay fp32",
                  model::precision_name(prec), stem);

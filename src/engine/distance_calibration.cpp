@@ -13,6 +13,7 @@
 #include "omnidist/engine/evaluator.hpp"
 #include "omnidist/engine/hooks.hpp"
 #include "omnidist/engine/run_checkpoint.hpp"
+#include "omnidist/engine/run_inputs.hpp"
 #include "omnidist/engine/trainer.hpp"
 #include "omnidist/model/checkpoint.hpp"
 
@@ -40,7 +41,7 @@ eval::IntervalCalibration calibrate_model(const model::Yolo& model, data::Loader
   OD_CHECK(model->layout().has(model::Extra::kDistanceScale),
            "calibrate: the model predicts no distance scale (model.distance_uncertainty: none)");
   eo.shift_pp = 0;
-  eo.distance = "learned";
+  eo.distance = eval::DistanceSource::kLearned;
   Evaluator ev(model, eo, device);
   return calibrate_report(ev.run(val, nullptr), model::to_string(model->options().distance_head().uncertainty()),
                           distance_coding(model->options()), eo);
@@ -98,20 +99,11 @@ eval::IntervalCalibration calibrate_checkpoint(const std::string& weights, const
     throw InputError(weights, 0, "calibrate: the model predicts no distance scale (trained with model.distance_uncertainty: none)");
   Config cfg = lm.cfg;
   apply_runtime(cfg);
-  const std::string data_path = data.empty() ? cfg.get<std::string>("data.dataset") : data;
-  if (data_path.empty()) throw Error("calibrate: --data DATASET.yaml is required");
-  auto ds = data::Dataset::open(data_path, split.empty() ? cfg.get<std::string>("data.val_split") : split);
-  if (int n = cfg.get<int>("data.max_images"); n > 0) ds.truncate(n);
+  const RunInputs in = RunInputs::from_config(cfg, data);
+  auto ds = in.open_split(split.empty() ? in.val_split : split, "calibrate");
   const EvalOptions eo = EvalOptions::from_config(cfg);
-  data::LoaderOptions lo;
-  lo.imgsz = eo.imgsz;
-  lo.stride = static_cast<int>(lm.model->strides().back());
-  lo.batch = eo.batch;
-  lo.workers = eo.workers;
-  lo.shuffle = false;
-  lo.augment = data::TransformOptions::none();
-  data::Loader loader(ds, lo);
-  const auto cal = calibrate_model(lm.model, loader, eo, device_from_string(cfg.get<std::string>("device")));
+  data::Loader loader(ds, eval_loader_options(eo, static_cast<int>(lm.model->strides().back())));
+  const auto cal = calibrate_model(lm.model, loader, eo, in.torch_device());
   store_calibration(weights, cal);
   log_calibration(cal, eo.interval_level, weights);
   return cal;
@@ -129,7 +121,7 @@ class CalibrationHook : public HookBase {
     if (!fs::exists(source)) return;
     spdlog::info("calibrating the distance intervals of {} on the {} split", source, t.loaders().val->dataset().split());
     const LoadedModel lm = load_model_checkpoint(source, t.run().device, /*fuse=*/true);
-    EvalOptions eo = EvalOptions::from_config(t.config());
+    const EvalOptions& eo = t.settings().eval;
     eval::IntervalCalibration cal;
     try {
       cal = calibrate_model(lm.model, *t.loaders().val, eo, t.run().device);

@@ -15,6 +15,8 @@
 #include "omnidist/engine/distance_calibration.hpp"
 #include "omnidist/engine/evaluate_predictions.hpp"
 #include "omnidist/engine/evaluator.hpp"
+#include "omnidist/eval/console_table.hpp"
+#include "omnidist/engine/run_inputs.hpp"
 #include "omnidist/engine/run_outputs.hpp"
 #include "omnidist/eval/predictions.hpp"
 #include "omnidist/eval/report.hpp"
@@ -32,7 +34,7 @@ namespace {
 // second evaluation never replaces the first.
 std::string default_out_for_weights(const std::string& weights, const std::string& split, const EvalOptions& eo,
                                     const std::string& precision) {
-  std::string name = "eval_" + split + "_" + eo.distance;
+  std::string name = "eval_" + split + "_" + eval::to_string(eo.distance);
   if (eo.shift_pp != 0) name += "_shift" + std::to_string(static_cast<int>(eo.shift_pp));
   if (!precision.empty() && precision != "fp32") name += "_" + precision;
   return resolve_run_dir(fs::path(weights).parent_path().string(), name, /*exist_ok=*/false, /*resume=*/false);
@@ -61,11 +63,12 @@ eval::MetricsReport score_predictions(const std::string& path, const data::Datas
 
 // The plots' titles name what was scored: the weights' run folder and file
 // (with the estimator when it is not the learned head), or the predictions file.
-std::string plot_title(const EvalRequest& r, const std::string& estimator) {
+std::string plot_title(const EvalRequest& r, eval::DistanceSource estimator) {
   if (!r.weights) return fs::path(*r.predictions).filename().string();
   const fs::path p(*r.weights);
   const std::string model = p.parent_path().filename().string() + "/" + p.filename().string();
-  return estimator == "learned" ? model : estimator + " distance, boxes of " + model;
+  return estimator == eval::DistanceSource::kLearned ? model
+                                                     : eval::to_string(estimator) + " distance, boxes of " + model;
 }
 
 }  // namespace
@@ -89,16 +92,16 @@ EvalOutcome run_eval(const EvalRequest& r) {
     cfg = r.config.empty() ? Config::defaults(r.overrides) : Config::load(r.config, r.overrides);
   }
   apply_runtime(cfg);
-  const std::string data_path = r.data.empty() ? cfg.get<std::string>("data.dataset") : r.data;
-  if (data_path.empty()) throw Error("eval: --data DATASET.yaml is required");
-  const std::string split = !r.split.empty() ? r.split : weights ? cfg.get<std::string>("data.val_split") : "val";
-  auto ds = data::Dataset::open(data_path, split);
-  if (int n = cfg.get<int>("data.max_images"); n > 0) ds.truncate(n);
+  const RunInputs in = RunInputs::from_config(cfg, r.data);
+  const std::string& data_path = in.dataset;
+  const std::string split = !r.split.empty() ? r.split : weights ? in.val_split : "val";
+  auto ds = in.open_split(split, "eval");
 
   EvalOptions eo = EvalOptions::from_config(cfg);
   const double d_max = ds.config().d_max > 0 ? ds.config().d_max : lm.d_max;
   std::unique_ptr<eval::DistanceEstimator> est;
-  if (eo.distance != "learned") est = eval::make_distance_estimator(eo.distance, cfg, ds, d_max);
+  if (eo.distance != eval::DistanceSource::kLearned)
+    est = eval::make_distance_estimator(eo.distance, in.estimator_inputs(cfg, ds, d_max));
 
   EvalOutcome outcome;
   Json settings = settings_json(eo);
@@ -110,9 +113,9 @@ EvalOutcome run_eval(const EvalRequest& r) {
     settings["fused"] = Json(r.fuse);
     settings["precision"] = Json(model::inference_precision_name(*lm.model));
     if (out.empty()) out = default_out_for_weights(*weights, split, eo, model::inference_precision_name(*lm.model));
-    Evaluator ev(lm.model, eo, device_from_string(cfg.get<std::string>("device")));
+    Evaluator ev(lm.model, eo, in.torch_device());
     outcome.report = ev.run(ds, est.get());
-    if (eo.distance == "learned")
+    if (eo.distance == eval::DistanceSource::kLearned)
       if (auto cal = checkpoint_calibration(lm, *weights)) add_interval_metrics(outcome.report, *cal, eo.interval_level);
   } else {
     settings["predictions"] = Json(*r.predictions);
@@ -125,8 +128,15 @@ EvalOutcome run_eval(const EvalRequest& r) {
   settings["threads"] = Json(static_cast<int64_t>(at::get_num_threads()));  // what the run used
   if (!r.out.empty()) note_replaced(out);
   outcome.metrics_path = eval::write_report(out, outcome.report, settings, /*plots=*/false);
-  eval::write_report_plots(out, outcome.report, plot_title(r, cfg.get<std::string>("eval.distance")));
+  eval::write_report_plots(out, outcome.report, plot_title(r, eo.distance));
   return outcome;
+}
+
+std::string eval_tables(const eval::MetricsReport& r) {
+  std::string s = eval::summary_table(r.overall, r.groups) + "\n\n" + eval::class_table(r.overall) + "\n";
+  if (!r.overall.per_bin.empty()) s += "\n" + eval::bin_table(r.overall) + "\n";
+  if (r.intervals) s += "\n" + interval_table(*r.intervals);
+  return s;
 }
 
 }  // namespace omnidist::engine

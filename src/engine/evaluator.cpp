@@ -51,15 +51,19 @@ Evaluator::Evaluator(model::Yolo model, EvalOptions opt, torch::Device device)
   opt_.check_ranges();
 }
 
-eval::MetricsReport Evaluator::run(const data::Dataset& ds, eval::DistanceEstimator* estimator) {
+data::LoaderOptions eval_loader_options(const EvalOptions& o, int stride) {
   data::LoaderOptions lo;
-  lo.imgsz = opt_.imgsz;
-  lo.stride = static_cast<int>(model_->strides().back());
-  lo.batch = opt_.batch;
-  lo.workers = opt_.workers;
+  lo.imgsz = o.imgsz;
+  lo.stride = stride;
+  lo.batch = o.batch;
+  lo.workers = o.workers;
   lo.shuffle = false;
   lo.augment = data::TransformOptions::none();
-  data::Loader loader(ds, lo);
+  return lo;
+}
+
+eval::MetricsReport Evaluator::run(const data::Dataset& ds, eval::DistanceEstimator* estimator) {
+  data::Loader loader(ds, eval_loader_options(opt_, static_cast<int>(model_->strides().back())));
   return run(loader, estimator);
 }
 

@@ -9,8 +9,10 @@
 #include "omnidist/data/dataset.hpp"
 #include "omnidist/data/diagnostics.hpp"
 #include "omnidist/data/letterbox.hpp"
+#include "omnidist/data/loader.hpp"
 #include "omnidist/engine/device.hpp"
 #include "omnidist/engine/run_checkpoint.hpp"
+#include "omnidist/engine/run_inputs.hpp"
 #include "omnidist/model/checkpoint.hpp"
 #include "omnidist/model/torch_compat.hpp"
 
@@ -54,11 +56,12 @@ namespace {
 
 model::Int8Calibration calibrate_loaded(LoadedModel& lm, const std::string& data, const std::string& split) {
   Config& cfg = lm.cfg;
-  const std::string data_path = data.empty() ? cfg.get<std::string>("data.dataset") : data;
+  const RunInputs in = RunInputs::from_config(cfg, data);
+  const std::string& data_path = in.dataset;
   if (data_path.empty()) throw Error("int8 calibration: no dataset (give --data DATASET.yaml)");
-  const std::string sp = split.empty() ? cfg.get<std::string>("data.train_split") : split;
+  const std::string sp = split.empty() ? in.train_split : split;
   const int n = cfg.get<int>("quant.calib_images");
-  auto images = calibration_images(data_path, sp, n, cfg.get<int>("data.imgsz"));
+  auto images = calibration_images(data_path, sp, n, data::LoaderOptions::from_config(cfg, /*train=*/false).imgsz);
   const auto device = lm.model->anchors().device();
   for (auto& x : images) x = x.to(device);
   const auto o = int8_options(cfg);
@@ -95,7 +98,7 @@ void prepare_int8(LoadedModel& lm, const std::string& source) {
                    lm.cfg.get<int>("quant.fp32_stem"));
     spdlog::info("int8: the calibration stored in {} ({} images, {})", source, cal.images, cal.method);
   } else {
-    if (lm.cfg.get<std::string>("data.dataset").empty())
+    if (RunInputs::from_config(lm.cfg).dataset.empty())
       throw InputError(source, 0, "precision int8: the checkpoint holds no int8 calibration and its config names no "
                                   "dataset; run `omnidist quantize --weights " + source + " --data DATASET.yaml`");
     cal = calibrate_loaded(lm, "", "");

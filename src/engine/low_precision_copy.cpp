@@ -105,16 +105,13 @@ void LowPrecisionCopy::sync_modes() {
   for (std::size_t i = 0; i < cm.size() && i < mm.size(); ++i) cm[i]->train(mm[i]->is_training());
 }
 
-std::unique_ptr<LowPrecisionCopy> make_low_precision_copy(const Config& cfg, model::Yolo master,
-                                                          const torch::Device& device, bool announce) {
-  const std::string mode = cfg.get<std::string>("train.precision_mode");
-  if (mode != "auto" && mode != "copy" && mode != "autocast")
-    throw ConfigError("train.precision_mode", "must be auto, copy or autocast, not '" + mode + "'");
-  const auto precision = model::parse_precision(cfg.get<std::string>("train.precision"));
+std::unique_ptr<LowPrecisionCopy> make_low_precision_copy(model::Precision precision, PrecisionMode mode,
+                                                          model::Yolo master, const torch::Device& device,
+                                                          bool announce) {
   if (precision == model::Precision::kFP32) return nullptr;
   // CUDA keeps autocast under auto: the well-trodden path there (and the one
   // tested on a GPU); the copy is what makes bf16 pay on the CPU.
-  const bool copy = mode == "copy" || (mode == "auto" && !device.is_cuda());
+  const bool copy = mode == PrecisionMode::kCopy || (mode == PrecisionMode::kAuto && !device.is_cuda());
   spdlog::log(announce ? spdlog::level::info : spdlog::level::debug,
               "train precision {}: {}", model::precision_name(precision),
               copy ? "forward/backward on a low-precision copy of the fp32 master weights (BatchNorm in fp32)"

@@ -20,9 +20,11 @@
 #include "omnidist/core/progress.hpp"
 #include "omnidist/data/dataset.hpp"
 #include "omnidist/data/letterbox.hpp"
+#include "omnidist/data/loader.hpp"
 #include "omnidist/engine/evaluator.hpp"
 #include "omnidist/engine/overlay_labels.hpp"
 #include "omnidist/engine/overlay_video.hpp"
+#include "omnidist/engine/run_inputs.hpp"
 #include "omnidist/eval/nms.hpp"
 #include "omnidist/eval/plot.hpp"
 #include "omnidist/eval/predictions.hpp"
@@ -39,8 +41,8 @@ PredictOptions PredictOptions::from_config(const Config& cfg) {
   o.conf = cfg.get<double>("detect.conf");
   o.iou = cfg.get<double>("detect.iou");
   o.max_det = cfg.get<int>("detect.max_det");
-  o.imgsz = cfg.get<int>("data.imgsz");
-  o.fp32_stem = cfg.get<int>("precision_fp32_stem");
+  o.imgsz = data::LoaderOptions::from_config(cfg, /*train=*/false).imgsz;
+  o.fp32_stem = RunInputs::from_config(cfg).fp32_stem;
   return o;
 }
 

@@ -26,12 +26,11 @@ std::string read_text(const std::string& path) {
 }
 }  // namespace
 
-void add_run_info(model::Checkpoint& c, const Config& cfg, const std::vector<std::string>& names, bool training) {
+void add_run_info(model::Checkpoint& c, const std::string& ds, const std::vector<std::string>& names, bool training) {
   c.strings[model::kKindKey] = training ? "training" : "inference";
   if (!names.empty()) c.strings[model::kNamesKey] = model::join_names(names);
   // The calibration travels with the weights: a deployed model needs the
   // principal point it was trained with even where the dataset is absent.
-  const std::string ds = cfg.get<std::string>("data.dataset");
   if (ds.empty()) return;
   try {
     const std::string yaml = fs::is_directory(ds) ? (fs::path(ds) / "dataset.yaml").string() : ds;
@@ -52,7 +51,7 @@ void save_inference_checkpoint(Trainer& t, const std::string& path, bool fp16) {
   c.config_yaml = t.config().dump();
   c.scalars["best_fitness"] = t.record().best.fitness();
   c.scalars["best_epoch"] = t.record().best.epoch();
-  add_run_info(c, t.config(), t.class_names(), /*training=*/false);
+  add_run_info(c, t.inputs().dataset, t.class_names(), /*training=*/false);
   model::save_checkpoint(path, model::inference_checkpoint(c, fp16));
 }
 

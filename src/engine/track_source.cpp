@@ -21,6 +21,7 @@
 #include "omnidist/core/progress.hpp"
 #include "omnidist/engine/overlay_labels.hpp"
 #include "omnidist/engine/overlay_video.hpp"
+#include "omnidist/engine/run_inputs.hpp"
 #include "omnidist/data/dataset.hpp"
 #include "omnidist/data/dataset_config.hpp"
 #include "omnidist/track/byte_tracker.hpp"
@@ -232,7 +233,7 @@ std::optional<geometry::Calibration> find_track_calibration(const std::string& f
         return geometry::read_calibration(used);
       }
   }
-  const std::string data = cfg.get<std::string>("data.dataset", "");
+  const std::string data = RunInputs::from_config(cfg).dataset;
   if (!data.empty() && fs::exists(data)) {
     const std::string cal = data::read_dataset_config(data).calibration_path();
     if (!cal.empty() && fs::exists(cal)) {
@@ -440,5 +441,7 @@ TrackSummary track_detections(const std::string& detections, const Config& cfg, 
   s.tracker_ms_per_frame = 1e3 * s.seconds / static_cast<double>(s.frames);
   return s;
 }
+
+void check_fps_flag(double fps, const std::string& flag) { track::check_frame_rate(fps, flag); }
 
 }  // namespace omnidist::engine

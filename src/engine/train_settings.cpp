@@ -17,6 +17,10 @@ TrainSettings TrainSettings::from_config(const Config& cfg) {
   s.plots = cfg.get<bool>("train.plots");
   s.tensorboard = cfg.get<bool>("train.tensorboard");
   s.precision = cfg.get<std::string>("train.precision");
+  const std::string mode = cfg.get<std::string>("train.precision_mode");
+  if (mode != "auto" && mode != "copy" && mode != "autocast")
+    throw ConfigError("train.precision_mode", "must be auto, copy or autocast, not '" + mode + "'");
+  s.precision_mode = mode == "copy" ? PrecisionMode::kCopy : mode == "autocast" ? PrecisionMode::kAutocast : PrecisionMode::kAuto;
   const std::string best = cfg.get<std::string>("train.best_precision");
   if (best != "fp32" && best != "fp16") throw ConfigError("train.best_precision", "must be fp32 or fp16, not '" + best + "'");
   s.best_fp16 = best == "fp16";

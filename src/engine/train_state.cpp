@@ -72,7 +72,7 @@ void Trainer::save_checkpoint(const std::string& path) {
   c.scalars["bad_steps"] = state_.bad_steps;
   record_.best.save(c);
   c.tensors["rng_cpu"] = at::detail::getDefaultCPUGenerator().get_state();
-  add_run_info(c, cfg_, names_, /*training=*/true);
+  add_run_info(c, inputs_.dataset, names_, /*training=*/true);
   // > 0 only for the mid-epoch save after SIGINT/SIGTERM: the epoch continues
   // at this batch with its running sums.
   c.scalars["epoch_batch"] = resume_batch_;

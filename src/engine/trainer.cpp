@@ -19,6 +19,7 @@
 #include "omnidist/engine/optimizer.hpp"
 #include "omnidist/engine/resume.hpp"
 #include "omnidist/engine/config_paths.hpp"
+#include "omnidist/engine/run_inputs.hpp"
 #include "omnidist/engine/run_outputs.hpp"
 #include "omnidist/engine/validator.hpp"
 #include "omnidist/model/device_precision.hpp"
@@ -44,6 +45,8 @@ model::Yolo Trainer::eval_model() {
 }
 
 void Trainer::setup(bool resume) {
+  absolutize_paths(cfg_, {""});  // config.yaml and checkpoints then work from any folder
+  inputs_ = RunInputs::from_config(cfg_);
   open_run_folder(resume);
   join_processes();
   const Splits splits = open_datasets();
@@ -107,22 +110,18 @@ void Trainer::join_processes() {
     add_log_file(run_.dir + "/train.log");
   }
   seed_everything(cfg_.get<uint64_t>("seed"));
-  run_.device = device_from_string(cfg_.get<std::string>("device"));
+  run_.device = inputs_.torch_device();
   if (run_.device.is_cuda() && run_.dist.enabled()) run_.device = torch::Device(torch::kCUDA, run_.dist.local_rank);
 }
 
 // The train and val splits; the class count and d_max they imply are
 // recorded in the config so that eval/detect rebuild the same model.
 Trainer::Splits Trainer::open_datasets() {
-  absolutize_paths(cfg_, {""});  // config.yaml and checkpoints then work from any folder
-  const std::string ds_path = cfg_.get<std::string>("data.dataset");
+  const std::string& ds_path = inputs_.dataset;
   if (ds_path.empty()) throw ConfigError("data.dataset", "no dataset given (data.dataset=path/to/dataset.yaml)");
-  auto train_ds = data::Dataset::open(ds_path, cfg_.get<std::string>("data.train_split"));
-  auto val_ds = data::Dataset::open(ds_path, cfg_.get<std::string>("data.val_split"));
-  if (int mi = cfg_.get<int>("data.max_images"); mi > 0) {  // smoke runs: the first N of each split
-    train_ds.truncate(static_cast<size_t>(mi));
-    val_ds.truncate(static_cast<size_t>(mi));
-  }
+  // smoke runs (data.max_images): the first N of each split
+  auto train_ds = inputs_.open_split(inputs_.train_split, "train");
+  auto val_ds = inputs_.open_split(inputs_.val_split, "train");
   // An empty split would "train" nothing and save an untrained best.ckpt.
   for (auto* ds : {&train_ds, &val_ds})
     if (ds->size() == 0)
@@ -182,9 +181,10 @@ void Trainer::build_model(const data::Dataset& train_ds, bool resume) {
   if (channels_last_) model::compat::module_to_channels_last(*modules_.model);
   // The resolved precision replaces `auto` in the live config (config.yaml
   // on disk keeps what was asked for, so --resume compares like with like).
-  if (cfg_.get<std::string>("train.precision") == "int8")
+  const std::string asked = cfg_.get<std::string>("train.precision");
+  if (asked == "int8")
     throw ConfigError("train.precision", "int8 is an inference precision (eval, detect, bench); train in fp32 or bf16");
-  precision_ = model::choose_precision(cfg_.get<std::string>("train.precision"), run_.device, "train");
+  precision_ = model::choose_precision(asked, run_.device, "train");
   cfg_.set("train.precision", YAML::Node(std::string(model::precision_name(precision_))));
 }
 

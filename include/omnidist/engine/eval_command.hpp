@@ -36,5 +36,8 @@ struct EvalOutcome {
 /// Error naming the flag for a request that cannot run (both or neither
 /// source, --config with a checkpoint, no dataset).
 EvalOutcome run_eval(const EvalRequest& r);
+/// The terminal's tables of an evaluation: summary (with groups), per class,
+/// per distance bin, and the distance intervals when they were scored.
+std::string eval_tables(const eval::MetricsReport& r);
 
 }  // namespace omnidist::engine

@@ -19,14 +19,11 @@
 
 #include "omnidist/data/collate.hpp"
 #include "omnidist/data/dataset.hpp"
+#include "omnidist/data/loader.hpp"
 #include "omnidist/engine/eval_options.hpp"
 #include "omnidist/eval/distance_estimator.hpp"
 #include "omnidist/eval/metrics.hpp"
 #include "omnidist/model/yolo.hpp"
-
-namespace omnidist::data {
-class Loader;
-}
 
 namespace omnidist::engine {
 
@@ -35,6 +32,10 @@ namespace omnidist::engine {
 /// to the image), with the distance and its scale where `layout` has them.
 std::vector<eval::Detection> detections_from_nms(const torch::Tensor& dets, const data::LetterboxInfo& lb,
                                                  const model::AnchorLayout& layout);
+
+/// The loader an evaluation reads a split with: `o`'s image size, batch and
+/// workers, the model's largest `stride`, in order, without augmentation.
+data::LoaderOptions eval_loader_options(const EvalOptions& o, int stride);
 
 class Evaluator {
  public:

@@ -27,14 +27,15 @@
 // drift. Nor is fp32 BN slower: LibTorch 1.13's CPU batch norm takes a bf16
 // input with fp32 parameters (mixed type) and returns bf16, and a whole step
 // with it timed at least as fast as an all-bf16 copy (docs/performance.md,
-// "BatchNorm in the bf16 copy"; `test_engine "[.bench][precision]"`).
+// "BatchNorm in the bf16 copy"; `omnidist bench --train-copy`).
 #include <torch/torch.h>
 
 #include <memory>
 #include <utility>
 #include <vector>
 
-#include "omnidist/core/config.hpp"
+#include "omnidist/engine/train_settings.hpp"
+#include "omnidist/model/precision.hpp"
 #include "omnidist/model/yolo.hpp"
 
 namespace omnidist::engine {
@@ -85,12 +86,13 @@ class LowPrecisionCopy {
   std::vector<Pair> bn_buffers_;  ///< unshared only (batchnorm_fp32 false)
 };
 
-/// The trainer's entry point: `train.precision` (already resolved: fp32,
-/// bf16, fp16) and `train.precision_mode` (auto | copy | autocast; auto =
-/// copy on the CPU, autocast on CUDA) → a copy of `master`, or nullptr when
-/// the step runs on the masters (fp32, or autocast). Throws ConfigError on an
-/// unknown mode; `announce` logs the choice at info level (else debug).
-std::unique_ptr<LowPrecisionCopy> make_low_precision_copy(const Config& cfg, model::Yolo master,
-                                                          const torch::Device& device, bool announce = false);
+/// The trainer's entry point: `precision` (train.precision, resolved: fp32,
+/// bf16, fp16) and `mode` (train.precision_mode, TrainSettings'; auto = copy
+/// on the CPU, autocast on CUDA) → a copy of `master`, or nullptr when the
+/// step runs on the masters (fp32, or autocast); `announce` logs the choice
+/// at info level (else debug).
+std::unique_ptr<LowPrecisionCopy> make_low_precision_copy(model::Precision precision, PrecisionMode mode,
+                                                          model::Yolo master, const torch::Device& device,
+                                                          bool announce = false);
 
 }  // namespace omnidist::engine

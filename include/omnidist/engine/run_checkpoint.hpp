@@ -11,9 +11,10 @@ namespace omnidist::engine {
 
 class Trainer;
 
-/// Class names, checkpoint kind and the dataset's calibration text (when it
-/// has one) into `c.strings`.
-void add_run_info(model::Checkpoint& c, const Config& cfg, const std::vector<std::string>& names, bool training);
+/// Class names, checkpoint kind and the calibration text of the dataset
+/// `dataset` (dataset.yaml or its folder; when it has one) into `c.strings`.
+void add_run_info(model::Checkpoint& c, const std::string& dataset, const std::vector<std::string>& names,
+                  bool training);
 
 /// best.ckpt: the trainer's EMA (else model) weights (half precision when
 /// `fp16`: train.best_precision), config, names, calibration; no optimizer,

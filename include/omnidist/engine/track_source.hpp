@@ -26,6 +26,9 @@
 
 namespace omnidist::engine {
 
+/// Error naming `flag` unless `fps` is a usable frame rate (track/mot_io.hpp: finite, within its range).
+void check_fps_flag(double fps, const std::string& flag);
+
 struct TrackRunOptions {
   double fps = 0;         ///< > 0: the frame rate to use (else the video's, or track.fps for frames)
   bool save_video = true;

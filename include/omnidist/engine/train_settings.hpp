@@ -14,6 +14,11 @@ class Config;
 
 namespace omnidist::engine {
 
+/// train.precision_mode: how a low-precision step runs (engine/low_precision_copy.hpp):
+/// on a bf16/fp16 copy of the fp32 masters, under autocast, or auto (the copy
+/// on the CPU, autocast on CUDA).
+enum class PrecisionMode { kAuto, kCopy, kAutocast };
+
 struct TrainSettings {
   // the loop
   bool freeze_bn = false;     ///< train.freeze_bn: BatchNorm in eval mode while training
@@ -27,6 +32,7 @@ struct TrainSettings {
   bool plots = true;          ///< train.plots: mosaics, results.png, the final validation plots
   bool tensorboard = true;    ///< train.tensorboard: events.out.tfevents.*
   std::string precision;      ///< train.precision as resolved (what runs: fp32, bf16 or fp16)
+  PrecisionMode precision_mode = PrecisionMode::kAuto;  ///< train.precision_mode
   bool best_fp16 = false;     ///< train.best_precision == fp16: best.ckpt's weights in half precision
   std::string run_name;       ///< name: the run's title on its plots
   // the validator
@@ -34,7 +40,8 @@ struct TrainSettings {
   EvalOptions eval;                ///< eval.*, data.imgsz / workers: how validation scores
 
   /// ConfigError naming the key for a value outside its choices
-  /// (train.best_precision: fp32 or fp16).
+  /// (train.best_precision: fp32 or fp16; train.precision_mode: auto, copy
+  /// or autocast).
   static TrainSettings from_config(const Config& cfg);
 };
 
