@@ -30,7 +30,7 @@ class CallbackHook : public engine::HookBase {
     e.epochs = t.state().epochs;
     e.metrics = t.record().metrics.values();
     e.run_dir = t.run().dir;
-    if (!cb_.on_epoch_end(e)) t.state().stop = t.state().early_stopped = true;
+    if (!cb_.on_epoch_end(e)) t.request_stop("stopping: on_epoch_end returned false");
   }
 
  private:

@@ -125,7 +125,7 @@ std::shared_ptr<const eval::MetricsReport> validate_best(Trainer& t, const std::
   const LoadedModel lm = load_model_checkpoint(best, t.run().device, /*fuse=*/true);
   EvalOptions o = t.settings().eval;
   o.shift_pp = 0;
-  o.distance = "learned";
+  o.distance = eval::DistanceSource::kLearned;
   Evaluator ev(lm.model, o, t.run().device);
   return std::make_shared<const eval::MetricsReport>(ev.run(*t.loaders().val, nullptr));
 }
@@ -154,20 +154,22 @@ class FinalOutputsHook : public HookBase {
   }
 
  private:
-  // record().final_val / final_source: best.ckpt's validation, else the last epoch's.
+  // set_final_validation: best.ckpt's validation, else the last epoch's.
   static void final_validation(Trainer& t, const std::string& best) {
-    t.record().final_val = t.record().last_val;
-    t.record().final_source = "the last epoch";
-    if (!fs::exists(best) || !t.loaders().val) return;
-    const int epoch = t.record().best.epoch();
-    spdlog::info("validating best.ckpt{} on the {} split", epoch >= 0 ? fmt::format(" (epoch {})", epoch + 1) : "",
-                 t.loaders().val->dataset().split());
-    try {
-      t.record().final_val.report = validate_best(t, best);
-      t.record().final_source = epoch >= 0 ? fmt::format("best.ckpt, epoch {}", epoch + 1) : "best.ckpt";
-    } catch (const Error& e) {
-      spdlog::warn("best.ckpt could not be validated ({}); the final validation is the last epoch's", e.what());
+    ValMetrics v = t.record().last_val;
+    std::string source = "the last epoch";
+    if (fs::exists(best) && t.loaders().val) {
+      const int epoch = t.record().best.epoch();
+      spdlog::info("validating best.ckpt{} on the {} split", epoch >= 0 ? fmt::format(" (epoch {})", epoch + 1) : "",
+                   t.loaders().val->dataset().split());
+      try {
+        v.report = validate_best(t, best);
+        source = epoch >= 0 ? fmt::format("best.ckpt, epoch {}", epoch + 1) : "best.ckpt";
+      } catch (const Error& e) {
+        spdlog::warn("best.ckpt could not be validated ({}); the final validation is the last epoch's", e.what());
+      }
     }
+    t.set_final_validation(std::move(v), std::move(source));
   }
   static void summary_lines(Trainer& t, const std::string& best) {
     auto line = [&](const char* what, const std::string& path) {

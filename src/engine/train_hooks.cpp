@@ -5,6 +5,7 @@
 #include "omnidist/engine/train_hooks.hpp"
 #include "omnidist/engine/distance_calibration.hpp"
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -30,7 +31,7 @@ namespace omnidist::engine {
 namespace {
 
 // Sets lr, momentum and gradient accumulation from the schedule at each epoch
-// and step. Reads epoch, global_iter; writes the optimizer's groups, accumulate.
+// and step. Reads epoch, global_iter; calls set_lr_momentum, set_accumulate.
 class ScheduleHook : public HookBase {
  public:
   void before_epoch(Trainer& t) override { apply(t); }
@@ -39,19 +40,19 @@ class ScheduleHook : public HookBase {
  private:
   static void apply(Trainer& t) {
     auto s = t.modules().schedule->at(t.state().epoch, t.state().global_iter);
-    set_lr_momentum(*t.modules().optimizer, s.lr, s.momentum);
-    t.state().accumulate = s.accumulate;
+    t.set_lr_momentum(s.lr, s.momentum);
+    t.set_accumulate(s.accumulate);
   }
 };
 
 // Puts the epoch's training record: epoch, the mean of each loss term over
 // the epoch's steps (averaged over ranks), train/total, and each group's lr.
-// Reads epoch_loss, epoch_steps, the optimizer; writes metrics.
+// Reads epoch_loss, epoch_steps, the optimizer; records metrics.
 class TrainLossHook : public HookBase {
  public:
   explicit TrainLossHook(std::string precision) : precision_(std::move(precision)) {}
   void after_epoch(Trainer& t) override {
-    t.record().metrics.put("epoch", t.state().epoch + 1);  // from 1, as the terminal, status.json and "best epoch"
+    t.record_metric("epoch", t.state().epoch + 1);  // from 1, as the terminal, status.json and "best epoch"
     loss::LossItems mean{t.state().epoch_steps ? t.state().epoch_loss.values / double(t.state().epoch_steps) : t.state().epoch_loss.values.clone()};
     if (t.run().pg) {  // the mean of the ranks' means, over the ranks that trained a step
       auto both = torch::cat({mean.values.to(torch::kFloat), torch::ones({1}) * (t.state().epoch_steps > 0 ? 1.0f : 0.0f)});
@@ -60,9 +61,9 @@ class TrainLossHook : public HookBase {
       const int64_t k = loss::LossItems::kCount;
       mean.values = both.slice(0, 0, k) / std::max(1.0f, both[k].item<float>());
     }
-    t.record().metrics.put(mean.named("train/"));
-    t.record().metrics.put_text("precision", precision_);  // resolved: what ran
-    for (int j = 0; j < kParamGroups; ++j) t.record().metrics.put("lr" + std::to_string(j), get_lr(*t.modules().optimizer, j));
+    t.record_metrics(mean.named("train/"));
+    t.record_text("precision", precision_);  // resolved: what ran
+    for (int j = 0; j < kParamGroups; ++j) t.record_metric("lr" + std::to_string(j), get_lr(*t.modules().optimizer, j));
   }
 
  private:
@@ -70,12 +71,11 @@ class TrainLossHook : public HookBase {
 };
 
 // Under DDP with distributed.sync_bn: averages the BatchNorm running
-// statistics over ranks before rank 0 validates and saves. Reads and writes
-// the model's BN buffers.
+// statistics over ranks before rank 0 validates and saves: average_batchnorm.
 class BatchNormSyncHook : public HookBase {
  public:
   void after_epoch(Trainer& t) override {
-    if (t.run().pg) average_bn_stats(*t.run().pg, *t.modules().model);
+    t.average_batchnorm();
   }
 };
 
@@ -142,17 +142,15 @@ class RankAgreementHook : public HookBase {
 };
 
 // Runs the validator on validated epochs (every train.val_interval, and the
-// last) on rank 0. Writes last_val, and metrics: its values and fitness
-// (absent on other epochs, so results.csv leaves their cells empty).
+// last) on rank 0: record_validation (last_val, its values and fitness in the
+// metrics; absent on other epochs, so results.csv leaves their cells empty).
 class ValidationHook : public HookBase {
  public:
   explicit ValidationHook(int val_interval) : every_(std::max(1, val_interval)) {}
   void after_epoch(Trainer& t) override {
     const bool last = t.state().epoch + 1 == t.state().epochs;
     if (!((t.state().epoch + 1) % every_ == 0 || last) || !t.is_main()) return;
-    t.record().last_val = t.run_validation();
-    t.record().metrics.put(t.record().last_val.values);
-    t.record().metrics.put("fitness", t.record().last_val.fitness);
+    t.record_validation(t.run_validation());
   }
 
  private:
@@ -160,24 +158,24 @@ class ValidationHook : public HookBase {
 };
 
 // Puts the epoch's time, the time of each step phase and the throughput of
-// all ranks together. Reads epoch_seconds, phase_seconds, epoch_images; writes metrics.
+// all ranks together. Reads epoch_seconds, phase_seconds, epoch_images; records metrics.
 class ThroughputHook : public HookBase {
  public:
   void after_epoch(Trainer& t) override {
-    t.record().metrics.put("time_s", t.state().epoch_seconds);
+    t.record_metric("time_s", t.state().epoch_seconds);
     for (size_t k = 0; k < t.state().phase_seconds.size() && k < size_t(kPhaseCount); ++k)
-      t.record().metrics.put(kPhaseNames[k], t.state().phase_seconds[k]);
+      t.record_metric(kPhaseNames[k], t.state().phase_seconds[k]);
     // Each rank sees its shard of the global batch.
-    t.record().metrics.put("images_per_s",
+    t.record_metric("images_per_s",
                   t.state().epoch_seconds > 0 ? double(t.state().epoch_images) * t.run().dist.world_size / t.state().epoch_seconds : 0.0);
   }
 };
 
 // Updates the best-fitness tracker with this epoch's fitness (the latest
-// validation's). Reads last_val; writes best.
+// validation's): update_best_fitness.
 class BestFitnessHook : public HookBase {
  public:
-  void after_epoch(Trainer& t) override { t.record().best.update(t.state().epoch, t.record().last_val.fitness); }
+  void after_epoch(Trainer& t) override { t.update_best_fitness(); }
 };
 
 // Logs the epoch's fixed-column row (eval/console_table.hpp; "–" where this
@@ -325,20 +323,22 @@ class PlotHook : public HookBase {
 
 // Stops the run after train.patience epochs without a better fitness; under
 // DDP rank 0 decides (it alone validates) and every rank follows. Reads
-// best; writes stop, early_stopped.
+// best; calls request_stop.
 class EarlyStopHook : public HookBase {
  public:
   explicit EarlyStopHook(int patience) : patience_(patience) {}
   void after_epoch(Trainer& t) override {
-    if (patience_ > 0 && t.record().best.epochs_without_improvement() >= patience_) {
-      spdlog::info("early stop: no better fitness for {} epochs (best epoch {})", patience_, t.record().best.epoch() + 1);
-      t.state().stop = t.state().early_stopped = true;
-    }
-    if (t.run().pg) {
-      auto flag = torch::tensor({t.is_main() && t.state().stop ? 1.0f : 0.0f});
+    bool stop = patience_ > 0 && t.record().best.epochs_without_improvement() >= patience_;
+    std::string reason = stop ? fmt::format("early stop: no better fitness for {} epochs (best epoch {})", patience_,
+                                            t.record().best.epoch() + 1)
+                              : std::string();
+    if (t.run().pg) {  // rank 0's decision, on every rank
+      auto flag = torch::tensor({t.is_main() && stop ? 1.0f : 0.0f});
       t.run().pg->allreduce_sum(flag);
-      t.state().stop = t.state().early_stopped = flag.item<float>() > 0;
+      stop = flag.item<float>() > 0;
+      if (!t.is_main()) reason = "early stop: rank 0 found no better fitness";
     }
+    if (stop) t.request_stop(reason);
   }
 
  private:

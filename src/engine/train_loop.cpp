@@ -15,6 +15,8 @@
 #include "omnidist/core/logging.hpp"
 #include "omnidist/core/progress.hpp"
 #include "omnidist/data/loader.hpp"
+#include "omnidist/engine/distributed.hpp"
+#include "omnidist/engine/optimizer.hpp"
 #include "omnidist/engine/resume.hpp"
 #include "omnidist/engine/run_outputs.hpp"
 #include "omnidist/engine/train_hooks.hpp"
@@ -168,7 +170,8 @@ int Trainer::begin_epoch() {
   grad_scaler_ = GradScaler(precision_ == model::Precision::kFP16);
   // bf16 on the CPU: forward/backward on a bf16 copy of the fp32 masters, made
   // after the modes above are set (engine/low_precision_copy.hpp).
-  lp_copy_ = make_low_precision_copy(cfg_, modules_.model, run_.device, /*announce=*/state_.epoch == state_.start_epoch);
+  lp_copy_ = make_low_precision_copy(precision_, settings_.precision_mode, modules_.model, run_.device,
+                                     /*announce=*/state_.epoch == state_.start_epoch);
   state_.phase_seconds.assign(kPhaseCount, 0.0);
   return first_batch;
 }
@@ -347,6 +350,36 @@ TrainSummary Trainer::summary() const {
     for (int64_t k = 0; k < loss::LossItems::kCount; ++k) s.final_train_losses.push_back(mean[k]);
   }
   return s;
+}
+
+void Trainer::set_lr_momentum(const double (&lr)[kParamGroups], double momentum) {
+  engine::set_lr_momentum(*modules_.optimizer, lr, momentum);
+}
+void Trainer::set_accumulate(int n) { state_.accumulate = n; }
+void Trainer::record_metric(const std::string& key, double value) { record_.metrics.put(key, value); }
+void Trainer::record_metrics(const EpochMetrics::Values& values) { record_.metrics.put(values); }
+void Trainer::record_text(const std::string& key, const std::string& text) { record_.metrics.put_text(key, text); }
+
+void Trainer::record_validation(ValMetrics v) {
+  record_.last_val = std::move(v);
+  record_.metrics.put(record_.last_val.values);
+  record_.metrics.put("fitness", record_.last_val.fitness);
+}
+
+void Trainer::update_best_fitness() { record_.best.update(state_.epoch, record_.last_val.fitness); }
+
+void Trainer::set_final_validation(ValMetrics v, std::string source) {
+  record_.final_val = std::move(v);
+  record_.final_source = std::move(source);
+}
+
+void Trainer::average_batchnorm() {
+  if (run_.pg) average_bn_stats(*run_.pg, *modules_.model);
+}
+
+void Trainer::request_stop(const std::string& reason) {
+  if (!reason.empty()) spdlog::info("{}", reason);
+  state_.stop = state_.early_stopped = true;
 }
 
 ValMetrics Trainer::run_validation() {

@@ -186,7 +186,7 @@ struct UserHook : omnidist::engine::HookBase {
     for (std::string l; std::getline(f, l);) ++lines;
     saw_csv_rows.push_back(lines - 1);
     saw_last_epoch.push_back(fs::exists(run / "last.ckpt") ? t.state().start_epoch : -1);
-    t.record().metrics.put("user/epoch_seen", t.state().epoch + 1);
+    t.record_metric("user/epoch_seen", t.state().epoch + 1);
   }
   std::vector<bool> saw_fitness;
   std::vector<long> saw_csv_rows, saw_last_epoch;

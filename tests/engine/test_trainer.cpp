@@ -101,7 +101,7 @@ struct RecordInitialLoss : omnidist::engine::HookBase {
 };
 
 struct StopAfterFirstEpoch : omnidist::engine::HookBase {
-  void after_epoch(Trainer& t) override { t.state().stop = true; }
+  void after_epoch(Trainer& t) override { t.request_stop("stopping after the first epoch (test)"); }
 };
 
 struct PoisonWeights : omnidist::engine::HookBase {

@@ -28,6 +28,7 @@
 #include "omnidist/engine/epoch_metrics.hpp"
 #include "omnidist/engine/grad_scaler.hpp"
 #include "omnidist/engine/hooks.hpp"
+#include "omnidist/engine/run_inputs.hpp"
 #include "omnidist/engine/schedule.hpp"
 #include "omnidist/engine/train_settings.hpp"
 #include "omnidist/loss/yolo_loss.hpp"
@@ -65,8 +66,8 @@ struct ValMetrics {
 };
 
 /// Where the run is: the loop's counters and this epoch's running sums. The
-/// trainer moves them; hooks read them (ScheduleHook sets `accumulate`,
-/// EarlyStopHook `stop`).
+/// trainer moves them; hooks read them and change `accumulate`
+/// (Trainer::set_accumulate) and `stop` (Trainer::request_stop) only.
 struct TrainState {
   int epoch = 0;              ///< the epoch being trained (0-based)
   int start_epoch = 0;        ///< the first epoch to run; a resume continues here (last.ckpt)
@@ -108,7 +109,8 @@ struct TrainLoaders {
   std::unique_ptr<data::Loader> train, val;
 };
 
-/// What the run has measured: hooks put, writers read.
+/// What the run has measured: hooks put (through Trainer's record_* and
+/// set_final_validation), writers read.
 struct RunRecord {
   BestFitness best;     ///< best fitness so far and the patience count (saved in last.ckpt)
   ValMetrics last_val;  ///< the latest validation (of this epoch or an earlier one)
@@ -136,20 +138,39 @@ class Trainer {
   using ValidateFn = std::function<ValMetrics(Trainer&)>;
   void set_validator(ValidateFn fn) { validator_ = std::move(fn); }
 
-  // The parts hooks work with. The resolved config is read-only: hooks get
-  // their settings when they are built (engine/train_settings.hpp).
+  // What hooks see: read-only views of the run. The resolved config is
+  // read-only too: hooks get their settings when they are built
+  // (engine/train_settings.hpp).
   const Config& config() const { return cfg_; }
-  RunContext& run() { return run_; }
   const RunContext& run() const { return run_; }
-  TrainModules& modules() { return modules_; }
   const TrainModules& modules() const { return modules_; }
-  TrainLoaders& loaders() { return loaders_; }
   const TrainLoaders& loaders() const { return loaders_; }
-  TrainState& state() { return state_; }
   const TrainState& state() const { return state_; }
-  RunRecord& record() { return record_; }
   const RunRecord& record() const { return record_; }
   bool is_main() const { return run_.is_main(); }
+
+  // What a hook may change, one action each (engine/train_hooks.cpp says
+  // which hook calls which).
+  /// The optimizer's learning rate per parameter group and its momentum (the schedule's).
+  void set_lr_momentum(const double (&lr)[kParamGroups], double momentum);
+  /// Batches per optimizer step from the next step on.
+  void set_accumulate(int n);
+  /// A value of this epoch's metrics (results.csv, the epoch row, TensorBoard).
+  void record_metric(const std::string& key, double value);
+  void record_metrics(const EpochMetrics::Values& values);
+  /// A text cell of this epoch's results.csv row.
+  void record_text(const std::string& key, const std::string& text);
+  /// This epoch's validation: the latest (record().last_val), its values and
+  /// fitness put into the metrics.
+  void record_validation(ValMetrics v);
+  /// The best-fitness tracker updated with this epoch and the latest validation's fitness.
+  void update_best_fitness();
+  /// After training: the final validation and what it validated.
+  void set_final_validation(ValMetrics v, std::string source);
+  /// Under DDP: BatchNorm running statistics averaged over the ranks.
+  void average_batchnorm();
+  /// The run stops after this epoch (TrainSummary::early_stopped); `reason` is logged.
+  void request_stop(const std::string& reason);
 
   /// Model used for validation and saving as "best": the EMA when on.
   model::Yolo eval_model();
@@ -158,6 +179,8 @@ class Trainer {
   void load_checkpoint(const std::string& path);
   /// The train.* settings, resolved at the end of setup (engine/train_settings.hpp).
   const TrainSettings& settings() const { return settings_; }
+  /// The dataset, splits and device, resolved once at the start of setup (engine/run_inputs.hpp).
+  const RunInputs& inputs() const { return inputs_; }
   int nc() const { return nc_; }
   double d_max() const { return d_max_; }
   const std::vector<std::string>& class_names() const { return names_; }
@@ -211,6 +234,7 @@ class Trainer {
   std::vector<std::shared_ptr<HookBase>> hooks_;  ///< the user's until train(), then build_hooks' list
   ValidateFn validator_;
   TrainSettings settings_;
+  RunInputs inputs_;
   int nc_ = 1;
   double d_max_ = 100;
   std::vector<std::string> names_;
