@@ -274,8 +274,12 @@ AblationPlan AblationPlan::from_config(const Config& c, const std::vector<std::s
     b.name = str_or(n, "name", "");
     b.estimator = str_or(n, "estimator", "");
     b.boxes_of = str_or(n, "boxes_of", "");
-    if (b.name.empty() || (b.estimator != "geometric" && b.estimator != "depth-model"))
+    if (b.name.empty() || b.estimator.empty())
       throw ConfigError("ablation.baselines", "every baseline needs a name and estimator geometric|depth-model");
+    b.source = eval::parse_distance_source(b.estimator, "ablation.baselines." + b.name + ".estimator");
+    if (b.source == eval::DistanceSource::kLearned)
+      throw ConfigError("ablation.baselines." + b.name + ".estimator",
+                        "a baseline scores another estimator than the variant's learned head (geometric|depth-model)");
     const AblationVariant* v = p.variant(b.boxes_of);
     if (!v) throw ConfigError("ablation.baselines." + b.name + ".boxes_of", "names no variant: '" + b.boxes_of + "'");
     if (v->equirect) throw ConfigError("ablation.baselines." + b.name + ".boxes_of", "baselines need a fisheye variant");
@@ -340,7 +344,7 @@ std::string write_manifest(const AblationPlan& p, std::map<std::string, std::str
     models.push_back(model_entry(p, v.name, v.folder, "variant", shifts_for(p, v.equirect), status[v.name], ""));
   for (const auto& b : p.baselines) {
     std::string st = status[b.name];
-    if (st.empty() && b.estimator == "depth-model" && depth_model_file(b.depth_model).empty())
+    if (st.empty() && b.source == eval::DistanceSource::kDepthModel && depth_model_file(b.depth_model).empty())
       st = "not run: no depth model given";
     models.push_back(model_entry(p, b.name, b.folder, "baseline", shifts_for(p, false), st, b.boxes_of));
   }
@@ -391,7 +395,7 @@ AblationOutcome run_ablation(const AblationPlan& p, const AblationOptions& o) {
     try {
       const bool fresh = std::find(res.trained.begin(), res.trained.end(), b.boxes_of) != res.trained.end();
       status[b.name] = evaluate_baseline(p, b, o.reeval || fresh);
-      if (p.speed && b.estimator == "depth-model" && status[b.name].empty())
+      if (p.speed && b.source == eval::DistanceSource::kDepthModel && status[b.name].empty())
         if (const std::string why = time_depth_baseline(p, b, o.reeval || fresh); !why.empty())
           spdlog::warn("ablation: {} speed {}", b.name, why);
     } catch (const std::exception& e) {

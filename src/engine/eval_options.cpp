@@ -16,7 +16,7 @@ EvalOptions EvalOptions::from_config(const Config& cfg) {
   o.distance_bins = cfg.get<std::vector<double>>("eval.distance_bins", {});
   o.shift_pp = cfg.get<double>("eval.shift_pp");
   o.group_by = cfg.get<std::string>("eval.group_by");
-  o.distance = cfg.get<std::string>("eval.distance");
+  o.distance = eval::parse_distance_source(cfg.get<std::string>("eval.distance"));
   o.interval_level = cfg.get<double>("eval.interval_level");
   o.interval_groups = cfg.get<std::string>("eval.interval_groups");
   const auto lo = data::LoaderOptions::from_config(cfg, /*train=*/false);
@@ -25,8 +25,6 @@ EvalOptions EvalOptions::from_config(const Config& cfg) {
   o.workers = lo.workers;
   if (!o.group_by.empty() && o.group_by != "condition")
     throw ConfigError("eval.group_by", "can group by `condition` (the meta column) only, not '" + o.group_by + "'");
-  if (o.distance != "learned" && o.distance != "geometric" && o.distance != "depth-model")
-    throw ConfigError("eval.distance", "must be learned, geometric or depth-model, not '" + o.distance + "'");
   if (o.interval_groups != "none" && o.interval_groups != "distance")
     throw ConfigError("eval.interval_groups", "must be none or distance, not '" + o.interval_groups + "'");
   return o;
@@ -62,7 +60,7 @@ Json settings_json(const EvalOptions& o) {
   s["multi_label"] = Json(o.multi_label);
   s["shift_pp"] = Json(o.shift_pp);
   s["group_by"] = Json(o.group_by);
-  s["distance"] = Json(o.distance);
+  s["distance"] = Json(eval::to_string(o.distance));
   s["imgsz"] = Json(o.imgsz);
   s["batch"] = Json(o.batch);
   return s;

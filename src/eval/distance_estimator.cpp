@@ -37,33 +37,66 @@ void GeometricDistance::estimate(const cv::Mat&, cv::Size size, std::vector<Dete
   for (auto& d : dets) d.distance = static_cast<float>(estimate_box(d, size));
 }
 
-std::unique_ptr<DistanceEstimator> make_distance_estimator(const std::string& kind, const Config& cfg,
-                                                           const data::Dataset& ds, double d_max) {
-  if (kind == "learned") return std::make_unique<LearnedDistance>();
-  if (kind == "geometric") {
-    if (ds.config().equirect())
-      throw ConfigError("eval.distance", "geometric works on fisheye boxes; dataset " + ds.config().root +
-                                             " is equirectangular (evaluate the fisheye dataset instead)");
-    const std::string path = ds.config().calibration_path();
-    if (path.empty())
-      throw ConfigError("eval.distance", "geometric needs a calibration file; dataset " + ds.config().root +
-                                             " has no `calibration:`");
-    return std::make_unique<GeometricDistance>(geometry::read_calibration(path), d_max);
+namespace {
+
+std::unique_ptr<DistanceEstimator> make_learned(const EstimatorInputs&) { return std::make_unique<LearnedDistance>(); }
+
+std::unique_ptr<DistanceEstimator> make_geometric(const EstimatorInputs& in) {
+  const auto& dc = in.ds.config();
+  if (dc.equirect())
+    throw ConfigError("eval.distance", "geometric works on fisheye boxes; dataset " + dc.root +
+                                           " is equirectangular (evaluate the fisheye dataset instead)");
+  const std::string path = dc.calibration_path();
+  if (path.empty())
+    throw ConfigError("eval.distance", "geometric needs a calibration file; dataset " + dc.root + " has no `calibration:`");
+  return std::make_unique<GeometricDistance>(geometry::read_calibration(path), in.d_max);
+}
+
+std::unique_ptr<DistanceEstimator> make_depth_model(const EstimatorInputs& in) {
+  auto opt = DepthModelOptions::from_yaml(in.cfg.node("eval.depth_model"));
+  opt.device = in.device;
+  opt.precision = in.precision;
+  auto est = std::make_unique<DepthModelDistance>(opt, in.d_max);
+  if (opt.output == "disparity" && !est->fitted()) {
+    data::Dataset fit_ds(in.ds.config(), opt.fit_split);
+    const int n = est->fit(fit_ds);
+    spdlog::info("depth model: 1/d = {:.6g}·disparity + {:.6g} fitted on {} boxes of split '{}'", est->scale(),
+                 est->shift(), n, opt.fit_split);
   }
-  if (kind == "depth-model") {
-    auto opt = DepthModelOptions::from_yaml(cfg.node("eval.depth_model"));
-    opt.device = cfg.get<std::string>("device");
-    opt.precision = cfg.get<std::string>("precision");
-    auto est = std::make_unique<DepthModelDistance>(opt, d_max);
-    if (opt.output == "disparity" && !est->fitted()) {
-      data::Dataset fit_ds(ds.config(), opt.fit_split);
-      const int n = est->fit(fit_ds);
-      spdlog::info("depth model: 1/d = {:.6g}·disparity + {:.6g} fitted on {} boxes of split '{}'", est->scale(),
-                   est->shift(), n, opt.fit_split);
-    }
-    return est;
+  return est;
+}
+
+}  // namespace
+
+const std::vector<DistanceSourceEntry>& distance_sources() {
+  static const std::vector<DistanceSourceEntry> t = {
+      {DistanceSource::kLearned, "learned", make_learned},
+      {DistanceSource::kGeometric, "geometric", make_geometric},
+      {DistanceSource::kDepthModel, "depth-model", make_depth_model},
+  };
+  return t;
+}
+
+DistanceSource parse_distance_source(const std::string& name, const std::string& key) {
+  std::string choices;
+  const auto& t = distance_sources();
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    if (name == t[i].name) return t[i].source;
+    choices += (i == 0 ? "" : i + 1 == t.size() ? " or " : ", ") + std::string(t[i].name);
   }
-  throw ConfigError("eval.distance", "unknown estimator '" + kind + "' (learned | geometric | depth-model)");
+  throw ConfigError(key, "must be " + choices + ", not '" + name + "'");
+}
+
+std::string to_string(DistanceSource s) {
+  for (const auto& e : distance_sources())
+    if (e.source == s) return e.name;
+  throw Error("distance source " + std::to_string(int(s)) + " has no row in distance_sources()");
+}
+
+std::unique_ptr<DistanceEstimator> make_distance_estimator(DistanceSource source, const EstimatorInputs& in) {
+  for (const auto& e : distance_sources())
+    if (e.source == source) return e.make(in);
+  throw Error("distance source " + std::to_string(int(source)) + " has no row in distance_sources()");
 }
 
 }  // namespace omnidist::eval

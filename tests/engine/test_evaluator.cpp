@@ -105,12 +105,14 @@ TEST_CASE("Predictions scoring: the ground truth scores perfectly; geometric dis
   REQUIRE(r.overall.per_bin.size() == 3);  // the ulm preset: the paper's 0-4-8-12 m
   CHECK(r.overall.per_bin[2].label == "8-12");
 
-  auto geo = eval::make_distance_estimator("geometric", cfg, ds, ds.config().d_max);
+  auto geo = eval::make_distance_estimator(eval::DistanceSource::kGeometric, {cfg, ds, ds.config().d_max});
   auto rg = engine::evaluate_predictions(ds, preds, eo, geo.get());
   CHECK(rg.overall.map50 == Approx(1));
   CHECK(rg.overall.distance.abs_err > 0);
   CHECK(std::isfinite(rg.overall.distance.abs_err));
-  CHECK_THROWS_WITH(eval::make_distance_estimator("sonar", cfg, ds, 12), Catch::Contains("eval.distance"));
+  CHECK_THROWS_WITH(eval::parse_distance_source("sonar"), Catch::Contains("eval.distance"));
+  CHECK(eval::parse_distance_source("depth-model") == eval::DistanceSource::kDepthModel);
+  for (const auto& e : eval::distance_sources()) CHECK(eval::parse_distance_source(eval::to_string(e.source)) == e.source);
   CHECK_THROWS_WITH(engine::EvalOptions::from_config(Config::defaults({"eval.group_by=height"})),
                     Catch::Contains("eval.group_by"));
 }

@@ -23,6 +23,7 @@
 
 #include "omnidist/core/config.hpp"
 #include "omnidist/core/json_io.hpp"
+#include "omnidist/eval/distance_estimator.hpp"
 
 namespace omnidist::engine {
 
@@ -36,7 +37,8 @@ struct AblationVariant {
 
 struct AblationBaseline {
   std::string name, folder;
-  std::string estimator;  ///< geometric | depth-model
+  std::string estimator;  ///< geometric | depth-model: the name of `source`, as written
+  eval::DistanceSource source = eval::DistanceSource::kGeometric;
   std::string boxes_of;   ///< name of the variant whose detections it scores
   YAML::Node depth_model; ///< eval.depth_model options (path "" = not run)
 };

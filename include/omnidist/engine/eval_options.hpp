@@ -8,6 +8,7 @@
 #include "omnidist/core/config.hpp"
 #include "omnidist/core/json_io.hpp"
 #include "omnidist/data/dataset_config.hpp"
+#include "omnidist/eval/distance_estimator.hpp"
 #include "omnidist/eval/metrics.hpp"
 
 namespace omnidist::engine {
@@ -21,7 +22,7 @@ struct EvalOptions {
   std::vector<double> distance_bins;  ///< as configured ([] = 5 equal bins up to d_max)
   double shift_pp = 0;                ///< px along x, applied to the image before inference
   std::string group_by;               ///< "" or "condition"
-  std::string distance = "learned";   ///< learned | geometric | depth-model
+  eval::DistanceSource distance = eval::DistanceSource::kLearned;  ///< eval.distance: learned | geometric | depth-model
   double interval_level = 0.9;        ///< nominal coverage of the distance intervals (eval.interval_level)
   std::string interval_groups = "none";  ///< none | distance: calibrate per bin of the predicted distance (eval.interval_groups)
   int imgsz = 512, batch = 8, workers = 2;

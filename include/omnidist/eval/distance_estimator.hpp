@@ -63,11 +63,38 @@ class GeometricDistance : public DistanceEstimator {
   geometry::Camera cam_;
 };
 
-/// `kind`: learned | geometric | depth-model. `ds`: the dataset evaluated
-/// (its calibration for geometric; its root for a depth model's fit split);
-/// `cfg`: the run's config (eval.depth_model options). ConfigError naming
-/// `eval.distance` for an unknown kind or a dataset without calibration.
-std::unique_ptr<DistanceEstimator> make_distance_estimator(const std::string& kind, const Config& cfg,
-                                                           const data::Dataset& ds, double d_max);
+/// Where evaluated distances come from (eval.distance, --distance).
+enum class DistanceSource { kLearned, kGeometric, kDepthModel };
+
+/// What an estimator is made from. `ds`: the dataset evaluated (its
+/// calibration for geometric; its root for a depth model's fit split); `cfg`:
+/// the run's config (eval.depth_model options); `device`, `precision`: the
+/// run's (engine/run_inputs.hpp), where a network estimator runs.
+struct EstimatorInputs {
+  const Config& cfg;
+  const data::Dataset& ds;
+  double d_max;
+  std::string device = "cpu", precision = "fp32";
+};
+
+/// The registry of distance sources, one row each: eval.distance's name and
+/// the estimator's factory (ConfigError naming eval.distance when the inputs
+/// do not allow it, e.g. a dataset without calibration). To add a source: its
+/// DistanceSource value, its row in distance_sources()
+/// (src/eval/distance_estimator.cpp) and its class beside GeometricDistance.
+struct DistanceSourceEntry {
+  DistanceSource source;
+  const char* name;
+  std::unique_ptr<DistanceEstimator> (*make)(const EstimatorInputs&);
+};
+const std::vector<DistanceSourceEntry>& distance_sources();
+/// eval.distance's value → its source; ConfigError naming `key` and the
+/// choices for an unknown one.
+DistanceSource parse_distance_source(const std::string& name, const std::string& key = "eval.distance");
+std::string to_string(DistanceSource s);
+
+/// The estimator of `source` (the learned head: LearnedDistance, which
+/// leaves the values as they are).
+std::unique_ptr<DistanceEstimator> make_distance_estimator(DistanceSource source, const EstimatorInputs& in);
 
 }  // namespace omnidist::eval
