@@ -262,6 +262,13 @@ if(OMNIDIST_BUILD_TESTS)
     add_test(NAME src_function_length_max_80
       COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_function_length.py --max 80
               ${PROJECT_SOURCE_DIR}/src)
+    # tools/ stays thin: the command's functions declare flags and call the engine.
+    add_test(NAME tools_function_length_max_80
+      COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_function_length.py --max 80
+              ${PROJECT_SOURCE_DIR}/tools)
+    # Every include within its layer's reach (docs/architecture.md "Layers"), tools/ included.
+    add_test(NAME layering_includes
+      COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_layering.py ${PROJECT_SOURCE_DIR})
   endif()
 endif()
 

@@ -5,19 +5,11 @@
 #include <cstdio>
 
 #include "cli.hpp"
-#include "omnidist/engine/distance_calibration.hpp"
 #include "omnidist/engine/eval_command.hpp"
-#include "omnidist/eval/console_table.hpp"
 
 namespace {
 
 using namespace omnidist;
-
-void print_summary(const eval::MetricsReport& r) {
-  std::printf("%s\n\n%s\n", eval::summary_table(r.overall, r.groups).c_str(), eval::class_table(r.overall).c_str());
-  if (!r.overall.per_bin.empty()) std::printf("\n%s\n", eval::bin_table(r.overall).c_str());
-  if (r.intervals) std::printf("\n%s", engine::interval_table(*r.intervals).c_str());
-}
 
 int run_eval(cli::Args& a) {
   std::optional<std::string> weights, preds_path, distance, group_by, precision;
@@ -60,7 +52,7 @@ int run_eval(cli::Args& a) {
   if (batch) r.overrides.push_back(fmt::format("eval.batch={}", *batch));
   if (device) r.overrides.push_back("device=" + *device);
   const engine::EvalOutcome o = engine::run_eval(r);
-  print_summary(o.report);
+  std::fputs(engine::eval_tables(o.report).c_str(), stdout);
   spdlog::info("wrote {} (+ per_image.csv and plots)", o.metrics_path);
   return 0;
 }

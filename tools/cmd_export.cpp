@@ -2,21 +2,20 @@
 #include <spdlog/spdlog.h>
 
 #include "cli.hpp"
-#include "omnidist/export/exporter.hpp"
+#include "omnidist/engine/export_command.hpp"
 
 namespace {
 
 using namespace omnidist;
 
 int run_export(cli::Args& a) {
-  exporter::ExportOptions o;
-  std::string weights, out;
-  std::optional<std::string> imgsz;
+  engine::ExportRequest r;
+  auto& o = r.options;
   bool fuse = false;
-  a.option("--weights", weights, "checkpoint to export")->required();
-  a.option("--out", out, "file to write")->required();
+  a.option("--weights", r.weights, "checkpoint to export")->required();
+  a.option("--out", r.out, "file to write")->required();
   a.option("--format", o.format, "onnx | ckpt");
-  a.option("--imgsz", imgsz, "N or H,W (onnx; default: the checkpoint's data.imgsz)");
+  a.option("--imgsz", r.imgsz, "N or H,W (onnx; default: the checkpoint's data.imgsz)");
   a.option("--precision", o.precision, "fp32 | fp16 | int8 (onnx: a QDQ graph from the checkpoint's int8 calibration, omnidist quantize); the checkpoint's own precision setting is ignored");
   a.flag("--fuse", fuse, "accepted; the exported graph is always fused (docs/deploy.md)");
   a.flag("--dynamic-batch", o.dynamic_batch, "onnx: a dynamic batch dimension");
@@ -25,20 +24,11 @@ int run_export(cli::Args& a) {
   a.option("--conf", o.nms_conf, "--with-nms: confidence threshold (the range of detect.conf)");
   a.option("--max-det", o.nms_max_det, "--with-nms: detections per image (the range of detect.max_det)");
   a.parse();
-  if (imgsz) o.imgsz = exporter::parse_imgsz(*imgsz);
-  const exporter::Exporter ex(o);  // checks format, precision and options before any file is read
-  spdlog::info("{}", ex.run(weights, out).summary);
+  spdlog::info("{}", engine::export_checkpoint(r));
   return 0;
 }
 
-std::string formats_text() {
-  std::string s = "\n";
-  for (const auto& f : omnidist::exporter::Exporter::formats())
-    s += "  --format " + f.name + std::string(6 - std::min<size_t>(f.name.size(), 5), ' ') + f.description + "\n";
-  return s;
-}
-
-const std::string kMore = formats_text();
+const std::string kMore = engine::export_formats_text();
 }  // namespace
 
 OD_COMMAND(export, "export a checkpoint: ONNX (OpenCV DNN, TensorRT, ONNX Runtime) or an inference-only checkpoint", kMore, run_export);

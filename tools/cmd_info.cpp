@@ -3,22 +3,16 @@
 
 #include "cli.hpp"
 #include "model_flags.hpp"
-#include "omnidist/model/yolo.hpp"
 
 namespace {
 
 int run_info(omnidist::cli::Args& a) {
-  using namespace omnidist::model;
   omnidist::cli::ModelFlags mf;
   mf.declare(a);
   bool fuse = false;
   a.flag("--fuse", fuse, "fuse Conv+BN and RepConv first");
   a.parse();
-  Yolo m(mf.options());
-  if (fuse) m->fuse();
-  std::printf("%s", m->summary().c_str());
-  std::printf("parameters: %lld\n", static_cast<long long>(m->num_parameters()));
-  std::printf("gflops@640: %.2f\n", m->gflops(640));
+  std::fputs(omnidist::engine::model_info(mf.spec(), fuse).c_str(), stdout);
   return 0;
 }
 

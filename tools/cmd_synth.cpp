@@ -1,20 +1,11 @@
 // `omnidist synth`; `omnidist synth --help` lists the flags declared below, then kMore.
 #include <cstdio>
-#include <optional>
 
 #include "cli.hpp"
 #include "omnidist/core/error.hpp"
-#include "omnidist/data/synth.hpp"
-#include "omnidist/data/synth_sequence.hpp"
+#include "omnidist/engine/synth_command.hpp"
 
 namespace {
-
-// "2,5" → {2, 5}.
-std::vector<double> parse_range(const std::string& v) {
-  auto c = v.find(',');
-  if (c == std::string::npos) throw omnidist::Error("synth: --height-range wants LO,HI, got '" + v + "'");
-  return {std::stod(v.substr(0, c)), std::stod(v.substr(c + 1))};
-}
 
 const char* const kStill = "Still datasets";
 const char* const kSequence = "Sequences (--sequence)";
@@ -27,45 +18,28 @@ void reject_extra_words(const omnidist::cli::Args& a) {
                           "' (synth takes only --flags; see omnidist synth --help)");
 }
 
-int run_sequence(const omnidist::cli::Args& a, const omnidist::data::SynthOptions& o,
-                 omnidist::data::SynthSequenceOptions so, const std::optional<std::string>& format) {
-  a.reject_group(kStill, "is a flag of still datasets, not of --sequence");
-  so.preset = o.preset;
-  so.seed = o.seed;
-  so.imgsz = o.imgsz;
-  so.supersample = o.supersample;
-  so.workers = o.workers;
-  so.ext = format.value_or("jpg");
-  so.progress = o.progress;
-  so.overwrite = o.overwrite;
-  auto s = omnidist::data::write_synth_sequence(so, o.out);
-  std::printf("%d frames, %zu tracks, %d boxes, %.1f s, %.2f frames/s -> %s\n", s.frames, s.track_objects.size(),
-              s.rows, s.seconds, s.frames_per_s, o.out.c_str());
-  return 0;
-}
-
 int run_synth(omnidist::cli::Args& a) {
-  omnidist::data::SynthOptions o;  // its defaults are the flags' defaults
-  omnidist::data::SynthSequenceOptions so;
-  std::optional<std::string> range, format;
-  bool quiet = false, sequence = false;
+  omnidist::engine::SynthRequest r;  // its defaults are the flags' defaults
+  auto& o = r.still;
+  auto& so = r.sequence;
+  bool quiet = false;
   a.option("--preset", o.preset, "loaf | ulm | boat")->required();
   a.option("--seed", o.seed, "seed (the same seed gives the same dataset)");
   a.option("--out", o.out, "dataset (or sequence) folder to write")->required();
   a.option("--imgsz", o.imgsz, "image size (square)");
   a.option("--supersample", o.supersample, "rays per pixel side (2 = 2x2)");
   a.option("--workers", o.workers, "render threads (0: cores + 1)");
-  a.option("--format", format, "png | jpg (default: png; jpg with --sequence)");
+  a.option("--format", r.format, "png | jpg (default: png; jpg with --sequence)");
   a.flag("--quiet", quiet, "no progress bar");
   a.flag("--overwrite", o.overwrite, "replace the dataset (or sequence) in a non-empty --out");
   a.option("--n", o.n, "images")->group(kStill);
   a.option("--perturb", o.perturb, "scale of the per-image rig variation (0: none)")->group(kStill);
-  a.option("--height-range", range, "LO,HI: camera height uniform in [LO, HI] m")->group(kStill);
+  a.option("--height-range", r.height_range, "LO,HI: camera height uniform in [LO, HI] m")->group(kStill);
   a.option("--tilt-deg", o.tilt_deg, "pitch and roll ~ N(0, SD degrees) (-1: the preset's)")->group(kStill);
   a.option("--pp-shift", o.pp_shift_px, "principal point offset uniform in +-PX at 512 px (-1: the preset's)")
       ->group(kStill);
   a.option("--lens", o.lens, "equidistant | equisolid | stereographic (default: the preset's)")->group(kStill);
-  a.flag("--sequence", sequence, "a video sequence with track ids in MOTChallenge layout")->group(kSequence);
+  a.flag("--sequence", r.is_sequence, "a video sequence with track ids in MOTChallenge layout")->group(kSequence);
   a.option("--frames", so.frames, "frames of the sequence")->group(kSequence);
   a.option("--fps", so.fps, "frames per second (time step 1/fps)")->group(kSequence);
   a.option("--camera-motion", so.camera_motion, "boat: scale of the camera's roll/pitch/heave (0: steady water)")
@@ -73,13 +47,11 @@ int run_synth(omnidist::cli::Args& a) {
   a.parse();
   o.progress = !quiet;
   reject_extra_words(a);
-  if (sequence) return run_sequence(a, o, so, format);
-  a.reject_group(kSequence, "goes with --sequence");
-  if (range) o.height_range = parse_range(*range);
-  o.ext = format.value_or("png");
-  auto s = omnidist::data::generate_synth_dataset(o);
-  std::printf("%d images, %d objects, %.1f s, %.2f images/s -> %s\n", s.images, s.objects,
-              s.seconds, s.images_per_s, o.out.c_str());
+  if (r.is_sequence)
+    a.reject_group(kStill, "is a flag of still datasets, not of --sequence");
+  else
+    a.reject_group(kSequence, "goes with --sequence");
+  std::printf("%s\n", omnidist::engine::run_synth(r).c_str());
   return 0;
 }
 

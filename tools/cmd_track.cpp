@@ -11,7 +11,6 @@
 #include "omnidist/engine/predictor.hpp"
 #include "omnidist/engine/predictor_loading.hpp"
 #include "omnidist/engine/track_source.hpp"
-#include "omnidist/track/mot_io.hpp"
 
 namespace {
 
@@ -65,7 +64,7 @@ int run_track(cli::Args& a) {
   a.parse();
   o.save_video = !no_video;
   if (fps) {
-    track::check_frame_rate(*fps, "--fps");
+    engine::check_fps_flag(*fps, "--fps");
     o.fps = *fps;
   }
   std::vector<std::string> overrides = a.overrides();

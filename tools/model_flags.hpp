@@ -2,7 +2,7 @@
 // The model-describing flags shared by `info` and `raw`:
 //   --model CFG --nc N [--no-distance] [--camera-height]
 #include "cli.hpp"
-#include "omnidist/model/yolo.hpp"
+#include "omnidist/engine/model_command.hpp"
 
 namespace omnidist::cli {
 
@@ -17,9 +17,7 @@ struct ModelFlags {
     a.flag("--no-distance", no_distance, "without the distance output");
     a.flag("--camera-height", camera_height, "with the camera-height head");
   }
-  model::YoloOptions options() const {
-    return model::YoloOptions(cfg).nc(nc).distance(!no_distance).camera_height(camera_height);
-  }
+  engine::ModelSpec spec() const { return {cfg, nc, !no_distance, camera_height}; }
 };
 
 }  // namespace omnidist::cli

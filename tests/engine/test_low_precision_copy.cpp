@@ -5,9 +5,7 @@
 #include "catch_torch.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
 
 #include "bf16_tolerance.hpp"
@@ -70,7 +68,7 @@ Config run_config(const std::string& name, const fs::path& project, std::vector<
 }
 
 struct StopAfterFirstEpoch : omnidist::engine::HookBase {
-  void after_epoch(Trainer& t) override { t.state().stop = true; }
+  void after_epoch(Trainer& t) override { t.request_stop("stopping after the first epoch (test)"); }
 };
 
 }  // namespace
@@ -208,65 +206,19 @@ TEST_CASE("train.precision_mode selects autocast or the copy and rejects anythin
     REQUIRE(s.final_train_losses.size() == 5);
     for (double v : s.final_train_losses) CHECK(std::isfinite(v));
   }
+  using omnidist::engine::make_low_precision_copy;
+  using omnidist::engine::PrecisionMode;
+  using omnidist::engine::TrainSettings;
+  using omnidist::model::Precision;
   Config c = run_config("x", proj);
-  CHECK(omnidist::engine::make_low_precision_copy(c, tiny_model(), torch::kCPU) != nullptr);  // auto on the CPU: copy
+  CHECK(TrainSettings::from_config(c).precision_mode == PrecisionMode::kAuto);
+  CHECK(make_low_precision_copy(Precision::kBF16, PrecisionMode::kAuto, tiny_model(), torch::kCPU) != nullptr);  // auto on the CPU: copy
   c.set("train.precision_mode", YAML::Node(std::string("autocast")));
-  CHECK(omnidist::engine::make_low_precision_copy(c, tiny_model(), torch::kCPU) == nullptr);
+  CHECK(TrainSettings::from_config(c).precision_mode == PrecisionMode::kAutocast);
+  CHECK(make_low_precision_copy(Precision::kBF16, PrecisionMode::kAutocast, tiny_model(), torch::kCPU) == nullptr);
   c.set("train.precision_mode", YAML::Node(std::string("copy")));
-  c.set("train.precision", YAML::Node(std::string("fp32")));
-  CHECK(omnidist::engine::make_low_precision_copy(c, tiny_model(), torch::kCPU) == nullptr);  // fp32: no copy
+  CHECK(TrainSettings::from_config(c).precision_mode == PrecisionMode::kCopy);
+  CHECK(make_low_precision_copy(Precision::kFP32, PrecisionMode::kCopy, tiny_model(), torch::kCPU) == nullptr);  // fp32: no copy
   c.set("train.precision_mode", YAML::Node(std::string("half")));
-  CHECK_THROWS_WITH(omnidist::engine::make_low_precision_copy(c, tiny_model(), torch::kCPU),
-                    Catch::Contains("train.precision_mode"));
-}
-
-// Not a test (hidden; no assertions on time): the measurement behind the
-// BatchNorm choice in low_precision_copy.hpp. One training step (forward,
-// fp32 surrogate loss, backward, gradients onto the masters, SGD, weights
-// back into the copy) of yolov7-tiny at 320 px batch 8, fp32 / bf16 copy with
-// fp32 BatchNorm / bf16 copy with bf16 BatchNorm, interleaved round by round:
-//   OMP_NUM_THREADS=2 build/test_engine "[.bench][precision]"
-TEST_CASE("time a training step: fp32, bf16 copy with fp32 BN, bf16 copy with bf16 BN", "[.bench][precision]") {
-  omnidist::setup_threads(0);
-  struct Variant {
-    const char* name;
-    Yolo master;
-    std::unique_ptr<LowPrecisionCopy> lp;
-    std::unique_ptr<torch::optim::SGD> opt;
-    std::vector<double> ms;
-  };
-  std::vector<Variant> vs;
-  for (int k = 0; k < 3; ++k) {
-    Variant v{k == 0 ? "fp32" : k == 1 ? "bf16 copy, BN fp32" : "bf16 copy, BN bf16", tiny_model(), nullptr, nullptr, {}};
-    if (k > 0) {
-      omnidist::engine::LowPrecisionCopyOptions o;
-      o.batchnorm_fp32 = k == 1;
-      v.lp = std::make_unique<LowPrecisionCopy>(v.master, o);
-    }
-    v.opt = std::make_unique<torch::optim::SGD>(v.master->parameters(), torch::optim::SGDOptions(1e-3));
-    vs.push_back(std::move(v));
-  }
-  torch::manual_seed(3);
-  auto x = omnidist::model::compat::to_channels_last(torch::rand({8, 3, 320, 320}));
-  auto step = [&](Variant& v) {
-    auto& net = v.lp ? v.lp->working() : v.master;
-    surrogate_loss(net->forward(x)).backward();
-    if (v.lp) v.lp->accumulate_grads();
-    v.opt->step();
-    v.opt->zero_grad();
-    if (v.lp) v.lp->pull_weights();
-  };
-  for (auto& v : vs) step(v);  // warm-up: oneDNN primitive creation
-  for (int round = 0; round < 4; ++round)
-    for (auto& v : vs) {
-      const auto t0 = std::chrono::steady_clock::now();
-      step(v);
-      v.ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-    }
-  for (auto& v : vs) {
-    std::sort(v.ms.begin(), v.ms.end());
-    std::printf("%-20s median %.0f ms (min %.0f, max %.0f, n %zu)  %.2fx fp32\n", v.name, v.ms[v.ms.size() / 2],
-                v.ms.front(), v.ms.back(), v.ms.size(), vs[0].ms[vs[0].ms.size() / 2] / v.ms[v.ms.size() / 2]);
-  }
-  SUCCEED();
+  CHECK_THROWS_WITH(TrainSettings::from_config(c), Catch::Contains("train.precision_mode"));
 }
