@@ -50,7 +50,7 @@ struct FirstStepState : omnidist::engine::HookBase {
 };
 
 struct StopAfterFirstEpoch : omnidist::engine::HookBase {
-  void after_epoch(Trainer& t) override { t.state().stop = true; }
+  void after_epoch(Trainer& t) override { t.request_stop("stopping after the first epoch (test)"); }
 };
 
 // A trained source: Y7-D (distance, no interval), one short epoch.

@@ -142,7 +142,7 @@ class ByteTracker {
     float score = 0, measured = -1;
     TrackStatus status = TrackStatus::kTracked;
     bool activated = false;
-    int start_frame = 0, end_frame = 0, length = 0;
+    int start_frame = 0, end_frame = 0;
     // track.smooth: one step per frame of each distance filter.
     std::vector<FilterStep<4>> ground_steps;
     std::vector<FilterStep<2>> range_steps;
