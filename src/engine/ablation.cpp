@@ -237,6 +237,18 @@ void parse_tracking(const YAML::Node& t, AblationPlan& p) {
   }
 }
 
+// A baseline's estimator, parsed through the registry of distance sources:
+// any but the learned head, which is the variant itself.
+eval::DistanceSource baseline_source(const AblationBaseline& b) {
+  if (b.name.empty() || b.estimator.empty())
+    throw ConfigError("ablation.baselines", "every baseline needs a name and estimator geometric|depth-model");
+  const auto source = eval::parse_distance_source(b.estimator, "ablation.baselines." + b.name + ".estimator");
+  if (source == eval::DistanceSource::kLearned)
+    throw ConfigError("ablation.baselines." + b.name + ".estimator",
+                      "a baseline scores another estimator than the variant's learned head (geometric|depth-model)");
+  return source;
+}
+
 }  // namespace
 
 AblationPlan AblationPlan::from_config(const Config& c, const std::vector<std::string>& extra) {
@@ -274,12 +286,7 @@ AblationPlan AblationPlan::from_config(const Config& c, const std::vector<std::s
     b.name = str_or(n, "name", "");
     b.estimator = str_or(n, "estimator", "");
     b.boxes_of = str_or(n, "boxes_of", "");
-    if (b.name.empty() || b.estimator.empty())
-      throw ConfigError("ablation.baselines", "every baseline needs a name and estimator geometric|depth-model");
-    b.source = eval::parse_distance_source(b.estimator, "ablation.baselines." + b.name + ".estimator");
-    if (b.source == eval::DistanceSource::kLearned)
-      throw ConfigError("ablation.baselines." + b.name + ".estimator",
-                        "a baseline scores another estimator than the variant's learned head (geometric|depth-model)");
+    b.source = baseline_source(b);
     const AblationVariant* v = p.variant(b.boxes_of);
     if (!v) throw ConfigError("ablation.baselines." + b.name + ".boxes_of", "names no variant: '" + b.boxes_of + "'");
     if (v->equirect) throw ConfigError("ablation.baselines." + b.name + ".boxes_of", "baselines need a fisheye variant");
