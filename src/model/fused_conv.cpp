@@ -5,10 +5,10 @@
 
 #include <atomic>
 #include <cstdlib>
-#include <map>
 #include <mutex>
-#include <tuple>
 #include <vector>
+
+#include <fmt/ranges.h>
 
 #include "omnidist/model/modules.hpp"
 #include "omnidist/model/torch_compat.hpp"
@@ -62,15 +62,40 @@ dnnl::stream& onednn::cpu_stream() {
   return s;
 }
 
-void onednn::append_activation(dnnl::post_ops& po, Activation::Kind kind, double slope) {
+void onednn::append_activation(dnnl::post_ops& po, Activation::Kind kind, double slope, float scale) {
   switch (kind) {
     case Activation::kIdentity: break;
-    case Activation::kSiLU: po.append_eltwise(1.f, dnnl::algorithm::eltwise_swish, 1.f, 0.f); break;
-    case Activation::kReLU: po.append_eltwise(1.f, dnnl::algorithm::eltwise_relu, 0.f, 0.f); break;
+    case Activation::kSiLU: po.append_eltwise(scale, dnnl::algorithm::eltwise_swish, 1.f, 0.f); break;
+    case Activation::kReLU: po.append_eltwise(scale, dnnl::algorithm::eltwise_relu, 0.f, 0.f); break;
     case Activation::kLeakyReLU:
-      po.append_eltwise(1.f, dnnl::algorithm::eltwise_relu, static_cast<float>(slope), 0.f);
+      po.append_eltwise(scale, dnnl::algorithm::eltwise_relu, static_cast<float>(slope), 0.f);
       break;
   }
+}
+
+onednn::ConvGeometry onednn::conv_geometry(const torch::Tensor& x, const torch::nn::Conv2dImpl& conv) {
+  const auto& o = conv.options;
+  const auto k = *o.kernel_size(), s = *o.stride(), d = *o.dilation();
+  const auto pad = compat::conv_padding(o);
+  const int64_t n = x.size(0), c = x.size(1), oc = o.out_channels();
+  int64_t oh = x.size(2), ow = x.size(3);
+  conv2d_flops(conv, oh, ow);  // the output size, as the FLOP count computes it
+  ConvGeometry g;
+  g.src = {n, c, x.size(2), x.size(3)};
+  g.weights = {oc, c, k[0], k[1]};
+  g.dst = {n, oc, oh, ow};
+  g.strides = {s[0], s[1]};
+  g.dilates = {d[0] - 1, d[1] - 1};
+  g.pads = {pad[0], pad[1]};
+  g.out_dims = {n, oc, oh, ow};
+  return g;
+}
+
+dnnl::convolution_forward::desc onednn::conv_desc(const ConvGeometry& g, const dnnl::memory::desc& src,
+                                                  const dnnl::memory::desc& weights, const dnnl::memory::desc& bias,
+                                                  const dnnl::memory::desc& dst) {
+  return dnnl::convolution_forward::desc(dnnl::prop_kind::forward_inference, dnnl::algorithm::convolution_direct, src,
+                                         weights, bias, dst, g.strides, g.dilates, g.pads, g.pads);
 }
 
 namespace {
@@ -94,14 +119,13 @@ struct FusedConvCache::State {
   };
   std::mutex mu;
   // What the entries were built from; a change drops them all.
-  const void *weight_ptr = nullptr, *bias_ptr = nullptr;
-  int64_t weight_version = -1, bias_version = -1;
+  onednn::TensorStamp weight, bias_stamp;
   at::ScalarType dtype = at::kFloat;
   Activation::Kind act_kind = Activation::kIdentity;
   double act_slope = 0;
   torch::Tensor bias_f32;  ///< fp32 copy (oneDNN adds bias in fp32 for bf16 too)
   dnnl::memory bias;       ///< bias_f32 as oneDNN memory; empty without a bias
-  std::map<std::tuple<int64_t, int64_t, int64_t, int64_t>, Entry> entries;
+  onednn::ShapeCache<Entry> entries;
   /// Reordered weights by layout: input shapes whose primitives want the
   /// same layout share one copy (eval's rectangular batches vary the shape).
   std::vector<dnnl::memory> reordered;
@@ -124,32 +148,27 @@ bool handled(const torch::Tensor& x, const torch::nn::Conv2dImpl& conv) {
   return x.size(1) == o.in_channels();
 }
 
-int64_t version_of(const torch::Tensor& t) { return !t.defined() || t.is_inference() ? 0 : t._version(); }
-
 // Drops the cached primitives when the weights, the bias, the dtype or the
 // activation differ from what they were built from.
 void refresh_state(State& st, const torch::nn::Conv2dImpl& conv, at::ScalarType dtype, const Activation& act) {
   using md = dnnl::memory::desc;
   using tag = dnnl::memory::format_tag;
-  const auto& w = conv.weight;
   const auto& b = conv.bias;
-  const void* bias_ptr = b.defined() ? b.data_ptr() : nullptr;
-  if (st.weight_ptr != w.data_ptr() || st.weight_version != version_of(w) || st.bias_ptr != bias_ptr ||
-      st.bias_version != version_of(b) || st.dtype != dtype || st.act_kind != act.kind || st.act_slope != act.slope) {
-    st.entries.clear();
-    st.reordered.clear();
-    st.weight_ptr = w.data_ptr();
-    st.weight_version = version_of(w);
-    st.bias_ptr = bias_ptr;
-    st.bias_version = version_of(b);
-    st.dtype = dtype;
-    st.act_kind = act.kind;
-    st.act_slope = act.slope;
-    st.bias_f32 = b.defined() ? b.detach().to(at::kFloat).contiguous() : torch::Tensor();
-    st.bias = b.defined() ? dnnl::memory(md({conv.options.out_channels()}, dnnl::memory::data_type::f32, tag::a),
-                                         cpu_engine(), st.bias_f32.data_ptr())
-                          : dnnl::memory();
-  }
+  const auto w_now = onednn::TensorStamp::of(conv.weight), b_now = onednn::TensorStamp::of(b);
+  if (st.weight == w_now && st.bias_stamp == b_now && st.dtype == dtype && st.act_kind == act.kind &&
+      st.act_slope == act.slope)
+    return;
+  st.entries.clear();
+  st.reordered.clear();
+  st.weight = w_now;
+  st.bias_stamp = b_now;
+  st.dtype = dtype;
+  st.act_kind = act.kind;
+  st.act_slope = act.slope;
+  st.bias_f32 = b.defined() ? b.detach().to(at::kFloat).contiguous() : torch::Tensor();
+  st.bias = b.defined() ? dnnl::memory(md({conv.options.out_channels()}, dnnl::memory::data_type::f32, tag::a),
+                                       cpu_engine(), st.bias_f32.data_ptr())
+                        : dnnl::memory();
 }
 
 // The activation as an eltwise post-op of the convolution.
@@ -183,36 +202,28 @@ dnnl::memory reordered_weights(State& st, const dnnl::convolution_forward::primi
 State::Entry make_entry(State& st, const torch::Tensor& x, const torch::nn::Conv2dImpl& conv, const Activation& act) {
   using md = dnnl::memory::desc;
   using tag = dnnl::memory::format_tag;
-  const auto& o = conv.options;
-  const auto k = *o.kernel_size(), s = *o.stride(), d = *o.dilation();
-  const auto pad = compat::conv_padding(o);
-  const int64_t n = x.size(0), c = x.size(1), h = x.size(2), wd = x.size(3);
+  const auto g = onednn::conv_geometry(x, conv);
   State::Entry e;
-  const int64_t oc = o.out_channels();
-  int64_t oh = h, ow = wd;
-  conv2d_flops(conv, oh, ow);  // the output size, as the FLOP count computes it
-  e.out_dims = {n, oc, oh, ow};
+  e.out_dims = g.out_dims;
   const auto dt = dnnl_type(x.scalar_type());
-  e.src_md = md({n, c, h, wd}, dt, tag::nhwc);
-  e.dst_md = md({n, oc, oh, ow}, dt, tag::nhwc);
-  const md wei_any({oc, c, k[0], k[1]}, dt, tag::any);
+  e.src_md = md(g.src, dt, tag::nhwc);
+  e.dst_md = md(g.dst, dt, tag::nhwc);
   const md bias_md = st.bias ? st.bias.get_desc() : md();
-  dnnl::primitive_attr attr = activation_attr(act);
   try {
-    dnnl::convolution_forward::desc desc(dnnl::prop_kind::forward_inference, dnnl::algorithm::convolution_direct,
-                                         e.src_md, wei_any, bias_md, e.dst_md, {s[0], s[1]},
-                                         {d[0] - 1, d[1] - 1}, {pad[0], pad[1]}, {pad[0], pad[1]});
-    dnnl::convolution_forward::primitive_desc pd(desc, attr, cpu_engine());
+    dnnl::convolution_forward::primitive_desc pd(onednn::conv_desc(g, e.src_md, md(g.weights, dt, tag::any), bias_md,
+                                                                   e.dst_md),
+                                                 activation_attr(act), cpu_engine());
     const std::string impl = pd.impl_info_str();
-    e.usable = impl.rfind("ref", 0) != 0;  // oneDNN's reference kernels are far slower than LibTorch's
-    spdlog::debug("fused conv {}x{}x{}x{} -> {} k{}: oneDNN {}{}", n, c, h, wd, oc, k[0], impl,
+    e.usable = onednn::fast_impl(impl);
+    spdlog::debug("fused conv {} -> {} k{}: oneDNN {}{}", fmt::join(g.src, "x"), g.dst[1], g.weights[2], impl,
                   e.usable ? "" : " (not used)");
     if (e.usable) {
       e.prim = dnnl::convolution_forward(pd);
-      e.weights = reordered_weights(st, pd, conv.weight, {oc, c, k[0], k[1]}, dt);
+      e.weights = reordered_weights(st, pd, conv.weight, g.weights, dt);
     }
   } catch (const dnnl::error& err) {
-    spdlog::debug("fused conv {}x{}x{}x{} -> {} k{}: oneDNN refused ({})", n, c, h, wd, oc, k[0], err.what());
+    spdlog::debug("fused conv {} -> {} k{}: oneDNN refused ({})", fmt::join(g.src, "x"), g.dst[1], g.weights[2],
+                  err.what());
     e.usable = false;
   }
   return e;
@@ -241,18 +252,8 @@ torch::Tensor FusedConvCache::try_forward(const torch::Tensor& x, const torch::n
   State& st = *state_;
   std::lock_guard<std::mutex> lock(st.mu);
   refresh_state(st, conv, x.scalar_type(), act);
-
-  auto key = std::make_tuple(x.size(0), x.size(1), x.size(2), x.size(3));
-  auto it = st.entries.find(key);
-  if (it == st.entries.end()) {
-    State::Entry e = make_entry(st, x, conv, act);
-    if (st.entries.size() >= 16) {  // bounded: eval sizes vary with rect batches
-      st.entries.clear();
-      st.reordered.clear();
-    }
-    it = st.entries.emplace(key, std::move(e)).first;
-  }
-  const State::Entry& e = it->second;
+  const State::Entry& e = st.entries.find_or_make(
+      x, [&] { return make_entry(st, x, conv, act); }, [&] { st.reordered.clear(); });
   if (!e.usable) return {};
   return execute(e, st.bias, x);
 }

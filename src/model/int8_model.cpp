@@ -55,30 +55,40 @@ Int8Calibration calibrate_int8(YoloImpl& m, const std::vector<torch::Tensor>& im
   OD_CHECK(compute_dtype(m) == torch::kFloat, "int8 calibration: the model must be in fp32");
   auto sites = int8_sites(m, o.fp32_stem);
   // Calibrate what fp32 computes: no site may already run int8.
-  std::vector<float> was(sites.size());
+  std::vector<std::pair<float, float>> was(sites.size());
   for (std::size_t k = 0; k < sites.size(); ++k) {
-    was[k] = sites[k].slot->cache.input_scale();
-    sites[k].slot->cache.set_input_scale(0);
+    auto& c = sites[k].slot->cache;
+    was[k] = {c.input_scale(), c.output_scale()};
+    c.set_input_scale(0);
+    c.set_output_scale(0);
   }
-  std::vector<float> max_abs(sites.size(), 0.f);
+  // One clip per group of tensors that share a scale (int8_scale_groups),
+  // from the inputs of every site in the group.
+  const auto group = int8_scale_groups(m, sites);
+  const int groups = sites.empty() ? 0 : *std::max_element(group.begin(), group.end()) + 1;
+  std::vector<float> max_abs(groups, 0.f);
   observe_all(m, sites, images, [&](std::size_t k, const torch::Tensor& x) {
-    max_abs[k] = std::max(max_abs[k], x.detach().abs().max().item<float>());
+    max_abs[group[k]] = std::max(max_abs[group[k]], x.detach().abs().max().item<float>());
   });
   std::vector<AbsHistogram> hist;
   for (float mx : max_abs) hist.emplace_back(mx, o.bins);
   observe_all(m, sites, images, [&](std::size_t k, const torch::Tensor& x) {
-    if (!(hist[k].max_abs > 0)) return;
-    auto c = torch::histc(x.detach().abs().to(torch::kFloat), o.bins, 0, hist[k].max_abs).to(torch::kDouble).contiguous();
-    hist[k].add_counts(std::vector<double>(c.data_ptr<double>(), c.data_ptr<double>() + c.numel()));
+    auto& h = hist[group[k]];
+    if (!(h.max_abs > 0)) return;
+    auto c = torch::histc(x.detach().abs().to(torch::kFloat), o.bins, 0, h.max_abs).to(torch::kDouble).contiguous();
+    h.add_counts(std::vector<double>(c.data_ptr<double>(), c.data_ptr<double>() + c.numel()));
   });
   Int8Calibration cal;
   cal.method = clip_method_name(o.method);
   cal.percentile = o.percentile;
   cal.fp32_stem = o.fp32_stem;
   for (const auto& x : images) cal.images += int(x.size(0));
+  std::vector<float> scale(groups);
+  for (int g = 0; g < groups; ++g) scale[g] = symmetric_scale(choose_clip(hist[g], o.method, o.percentile));
   for (std::size_t k = 0; k < sites.size(); ++k) {
-    cal.input_scales[sites[k].name] = symmetric_scale(choose_clip(hist[k], o.method, o.percentile));
-    sites[k].slot->cache.set_input_scale(was[k]);
+    cal.input_scales[sites[k].name] = scale[group[k]];
+    sites[k].slot->cache.set_input_scale(was[k].first);
+    sites[k].slot->cache.set_output_scale(was[k].second);
   }
   return cal;
 }
@@ -98,11 +108,15 @@ void apply_int8(YoloImpl& m, const Int8Calibration& c, const std::string& source
       throw InputError(source, 0, "int8 calibration names " + name + ", which this model has no int8 convolution for");
   clear_int8(m);
   for (auto& s : sites) s.slot->cache.set_input_scale(c.input_scales.at(s.name));
+  plan_int8_activations(m);
 }
 
 void clear_int8(YoloImpl& m) {
   if (!m.fused()) return;
-  for (auto& s : int8_sites(m, 0)) s.slot->cache.set_input_scale(0);
+  for (auto& s : int8_sites(m, 0)) {
+    s.slot->cache.set_input_scale(0);
+    s.slot->cache.set_output_scale(0);
+  }
 }
 
 int int8_site_count(const YoloImpl& m) {

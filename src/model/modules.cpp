@@ -90,12 +90,11 @@ void ConvImpl::reset() {
 }
 
 torch::Tensor ConvImpl::forward(const torch::Tensor& x) {
-  if (fused_) {
-    if (int8_.observe) int8_.observe(x);
-    auto y = int8_.cache.try_forward(x, *conv, options.act());
-    if (!y.defined()) y = fused_cache_.try_forward(x, *conv, options.act());
-    if (y.defined()) return y;
-  }
+  if (fused_)
+    return int8_.forward(x, *conv, options.act(), [&](const torch::Tensor& xf) {
+      auto y = fused_cache_.try_forward(xf, *conv, options.act());
+      return y.defined() ? y : options.act()(conv->forward(xf));
+    });
   auto y = conv->forward(x);
   if (!fused_) y = bn->forward(y);
   return options.act()(y);
@@ -126,9 +125,11 @@ void ConvImpl::pretty_print(std::ostream& os) const {
 // ------------------------------------------------------------- pooling
 torch::Tensor same_max_pool(const torch::Tensor& x, int64_t k) {
   if (at::GradMode::is_enabled() || k % 2 == 0 || k <= 1 || x.dim() != 4)
-    return torch::max_pool2d(x, {k, k}, {1, 1}, {k / 2, k / 2});
-  auto cols = torch::max_pool2d(x, {k, 1}, {1, 1}, {k / 2, 0});
-  return torch::max_pool2d(cols, {1, k}, {1, 1}, {0, k / 2});
+    return torch::max_pool2d(x, {k, k}, {1, 1}, {k / 2, k / 2}, {1, 1});
+  // Dilation spelled out: qint8 (s8 activations of int8 inference) takes no
+  // one-element shorthand.
+  auto cols = torch::max_pool2d(x, {k, 1}, {1, 1}, {k / 2, 0}, {1, 1});
+  return torch::max_pool2d(cols, {1, k}, {1, 1}, {0, k / 2}, {1, 1});
 }
 
 // ------------------------------------------------------------- Upsample
@@ -206,12 +207,11 @@ void RepConvImpl::reset() {
 }
 
 torch::Tensor RepConvImpl::forward(const torch::Tensor& x) {
-  if (fused_) {
-    if (int8_.observe) int8_.observe(x);
-    auto y = int8_.cache.try_forward(x, *rbr_reparam, options.act());
-    if (!y.defined()) y = fused_cache_.try_forward(x, *rbr_reparam, options.act());
-    return y.defined() ? y : options.act()(rbr_reparam->forward(x));
-  }
+  if (fused_)
+    return int8_.forward(x, *rbr_reparam, options.act(), [&](const torch::Tensor& xf) {
+      auto y = fused_cache_.try_forward(xf, *rbr_reparam, options.act());
+      return y.defined() ? y : options.act()(rbr_reparam->forward(xf));
+    });
   auto y = rbr_dense->forward(x) + rbr_1x1->forward(x);
   if (!rbr_identity.is_empty()) y = y + rbr_identity->forward(x);
   return options.act()(y);

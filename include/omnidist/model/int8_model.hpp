@@ -8,7 +8,11 @@
 // height and geometric-prior output layers are plain convolutions and stay
 // fp32. Calibration runs the fp32 model twice over the images: once for each
 // input's largest |x|, once for its |x| histogram, from which the clip is
-// chosen (model/quantization.hpp).
+// chosen (model/quantization.hpp). Tensors joined by a concatenation, a max
+// pool or an upsampling share one scale (int8_scale_groups), so that the
+// activations between int8 convolutions stay s8: a convolution whose every
+// reader is an int8 convolution, or an s8 concatenation / pool / upsampling
+// leading only to them, writes s8 at that scale (plan_int8_activations).
 //
 //   net->fuse();
 //   auto cal = calibrate_int8(*net, images, {ClipMethod::kMse});
@@ -60,6 +64,21 @@ Int8Calibration calibrate_int8(YoloImpl& m, const std::vector<torch::Tensor>& im
 /// `c` was made for another model (a site without a scale, or a scale for
 /// no site). Afterwards forward() runs those convolutions in int8.
 void apply_int8(YoloImpl& m, const Int8Calibration& c, const std::string& source);
+/// For each site, its scale group: sites whose inputs are joined by
+/// concatenations, max pools and nearest upsamplings (the layers that pass
+/// s8 codes on unchanged) share a group number (0, 1, ... in site order)
+/// and calibration gives them one scale.
+std::vector<int> int8_scale_groups(const YoloImpl& m, const std::vector<Int8Site>& sites);
+/// Sets each int8 convolution's output scale: its group's scale where every
+/// reader of its output is an int8 convolution with that input scale or a
+/// concatenation / max pool / upsampling whose output is s8 in turn (and
+/// not the camera-height head), else 0 (fp32 output). A calibration whose
+/// scales differ within a group (one made before scales were shared) keeps
+/// that group fp32. Returns the number of convolutions with s8 output; 0
+/// where int8 is unavailable. apply_int8 calls it.
+int plan_int8_activations(YoloImpl& m);
+/// Number of convolutions set to write s8.
+int int8_s8_output_count(const YoloImpl& m);
 /// Back to fp32 everywhere.
 void clear_int8(YoloImpl& m);
 /// Number of convolutions set to int8 (0: an fp32 / bf16 model).

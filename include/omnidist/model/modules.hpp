@@ -97,7 +97,7 @@ class MPImpl : public torch::nn::Cloneable<MPImpl> {
  public:
   explicit MPImpl(int64_t k = 2) : k_(k) {}
   void reset() override {}
-  torch::Tensor forward(const torch::Tensor& x) { return torch::max_pool2d(x, {k_, k_}, {k_, k_}); }
+  torch::Tensor forward(const torch::Tensor& x) { return torch::max_pool2d(x, {k_, k_}, {k_, k_}, {0, 0}, {1, 1}); }
   int64_t k() const { return k_; }
 
  private:
@@ -118,7 +118,7 @@ class SPImpl : public torch::nn::Cloneable<SPImpl> {
   void reset() override {}
   torch::Tensor forward(const torch::Tensor& x) {
     if (s_ == 1) return same_max_pool(x, k_);
-    return torch::max_pool2d(x, {k_, k_}, {s_, s_}, {k_ / 2, k_ / 2});
+    return torch::max_pool2d(x, {k_, k_}, {s_, s_}, {k_ / 2, k_ / 2}, {1, 1});
   }
   int64_t k() const { return k_; }
   int64_t s() const { return s_; }
