@@ -5,7 +5,7 @@
 Batch 1, forward only (the graph's decode included, no NMS), random input
 in [0, 1]; the paths are timed interleaved round by round, so that load from
 other processes hits them alike. Prints one line per path:
-"peer <path> <size> median_ms <ms> n <iters>".
+"peer <path> <size> median_ms <ms> min_ms <ms> n <iters>".
 
 Paths: ONNX Runtime fp32 and int8 QDQ (CPU execution provider, all graph
 optimisations, intra-op threads = --threads, sequential); OpenVINO fp32
@@ -77,7 +77,7 @@ def main():
             run(x)
             ms[k].append((time.perf_counter() - t0) * 1e3)
     for k, v in ms.items():
-        print(f"peer {k} {a.size} median_ms {statistics.median(v):.2f} n {len(v)}")
+        print(f"peer {k} {a.size} median_ms {statistics.median(v):.2f} min_ms {min(v):.2f} n {len(v)}")
 
 
 if __name__ == "__main__":

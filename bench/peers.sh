@@ -7,7 +7,8 @@
 # Environment: ROUNDS (3) rounds per size, each an `omnidist bench` of every
 # OmniDist path (interleaved) followed by bench/peers.py of every peer path
 # (interleaved); ITERS (6) timed runs per path and round; the table gives
-# the median over rounds of each round's median. PEERS_VENV (.venv-peers):
+# the median over rounds of each round's median, and the least time seen
+# (on a machine shared with other work the minimum is the steadier figure). PEERS_VENV (.venv-peers):
 # the virtual environment the PyPI packages below are installed into on the
 # first run; BENCH_DIR (${TMPDIR:-/tmp}/omnidist-peers).
 #
@@ -66,7 +67,7 @@ grep -m1 "^# onnxruntime" "$LOG" || true
 "$PY" - "$LOG" "$CPU" "$THREADS" <<'PY'
 import re, statistics, sys
 log, cpu, threads = sys.argv[1:4]
-times, size, path = {}, None, None  # (size, path) -> per-round medians
+med, low, size, path = {}, {}, None, None  # (size, path) -> per-round medians, minima
 names = {"": "OmniDist fp32", "bf16": "OmniDist bf16", "int8": "OmniDist int8"}
 peer_names = {"ort-fp32": "ONNX Runtime fp32", "ort-int8": "ONNX Runtime, int8 QDQ ONNX",
               "ov-fp32": "OpenVINO fp32", "ov-bf16": "OpenVINO, bf16 hint, fp32 ONNX", "ov-int8": "OpenVINO, int8 QDQ ONNX"}
@@ -80,22 +81,28 @@ for line in open(log):
         v = line[1:line.index("]")].split("+")
         path = names[v[2] if len(v) > 2 else ""]
     elif line.lstrip().startswith("forward ") and path:
-        times.setdefault((size, path), []).append(float(re.search(r"median ([0-9.]+) ms", line).group(1)))
+        m = re.search(r"median ([0-9.]+) ms \(min ([0-9.]+)", line)
+        med.setdefault((size, path), []).append(float(m.group(1)))
+        low.setdefault((size, path), []).append(float(m.group(2)))
         path = None
     elif line.startswith("peer "):
-        _, k, s, _, ms, *_ = line.split()
-        times.setdefault((int(s), peer_names[k]), []).append(float(ms))
-for s in sorted({k[0] for k in times}):
-    rows = {p: statistics.median(v) for (z, p), v in times.items() if z == s}
+        f = line.split()
+        med.setdefault((int(f[2]), peer_names[f[1]]), []).append(float(f[4]))
+        low.setdefault((int(f[2]), peer_names[f[1]]), []).append(float(f[6]))
+for s in sorted({k[0] for k in med}):
+    rows = {p: (statistics.median(v), min(low[(z, p)])) for (z, p), v in med.items() if z == s}
     peers = {p: t for p, t in rows.items() if not p.startswith("OmniDist")}
-    best = min(peers.values())
-    print(f"\n{s} px, {cpu}, {threads} threads, batch 1, forward only, median ms "
-          f"(median over {len(next(iter(times.values())))} rounds); ratio = peer ms / path ms (> 1: faster than the peer):\n")
-    print("| path | ms | vs best peer | vs best peer in its precision |")
-    print("|---|---:|---:|---:|")
-    for p, t in sorted(rows.items(), key=lambda kv: kv[1]):
+    best = [min(t[i] for t in peers.values()) for i in (0, 1)]
+    rounds = len(next(iter(med.values())))
+    print(f"\n{s} px, {cpu}, {threads} threads, batch 1, forward only; median = median over {rounds} rounds of each "
+          f"round's median, min = least time seen; ratio = peer ms / path ms (> 1: faster than the peer), "
+          f"on the medians / on the minima:\n")
+    print("| path | median ms | min ms | vs best peer | vs best peer in its precision |")
+    print("|---|---:|---:|---:|---:|")
+    for p, t in sorted(rows.items(), key=lambda kv: kv[1][0]):
         same = [pt for pp, pt in peers.items() if precision[pp] == precision[p]]
-        cell = lambda v: f"{v:.2f}×"
-        mark = (lambda x: f"**{x}**") if p.startswith("OmniDist") else (lambda x: x)
-        print(f"| {mark(p)} | {t:.1f} | {cell(best / t)} | {cell(min(same) / t) if same else '–'} |")
+        ratio = lambda ref: f"{ref[0] / t[0]:.2f}× / {ref[1] / t[1]:.2f}×"
+        cell = ratio([min(x[i] for x in same) for i in (0, 1)]) if same else "–"
+        name = f"**{p}**" if p.startswith("OmniDist") else p
+        print(f"| {name} | {t[0]:.1f} | {t[1]:.1f} | {ratio(best)} | {cell} |")
 PY
