@@ -34,7 +34,6 @@ std::vector<std::string> detector_overrides(const DetectorOptions& o) {
 
 Detector::Detector(const std::string& weights, const DetectorOptions& options) : impl_(std::make_unique<Impl>()) {
   impl_->loaded = engine::load_predictor(weights, detector_overrides(options), options.data);
-  impl_->interval_level = impl_->loaded.cfg.get<double>("eval.interval_level");
 }
 
 Detector::~Detector() = default;
@@ -49,7 +48,7 @@ std::vector<Object> Detector::detect(const cv::Mat& bgr) {
   const auto dets = p.predict(bgr);
   std::vector<Object> out;
   out.reserve(dets.size());
-  for (const auto& d : dets) out.push_back(api::to_object(d, p.names(), impl_->interval_level, p.camera_height()));
+  for (const auto& d : dets) out.push_back(api::to_object(d, p.names(), p.interval_level(), p.camera_height()));
   return out;
 }
 

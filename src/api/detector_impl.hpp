@@ -7,7 +7,6 @@ namespace omnidist {
 
 struct Detector::Impl {
   engine::LoadedPredictor loaded;
-  double interval_level = 0.9;  ///< eval.interval_level: the level of the calibrated intervals
 };
 
 }  // namespace omnidist

@@ -74,6 +74,8 @@ class Predictor {
   void set_calibration(eval::IntervalCalibration cal, double level);
   /// Whether detections get an interval (a calibration with enough pairs for its level).
   bool has_intervals() const { return calibration_ && interval_calibrated_; }
+  /// The nominal level of the intervals (set_calibration's).
+  double interval_level() const { return interval_level_; }
   const std::vector<std::string>& names() const { return names_; }
   /// The camera height (m) the latest predict() estimated, for a model with
   /// the camera-height head (model.camera_height); empty otherwise.
