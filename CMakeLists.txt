@@ -269,6 +269,9 @@ if(OMNIDIST_BUILD_TESTS)
     # Every include within its layer's reach (docs/architecture.md "Layers"), tools/ included.
     add_test(NAME layering_includes
       COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_layering.py ${PROJECT_SOURCE_DIR})
+    # Every Catch2 test name selects its test under ctest (no ';', '[' or ']', no leading '-').
+    add_test(NAME test_names_run_under_ctest
+      COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_test_names.py ${PROJECT_SOURCE_DIR})
   endif()
 endif()
 

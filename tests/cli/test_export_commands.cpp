@@ -257,7 +257,7 @@ TEST_CASE("portable runs: slim best.ckpt, eval/detect from another folder, expor
   }
 }
 
-TEST_CASE("a run that fails its config check leaves no run folder; --version", "[cli][export]") {
+TEST_CASE("a run that fails its config check leaves no run folder and --version", "[cli][export]") {
   const auto root = test::temp_dir("cli_failrun");
   auto [rc, out] = run("cd " + root.string() + " && " + exe() + " train name=bad project=runs data.dataset=missing/dataset.yaml");
   CHECK(rc != 0);

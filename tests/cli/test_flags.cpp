@@ -103,7 +103,7 @@ TEST_CASE("a numeric flag takes the range of the config key it stands for, befor
   }
 }
 
-TEST_CASE("--help lists the declared flags with their help and defaults", "[cli][flags]") {
+TEST_CASE("flag --help lists the declared flags with their help and defaults", "[cli][flags]") {
   auto [rc, out] = omnidist::test::run_capture(exe() + " synth --help");
   CHECK(rc == 0);
   CHECK(out.find("--supersample") != std::string::npos);

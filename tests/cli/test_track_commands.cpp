@@ -26,7 +26,7 @@ std::string slurp(const fs::path& p) {
 }
 }  // namespace
 
-TEST_CASE("detect --track is track; eval-track --iou must be in (0, 1]", "[cli][track]") {
+TEST_CASE("detect --track is track and eval-track --iou must be above 0 and at most 1", "[cli][track]") {
   const auto root = test::temp_dir("cli_track");
   data::SynthOptions so;
   so.preset = "ulm", so.n = 24, so.imgsz = 64, so.seed = 3, so.supersample = 1, so.progress = false;

@@ -78,7 +78,7 @@ TEST_CASE("a flat Ultralytics key names the key to use", "[cli][flow]") {
   CHECK_THAT(out2, Catch::Contains("eval.conf=0.3") && Catch::Contains("detect.conf=0.3"));
 }
 
-TEST_CASE("--device, --imgsz, --batch and --weights are shortcuts of their keys", "[cli][flow]") {
+TEST_CASE("flag --device, --imgsz, --batch and --weights are shortcuts of their keys", "[cli][flow]") {
   const auto& t = tiny_run();
   const std::string best = (t.run / "best.ckpt").string();
   // eval: --imgsz, --batch, --device; the settings record what ran.

@@ -123,7 +123,7 @@ TEST_CASE("synth sequence: MOTChallenge layout", "[data][synth][sequence]") {
   CHECK(*ids.rbegin() == int(ids.size()));
 }
 
-TEST_CASE("synth sequence: ids follow their objects; distance and range rate follow the motion",
+TEST_CASE("synth sequence: ids follow their objects and distance and range rate follow the motion",
           "[data][synth][sequence]") {
   for (std::string preset : {"ulm", "loaf"}) {
     INFO(preset);

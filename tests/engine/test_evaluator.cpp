@@ -88,7 +88,7 @@ TEST_CASE("Letterbox undone and image shift") {
   CHECK(engine::shift_images_x(img, -1)[0][0][0][0].item<float>() == 1);
 }
 
-TEST_CASE("Predictions scoring: the ground truth scores perfectly; geometric distances on the same boxes") {
+TEST_CASE("Predictions scoring: the ground truth scores perfectly and geometric distances on the same boxes") {
   auto ds = data::Dataset::open(dataset(), "val");
   REQUIRE(ds.size() >= 2);
   auto cfg = Config::defaults({"eval.group_by=condition"});

@@ -131,7 +131,7 @@ TEST_CASE("fine-tuning a trained checkpoint into a Laplace head holds what it se
   CHECK(new_trained > 0);
 }
 
-TEST_CASE("train.trainable all trains the weights the file set; new needs weights to hold", "[engine][fine_tune]") {
+TEST_CASE("train.trainable all trains the weights the file set and new needs weights to hold", "[engine][fine_tune]") {
   omnidist::setup_threads(0);
   auto proj = omnidist::test::temp_dir("fine_tune_all");
   auto ov = fine_tune_overrides();

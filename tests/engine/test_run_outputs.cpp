@@ -48,7 +48,7 @@ Config micro_config(const fs::path& project, std::vector<std::string> extra = {}
 
 }  // namespace
 
-TEST_CASE("one epoch on the micro dataset leaves every expected file; TensorBoard reads back", "[engine][outputs]") {
+TEST_CASE("one epoch on the micro dataset leaves every expected file and TensorBoard reads back", "[engine][outputs]") {
   omnidist::setup_threads(0);
   const auto proj = omnidist::test::temp_dir("run_outputs");
   Trainer t(micro_config(proj, {"train.precision=fp32"}));  // the precision column says what ran: fp32 asked
@@ -233,7 +233,7 @@ struct StatusHook : omnidist::engine::HookBase {
 };
 }  // namespace
 
-TEST_CASE("status.json counts epochs as results.csv does, from 1; the final validation is best.ckpt's",
+TEST_CASE("status.json counts epochs as results.csv does, from 1 and the final validation is best.ckpt's",
           "[engine][outputs]") {
   omnidist::setup_threads(0);
   const auto proj = omnidist::test::temp_dir("run_outputs_status");

@@ -139,7 +139,7 @@ TEST_CASE("track a folder of frames: MOT rows, JSON lines, overlay, and their sc
   CHECK(r.bins[0].tracked.n + r.bins[1].tracked.n == 2 * kFrames);
 }
 
-TEST_CASE("track a video; an undecodable frame is stepped over and counted", "[track][engine]") {
+TEST_CASE("track a video and an undecodable frame is stepped over and counted", "[track][engine]") {
   const fs::path dir = test::temp_dir("track_video");
   {
     cv::VideoWriter w((dir / "clip.mp4").string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 5, {kSize, kSize});

@@ -205,7 +205,7 @@ TEST_CASE("Every distance error on a three-object example") {
   CHECK(r.overall.per_class[0].distance.abs_err == Approx(e.abs_err));
 }
 
-TEST_CASE("w_err leaves out ground truths at distance 0; estimates < 0 are not scored") {
+TEST_CASE("w_err leaves out ground truths at distance 0 and estimates < 0 are not scored") {
   std::vector<MatchedPair> p(3);
   p[0].d = 0, p[0].d_hat = 1, p[0].score = 1;
   p[1].d = 4, p[1].d_hat = 5, p[1].score = 1;

@@ -94,7 +94,7 @@ TEST_CASE("multi-label emits one detection per class above threshold", "[eval][n
   CHECK(multi[1][6].item<float>() == 3.0f);  // extras follow each label
 }
 
-TEST_CASE("single-class scores are obj alone; batches and empties", "[eval][nms]") {
+TEST_CASE("single-class scores are obj alone and batches and empties", "[eval][nms]") {
   // nc = 1: cls is untrained (its loss is off), the score is obj.
   auto one = batch({row(0, 0, 10, 10, 0.6f, {0.3f}, {5.0f})});
   auto d = non_max_suppression(one, 1)[0];

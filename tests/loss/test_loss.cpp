@@ -187,7 +187,7 @@ TEST_CASE("fraction weights sum as documented", "[loss][weights]") {
                                              Catch::Contains("got 0.6 + 0.5"));
 }
 
-TEST_CASE("objectness balance follows YOLOv7 for every level count; far targets clip to 1", "[loss]") {
+TEST_CASE("objectness balance follows YOLOv7 for every level count and far targets clip to 1", "[loss]") {
   YoloLossOptions o;
   o.model.nc(1);
   o.ota = false;

@@ -128,7 +128,7 @@ TEST_CASE("MOT metrics: IoU 0.6 is a match for α up to 0.60 only", "[track][mot
   CHECK(m.hota.loca == Approx(16.6 / 19.0));
 }
 
-TEST_CASE("MOT metrics: CLEAR keeps last frame's pair; HOTA matches once, then thresholds", "[track][mot]") {
+TEST_CASE("MOT metrics: CLEAR keeps last frame's pair and HOTA matches once, then thresholds", "[track][mot]") {
   // gt 1 at x = 0 in frames 1–2. Tracker 5 is on it in frame 1 (IoU 1) and
   // shifted in frame 2 (IoU 0.6); tracker 6 is on it in frame 2 (IoU 1).
   MotSequence s;
