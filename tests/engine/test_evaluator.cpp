@@ -335,15 +335,21 @@ TEST_CASE("Predictor: calibrated distance intervals on detections, labels and JS
   CHECK_THROWS_WITH(p.set_calibration(cal, 0.905), Catch::Contains("eval.interval_level"));
 }
 
-TEST_CASE("Predictor: a calibration too small for the level gives no interval and says uncalibrated", "[interval]") {
-  auto p = one_row_predictor();
-  // 7 calibration pairs: a 90 % interval needs 9 (⌈8·0.9⌉ = 8 > 7).
-  std::vector<eval::MatchedPair> pairs;
+// 7 matched pairs at 5..11 m, errors −0.3..+0.3 m, one scale: too few for a 90 % interval.
+static std::vector<omnidist::eval::MatchedPair> seven_calibration_pairs() {
+  std::vector<omnidist::eval::MatchedPair> pairs;
   for (int i = 0; i < 7; ++i) {
-    eval::MatchedPair m;
+    omnidist::eval::MatchedPair m;
     m.d = 5.0 + i, m.d_hat = m.d + 0.1 * (i - 3), m.scale = 0.02;
     pairs.push_back(m);
   }
+  return pairs;
+}
+
+TEST_CASE("Predictor: a calibration too small for the level gives no interval and says uncalibrated", "[interval]") {
+  auto p = one_row_predictor();
+  // 7 calibration pairs: a 90 % interval needs 9 (⌈8·0.9⌉ = 8 > 7).
+  const std::vector<eval::MatchedPair> pairs = seven_calibration_pairs();
   const auto cal = eval::calibrate_intervals(pairs, "laplace", {12.0, false});
   p.set_calibration(cal, 0.9);
   CHECK_FALSE(p.has_intervals());
@@ -388,12 +394,7 @@ TEST_CASE("distance calibration: eval.interval_groups picks one quantile table o
 
 TEST_CASE("eval's interval table: coverage and width per level, uncalibrated where too few pairs", "[interval]") {
   // 7 calibration pairs: 50 % and 80 % are calibrated (⌈8·0.8⌉ = 7), 90 % and 95 % are not.
-  std::vector<eval::MatchedPair> pairs;
-  for (int i = 0; i < 7; ++i) {
-    eval::MatchedPair m;
-    m.d = 5.0 + i, m.d_hat = m.d + 0.1 * (i - 3), m.scale = 0.02;
-    pairs.push_back(m);
-  }
+  const std::vector<eval::MatchedPair> pairs = seven_calibration_pairs();
   const auto cal = eval::calibrate_intervals(pairs, "laplace", {12.0, false});
   const auto m = eval::interval_metrics(pairs, cal, {0, 6, 12}, 0.9);
   const std::string t = engine::interval_table(m);
